@@ -1,0 +1,201 @@
+// tofsim: the command line (CONTRACT.md section 3).
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <tbb/global_control.h>
+
+#include "tof/core/error.h"
+#include "tof/core/text.h"
+#include "tof/io/channels.h"
+#include "tof/io/meta.h"
+#include "tof/io/output.h"
+#include "tof/simulator.h"
+
+namespace {
+
+constexpr int kExitOk = 0;
+constexpr int kExitFailure = 1;
+constexpr int kExitBadInput = 2;
+
+struct Options {
+  std::string scene;
+  std::string output;
+  std::string frames;
+  int threads = 0;
+  uint64_t seed = 0;
+  std::vector<std::string> overrides;
+  std::string channels;
+  std::string formats = "npy";
+  bool resume = false;
+  bool quiet = false;
+};
+
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  size_t start = 0;
+  while (start <= s.size()) {
+    size_t comma = s.find(',', start);
+    if (comma == std::string::npos) comma = s.size();
+    std::string item = s.substr(start, comma - start);
+    if (!item.empty()) out.push_back(item);
+    start = comma + 1;
+  }
+  return out;
+}
+
+std::vector<tof::Override> overrides_of(const Options& o) {
+  std::vector<tof::Override> out;
+  for (const auto& s : o.overrides) out.push_back(tof::parse_override(s));
+  return out;
+}
+
+// "A:B", "A:" or "A" (one frame); 0 <= A < B <= frames.
+std::pair<int, int> parse_frames(const std::string& spec, int frames) {
+  if (spec.empty()) return {0, frames};
+  auto bad = [&] {
+    return tof::InputError(fmt::format("--frames {}: expected A:B with 0 <= A < B <= {} (sequence.frames)", spec, frames));
+  };
+  auto parse_int = [&](const std::string& s) {
+    if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos || s.size() > 9) throw bad();
+    return std::stoi(s);
+  };
+  size_t colon = spec.find(':');
+  int a = parse_int(spec.substr(0, colon));
+  int b = colon == std::string::npos ? a + 1 : (colon + 1 == spec.size() ? frames : parse_int(spec.substr(colon + 1)));
+  if (!(0 <= a && a < b && b <= frames)) throw bad();
+  return {a, b};
+}
+
+std::vector<std::string> select_channels(const std::string& list, const tof::SceneDesc& scene) {
+  if (list.empty()) return tof::produced_channels();
+  std::vector<std::string> known;
+  for (const auto& c : tof::channel_table()) known.push_back(c.name);
+  for (int i = 0; i < scene.sensor.phases; ++i) known.push_back(tof::phase_channel(i).name);
+  std::vector<std::string> out;
+  for (const auto& name : split_list(list)) {
+    if (std::find(known.begin(), known.end(), name) == known.end())
+      throw tof::InputError(fmt::format("--channels: unknown channel '{}'{}", name, tof::did_you_mean(name, known)));
+    auto produced = tof::produced_channels();
+    if (std::find(produced.begin(), produced.end(), name) == produced.end())
+      throw tof::InputError(fmt::format("--channels: '{}' needs the sensor simulation, which this version does not "
+                                        "run yet; available: {}",
+                                        name, fmt::join(produced, ",")));
+    if (std::find(out.begin(), out.end(), name) == out.end()) out.push_back(name);
+  }
+  if (out.empty()) throw tof::InputError("--channels: the list is empty");
+  return out;
+}
+
+void check_formats(const std::string& list) {
+  const std::vector<std::string> known = {"npy", "exr", "png16", "ply"};
+  auto formats = split_list(list);
+  if (formats.empty()) throw tof::InputError("--format: the list is empty");
+  for (const auto& f : formats) {
+    if (std::find(known.begin(), known.end(), f) == known.end())
+      throw tof::InputError(fmt::format("--format: unknown format '{}'{}", f, tof::did_you_mean(f, known)));
+    if (f != "npy") throw tof::InputError(fmt::format("--format: '{}' is not supported by this version yet (npy is)", f));
+  }
+}
+
+int run_validate(const Options& o) {
+  tof::Simulator sim(tof::parse_scene_file(o.scene, overrides_of(o)));
+  std::printf("%s: valid: %d object(s), %zu triangles, %dx%d, %d frame(s)\n", o.scene.c_str(),
+              int(sim.scene().objects.size()), sim.scene().triangle_count(), sim.intrinsics().width,
+              sim.intrinsics().height, sim.frame_count());
+  for (const auto& p : sim.pending_features()) std::fprintf(stderr, "%s: note: not simulated yet: %s\n", o.scene.c_str(), p.c_str());
+  return kExitOk;
+}
+
+int run_render(const Options& o) {
+  using clock = std::chrono::steady_clock;
+  const auto started = clock::now();
+  // Everything that can be wrong with the input is checked before the first file is written.
+  tof::SceneDesc desc = tof::parse_scene_file(o.scene, overrides_of(o));
+  auto [first, last] = parse_frames(o.frames, desc.sequence.frames);
+  std::vector<std::string> channels = select_channels(o.channels, desc);
+  check_formats(o.formats);
+  tof::Simulator sim(std::move(desc));
+  if (!o.quiet)
+    for (const auto& p : sim.pending_features())
+      std::fprintf(stderr, "%s: note: not simulated yet: %s\n", o.scene.c_str(), p.c_str());
+
+  tof::OutputDirectory out(o.output, channels);
+  out.prepare();
+  tof::RunInfo run{o.seed, channels};
+  out.write_meta(tof::make_meta(sim.desc(), sim.intrinsics(), run));
+  int rendered = 0, skipped = 0;
+  for (int f = first; f < last; ++f) {
+    if (o.resume && out.frame_complete(f)) {
+      ++skipped;
+      continue;
+    }
+    out.write_frame(sim.render(f));
+    ++rendered;
+  }
+  const double seconds = std::chrono::duration<double>(clock::now() - started).count();
+  if (!o.quiet)
+    std::printf("tofsim: rendered %d frame(s)%s of %s (%dx%d, %zu objects, %zu triangles, %zu channels) into %s in %.2f s\n",
+                rendered, skipped ? fmt::format(", skipped {} complete", skipped).c_str() : "", o.scene.c_str(),
+                sim.intrinsics().width, sim.intrinsics().height, sim.scene().objects.size(), sim.scene().triangle_count(),
+                channels.size(), o.output.c_str(), seconds);
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"tofsim " TOF_VERSION
+               ": a simulator of time-of-flight (PMD / AMCW) cameras.\n"
+               "Scene files and outputs: see README.md and docs/scene-format.md."};
+  app.set_version_flag("--version", std::string("tofsim ") + TOF_VERSION);
+  app.require_subcommand(1);
+  Options o;
+
+  auto add_scene_options = [&](CLI::App* cmd) {
+    cmd->add_option("scene", o.scene, "scene file (TOML, format = 1)")->required();
+    cmd->add_option("--set", o.overrides, "override one scene key, e.g. --set sensor.modulation_frequency_hz=30e6")
+        ->type_name("KEY=VALUE");
+  };
+  CLI::App* render = app.add_subcommand("render", "render a scene's frames into an output directory");
+  add_scene_options(render);
+  render->add_option("-o,--output", o.output, "output directory (created when missing)")->required();
+  render->add_option("--frames", o.frames, "frames A..B-1 as A:B (default: all of sequence.frames)")->type_name("A:B");
+  render->add_option("--threads", o.threads, "worker threads (default: all cores)")->check(CLI::PositiveNumber);
+  render->add_option("--seed", o.seed, "seed of every random process (default 0)");
+  render->add_option("--channels", o.channels,
+                     "comma-separated channels to write (default: all this version produces: " +
+                         fmt::format("{}", fmt::join(tof::produced_channels(), ",")) + ")");
+  render->add_option("--format", o.formats, "comma-separated output formats (this version: npy)");
+  render->add_flag("--resume", o.resume, "skip frames whose files are all complete");
+  render->add_flag("-q,--quiet", o.quiet, "print nothing but errors");
+  CLI::App* validate = app.add_subcommand("validate", "parse, load and check a scene; render nothing");
+  add_scene_options(validate);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    int code = app.exit(e);
+    return code == 0 ? kExitOk : kExitBadInput;
+  }
+  try {
+    std::optional<tbb::global_control> threads;
+    if (o.threads > 0) threads.emplace(tbb::global_control::max_allowed_parallelism, static_cast<size_t>(o.threads));
+    if (*render) return run_render(o);
+    if (*validate) return run_validate(o);
+  } catch (const tof::InputError& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return kExitFailure;
+  }
+  return kExitFailure;
+}

@@ -1,0 +1,57 @@
+#pragma once
+// A frame: named, typed, planar image channels (row 0 at the top), as the renderer and the
+// sensor stages produce them and the exporters write them.
+#include <cstddef>
+#include <cstdint>
+#include <map>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace tof {
+
+enum class DType : uint8_t { f32, i32, u8 };
+
+constexpr size_t dtype_size(DType t) { return t == DType::u8 ? 1 : 4; }
+template <class T> constexpr DType dtype_of();
+template <> constexpr DType dtype_of<float>() { return DType::f32; }
+template <> constexpr DType dtype_of<int32_t>() { return DType::i32; }
+template <> constexpr DType dtype_of<uint8_t>() { return DType::u8; }
+
+struct Channel {
+  DType dtype = DType::f32;
+  int width = 0, height = 0;
+  int components = 1;  // 1, or 3 for vectors stored (H, W, 3)
+  std::vector<std::byte> bytes;
+
+  Channel() = default;
+  Channel(DType type, int w, int h, int c = 1)
+      : dtype(type), width(w), height(h), components(c), bytes(size_t(w) * h * c * dtype_size(type)) {}
+
+  size_t element_count() const { return size_t(width) * height * components; }
+
+  template <class T> T* data() {
+    check<T>();
+    return reinterpret_cast<T*>(bytes.data());
+  }
+  template <class T> const T* data() const {
+    check<T>();
+    return reinterpret_cast<const T*>(bytes.data());
+  }
+
+ private:
+  template <class T> void check() const {
+    if (dtype_of<T>() != dtype) throw std::logic_error("channel accessed with the wrong element type");
+  }
+};
+
+struct Frame {
+  int index = 0;
+  std::map<std::string, Channel> channels;
+
+  Channel& add(const std::string& name, DType type, int w, int h, int components = 1) {
+    return channels[name] = Channel(type, w, h, components);
+  }
+};
+
+}  // namespace tof

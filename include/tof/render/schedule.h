@@ -1,0 +1,28 @@
+#pragma once
+// The acquisition schedule (the paper's timer unit): when each frame and each phase image
+// is exposed. A schedule is data, so that other sensors are other schedules.
+#include <vector>
+
+#include "tof/scene/scene_desc.h"
+
+namespace tof {
+
+struct Exposure {
+  double modulation_frequency_hz = 0;
+  double phase_offset_rad = 0;
+  double start_time_s = 0;
+  double duration_s = 0;
+};
+
+struct FrameTiming {
+  int index = 0;
+  double start_time_s = 0;
+  double gt_time_s = 0;  // middle of the acquisition: first exposure start to last exposure end
+  std::vector<Exposure> exposures;
+};
+
+// Frame k starts at start_time_s + k / frame_rate_hz; phase image i integrates over
+// [t_k + i (T_exp + T_read), + T_exp] with offset 2 pi i / N.
+FrameTiming frame_timing(const SensorDesc& sensor, const SequenceDesc& sequence, int frame_index);
+
+}  // namespace tof

@@ -1,0 +1,36 @@
+#pragma once
+// The loaded scene: meshes in memory, objects with poses, camera and lights. Built from a
+// SceneDesc; immutable afterwards and shared by every rendering thread.
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tof/scene/mesh.h"
+#include "tof/scene/pose.h"
+#include "tof/scene/scene_desc.h"
+
+namespace tof {
+
+struct SceneObject {
+  std::string name;
+  std::shared_ptr<const Mesh> mesh;  // shared between objects that use the same file
+  Pose pose;
+  std::optional<float> nir_reflectivity;  // overrides the mesh's per-triangle values
+};
+
+struct Scene {
+  SceneDesc desc;
+  std::vector<SceneObject> objects;  // in file order; object_id is the index
+
+  size_t triangle_count() const;
+};
+
+// Builds the mesh for one object description (built-in shape or model file). Errors point at
+// the object's `file` key in the scene.
+std::shared_ptr<const Mesh> load_object_mesh(const SceneDesc& desc, size_t object_index);
+
+// Loads every model (each file once) and places the objects. Throws InputError.
+Scene build_scene(SceneDesc desc);
+
+}  // namespace tof

@@ -1,0 +1,152 @@
+#pragma once
+// The parsed scene file (CONTRACT.md section 2) as plain data: no meshes, no Embree, no
+// behaviour. Every value's origin is kept in `locations`, keyed by its dotted path
+// ("sensor.fov_deg", "object.2.file", "object.2.keys.1.position"), so that later stages of
+// loading can report errors at the right FILE:LINE:COL.
+#include <array>
+#include <map>
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "tof/core/source_loc.h"
+
+namespace tof {
+
+using Vec2d = std::array<double, 2>;
+using Vec3d = std::array<double, 3>;
+
+struct AxisAngle {
+  Vec3d axis{0.0, 1.0, 0.0};
+  double angle_deg = 0.0;
+};
+
+struct SensorDesc {
+  int width = 176;
+  int height = 144;
+  double fov_deg = 60.0;  // used when fx/fy are absent
+  std::optional<double> fx, fy, cx, cy;
+  std::array<double, 5> distortion{0, 0, 0, 0, 0};  // OpenCV k1, k2, p1, p2, k3
+  double modulation_frequency_hz = 20e6;
+  int phases = 4;
+  double frame_rate_hz = 30.0;
+  double exposure_time_s = 1e-3;
+  double readout_time_s = 0.0;
+  std::string correlation = "sinusoidal";
+  bool noise = true;
+  double pixel_pitch_um = 45.0;
+  double fill_factor = 1.0;
+  double quantum_efficiency = 0.8;
+  double wavelength_nm = 850.0;
+  double demodulation_contrast = 1.0;
+  double full_well_e = 1e6;
+  double read_noise_e = 0.0;
+  double aperture_mm = 5.0;
+  double focal_length_mm = 8.0;
+  bool depth_of_field = false;
+  double focus_distance_m = 2.0;
+  double ambient_w_m2 = 0.0;
+};
+
+struct SamplingDesc {
+  int spatial = 1;
+  int temporal = 1;
+};
+
+struct SequenceDesc {
+  int frames = 1;
+  double start_time_s = 0.0;
+};
+
+// One keyframe; what it leaves out comes from the owner's static value.
+struct PoseKey {
+  double time_s = 0.0;
+  std::optional<Vec3d> position;
+  std::optional<AxisAngle> orientation;
+  std::optional<Vec3d> scale;
+  std::optional<Vec3d> look_at;  // camera only
+  std::optional<Vec3d> up;       // camera only
+};
+
+enum class Interpolation { linear, catmull_rom };
+
+struct CameraDesc {
+  Vec3d position{0, 0, 0};
+  Vec3d look_at{0, 0, -1};
+  Vec3d up{0, 1, 0};
+  std::optional<AxisAngle> orientation;  // instead of look_at: rotation of the rig frame
+  Interpolation interpolation = Interpolation::linear;
+  bool loop = false;
+  std::vector<PoseKey> keys;
+};
+
+struct LightDesc {
+  Vec3d offset{0, 0, 0};  // metres, camera rig frame
+  double power_w = 1.0;
+  std::optional<double> cone_deg;  // full angle; absent: isotropic
+};
+
+enum class BuiltinShape { none, plane, box, sphere };
+
+struct ObjectDesc {
+  std::string name;
+  BuiltinShape shape = BuiltinShape::none;
+  std::string file;           // as written in the scene
+  std::string resolved_file;  // relative to the scene file's folder
+  Vec3d size{1, 1, 1};        // plane uses [0], [1]
+  double radius = 0.5;
+  Vec3d position{0, 0, 0};
+  AxisAngle orientation{};
+  Vec3d scale{1, 1, 1};
+  std::optional<double> nir_reflectivity;
+  Interpolation interpolation = Interpolation::linear;
+  bool loop = false;
+  std::vector<PoseKey> keys;
+};
+
+using ParameterValue = std::variant<double, bool, std::string>;
+
+// A [[pipeline]] entry. Its stage-specific keys are checked against the stage's own
+// declaration when the pipeline is built, so they are kept here as they were written.
+struct StageDesc {
+  std::string stage;
+  std::map<std::string, ParameterValue> values;
+  std::map<std::string, SourceLoc> value_locations;
+  SourceLoc loc;
+};
+
+struct SceneDesc {
+  std::string path;       // the scene file as given
+  std::string directory;  // folder that relative paths are resolved against
+  int format = 1;
+  SensorDesc sensor;
+  SamplingDesc sampling;
+  SequenceDesc sequence;
+  CameraDesc camera;
+  std::vector<LightDesc> lights;  // never empty after parsing: defaults to one at the camera
+  std::vector<ObjectDesc> objects;
+  std::vector<StageDesc> pipeline;
+  std::map<std::string, ParameterValue> parameters;
+  std::map<std::string, SourceLoc> locations;
+
+  // Location of a dotted key, or the scene file itself when the key was defaulted.
+  SourceLoc loc(const std::string& dotted_key) const;
+};
+
+// One `--set KEY=VALUE` override. VALUE is TOML (30e6, true, [1, 2], "text"); a bare word
+// that is not TOML is taken as a string.
+struct Override {
+  std::string key;
+  std::string value;
+};
+Override parse_override(const std::string& key_equals_value);
+
+// Parses and checks a scene file; throws InputError with FILE:LINE:COL on any problem.
+SceneDesc parse_scene_file(const std::string& path, const std::vector<Override>& overrides = {});
+// Same, from text (tests, the Python module); `path` names it in messages and anchors
+// relative file paths.
+SceneDesc parse_scene_text(const std::string& text, const std::string& path,
+                           const std::vector<Override>& overrides = {});
+
+}  // namespace tof

@@ -1,0 +1,40 @@
+#pragma once
+// Ties the pieces together: scene file -> loaded scene -> committed renderer -> frames.
+// Any frame can be rendered on its own (random access), from any thread.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "tof/core/frame.h"
+#include "tof/render/camera.h"
+#include "tof/render/schedule.h"
+#include "tof/scene/scene.h"
+
+namespace tof {
+
+class EmbreeRenderer;
+
+class Simulator {
+ public:
+  // Loads every model and builds the acceleration structures. Throws InputError.
+  explicit Simulator(SceneDesc desc);
+  ~Simulator();
+
+  int frame_count() const { return scene_.desc.sequence.frames; }
+  const Scene& scene() const { return scene_; }
+  const SceneDesc& desc() const { return scene_.desc; }
+  const Intrinsics& intrinsics() const { return intrinsics_; }
+  FrameTiming timing(int frame_index) const;
+
+  Frame render(int frame_index) const;
+
+  // Scene features that are parsed and kept but not yet simulated, one line each.
+  std::vector<std::string> pending_features() const;
+
+ private:
+  Scene scene_;
+  Intrinsics intrinsics_;
+  std::unique_ptr<EmbreeRenderer> renderer_;
+};
+
+}  // namespace tof

@@ -1,0 +1,38 @@
+#include "tof/io/channels.h"
+
+#include <fmt/format.h>
+
+namespace tof {
+
+const std::vector<ChannelInfo>& channel_table() {
+  static const std::vector<ChannelInfo> table = {
+      {"intensity", DType::f32, 1, "electrons", "mean over the phase images of the tap sum (A + B)", false},
+      {"amplitude", DType::f32, 1, "electrons", "demodulated amplitude", false},
+      {"distance", DType::f32, 1, "m", "measured radial distance, wrapped into [0, c / (2 f)); 0 where not valid", false},
+      {"depth", DType::f32, 1, "m", "measured z depth; 0 where not valid", false},
+      {"valid", DType::u8, 1, "", "1 where the measurement is usable", false},
+      {"gt_distance", DType::f32, 1, "m",
+       "ideal radial distance of the pixel-centre ray at the frame's gt_time_s; 0 where nothing is hit", true},
+      {"gt_depth", DType::f32, 1, "m", "ideal z depth (OpenCV camera frame), same ray and time; 0 where nothing is hit",
+       true},
+      {"gt_normal", DType::f32, 3, "", "unit surface normal facing the camera, OpenCV camera frame; 0 where nothing is hit",
+       true},
+      {"object_id", DType::i32, 1, "", "index of the [[object]] hit (file order, from 0), -1 for none", true},
+      {"reflectivity", DType::f32, 1, "", "NIR reflectivity at the hit; 0 where nothing is hit", true},
+  };
+  return table;
+}
+
+ChannelInfo phase_channel(int index) {
+  return {fmt::format("phase_{}", index), DType::f32, 1, "electrons",
+          fmt::format("raw phase image {}: difference of the pixel's two taps (A - B)", index), false};
+}
+
+std::vector<std::string> produced_channels() {
+  std::vector<std::string> out;
+  for (const auto& c : channel_table())
+    if (c.produced) out.push_back(c.name);
+  return out;
+}
+
+}  // namespace tof

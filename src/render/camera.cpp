@@ -1,0 +1,28 @@
+#include "tof/render/camera.h"
+
+#include <cmath>
+
+namespace tof {
+
+Intrinsics Intrinsics::from_sensor(const SensorDesc& sensor) {
+  Intrinsics k;
+  k.width = sensor.width;
+  k.height = sensor.height;
+  if (sensor.fx) {
+    k.fx = *sensor.fx;
+    k.fy = *sensor.fy;
+  } else {
+    // The image spans W pixels edge to edge (-0.5 .. W-0.5): that span is the field of view.
+    k.fx = k.fy = sensor.width / (2.0 * std::tan(sensor.fov_deg * M_PI / 360.0));
+  }
+  k.cx = sensor.cx.value_or((sensor.width - 1) / 2.0);
+  k.cy = sensor.cy.value_or((sensor.height - 1) / 2.0);
+  k.distortion = sensor.distortion;
+  return k;
+}
+
+Eigen::Vector3d Intrinsics::pinhole_ray(double u, double v) const {
+  return Eigen::Vector3d((u - cx) / fx, (v - cy) / fy, 1.0).normalized();
+}
+
+}  // namespace tof

@@ -1,0 +1,101 @@
+#include <assimp/Importer.hpp>
+#include <assimp/material.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <filesystem>
+
+#include <fmt/format.h>
+
+#include "tof/core/error.h"
+#include "tof/core/text.h"
+#include "tof/scene/model_loader.h"
+
+namespace tof {
+namespace {
+
+Material material_of(const aiMaterial* m, size_t index) {
+  Material out;
+  aiString name;
+  out.name = m->Get(AI_MATKEY_NAME, name) == AI_SUCCESS && name.length ? name.C_Str() : fmt::format("material{}", index);
+  aiColor4D c;
+  // glTF gives a base colour; the older formats a diffuse colour.
+  if (m->Get(AI_MATKEY_BASE_COLOR, c) == AI_SUCCESS || m->Get(AI_MATKEY_COLOR_DIFFUSE, c) == AI_SUCCESS)
+    out.diffuse_rgb = {c.r, c.g, c.b};
+  out.nir_reflectivity = nir_reflectivity_from_rgb(out.diffuse_rgb);
+  return out;
+}
+
+}  // namespace
+
+Mesh load_with_assimp(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw InputError(SourceLoc{path}, "no such file");
+  if (std::filesystem::is_directory(path, ec)) throw InputError(SourceLoc{path}, "is a directory, not a model file");
+  Assimp::Importer importer;
+  std::string ext = to_lower(std::filesystem::path(path).extension().string());
+  if (!ext.empty() && !importer.IsExtensionSupported(ext))
+    throw InputError(SourceLoc{path}, fmt::format("unsupported model format '{}' (VRML97 .wrl and the formats Assimp "
+                                                  "imports: .obj, .ply, .stl, .gltf, .glb, .off, .dae, .x3d, .fbx, ...)",
+                                                  ext));
+  // Only lines, points and the node graph are removed; indexed vertices stay shared, which
+  // keeps a million-triangle import fast.
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_LINE | aiPrimitiveType_POINT);
+  const aiScene* scene = importer.ReadFile(
+      path, aiProcess_Triangulate | aiProcess_PreTransformVertices | aiProcess_SortByPType);
+  if (!scene || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) || !scene->mRootNode) {
+    std::string why = importer.GetErrorString();
+    throw InputError(SourceLoc{path}, "cannot read model: " + (why.empty() ? std::string("unknown error") : why));
+  }
+
+  Mesh mesh;
+  for (unsigned i = 0; i < scene->mNumMaterials; ++i) mesh.materials.push_back(material_of(scene->mMaterials[i], i));
+  if (mesh.materials.empty()) mesh.materials.push_back(Material{"default"});
+
+  bool any_normals = false;
+  for (unsigned i = 0; i < scene->mNumMeshes; ++i) any_normals |= scene->mMeshes[i]->HasNormals();
+
+  for (unsigned mi = 0; mi < scene->mNumMeshes; ++mi) {
+    const aiMesh* m = scene->mMeshes[mi];
+    if (!(m->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
+    Mesh part;
+    part.positions.resize(m->mNumVertices);
+    for (unsigned v = 0; v < m->mNumVertices; ++v) part.positions[v] = {m->mVertices[v].x, m->mVertices[v].y, m->mVertices[v].z};
+    if (any_normals && m->HasNormals()) {
+      part.normals.resize(m->mNumVertices);
+      for (unsigned v = 0; v < m->mNumVertices; ++v) part.normals[v] = {m->mNormals[v].x, m->mNormals[v].y, m->mNormals[v].z};
+    }
+    part.triangles.reserve(m->mNumFaces);
+    for (unsigned f = 0; f < m->mNumFaces; ++f) {
+      const aiFace& face = m->mFaces[f];
+      if (face.mNumIndices != 3) continue;
+      part.triangles.push_back({face.mIndices[0], face.mIndices[1], face.mIndices[2]});
+    }
+    const uint32_t material = m->mMaterialIndex < mesh.materials.size() ? m->mMaterialIndex : 0;
+    part.materials = mesh.materials;  // appended below, then the duplicates dropped
+    part.triangle_material.assign(part.triangles.size(), material);
+    part.triangle_reflectivity.assign(part.triangles.size(), mesh.materials[material].nir_reflectivity);
+    if (m->HasVertexColors(0)) {
+      // Vertex colours override the material's colour, averaged per triangle.
+      for (size_t t = 0; t < part.triangles.size(); ++t) {
+        float r = 0;
+        for (uint32_t v : part.triangles[t]) {
+          const aiColor4D& c = m->mColors[0][v];
+          r += nir_reflectivity_from_rgb({c.r, c.g, c.b}) / 3.0f;
+        }
+        part.triangle_reflectivity[t] = r;
+      }
+    }
+    const size_t materials_before = mesh.materials.size();
+    mesh.append(part);
+    // append() copied the material table again: point at the original entries instead.
+    mesh.materials.resize(materials_before);
+    for (size_t t = mesh.triangle_material.size() - part.triangles.size(); t < mesh.triangle_material.size(); ++t)
+      mesh.triangle_material[t] = material;
+  }
+  if (mesh.empty()) throw InputError(SourceLoc{path}, "the model has no triangles");
+  mesh.check(path);
+  return mesh;
+}
+
+}  // namespace tof

@@ -1,0 +1,29 @@
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "tof/core/error.h"
+#include "tof/core/text.h"
+#include "tof/scene/model_loader.h"
+
+namespace tof {
+
+Mesh load_model(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw InputError(SourceLoc{path}, "no such file");
+  const std::string name = to_lower(std::filesystem::path(path).filename().string());
+  auto ends_with = [&](const std::string& suffix) {
+    return name.size() >= suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
+  };
+  if (ends_with(".wrl") || ends_with(".wrz") || ends_with(".wrl.gz") || ends_with(".vrml")) return load_vrml(path);
+  // Contents decide for odd names: a gzip stream or a #VRML header.
+  char head[6] = {};
+  std::ifstream in(path, std::ios::binary);
+  in.read(head, sizeof head);
+  if ((static_cast<unsigned char>(head[0]) == 0x1f && static_cast<unsigned char>(head[1]) == 0x8b) ||
+      std::string(head, 5) == "#VRML")
+    return load_vrml(path);
+  return load_with_assimp(path);
+}
+
+}  // namespace tof

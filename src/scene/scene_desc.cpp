@@ -1,0 +1,429 @@
+#include "tof/scene/scene_desc.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
+#include "tof/core/error.h"
+#include "tof/core/text.h"
+#include "toml_reader.h"
+
+namespace tof {
+namespace fs = std::filesystem;
+
+SourceLoc SceneDesc::loc(const std::string& dotted_key) const {
+  auto it = locations.find(dotted_key);
+  if (it != locations.end()) return it->second;
+  return SourceLoc{path, 0, 0};
+}
+
+Override parse_override(const std::string& key_equals_value) {
+  auto eq = key_equals_value.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw InputError(fmt::format("--set expects KEY=VALUE, got '{}'", key_equals_value));
+  return {key_equals_value.substr(0, eq), key_equals_value.substr(eq + 1)};
+}
+
+namespace {
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> parts;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, sep)) parts.push_back(item);
+  return parts;
+}
+
+// Puts an override into the parsed document before it is read, so that it is checked exactly
+// like a value written in the file. Arrays of tables are addressed by index or by `name`:
+// object.0.nir_reflectivity or object.wall.nir_reflectivity.
+void apply_override(toml::table& root, const Override& o) {
+  const std::string origin = fmt::format("--set {}={}", o.key, o.value);
+  toml::table parsed;
+  try {
+    parsed = toml::parse("v = " + o.value, origin);
+  } catch (const toml::parse_error&) {
+    // A bare word such as `square` is a string.
+    parsed = toml::parse("v = \"\"", origin);
+    parsed.insert_or_assign("v", o.value);
+  }
+  std::vector<std::string> parts = split(o.key, '.');
+  if (parts.empty() || std::any_of(parts.begin(), parts.end(), [](auto& p) { return p.empty(); }))
+    throw InputError(SourceLoc{origin}, fmt::format("'{}' is not a dotted key path", o.key));
+
+  toml::table* table = &root;
+  for (size_t i = 0; i + 1 < parts.size(); ++i) {
+    toml::node* child = table->get(parts[i]);
+    if (!child) {
+      table->insert(parts[i], toml::table{});
+      child = table->get(parts[i]);
+    }
+    if (auto t = child->as_table()) {
+      table = t;
+      continue;
+    }
+    auto arr = child->as_array();
+    if (!arr) throw InputError(SourceLoc{origin}, fmt::format("'{}' is not a table", parts[i]));
+    if (i + 2 >= parts.size())
+      throw InputError(SourceLoc{origin}, fmt::format("{} is a list: address an element as {}.INDEX.KEY or {}.NAME.KEY",
+                                                      parts[i], parts[i], parts[i]));
+    const std::string& selector = parts[++i];
+    toml::table* element = nullptr;
+    bool is_index = !selector.empty() && std::all_of(selector.begin(), selector.end(), ::isdigit);
+    for (size_t k = 0; k < arr->size(); ++k) {
+      auto t = arr->get(k)->as_table();
+      if (!t) continue;
+      bool match = is_index ? (k == std::stoul(selector))
+                            : (t->get("name") && t->get("name")->value_or(std::string()) == selector);
+      if (match) element = t;
+    }
+    if (!element)
+      throw InputError(SourceLoc{origin},
+                       fmt::format("{}.{} matches no element (use an index from 0 or a name)", parts[i - 1], selector));
+    table = element;
+  }
+  table->insert_or_assign(parts.back(), std::move(*parsed.get("v")));
+}
+
+AxisAngle read_axis_angle(const toml::node& n, const std::string& path, std::map<std::string, SourceLoc>& locs) {
+  auto t = n.as_table();
+  if (!t) throw InputError(loc_of(n), fmt::format("{} must be a table {{ axis = [x, y, z], angle_deg = a }}", path));
+  TableReader r(*t, path, loc_of(n), locs);
+  AxisAngle aa;
+  auto axis = r.numbers("axis", 3);
+  double norm = std::sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
+  if (norm < 1e-12) throw InputError(r.loc("axis"), fmt::format("{}.axis must not be zero", path));
+  aa.axis = {axis[0] / norm, axis[1] / norm, axis[2] / norm};
+  aa.angle_deg = r.number("angle_deg", 0.0);
+  r.finish();
+  return aa;
+}
+
+Vec3d to_vec3(const std::vector<double>& v) { return {v[0], v[1], v[2]}; }
+
+// scale = 2.0 or scale = [sx, sy, sz]
+std::optional<Vec3d> read_scale(TableReader& r) {
+  const toml::node* n = r.node("scale");
+  if (!n) return std::nullopt;
+  if (auto s = number_of(*n)) {
+    require_finite(*s, loc_of(*n), r.path("scale"));
+    if (!(*s > 0)) throw InputError(loc_of(*n), fmt::format("{} must be > 0, got {:g}", r.path("scale"), *s));
+    return Vec3d{*s, *s, *s};
+  }
+  return to_vec3(r.numbers("scale", 3, Range::positive()));
+}
+
+Interpolation read_interpolation(TableReader& r) {
+  std::string s = r.string("interpolation", "linear", {"linear", "catmull-rom"});
+  return s == "linear" ? Interpolation::linear : Interpolation::catmull_rom;
+}
+
+std::vector<PoseKey> read_keys(TableReader& owner, bool camera, std::map<std::string, SourceLoc>& locs) {
+  std::vector<PoseKey> keys;
+  const toml::array* arr = owner.optional_array("keys");
+  if (!arr) return keys;
+  for (size_t i = 0; i < arr->size(); ++i) {
+    const toml::node& n = *arr->get(i);
+    std::string path = owner.path(fmt::format("keys.{}", i));
+    auto t = n.as_table();
+    if (!t) throw InputError(loc_of(n), fmt::format("{} must be a table {{ time_s = ..., position = ... }}", path));
+    TableReader r(*t, path, loc_of(n), locs);
+    PoseKey key;
+    if (!r.has("time_s")) throw InputError(loc_of(n), fmt::format("{} needs time_s", path));
+    key.time_s = r.number("time_s", 0.0);
+    if (auto p = r.optional_numbers("position", 3)) key.position = to_vec3(*p);
+    if (auto o = r.node("orientation")) key.orientation = read_axis_angle(*o, r.path("orientation"), locs);
+    if (camera) {
+      if (auto p = r.optional_numbers("look_at", 3)) key.look_at = to_vec3(*p);
+      if (auto p = r.optional_numbers("up", 3)) key.up = to_vec3(*p);
+      if (key.look_at && key.orientation)
+        throw InputError(r.loc("orientation"), fmt::format("{}: give look_at or orientation, not both", path));
+    } else {
+      key.scale = read_scale(r);
+    }
+    r.finish();
+    if (!keys.empty() && !(key.time_s > keys.back().time_s))
+      throw InputError(r.loc("time_s"), fmt::format("{}.time_s must be greater than the previous key's ({:g})",
+                                                    path, keys.back().time_s));
+    keys.push_back(key);
+  }
+  return keys;
+}
+
+void read_sensor(TableReader& r, SensorDesc& s) {
+  if (auto res = r.optional_integers("resolution", 2, 1, 16384)) {
+    s.width = static_cast<int>((*res)[0]);
+    s.height = static_cast<int>((*res)[1]);
+  }
+  auto fov = r.optional_number("fov_deg", {0.0, 180.0, true, true});
+  s.fx = r.optional_number("fx", Range::positive());
+  s.fy = r.optional_number("fy", Range::positive());
+  s.cx = r.optional_number("cx");
+  s.cy = r.optional_number("cy");
+  if (s.fx.has_value() != s.fy.has_value())
+    throw InputError(r.loc(s.fx ? "fx" : "fy"), "sensor.fx and sensor.fy must be given together");
+  if (s.fx && fov) throw InputError(r.loc("fov_deg"), "give either sensor.fov_deg or sensor.fx/fy, not both");
+  if (fov) s.fov_deg = *fov;
+  if (auto d = r.optional_numbers("distortion", 5))
+    for (int i = 0; i < 5; ++i) s.distortion[i] = (*d)[i];
+  s.modulation_frequency_hz = r.number("modulation_frequency_hz", s.modulation_frequency_hz, Range::positive());
+  s.phases = static_cast<int>(r.integer("phases", s.phases, 3, 64));
+  s.frame_rate_hz = r.number("frame_rate_hz", s.frame_rate_hz, Range::positive());
+  s.exposure_time_s = r.number("exposure_time_s", s.exposure_time_s, Range::positive());
+  s.readout_time_s = r.number("readout_time_s", s.readout_time_s, Range::non_negative());
+  s.correlation = r.string("correlation", s.correlation, {"sinusoidal", "square", "triangle"});
+  s.noise = r.boolean("noise", s.noise);
+  s.pixel_pitch_um = r.number("pixel_pitch_um", s.pixel_pitch_um, Range::positive());
+  s.fill_factor = r.number("fill_factor", s.fill_factor, {0.0, 1.0, true, false});
+  s.quantum_efficiency = r.number("quantum_efficiency", s.quantum_efficiency, {0.0, 1.0, true, false});
+  s.wavelength_nm = r.number("wavelength_nm", s.wavelength_nm, Range::positive());
+  s.demodulation_contrast = r.number("demodulation_contrast", s.demodulation_contrast, {0.0, 1.0, true, false});
+  s.full_well_e = r.number("full_well_e", s.full_well_e, Range::positive());
+  s.read_noise_e = r.number("read_noise_e", s.read_noise_e, Range::non_negative());
+  s.aperture_mm = r.number("aperture_mm", s.aperture_mm, Range::positive());
+  s.focal_length_mm = r.number("focal_length_mm", s.focal_length_mm, Range::positive());
+  s.depth_of_field = r.boolean("depth_of_field", s.depth_of_field);
+  s.focus_distance_m = r.number("focus_distance_m", s.focus_distance_m, Range::positive());
+  s.ambient_w_m2 = r.number("ambient_w_m2", s.ambient_w_m2, Range::non_negative());
+  r.finish();
+
+  // The timer unit: all phase images of a frame must fit into the frame period.
+  const double busy_s = s.phases * (s.exposure_time_s + s.readout_time_s);
+  const double period_s = 1.0 / s.frame_rate_hz;
+  if (busy_s > period_s * (1.0 + 1e-12))
+    throw InputError(r.loc(r.has("exposure_time_s") ? "exposure_time_s" : "frame_rate_hz"),
+                     fmt::format("the schedule does not fit the frame period: {} phase images x ({:g} s exposure + "
+                                 "{:g} s readout) = {:g} s, but 1 / frame_rate_hz = {:g} s",
+                                 s.phases, s.exposure_time_s, s.readout_time_s, busy_s, period_s));
+}
+
+void read_camera(TableReader& r, CameraDesc& c, std::map<std::string, SourceLoc>& locs) {
+  if (auto p = r.optional_numbers("position", 3)) c.position = to_vec3(*p);
+  if (auto p = r.optional_numbers("look_at", 3)) c.look_at = to_vec3(*p);
+  if (auto p = r.optional_numbers("up", 3)) c.up = to_vec3(*p);
+  if (auto o = r.node("orientation")) {
+    if (r.has("look_at")) throw InputError(r.loc("orientation"), "camera: give look_at or orientation, not both");
+    c.orientation = read_axis_angle(*o, "camera.orientation", locs);
+  }
+  c.interpolation = read_interpolation(r);
+  c.loop = r.boolean("loop", false);
+  c.keys = read_keys(r, true, locs);
+  r.finish();
+  if (!c.orientation) {
+    Vec3d f{c.look_at[0] - c.position[0], c.look_at[1] - c.position[1], c.look_at[2] - c.position[2]};
+    double fl = std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+    if (fl < 1e-12) throw InputError(r.loc("look_at"), "camera.look_at must differ from camera.position");
+    Vec3d cr{f[1] * c.up[2] - f[2] * c.up[1], f[2] * c.up[0] - f[0] * c.up[2], f[0] * c.up[1] - f[1] * c.up[0]};
+    if (std::sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]) < 1e-9 * fl)
+      throw InputError(r.loc("up"), "camera.up must not be parallel to the viewing direction");
+  }
+}
+
+LightDesc read_light(TableReader& r) {
+  LightDesc l;
+  if (auto p = r.optional_numbers("offset", 3)) l.offset = to_vec3(*p);
+  l.power_w = r.number("power_w", l.power_w, Range::non_negative());
+  l.cone_deg = r.optional_number("cone_deg", {0.0, 360.0, true, false});
+  r.finish();
+  return l;
+}
+
+ObjectDesc read_object(TableReader& r, size_t index, const std::string& directory,
+                       std::map<std::string, SourceLoc>& locs) {
+  ObjectDesc o;
+  o.name = r.string("name", fmt::format("object{}", index));
+  if (o.name.empty()) throw InputError(r.loc("name"), "object name must not be empty");
+  auto shape = r.optional_string("shape", {"plane", "box", "sphere"});
+  auto file = r.optional_string("file");
+  if (shape && file) throw InputError(r.loc("file"), fmt::format("object '{}': give shape or file, not both", o.name));
+  if (!shape && !file)
+    throw InputError(r.table_loc(), fmt::format("object '{}' needs a shape (plane, box, sphere) or a file", o.name));
+  if (file) {
+    if (file->empty()) throw InputError(r.loc("file"), "object file must not be empty");
+    o.file = *file;
+    fs::path p(*file);
+    o.resolved_file = (p.is_absolute() ? p : fs::path(directory) / p).lexically_normal().string();
+  }
+  if (shape) {
+    o.shape = *shape == "plane" ? BuiltinShape::plane : *shape == "box" ? BuiltinShape::box : BuiltinShape::sphere;
+  }
+  const bool takes_size = o.shape == BuiltinShape::plane || o.shape == BuiltinShape::box;
+  if (r.has("size") && !takes_size)
+    throw InputError(r.loc("size"), fmt::format("object '{}': size applies to a plane or a box{}", o.name,
+                                                o.shape == BuiltinShape::sphere ? "; a sphere has radius" : ""));
+  if (r.has("radius") && o.shape != BuiltinShape::sphere)
+    throw InputError(r.loc("radius"), fmt::format("object '{}': radius applies to a sphere only", o.name));
+  if (o.shape == BuiltinShape::plane) {
+    o.size = {4.0, 4.0, 0.0};
+    if (auto sz = r.optional_numbers("size", 2, Range::positive())) o.size = {(*sz)[0], (*sz)[1], 0.0};
+  } else if (o.shape == BuiltinShape::box) {
+    if (auto sz = r.optional_numbers("size", 3, Range::positive())) o.size = to_vec3(*sz);
+  } else if (o.shape == BuiltinShape::sphere) {
+    o.radius = r.number("radius", o.radius, Range::positive());
+  }
+  if (auto p = r.optional_numbers("position", 3)) o.position = to_vec3(*p);
+  if (auto n = r.node("orientation")) o.orientation = read_axis_angle(*n, r.path("orientation"), locs);
+  if (auto s = read_scale(r)) o.scale = *s;
+  o.nir_reflectivity = r.optional_number("nir_reflectivity", Range::unit());
+  o.interpolation = read_interpolation(r);
+  o.loop = r.boolean("loop", false);
+  o.keys = read_keys(r, false, locs);
+  r.finish();
+  return o;
+}
+
+std::optional<ParameterValue> scalar_value(const toml::node& n) {
+  if (auto b = n.as_boolean()) return ParameterValue{b->get()};
+  if (auto s = n.as_string()) return ParameterValue{s->get()};
+  if (auto v = number_of(n)) return ParameterValue{*v};
+  return std::nullopt;
+}
+
+void read_parameters(const toml::table& t, SceneDesc& scene) {
+  for (auto&& [k, v] : t) {
+    std::string key(k.str());
+    auto value = scalar_value(v);
+    if (!value)
+      throw InputError(loc_of(v), fmt::format("parameters.{} must be a number, boolean or string, got {}", key,
+                                              describe_type(v)));
+    if (auto d = std::get_if<double>(&*value)) require_finite(*d, loc_of(v), "parameters." + key);
+    scene.parameters[key] = *value;
+    scene.locations["parameters." + key] = loc_of(v);
+  }
+}
+
+StageDesc read_stage(const toml::table& t, size_t index, SceneDesc& scene) {
+  StageDesc stage;
+  stage.loc = loc_of(t);
+  const std::string prefix = fmt::format("pipeline.{}", index);
+  for (auto&& [k, v] : t) {
+    std::string key(k.str());
+    auto value = scalar_value(v);
+    if (!value)
+      throw InputError(loc_of(v), fmt::format("{}.{} must be a number, boolean or string, got {}", prefix, key,
+                                              describe_type(v)));
+    if (auto d = std::get_if<double>(&*value)) require_finite(*d, loc_of(v), prefix + "." + key);
+    scene.locations[prefix + "." + key] = loc_of(v);
+    if (key == "stage") {
+      auto s = std::get_if<std::string>(&*value);
+      if (!s || s->empty()) throw InputError(loc_of(v), fmt::format("{}.stage must be a stage name", prefix));
+      stage.stage = *s;
+    } else {
+      stage.values[key] = *value;
+      stage.value_locations[key] = loc_of(v);
+    }
+  }
+  if (stage.stage.empty()) throw InputError(stage.loc, fmt::format("{} needs stage = \"NAME\"", prefix));
+  return stage;
+}
+
+// Reads `[[name]]`: an array of tables. A single `[name]` table is accepted as one element.
+template <class Fn>
+void for_each_table(TableReader& root, const std::string& key, Fn&& fn) {
+  const toml::node* n = root.node(key);
+  if (!n) return;
+  if (auto t = n->as_table()) {
+    fn(*t, 0);
+    return;
+  }
+  auto a = n->as_array();
+  if (!a) throw InputError(loc_of(*n), fmt::format("{} must be written as [[{}]] tables", key, key));
+  for (size_t i = 0; i < a->size(); ++i) {
+    auto t = a->get(i)->as_table();
+    if (!t) throw InputError(loc_of(*a->get(i)), fmt::format("{} must be written as [[{}]] tables", key, key));
+    fn(*t, i);
+  }
+}
+
+SceneDesc read_scene(toml::table& root, const std::string& path, const std::vector<Override>& overrides) {
+  SceneDesc scene;
+  scene.path = path;
+  scene.directory = fs::path(path).parent_path().string();
+  if (scene.directory.empty()) scene.directory = ".";
+  for (const auto& o : overrides) apply_override(root, o);
+
+  SourceLoc file_loc{path, 1, 1};
+  TableReader r(root, "", file_loc, scene.locations);
+  const toml::node* format = r.node("format");
+  if (!format) throw InputError(file_loc, "the scene needs `format = 1` (the scene-file format version)");
+  auto f = format->as_integer();
+  if (!f || f->get() != 1)
+    throw InputError(loc_of(*format), "unsupported format: this tofsim reads format = 1");
+
+  auto section = [&](const std::string& key) -> std::optional<TableReader> {
+    const toml::table* t = r.optional_table(key);
+    if (!t) return std::nullopt;
+    return TableReader(*t, key, loc_of(*t), scene.locations);
+  };
+  if (auto s = section("sensor")) {
+    read_sensor(*s, scene.sensor);
+  } else {
+    const toml::table defaults;  // still check the default schedule
+    TableReader d(defaults, "sensor", file_loc, scene.locations);
+    read_sensor(d, scene.sensor);
+  }
+  if (auto s = section("sampling")) {
+    scene.sampling.spatial = static_cast<int>(s->integer("spatial", 1, 1, 64));
+    scene.sampling.temporal = static_cast<int>(s->integer("temporal", 1, 1, 1024));
+    s->finish();
+  }
+  if (auto s = section("sequence")) {
+    scene.sequence.frames = static_cast<int>(s->integer("frames", 1, 1, 100000000));
+    scene.sequence.start_time_s = s->number("start_time_s", 0.0);
+    s->finish();
+  }
+  if (auto s = section("camera")) read_camera(*s, scene.camera, scene.locations);
+  for_each_table(r, "light", [&](const toml::table& t, size_t i) {
+    TableReader lr(t, fmt::format("light.{}", i), loc_of(t), scene.locations);
+    scene.lights.push_back(read_light(lr));
+  });
+  if (scene.lights.empty()) scene.lights.push_back(LightDesc{});
+  std::set<std::string> names;
+  for_each_table(r, "object", [&](const toml::table& t, size_t i) {
+    TableReader orr(t, fmt::format("object.{}", i), loc_of(t), scene.locations);
+    ObjectDesc o = read_object(orr, i, scene.directory, scene.locations);
+    if (!names.insert(o.name).second)
+      throw InputError(orr.loc("name"), fmt::format("object name '{}' is used twice; names must be unique", o.name));
+    scene.objects.push_back(std::move(o));
+  });
+  if (scene.objects.empty()) throw InputError(file_loc, "the scene needs at least one [[object]]");
+  for_each_table(r, "pipeline", [&](const toml::table& t, size_t i) { scene.pipeline.push_back(read_stage(t, i, scene)); });
+  if (auto p = r.optional_table("parameters")) read_parameters(*p, scene);
+  r.finish();
+  return scene;
+}
+
+SceneDesc parse_toml(std::string_view text, const std::string& path, const std::vector<Override>& overrides) {
+  toml::table root;
+  try {
+    root = toml::parse(text, path);
+  } catch (const toml::parse_error& e) {
+    throw InputError(loc_of(e.source()), std::string(e.description()));
+  }
+  return read_scene(root, path, overrides);
+}
+
+}  // namespace
+
+SceneDesc parse_scene_text(const std::string& text, const std::string& path, const std::vector<Override>& overrides) {
+  return parse_toml(text, path, overrides);
+}
+
+SceneDesc parse_scene_file(const std::string& path, const std::vector<Override>& overrides) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw InputError(SourceLoc{path}, "no such scene file");
+  if (fs::is_directory(path, ec)) throw InputError(SourceLoc{path}, "is a directory, not a scene file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(SourceLoc{path}, "cannot open the scene file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_toml(ss.str(), path, overrides);
+}
+
+}  // namespace tof

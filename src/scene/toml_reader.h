@@ -1,0 +1,90 @@
+#pragma once
+// Reads one TOML table with every key tracked: each accessor marks its key as known, and
+// finish() reports the first key nobody asked for, with a did-you-mean hint (pbrt's and
+// Mitsuba's rule: an unused parameter is a mistake, not something to ignore).
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <toml++/toml.h>
+
+#include "tof/core/error.h"
+#include "tof/core/source_loc.h"
+
+namespace tof {
+
+SourceLoc loc_of(const toml::source_region& region);
+SourceLoc loc_of(const toml::node& node);
+
+struct Range {
+  double min = -1e300;
+  double max = 1e300;
+  bool min_open = false;  // true: value must be > min
+  bool max_open = false;
+  static Range positive() { return {0.0, 1e300, true, false}; }
+  static Range non_negative() { return {0.0, 1e300, false, false}; }
+  static Range unit() { return {0.0, 1.0, false, false}; }
+  bool contains(double v) const;
+  std::string describe() const;
+};
+
+class TableReader {
+ public:
+  // `prefix` is the dotted path of this table ("sensor", "object.3"); `locations` collects
+  // the origin of every value read.
+  TableReader(const toml::table& table, std::string prefix, SourceLoc table_loc,
+              std::map<std::string, SourceLoc>& locations);
+
+  bool has(const std::string& key) const;
+  const toml::node* node(const std::string& key);  // marks key as known
+
+  double number(const std::string& key, double fallback, Range range = {});
+  std::optional<double> optional_number(const std::string& key, Range range = {});
+  long long integer(const std::string& key, long long fallback, long long min, long long max);
+  bool boolean(const std::string& key, bool fallback);
+  std::optional<bool> optional_boolean(const std::string& key);
+  std::string string(const std::string& key, const std::string& fallback,
+                     const std::vector<std::string>& allowed = {});
+  std::optional<std::string> optional_string(const std::string& key,
+                                             const std::vector<std::string>& allowed = {});
+  // A fixed-length array of numbers.
+  std::vector<double> numbers(const std::string& key, size_t count, Range range = {});
+  // A fixed-length array of integers.
+  std::optional<std::vector<long long>> optional_integers(const std::string& key, size_t count,
+                                                          long long min, long long max);
+  std::optional<std::vector<double>> optional_numbers(const std::string& key, size_t count,
+                                                      Range range = {});
+  const toml::table* optional_table(const std::string& key);
+  const toml::array* optional_array(const std::string& key);
+
+  // Declares keys that are valid but read elsewhere.
+  void accept(const std::string& key);
+
+  // Throws on the first key that was never asked for.
+  void finish() const;
+
+  std::string path(const std::string& key) const;
+  SourceLoc loc(const std::string& key) const;
+  const SourceLoc& table_loc() const { return table_loc_; }
+  const toml::table& table() const { return table_; }
+
+ private:
+  double as_number(const toml::node& n, const std::string& key, Range range);
+  void remember(const std::string& key, const toml::node& n);
+
+  const toml::table& table_;
+  std::string prefix_;
+  SourceLoc table_loc_;
+  std::map<std::string, SourceLoc>& locations_;
+  std::vector<std::string> known_;
+};
+
+// "a number", "a string" ... for messages.
+std::string describe_type(const toml::node& n);
+// The number in a node (integer or float); nullopt for other types.
+std::optional<double> number_of(const toml::node& n);
+// Throws unless the value is finite.
+double require_finite(double v, const SourceLoc& loc, const std::string& key);
+
+}  // namespace tof

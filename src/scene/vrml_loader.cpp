@@ -1,0 +1,480 @@
+// VRML97 through Coin3D. Coin parses the file (PROTO, DEF/USE, Inline, Switch, LOD, ...)
+// and a SoCallbackAction walks the graph with the accumulated model matrix. The common
+// geometry nodes are converted here rather than through Coin's per-triangle callback: that
+// is several times faster for million-triangle IndexedFaceSets, and it is where VRML97's
+// `ccw`, `convex`, `creaseAngle` and colours get the meaning the specification gives them.
+#include <Inventor/SoDB.h>
+#include <Inventor/SoInput.h>
+#include <Inventor/SoPrimitiveVertex.h>
+#include <Inventor/VRMLnodes/SoVRMLBox.h>
+#include <Inventor/VRMLnodes/SoVRMLColor.h>
+#include <Inventor/VRMLnodes/SoVRMLCone.h>
+#include <Inventor/VRMLnodes/SoVRMLCoordinate.h>
+#include <Inventor/VRMLnodes/SoVRMLCylinder.h>
+#include <Inventor/VRMLnodes/SoVRMLElevationGrid.h>
+#include <Inventor/VRMLnodes/SoVRMLExtrusion.h>
+#include <Inventor/VRMLnodes/SoVRMLGroup.h>
+#include <Inventor/VRMLnodes/SoVRMLIndexedFaceSet.h>
+#include <Inventor/VRMLnodes/SoVRMLInline.h>
+#include <Inventor/VRMLnodes/SoVRMLMaterial.h>
+#include <Inventor/VRMLnodes/SoVRMLNormal.h>
+#include <Inventor/VRMLnodes/SoVRMLShape.h>
+#include <Inventor/VRMLnodes/SoVRMLSphere.h>
+#include <Inventor/actions/SoCallbackAction.h>
+#include <Inventor/actions/SoSearchAction.h>
+#include <Inventor/errors/SoDebugError.h>
+#include <Inventor/errors/SoReadError.h>
+#include <Inventor/nodes/SoSeparator.h>
+#include <Inventor/nodes/SoShape.h>
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <regex>
+
+#include <fmt/format.h>
+
+#include "tof/core/error.h"
+#include "tof/scene/model_loader.h"
+#include "tof/scene/shapes.h"
+
+namespace tof {
+namespace {
+
+// Coin keeps global state (type system, search directories, error handlers): one load at a time.
+std::mutex& coin_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+void init_coin() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    SoDB::init();
+    SoVRMLInline::setReadAsSoFile(TRUE);  // Inline children are read while parsing
+  });
+}
+
+Eigen::Affine3d to_eigen(const SbMatrix& m) {
+  // Coin multiplies row vectors (v' = v M): the translation sits in the last row.
+  Eigen::Affine3d a = Eigen::Affine3d::Identity();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) a.matrix()(r, c) = m[c][r];
+  return a;
+}
+
+struct Collected {
+  std::vector<std::string> errors;
+};
+
+void on_error(const SoError* error, void* data) {
+  static_cast<Collected*>(data)->errors.emplace_back(error->getDebugString().getString());
+}
+
+struct Traversal {
+  Mesh mesh;
+  Material current_material;
+  std::map<std::tuple<std::string, float, float, float>, uint32_t> material_index;
+  // Coin's triangle callback state for the node being converted by Coin.
+  bool flip_winding = false;
+  bool coin_active = false;  // the current shape is tessellated by Coin
+  Mesh coin_part;
+  std::string path;
+};
+
+uint32_t intern_material(Traversal& t, const Material& m) {
+  auto key = std::make_tuple(m.name, m.diffuse_rgb[0], m.diffuse_rgb[1], m.diffuse_rgb[2]);
+  auto it = t.material_index.find(key);
+  if (it != t.material_index.end()) return it->second;
+  uint32_t index = static_cast<uint32_t>(t.mesh.materials.size());
+  t.mesh.materials.push_back(m);
+  t.material_index[key] = index;
+  return index;
+}
+
+// Adds a part built in object space with the current model matrix and material.
+void add_part(Traversal& t, Mesh part, SoCallbackAction* action, bool keep_reflectivity = false) {
+  if (part.empty()) return;
+  // The part's own single material is replaced by the Shape's.
+  uint32_t material = intern_material(t, t.current_material);
+  std::vector<float> reflectivity = std::move(part.triangle_reflectivity);
+  part.materials.clear();
+  part.triangle_material.clear();
+  Eigen::Affine3d m = to_eigen(action->getModelMatrix());
+  const uint32_t base = static_cast<uint32_t>(t.mesh.materials.size());
+  t.mesh.append(part, m);
+  const size_t n = part.triangles.size();
+  t.mesh.triangle_material.resize(t.mesh.triangles.size() - n);
+  t.mesh.triangle_material.insert(t.mesh.triangle_material.end(), n, material);
+  t.mesh.triangle_reflectivity.resize(t.mesh.triangles.size() - n);
+  if (keep_reflectivity && reflectivity.size() == n) {
+    t.mesh.triangle_reflectivity.insert(t.mesh.triangle_reflectivity.end(), reflectivity.begin(), reflectivity.end());
+  } else {
+    t.mesh.triangle_reflectivity.insert(t.mesh.triangle_reflectivity.end(), n, t.current_material.nir_reflectivity);
+  }
+  (void)base;
+}
+
+SoCallbackAction::Response on_shape(void* data, SoCallbackAction*, const SoNode*) {
+  auto& t = *static_cast<Traversal*>(data);
+  t.current_material = Material{};  // a Shape without Material: VRML97's default diffuse 0.8
+  t.current_material.name = "default";
+  return SoCallbackAction::CONTINUE;
+}
+
+SoCallbackAction::Response on_material(void* data, SoCallbackAction*, const SoNode* node) {
+  auto& t = *static_cast<Traversal*>(data);
+  auto* m = static_cast<const SoVRMLMaterial*>(node);
+  SbColor c = m->diffuseColor.getValue();
+  t.current_material.diffuse_rgb = {c[0], c[1], c[2]};
+  t.current_material.nir_reflectivity = nir_reflectivity_from_rgb(t.current_material.diffuse_rgb);
+  std::string name = node->getName().getString();
+  t.current_material.name = name.empty() ? fmt::format("rgb({:.3g},{:.3g},{:.3g})", c[0], c[1], c[2]) : name;
+  return SoCallbackAction::CONTINUE;
+}
+
+// Splits a polygon (indices into `points`) into triangles. Convex polygons are fanned; others
+// are ear-clipped in their own plane.
+void triangulate(const std::vector<int>& polygon, const std::vector<Eigen::Vector3f>& points, bool convex,
+                 std::vector<std::array<int, 3>>& out) {
+  const size_t n = polygon.size();
+  if (n < 3) return;
+  if (convex || n == 3) {
+    for (size_t i = 1; i + 1 < n; ++i) out.push_back({0, int(i), int(i + 1)});
+    return;
+  }
+  // Newell normal, then project onto the dominant plane.
+  Eigen::Vector3f normal = Eigen::Vector3f::Zero();
+  for (size_t i = 0; i < n; ++i) {
+    const auto& a = points[polygon[i]];
+    const auto& b = points[polygon[(i + 1) % n]];
+    normal += Eigen::Vector3f((a.y() - b.y()) * (a.z() + b.z()), (a.z() - b.z()) * (a.x() + b.x()),
+                              (a.x() - b.x()) * (a.y() + b.y()));
+  }
+  int drop = 0;
+  normal.cwiseAbs().maxCoeff(&drop);
+  const int u = (drop + 1) % 3, v = (drop + 2) % 3;
+  const float orientation = normal[drop] >= 0 ? 1.0f : -1.0f;
+  auto p2 = [&](size_t k) { return Eigen::Vector2f(points[polygon[k]][u], points[polygon[k]][v]); };
+  auto cross = [](Eigen::Vector2f a, Eigen::Vector2f b, Eigen::Vector2f c) {
+    return (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
+  };
+  std::vector<int> remaining(n);
+  for (size_t i = 0; i < n; ++i) remaining[i] = int(i);
+  size_t guard = 0;
+  while (remaining.size() > 3 && guard < n * n) {
+    ++guard;
+    bool clipped = false;
+    for (size_t i = 0; i < remaining.size(); ++i) {
+      int ia = remaining[(i + remaining.size() - 1) % remaining.size()], ib = remaining[i],
+          ic = remaining[(i + 1) % remaining.size()];
+      Eigen::Vector2f a = p2(ia), b = p2(ib), c = p2(ic);
+      if (orientation * cross(a, b, c) <= 0) continue;  // reflex corner
+      bool contains = false;
+      for (int k : remaining) {
+        if (k == ia || k == ib || k == ic) continue;
+        Eigen::Vector2f p = p2(k);
+        if (orientation * cross(a, b, p) >= 0 && orientation * cross(b, c, p) >= 0 && orientation * cross(c, a, p) >= 0) {
+          contains = true;
+          break;
+        }
+      }
+      if (contains) continue;
+      out.push_back({ia, ib, ic});
+      remaining.erase(remaining.begin() + i);
+      clipped = true;
+      break;
+    }
+    if (!clipped) break;  // degenerate or self-intersecting: fan what is left
+  }
+  for (size_t i = 1; i + 1 < remaining.size(); ++i) out.push_back({remaining[0], remaining[i], remaining[i + 1]});
+}
+
+SoCallbackAction::Response on_indexed_face_set(void* data, SoCallbackAction* action, const SoNode* node) {
+  auto& t = *static_cast<Traversal*>(data);
+  auto* ifs = static_cast<const SoVRMLIndexedFaceSet*>(node);
+  auto* coord = dynamic_cast<SoVRMLCoordinate*>(ifs->coord.getValue());
+  if (!coord) return SoCallbackAction::PRUNE;
+  const int point_count = coord->point.getNum();
+  const SbVec3f* raw_points = coord->point.getValues(0);
+  std::vector<Eigen::Vector3f> points(point_count);
+  for (int i = 0; i < point_count; ++i) points[i] = Eigen::Vector3f(raw_points[i][0], raw_points[i][1], raw_points[i][2]);
+
+  auto* normal_node = dynamic_cast<SoVRMLNormal*>(ifs->normal.getValue());
+  auto* color_node = dynamic_cast<SoVRMLColor*>(ifs->color.getValue());
+  const bool ccw = ifs->ccw.getValue();
+  const float crease = ifs->creaseAngle.getValue();
+  const bool smooth = normal_node || crease > 1e-6f;
+
+  const int32_t* coord_index = ifs->coordIndex.getValues(0);
+  const int index_count = ifs->coordIndex.getNum();
+  const int32_t* normal_index = ifs->normalIndex.getNum() ? ifs->normalIndex.getValues(0) : nullptr;
+  const int32_t* color_index = ifs->colorIndex.getNum() ? ifs->colorIndex.getValues(0) : nullptr;
+
+  // Triangles as (position index, index into the coordIndex array) per corner, plus face number.
+  struct Corner {
+    int point;
+    int slot;  // position in coordIndex, for normalIndex / colorIndex lookups
+  };
+  std::vector<std::array<Corner, 3>> triangles;
+  std::vector<int> triangle_face;
+  triangles.reserve(index_count / 3 + 1);
+  std::vector<int> polygon, slots;
+  std::vector<std::array<int, 3>> local;
+  int face = 0;
+  for (int i = 0; i <= index_count; ++i) {
+    int index = i < index_count ? coord_index[i] : -1;
+    if (index >= 0) {
+      if (index < point_count) {
+        polygon.push_back(index);
+        slots.push_back(i);
+      }
+      continue;
+    }
+    if (polygon.size() >= 3) {
+      local.clear();
+      triangulate(polygon, points, ifs->convex.getValue(), local);
+      for (auto& tri : local) {
+        std::array<Corner, 3> c{Corner{polygon[tri[0]], slots[tri[0]]}, Corner{polygon[tri[1]], slots[tri[1]]},
+                                Corner{polygon[tri[2]], slots[tri[2]]}};
+        if (!ccw) std::swap(c[1], c[2]);  // clockwise faces: reverse so that the front is counter-clockwise
+        triangles.push_back(c);
+        triangle_face.push_back(face);
+      }
+    }
+    if (i < index_count || !polygon.empty()) ++face;
+    polygon.clear();
+    slots.clear();
+  }
+  if (triangles.empty()) return SoCallbackAction::PRUNE;
+
+  Mesh part;
+  part.triangle_reflectivity.reserve(triangles.size());
+  // Per-triangle reflectivity from colours when the IFS has them.
+  if (color_node && color_node->color.getNum() > 0) {
+    const SbColor* colors = color_node->color.getValues(0);
+    const int color_count = color_node->color.getNum();
+    auto reflectivity_of = [&](int k) {
+      if (k < 0 || k >= color_count) return t.current_material.nir_reflectivity;
+      return nir_reflectivity_from_rgb({colors[k][0], colors[k][1], colors[k][2]});
+    };
+    for (size_t i = 0; i < triangles.size(); ++i) {
+      float r = 0;
+      if (ifs->colorPerVertex.getValue()) {
+        for (const Corner& c : triangles[i]) r += reflectivity_of(color_index ? color_index[c.slot] : c.point) / 3.0f;
+      } else {
+        r = reflectivity_of(color_index ? color_index[triangle_face[i]] : triangle_face[i]);
+      }
+      part.triangle_reflectivity.push_back(r);
+    }
+  }
+
+  if (!smooth) {
+    // Flat: share the file's vertices.
+    part.positions.reserve(points.size());
+    for (const auto& p : points) part.positions.push_back({p.x(), p.y(), p.z()});
+    for (const auto& c : triangles) part.triangles.push_back({uint32_t(c[0].point), uint32_t(c[1].point), uint32_t(c[2].point)});
+  } else {
+    std::vector<Eigen::Vector3f> face_normals(triangles.size());
+    for (size_t i = 0; i < triangles.size(); ++i) {
+      const auto& c = triangles[i];
+      Eigen::Vector3f n = (points[c[1].point] - points[c[0].point]).cross(points[c[2].point] - points[c[0].point]);
+      face_normals[i] = n.norm() > 0 ? Eigen::Vector3f(n.normalized()) : Eigen::Vector3f(0, 0, 1);
+    }
+    // Which triangles touch each point, for crease-angle smoothing.
+    std::vector<std::vector<uint32_t>> incident;
+    if (!normal_node) {
+      incident.resize(point_count);
+      for (size_t i = 0; i < triangles.size(); ++i)
+        for (const Corner& c : triangles[i]) incident[c.point].push_back(uint32_t(i));
+    }
+    const float cos_crease = std::cos(std::min(crease, 3.14159265f));
+    const SbVec3f* normals = normal_node && normal_node->vector.getNum() ? normal_node->vector.getValues(0) : nullptr;
+    const int normal_count = normal_node ? normal_node->vector.getNum() : 0;
+    for (size_t i = 0; i < triangles.size(); ++i) {
+      uint32_t base = uint32_t(part.positions.size());
+      for (const Corner& c : triangles[i]) {
+        const auto& p = points[c.point];
+        part.positions.push_back({p.x(), p.y(), p.z()});
+        Eigen::Vector3f n = face_normals[i];
+        if (normals) {
+          int k = ifs->normalPerVertex.getValue() ? (normal_index ? normal_index[c.slot] : c.point)
+                                                  : (normal_index ? normal_index[triangle_face[i]] : triangle_face[i]);
+          if (k >= 0 && k < normal_count) n = Eigen::Vector3f(normals[k][0], normals[k][1], normals[k][2]).normalized();
+        } else {
+          Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+          for (uint32_t other : incident[c.point])
+            if (face_normals[other].dot(face_normals[i]) >= cos_crease - 1e-6f) sum += face_normals[other];
+          if (sum.norm() > 0) n = sum.normalized();
+        }
+        part.normals.push_back({n.x(), n.y(), n.z()});
+      }
+      part.triangles.push_back({base, base + 1, base + 2});
+    }
+  }
+  const bool has_colors = !part.triangle_reflectivity.empty();
+  part.materials = {Material{}};
+  part.triangle_material.assign(part.triangles.size(), 0);
+  if (!has_colors) part.triangle_reflectivity.assign(part.triangles.size(), 0.0f);
+  add_part(t, std::move(part), action, has_colors);
+  return SoCallbackAction::PRUNE;
+}
+
+SoCallbackAction::Response on_primitive(void* data, SoCallbackAction* action, const SoNode* node) {
+  auto& t = *static_cast<Traversal*>(data);
+  Mesh part;
+  if (node->isOfType(SoVRMLSphere::getClassTypeId())) {
+    part = make_sphere(static_cast<const SoVRMLSphere*>(node)->radius.getValue());
+  } else if (node->isOfType(SoVRMLBox::getClassTypeId())) {
+    SbVec3f s = static_cast<const SoVRMLBox*>(node)->size.getValue();
+    part = make_box(s[0], s[1], s[2]);
+  } else if (node->isOfType(SoVRMLCylinder::getClassTypeId())) {
+    auto* c = static_cast<const SoVRMLCylinder*>(node);
+    part = make_cylinder(c->radius.getValue(), c->height.getValue(), c->side.getValue(), c->top.getValue(),
+                         c->bottom.getValue());
+  } else if (node->isOfType(SoVRMLCone::getClassTypeId())) {
+    auto* c = static_cast<const SoVRMLCone*>(node);
+    part = make_cone(c->bottomRadius.getValue(), c->height.getValue(), c->side.getValue(), c->bottom.getValue());
+  }
+  add_part(t, std::move(part), action);
+  return SoCallbackAction::PRUNE;
+}
+
+bool converted_here(const SoNode* node) {
+  for (SoType type : {SoVRMLIndexedFaceSet::getClassTypeId(), SoVRMLSphere::getClassTypeId(),
+                      SoVRMLBox::getClassTypeId(), SoVRMLCylinder::getClassTypeId(), SoVRMLCone::getClassTypeId()})
+    if (node->isOfType(type)) return true;
+  return false;
+}
+
+// Other surfaces (ElevationGrid, Extrusion, VRML 1.0 / Inventor shapes) go through Coin's own
+// tessellation, one triangle at a time.
+SoCallbackAction::Response on_coin_shape_begin(void* data, SoCallbackAction*, const SoNode* node) {
+  auto& t = *static_cast<Traversal*>(data);
+  t.coin_part = Mesh{};
+  t.flip_winding = false;
+  t.coin_active = !converted_here(node);
+  if (node->isOfType(SoVRMLElevationGrid::getClassTypeId()))
+    t.flip_winding = !static_cast<const SoVRMLElevationGrid*>(node)->ccw.getValue();
+  else if (node->isOfType(SoVRMLExtrusion::getClassTypeId()))
+    t.flip_winding = !static_cast<const SoVRMLExtrusion*>(node)->ccw.getValue();
+  return SoCallbackAction::CONTINUE;
+}
+
+void on_coin_triangle(void* data, SoCallbackAction*, const SoPrimitiveVertex* a, const SoPrimitiveVertex* b,
+                      const SoPrimitiveVertex* c) {
+  auto& t = *static_cast<Traversal*>(data);
+  if (!t.coin_active) return;
+  const SoPrimitiveVertex* corners[3] = {a, b, c};
+  if (t.flip_winding) std::swap(corners[1], corners[2]);
+  uint32_t base = uint32_t(t.coin_part.positions.size());
+  for (const SoPrimitiveVertex* v : corners) {
+    SbVec3f p = v->getPoint(), n = v->getNormal();
+    t.coin_part.positions.push_back({p[0], p[1], p[2]});
+    float sign = t.flip_winding ? -1.0f : 1.0f;  // Coin's normals follow its own winding
+    t.coin_part.normals.push_back({sign * n[0], sign * n[1], sign * n[2]});
+  }
+  t.coin_part.triangles.push_back({base, base + 1, base + 2});
+}
+
+SoCallbackAction::Response on_coin_shape_end(void* data, SoCallbackAction* action, const SoNode*) {
+  auto& t = *static_cast<Traversal*>(data);
+  if (!t.coin_active) return SoCallbackAction::CONTINUE;
+  t.coin_active = false;
+  Mesh part = std::move(t.coin_part);
+  part.materials = {Material{}};
+  part.triangle_material.assign(part.triangles.size(), 0);
+  part.triangle_reflectivity.assign(part.triangles.size(), 0.0f);
+  add_part(t, std::move(part), action);
+  t.coin_part = Mesh{};
+  return SoCallbackAction::CONTINUE;
+}
+
+// Coin reports "... Occurred at line 12 in foo.wrl": turn that into foo.wrl:12:1.
+InputError read_error(const std::string& path, const std::vector<std::string>& errors, const std::string& fallback) {
+  std::string message = errors.empty() ? fallback : errors.front();
+  SourceLoc loc{path};
+  std::smatch m;
+  if (std::regex_search(message, m, std::regex("line (\\d+)"))) {
+    loc.line = std::stoi(m[1]);
+    loc.column = 1;
+  }
+  // Coin's messages span lines; keep them on one.
+  std::string flat;
+  for (char ch : message) flat += (ch == '\n' || ch == '\r') ? ' ' : ch;
+  while (!flat.empty() && flat.back() == ' ') flat.pop_back();
+  return InputError(loc, "cannot read VRML: " + flat);
+}
+
+}  // namespace
+
+Mesh load_vrml(const std::string& path) {
+  std::string text = read_maybe_gzipped(path);
+  if (text.rfind("#VRML V2.0", 0) != 0 && text.rfind("#VRML V1.0", 0) != 0 && text.rfind("#Inventor", 0) != 0)
+    throw InputError(SourceLoc{path, 1, 1}, "not a VRML97 file: it must start with '#VRML V2.0 utf8'");
+
+  std::lock_guard lock(coin_mutex());
+  init_coin();
+  Collected collected;
+  SoReadError::setHandlerCallback(on_error, &collected);
+  SoDebugError::setHandlerCallback(on_error, &collected);
+  const std::string directory = std::filesystem::absolute(path).parent_path().string();
+  SoInput::addDirectoryFirst(directory.c_str());
+  SoInput input;
+  input.setBuffer(text.data(), text.size());
+  SoVRMLGroup* root = SoDB::readAllVRML(&input);
+  SoInput::removeDirectory(directory.c_str());
+  if (!root) {
+    SoReadError::setHandlerCallback(nullptr, nullptr);
+    SoDebugError::setHandlerCallback(nullptr, nullptr);
+    throw read_error(path, collected.errors, "the file is not valid VRML97");
+  }
+  root->ref();
+  struct Unref {
+    SoVRMLGroup* node;
+    ~Unref() {
+      node->unref();
+      SoReadError::setHandlerCallback(nullptr, nullptr);
+      SoDebugError::setHandlerCallback(nullptr, nullptr);
+    }
+  } unref{root};
+
+  // An Inline that did not resolve leaves no children; Coin only warns about it.
+  SoSearchAction search;
+  search.setType(SoVRMLInline::getClassTypeId());
+  search.setInterest(SoSearchAction::ALL);
+  search.setSearchingAll(TRUE);
+  search.apply(root);
+  const SoPathList& inlines = search.getPaths();
+  for (int i = 0; i < inlines.getLength(); ++i) {
+    auto* node = static_cast<SoVRMLInline*>(inlines[i]->getTail());
+    if (node->getChildData() == nullptr) {
+      std::string url = node->url.getNum() ? node->url[0].getString() : "";
+      throw InputError(SourceLoc{path}, fmt::format("Inline url \"{}\" cannot be read (looked next to {})", url,
+                                                    path));
+    }
+  }
+
+  Traversal traversal;
+  traversal.path = path;
+  traversal.current_material.name = "default";
+  SoCallbackAction action;
+  action.addPreCallback(SoVRMLShape::getClassTypeId(), on_shape, &traversal);
+  action.addPreCallback(SoVRMLMaterial::getClassTypeId(), on_material, &traversal);
+  action.addPreCallback(SoVRMLIndexedFaceSet::getClassTypeId(), on_indexed_face_set, &traversal);
+  for (SoType type : {SoVRMLSphere::getClassTypeId(), SoVRMLBox::getClassTypeId(), SoVRMLCylinder::getClassTypeId(),
+                      SoVRMLCone::getClassTypeId()})
+    action.addPreCallback(type, on_primitive, &traversal);
+  action.addPreCallback(SoShape::getClassTypeId(), on_coin_shape_begin, &traversal);
+  action.addTriangleCallback(SoShape::getClassTypeId(), on_coin_triangle, &traversal);
+  action.addPostCallback(SoShape::getClassTypeId(), on_coin_shape_end, &traversal);
+  action.apply(root);
+
+  if (traversal.mesh.empty())
+    throw InputError(SourceLoc{path}, "the file has no surface geometry (no faces in any Shape)");
+  traversal.mesh.check(path);
+  return std::move(traversal.mesh);
+}
+
+}  // namespace tof
