@@ -1,1 +1,18 @@
+add_executable(tof_tests
+  scene_desc_test.cpp
+  shapes_test.cpp
+  vrml_loader_test.cpp
+  assimp_loader_test.cpp
+  render_test.cpp
+  io_test.cpp
+  test_util.cpp
+)
+target_link_libraries(tof_tests PRIVATE tof GTest::gtest_main assimp::assimp ZLIB::ZLIB)
+target_compile_definitions(tof_tests PRIVATE TOF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+include(GoogleTest)
+gtest_discover_tests(tof_tests DISCOVERY_TIMEOUT 60)
 
+# The command line end to end, its files checked by an independent reader (numpy).
+find_package(Python COMPONENTS Interpreter REQUIRED)
+add_test(NAME cli_end_to_end
+  COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.py $<TARGET_FILE:tofsim> ${PROJECT_SOURCE_DIR})

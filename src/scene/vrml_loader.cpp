@@ -282,12 +282,20 @@ SoCallbackAction::Response on_indexed_face_set(void* data, SoCallbackAction* act
       Eigen::Vector3f n = (points[c[1].point] - points[c[0].point]).cross(points[c[2].point] - points[c[0].point]);
       face_normals[i] = n.norm() > 0 ? Eigen::Vector3f(n.normalized()) : Eigen::Vector3f(0, 0, 1);
     }
-    // Which triangles touch each point, for crease-angle smoothing.
-    std::vector<std::vector<uint32_t>> incident;
+    // Which triangles touch each point, for crease-angle smoothing,
+    // and the angle each spans there: weighting by it makes a corner's normal independent of
+    // how its polygons were split into triangles.
+    std::vector<std::vector<std::pair<uint32_t, float>>> incident;
     if (!normal_node) {
       incident.resize(point_count);
       for (size_t i = 0; i < triangles.size(); ++i)
-        for (const Corner& c : triangles[i]) incident[c.point].push_back(uint32_t(i));
+        for (int k = 0; k < 3; ++k) {
+          const auto& c = triangles[i];
+          Eigen::Vector3f a = points[c[(k + 1) % 3].point] - points[c[k].point];
+          Eigen::Vector3f b = points[c[(k + 2) % 3].point] - points[c[k].point];
+          float angle = std::atan2(a.cross(b).norm(), a.dot(b));
+          incident[c[k].point].push_back({uint32_t(i), angle});
+        }
     }
     const float cos_crease = std::cos(std::min(crease, 3.14159265f));
     const SbVec3f* normals = normal_node && normal_node->vector.getNum() ? normal_node->vector.getValues(0) : nullptr;
@@ -304,8 +312,8 @@ SoCallbackAction::Response on_indexed_face_set(void* data, SoCallbackAction* act
           if (k >= 0 && k < normal_count) n = Eigen::Vector3f(normals[k][0], normals[k][1], normals[k][2]).normalized();
         } else {
           Eigen::Vector3f sum = Eigen::Vector3f::Zero();
-          for (uint32_t other : incident[c.point])
-            if (face_normals[other].dot(face_normals[i]) >= cos_crease - 1e-6f) sum += face_normals[other];
+          for (auto [other, angle] : incident[c.point])
+            if (face_normals[other].dot(face_normals[i]) >= cos_crease - 1e-6f) sum += angle * face_normals[other];
           if (sum.norm() > 0) n = sum.normalized();
         }
         part.normals.push_back({n.x(), n.y(), n.z()});

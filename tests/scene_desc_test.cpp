@@ -1,0 +1,273 @@
+#include "tof/scene/scene_desc.h"
+
+#include <algorithm>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "test_util.h"
+
+using namespace tof;
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
+
+namespace {
+
+const char* kMinimal = R"(format = 1
+[[object]]
+shape = "plane"
+)";
+
+SceneDesc parse(const std::string& text, const std::vector<Override>& o = {}) {
+  return parse_scene_text(text, "scene.toml", o);
+}
+
+std::string error_of(const std::string& text, const std::vector<Override>& o = {}) {
+  return test::input_error_of([&] { parse(text, o); });
+}
+
+}  // namespace
+
+TEST(SceneDesc, MinimalSceneGetsDocumentedDefaults) {
+  SceneDesc s = parse(kMinimal);
+  EXPECT_EQ(s.sensor.width, 176);
+  EXPECT_EQ(s.sensor.height, 144);
+  EXPECT_DOUBLE_EQ(s.sensor.fov_deg, 60.0);
+  EXPECT_DOUBLE_EQ(s.sensor.modulation_frequency_hz, 20e6);
+  EXPECT_EQ(s.sensor.phases, 4);
+  EXPECT_EQ(s.sampling.spatial, 1);
+  EXPECT_EQ(s.sequence.frames, 1);
+  ASSERT_EQ(s.lights.size(), 1u);  // the default light sits at the camera
+  EXPECT_EQ(s.lights[0].offset, (Vec3d{0, 0, 0}));
+  ASSERT_EQ(s.objects.size(), 1u);
+  EXPECT_EQ(s.objects[0].name, "object0");
+  EXPECT_EQ(s.objects[0].shape, BuiltinShape::plane);
+  EXPECT_DOUBLE_EQ(s.objects[0].size[0], 4.0);
+}
+
+TEST(SceneDesc, EveryContractKeyParses) {
+  const char* full = R"(format = 1
+[sensor]
+resolution = [320, 240]
+fx = 150.0
+fy = 151.0
+cx = 160.5
+cy = 119.0
+distortion = [0.1, -0.01, 0.001, 0.002, 0.0]
+modulation_frequency_hz = 30e6
+phases = 5
+frame_rate_hz = 25.0
+exposure_time_s = 2e-3
+readout_time_s = 1e-4
+correlation = "sinusoidal"
+noise = false
+pixel_pitch_um = 12.0
+fill_factor = 0.5
+quantum_efficiency = 0.6
+wavelength_nm = 940.0
+demodulation_contrast = 0.7
+full_well_e = 2e5
+read_noise_e = 3.0
+aperture_mm = 4.0
+focal_length_mm = 6.0
+depth_of_field = true
+focus_distance_m = 1.5
+ambient_w_m2 = 0.2
+[sampling]
+spatial = 3
+temporal = 2
+[sequence]
+frames = 10
+start_time_s = 0.5
+[camera]
+position = [0.0, 1.0, 0.0]
+look_at = [0.0, 1.0, -1.0]
+up = [0.0, 1.0, 0.0]
+keys = [ { time_s = 0.0, position = [0.0, 1.0, 0.0] }, { time_s = 1.0, look_at = [1.0, 1.0, -1.0] } ]
+[[light]]
+offset = [0.05, 0.0, 0.0]
+power_w = 2.0
+cone_deg = 90.0
+[[light]]
+offset = [-0.05, 0.0, 0.0]
+[[object]]
+name = "wall"
+shape = "plane"
+size = [4.0, 3.0]
+position = [0.0, 0.0, -2.0]
+orientation = { axis = [0.0, 1.0, 0.0], angle_deg = 10.0 }
+scale = [1.0, 2.0, 1.0]
+nir_reflectivity = 0.8
+interpolation = "catmull-rom"
+keys = [
+  { time_s = 0.0, position = [0.0, 0.0, -2.0] },
+  { time_s = 1.0, position = [0.5, 0.0, -2.0], orientation = { axis = [0.0, 1.0, 0.0], angle_deg = 30.0 }, scale = 2.0 },
+]
+[[object]]
+name = "ball"
+shape = "sphere"
+radius = 0.25
+[[object]]
+name = "crate"
+shape = "box"
+size = [1.0, 2.0, 3.0]
+scale = 0.5
+[[object]]
+name = "model"
+file = "models/thing.wrl"
+[[pipeline]]
+stage = "expression"
+output = "distance"
+expression = "distance + 0.01"
+[parameters]
+my_gain = 1.5
+label = "x"
+flag = true
+)";
+  SceneDesc s = parse(full);
+  EXPECT_EQ(s.sensor.width, 320);
+  EXPECT_DOUBLE_EQ(*s.sensor.fy, 151.0);
+  EXPECT_DOUBLE_EQ(s.sensor.distortion[3], 0.002);
+  EXPECT_EQ(s.sensor.phases, 5);
+  EXPECT_FALSE(s.sensor.noise);
+  EXPECT_TRUE(s.sensor.depth_of_field);
+  EXPECT_DOUBLE_EQ(s.sensor.ambient_w_m2, 0.2);
+  EXPECT_EQ(s.sampling.spatial, 3);
+  EXPECT_EQ(s.sequence.frames, 10);
+  ASSERT_EQ(s.camera.keys.size(), 2u);
+  EXPECT_TRUE(s.camera.keys[1].look_at.has_value());
+  ASSERT_EQ(s.lights.size(), 2u);
+  EXPECT_DOUBLE_EQ(*s.lights[0].cone_deg, 90.0);
+  EXPECT_DOUBLE_EQ(s.lights[1].power_w, 1.0);
+  ASSERT_EQ(s.objects.size(), 4u);
+  EXPECT_EQ(s.objects[0].interpolation, Interpolation::catmull_rom);
+  EXPECT_EQ(s.objects[0].keys[1].scale, (Vec3d{2, 2, 2}));
+  EXPECT_DOUBLE_EQ(s.objects[1].radius, 0.25);
+  EXPECT_EQ(s.objects[2].scale, (Vec3d{0.5, 0.5, 0.5}));
+  EXPECT_EQ(s.objects[3].resolved_file, "models/thing.wrl");
+  ASSERT_EQ(s.pipeline.size(), 1u);
+  EXPECT_EQ(s.pipeline[0].stage, "expression");
+  EXPECT_EQ(std::get<std::string>(s.pipeline[0].values.at("expression")), "distance + 0.01");
+  EXPECT_DOUBLE_EQ(std::get<double>(s.parameters.at("my_gain")), 1.5);
+  EXPECT_TRUE(std::get<bool>(s.parameters.at("flag")));
+  // Every value remembers where it was written.
+  EXPECT_EQ(s.loc("sensor.fx").str(), "scene.toml:4:6");
+  const std::string text(full);
+  const int file_line = 1 + int(std::count(text.begin(), text.begin() + text.find("file = "), '\n'));
+  EXPECT_EQ(s.loc("object.3.file").str(), "scene.toml:" + std::to_string(file_line) + ":8");
+}
+
+TEST(SceneDesc, UnknownKeyIsLocatedWithSuggestion) {
+  std::string e = error_of("format = 1\n[sensor]\nfov_dge = 50.0\n[[object]]\nshape = \"plane\"\n");
+  EXPECT_THAT(e, StartsWith("scene.toml:3:1: error: unknown key 'sensor.fov_dge'"));
+  EXPECT_THAT(e, HasSubstr("did you mean 'fov_deg'?"));
+  e = error_of("format = 1\n[[object]]\nshape = \"plane\"\nreflectivity = 0.5\n");
+  EXPECT_THAT(e, HasSubstr("scene.toml:4:1: error: unknown key 'object.0.reflectivity'"));
+  EXPECT_THAT(e, HasSubstr("did you mean 'nir_reflectivity'?"));
+  e = error_of("format = 1\n[sensr]\n[[object]]\nshape = \"plane\"\n");
+  EXPECT_THAT(e, HasSubstr("unknown key 'sensr' (did you mean 'sensor'?)"));
+}
+
+TEST(SceneDesc, WrongTypesAndRangesAreLocated) {
+  EXPECT_THAT(error_of("format = 1\n[sensor]\nphases = \"four\"\n[[object]]\nshape = \"plane\"\n"),
+              StartsWith("scene.toml:3:10: error: sensor.phases must be an integer, got a string"));
+  EXPECT_THAT(error_of("format = 1\n[sensor]\nphases = 2\n[[object]]\nshape = \"plane\"\n"),
+              HasSubstr("sensor.phases must be in [3, 64], got 2"));
+  EXPECT_THAT(error_of("format = 1\n[sensor]\nresolution = [0, 10]\n[[object]]\nshape = \"plane\"\n"),
+              HasSubstr("scene.toml:3:15: error: sensor.resolution[0] must be in [1, 16384], got 0"));
+  EXPECT_THAT(error_of("format = 1\n[sensor]\nresolution = [20000, 10]\n[[object]]\nshape = \"plane\"\n"),
+              HasSubstr("must be in [1, 16384]"));
+  EXPECT_THAT(error_of("format = 1\n[[object]]\nshape = \"plane\"\nnir_reflectivity = 1.5\n"),
+              HasSubstr("scene.toml:4:20: error: object.0.nir_reflectivity must be in [0, 1], got 1.5"));
+  EXPECT_THAT(error_of("format = 1\n[[object]]\nshape = \"plane\"\nposition = [1, 2]\n"),
+              HasSubstr("object.0.position must be an array of 3 numbers, got 2 elements"));
+  EXPECT_THAT(error_of("format = 1\n[[object]]\nshape = \"cube\"\n"),
+              HasSubstr("object.0.shape must be one of 'plane', 'box', 'sphere', got 'cube'"));
+  EXPECT_THAT(error_of("format = 1\n[sensor]\ncorrelation = \"sinusodial\"\n[[object]]\nshape = \"plane\"\n"),
+              HasSubstr("did you mean 'sinusoidal'?"));
+}
+
+TEST(SceneDesc, NonFiniteNumbersAreRefused) {
+  EXPECT_THAT(error_of("format = 1\n[sensor]\nfov_deg = nan\n[[object]]\nshape = \"plane\"\n"),
+              HasSubstr("scene.toml:3:11: error: sensor.fov_deg must be a finite number"));
+  EXPECT_THAT(error_of("format = 1\n[[object]]\nshape = \"plane\"\nposition = [0, inf, 0]\n"),
+              HasSubstr("object.0.position[1] must be a finite number"));
+  EXPECT_THAT(error_of("format = 1\n[[object]]\nshape = \"plane\"\n[parameters]\ng = -inf\n"),
+              HasSubstr("parameters.g must be a finite number"));
+}
+
+TEST(SceneDesc, MalformedTomlIsLocated) {
+  std::string e = error_of("format = 1\n[sensor\nfov_deg = 3\n");
+  EXPECT_THAT(e, StartsWith("scene.toml:2:"));
+  EXPECT_THAT(e, HasSubstr("error:"));
+  EXPECT_THAT(error_of("format = 1\nformat = 1\n"), StartsWith("scene.toml:2:"));
+}
+
+TEST(SceneDesc, StructuralErrors) {
+  EXPECT_THAT(error_of("[[object]]\nshape = \"plane\"\n"), HasSubstr("needs `format = 1`"));
+  EXPECT_THAT(error_of("format = 2\n[[object]]\nshape = \"plane\"\n"),
+              HasSubstr("scene.toml:1:10: error: unsupported format"));
+  EXPECT_THAT(error_of("format = 1\n"), HasSubstr("at least one [[object]]"));
+  EXPECT_THAT(error_of("format = 1\n[[object]]\nname = \"a\"\n"), HasSubstr("needs a shape (plane, box, sphere) or a file"));
+  EXPECT_THAT(error_of("format = 1\n[[object]]\nshape = \"plane\"\nfile = \"a.obj\"\n"), HasSubstr("not both"));
+  EXPECT_THAT(error_of("format = 1\n[[object]]\nname = \"a\"\nshape = \"plane\"\n[[object]]\nname = \"a\"\nshape = \"box\"\n"),
+              HasSubstr("scene.toml:6:8: error: object name 'a' is used twice"));
+  EXPECT_THAT(error_of("format = 1\n[[object]]\nshape = \"sphere\"\nsize = [1, 1, 1]\n"), HasSubstr("a sphere has radius"));
+  EXPECT_THAT(error_of("format = 1\n[sensor]\nfx = 100.0\n[[object]]\nshape = \"plane\"\n"),
+              HasSubstr("fx and sensor.fy must be given together"));
+  EXPECT_THAT(error_of("format = 1\n[sensor]\nfov_deg = 50.0\nfx = 1.0\nfy = 1.0\n[[object]]\nshape = \"plane\"\n"),
+              HasSubstr("either sensor.fov_deg or sensor.fx/fy"));
+  EXPECT_THAT(error_of("format = 1\n[camera]\nlook_at = [0, 0, 0]\n[[object]]\nshape = \"plane\"\n"),
+              HasSubstr("look_at must differ from camera.position"));
+  EXPECT_THAT(error_of("format = 1\n[[pipeline]]\noutput = \"x\"\n[[object]]\nshape = \"plane\"\n"),
+              HasSubstr("needs stage = \"NAME\""));
+}
+
+TEST(SceneDesc, KeysMustIncreaseInTime) {
+  EXPECT_THAT(error_of("format = 1\n[[object]]\nshape = \"plane\"\nkeys = [ { time_s = 1.0 }, { time_s = 1.0 } ]\n"),
+              HasSubstr("object.0.keys.1.time_s must be greater than the previous key's (1)"));
+  EXPECT_THAT(error_of("format = 1\n[[object]]\nshape = \"plane\"\nkeys = [ { position = [0, 0, 0] } ]\n"),
+              HasSubstr("object.0.keys.0 needs time_s"));
+  EXPECT_THAT(error_of("format = 1\n[[object]]\nshape = \"plane\"\nkeys = [ { time_s = 0.0, look_at = [0, 0, 0] } ]\n"),
+              HasSubstr("unknown key 'object.0.keys.0.look_at'"));
+}
+
+TEST(SceneDesc, ImpossibleScheduleIsRefusedWithReason) {
+  // 4 x (10 ms + 0) = 40 ms > 1/30 s.
+  std::string e = error_of("format = 1\n[sensor]\nexposure_time_s = 10e-3\n[[object]]\nshape = \"plane\"\n");
+  EXPECT_THAT(e, StartsWith("scene.toml:3:19: error: the schedule does not fit the frame period"));
+  EXPECT_THAT(e, HasSubstr("4 phase images x (0.01 s exposure + 0 s readout) = 0.04 s"));
+  // Exactly filling the period is fine.
+  EXPECT_NO_THROW(parse("format = 1\n[sensor]\nframe_rate_hz = 25.0\nexposure_time_s = 10e-3\n[[object]]\nshape = \"plane\"\n"));
+}
+
+TEST(SceneDesc, OverridesAreCheckedLikeFileValues) {
+  SceneDesc s = parse(kMinimal, {parse_override("sensor.modulation_frequency_hz=30e6"),
+                                 parse_override("object.0.nir_reflectivity=0.25"), parse_override("sensor.noise=false"),
+                                 parse_override("sensor.correlation=sinusoidal")});
+  EXPECT_DOUBLE_EQ(s.sensor.modulation_frequency_hz, 30e6);
+  EXPECT_DOUBLE_EQ(*s.objects[0].nir_reflectivity, 0.25);
+  EXPECT_FALSE(s.sensor.noise);
+  // By object name.
+  s = parse("format = 1\n[[object]]\nname = \"wall\"\nshape = \"plane\"\n", {parse_override("object.wall.position=[0, 0, -3]")});
+  EXPECT_EQ(s.objects[0].position, (Vec3d{0, 0, -3}));
+
+  EXPECT_THAT(error_of(kMinimal, {parse_override("sensor.fov_dge=50")}),
+              StartsWith("--set sensor.fov_dge=50: error: unknown key 'sensor.fov_dge' (did you mean 'fov_deg'?)"));
+  EXPECT_THAT(error_of(kMinimal, {parse_override("sensor.phases=1")}),
+              StartsWith("--set sensor.phases=1: error: sensor.phases must be in [3, 64], got 1"));
+  EXPECT_THAT(error_of(kMinimal, {parse_override("object.7.radius=1")}), HasSubstr("object.7 matches no element"));
+  EXPECT_THROW(parse_override("novalue"), InputError);
+}
+
+TEST(SceneDesc, FileErrors) {
+  EXPECT_THAT(test::input_error_of([] { parse_scene_file("/nonexistent/scene.toml"); }),
+              StartsWith("/nonexistent/scene.toml: error: no such scene file"));
+  test::TempDir dir;
+  std::string path = dir.write("s.toml", std::string("format = 1\n\x01\xff\xfe garbage"));
+  EXPECT_THAT(test::input_error_of([&] { parse_scene_file(path); }), StartsWith(path + ":2:"));
+  // Relative model paths are anchored at the scene file's folder.
+  path = dir.write("sub/s.toml", "format = 1\n[[object]]\nfile = \"../m/x.obj\"\n");
+  SceneDesc s = parse_scene_file(path);
+  EXPECT_EQ(s.objects[0].resolved_file, dir.path() + "/m/x.obj");
+}
