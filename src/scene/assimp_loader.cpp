@@ -72,26 +72,22 @@ Mesh load_with_assimp(const std::string& path) {
       part.triangles.push_back({face.mIndices[0], face.mIndices[1], face.mIndices[2]});
     }
     const uint32_t material = m->mMaterialIndex < mesh.materials.size() ? m->mMaterialIndex : 0;
-    part.materials = mesh.materials;  // appended below, then the duplicates dropped
-    part.triangle_material.assign(part.triangles.size(), material);
-    part.triangle_reflectivity.assign(part.triangles.size(), mesh.materials[material].nir_reflectivity);
+    mesh.triangle_material.insert(mesh.triangle_material.end(), part.triangles.size(), material);
     if (m->HasVertexColors(0)) {
       // Vertex colours override the material's colour, averaged per triangle.
-      for (size_t t = 0; t < part.triangles.size(); ++t) {
+      for (const auto& t : part.triangles) {
         float r = 0;
-        for (uint32_t v : part.triangles[t]) {
+        for (uint32_t v : t) {
           const aiColor4D& c = m->mColors[0][v];
           r += nir_reflectivity_from_rgb({c.r, c.g, c.b}) / 3.0f;
         }
-        part.triangle_reflectivity[t] = r;
+        mesh.triangle_reflectivity.push_back(r);
       }
+    } else {
+      mesh.triangle_reflectivity.insert(mesh.triangle_reflectivity.end(), part.triangles.size(),
+                                        mesh.materials[material].nir_reflectivity);
     }
-    const size_t materials_before = mesh.materials.size();
-    mesh.append(part);
-    // append() copied the material table again: point at the original entries instead.
-    mesh.materials.resize(materials_before);
-    for (size_t t = mesh.triangle_material.size() - part.triangles.size(); t < mesh.triangle_material.size(); ++t)
-      mesh.triangle_material[t] = material;
+    mesh.append_geometry(std::move(part));
   }
   if (mesh.empty()) throw InputError(SourceLoc{path}, "the model has no triangles");
   mesh.check(path);

@@ -38,41 +38,36 @@ Mesh with_face_normals(const Mesh& flat) {
 
 }  // namespace
 
-void Mesh::append(const Mesh& other_in, const Eigen::Affine3d& transform) {
+void Mesh::append_geometry(Mesh other, const Eigen::Affine3d& transform) {
   // Both parts must agree on whether vertices carry normals.
-  const bool this_has_geometry = !positions.empty();
-  if (this_has_geometry && normals.empty() && !other_in.normals.empty()) *this = with_face_normals(*this);
-  Mesh converted;
-  const Mesh* other = &other_in;
-  if (this_has_geometry && !normals.empty() && other_in.normals.empty()) {
-    converted = with_face_normals(other_in);
-    other = &converted;
-  }
+  if (!positions.empty() && normals.empty() && !other.normals.empty()) *this = with_face_normals(*this);
+  if (!positions.empty() && !normals.empty() && other.normals.empty()) other = with_face_normals(other);
 
-  const uint32_t vertex_base = static_cast<uint32_t>(positions.size());
-  const uint32_t material_base = static_cast<uint32_t>(materials.size());
   const Eigen::Matrix3d normal_matrix = transform.linear().inverse().transpose();
   // A mirroring transform would turn fronts into backs: flip the windings back.
   const bool mirrored = transform.linear().determinant() < 0;
-
-  positions.reserve(positions.size() + other->positions.size());
-  for (const Vec3f& p : other->positions) {
+  for (Vec3f& p : other.positions) {
     Eigen::Vector3d q = transform * Eigen::Vector3d(p.x, p.y, p.z);
-    positions.push_back({float(q.x()), float(q.y()), float(q.z())});
+    p = {float(q.x()), float(q.y()), float(q.z())};
   }
-  for (const Vec3f& n : other->normals) {
+  for (Vec3f& n : other.normals) {
     Eigen::Vector3d m = (normal_matrix * Eigen::Vector3d(n.x, n.y, n.z)).normalized();
-    normals.push_back({float(m.x()), float(m.y()), float(m.z())});
+    n = {float(m.x()), float(m.y()), float(m.z())};
   }
-  triangles.reserve(triangles.size() + other->triangles.size());
-  for (const auto& t : other->triangles) {
-    if (mirrored) triangles.push_back({t[0] + vertex_base, t[2] + vertex_base, t[1] + vertex_base});
-    else triangles.push_back({t[0] + vertex_base, t[1] + vertex_base, t[2] + vertex_base});
+  if (mirrored)
+    for (auto& t : other.triangles) std::swap(t[1], t[2]);
+  if (positions.empty()) {
+    // The common case of one big part: take its arrays instead of copying them.
+    positions = std::move(other.positions);
+    normals = std::move(other.normals);
+    triangles = std::move(other.triangles);
+    return;
   }
-  for (uint32_t m : other->triangle_material) triangle_material.push_back(m + material_base);
-  triangle_reflectivity.insert(triangle_reflectivity.end(), other->triangle_reflectivity.begin(),
-                               other->triangle_reflectivity.end());
-  materials.insert(materials.end(), other->materials.begin(), other->materials.end());
+  const uint32_t vertex_base = static_cast<uint32_t>(positions.size());
+  positions.insert(positions.end(), other.positions.begin(), other.positions.end());
+  normals.insert(normals.end(), other.normals.begin(), other.normals.end());
+  triangles.reserve(triangles.size() + other.triangles.size());
+  for (const auto& t : other.triangles) triangles.push_back({t[0] + vertex_base, t[1] + vertex_base, t[2] + vertex_base});
 }
 
 Eigen::Vector3f Mesh::face_normal(size_t i) const {

@@ -29,6 +29,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <mutex>
 #include <regex>
@@ -93,27 +94,18 @@ uint32_t intern_material(Traversal& t, const Material& m) {
   return index;
 }
 
-// Adds a part built in object space with the current model matrix and material.
-void add_part(Traversal& t, Mesh part, SoCallbackAction* action, bool keep_reflectivity = false) {
+// Adds a part built in object space with the current model matrix and the Shape's material.
+// `reflectivity`, when not empty, gives each triangle its own (from colours).
+void add_part(Traversal& t, Mesh part, SoCallbackAction* action, std::vector<float> reflectivity = {}) {
   if (part.empty()) return;
-  // The part's own single material is replaced by the Shape's.
-  uint32_t material = intern_material(t, t.current_material);
-  std::vector<float> reflectivity = std::move(part.triangle_reflectivity);
-  part.materials.clear();
-  part.triangle_material.clear();
-  Eigen::Affine3d m = to_eigen(action->getModelMatrix());
-  const uint32_t base = static_cast<uint32_t>(t.mesh.materials.size());
-  t.mesh.append(part, m);
   const size_t n = part.triangles.size();
-  t.mesh.triangle_material.resize(t.mesh.triangles.size() - n);
+  const uint32_t material = intern_material(t, t.current_material);
+  t.mesh.append_geometry(std::move(part), to_eigen(action->getModelMatrix()));
   t.mesh.triangle_material.insert(t.mesh.triangle_material.end(), n, material);
-  t.mesh.triangle_reflectivity.resize(t.mesh.triangles.size() - n);
-  if (keep_reflectivity && reflectivity.size() == n) {
+  if (reflectivity.size() == n)
     t.mesh.triangle_reflectivity.insert(t.mesh.triangle_reflectivity.end(), reflectivity.begin(), reflectivity.end());
-  } else {
+  else
     t.mesh.triangle_reflectivity.insert(t.mesh.triangle_reflectivity.end(), n, t.current_material.nir_reflectivity);
-  }
-  (void)base;
 }
 
 SoCallbackAction::Response on_shape(void* data, SoCallbackAction*, const SoNode*) {
@@ -250,8 +242,7 @@ SoCallbackAction::Response on_indexed_face_set(void* data, SoCallbackAction* act
   if (triangles.empty()) return SoCallbackAction::PRUNE;
 
   Mesh part;
-  part.triangle_reflectivity.reserve(triangles.size());
-  // Per-triangle reflectivity from colours when the IFS has them.
+  std::vector<float> reflectivity;  // per triangle, from colours when the IFS has them
   if (color_node && color_node->color.getNum() > 0) {
     const SbColor* colors = color_node->color.getValues(0);
     const int color_count = color_node->color.getNum();
@@ -266,7 +257,7 @@ SoCallbackAction::Response on_indexed_face_set(void* data, SoCallbackAction* act
       } else {
         r = reflectivity_of(color_index ? color_index[triangle_face[i]] : triangle_face[i]);
       }
-      part.triangle_reflectivity.push_back(r);
+      reflectivity.push_back(r);
     }
   }
 
@@ -285,16 +276,23 @@ SoCallbackAction::Response on_indexed_face_set(void* data, SoCallbackAction* act
     // Which triangles touch each point, for crease-angle smoothing,
     // and the angle each spans there: weighting by it makes a corner's normal independent of
     // how its polygons were split into triangles.
-    std::vector<std::vector<std::pair<uint32_t, float>>> incident;
+    // Stored compressed (CSR): incident_begin[p] .. incident_begin[p + 1] index `incident`.
+    std::vector<uint32_t> incident_begin;
+    std::vector<std::pair<uint32_t, float>> incident;
     if (!normal_node) {
-      incident.resize(point_count);
+      incident_begin.assign(size_t(point_count) + 1, 0);
+      for (const auto& c : triangles)
+        for (const Corner& corner : c) ++incident_begin[corner.point + 1];
+      for (int p = 0; p < point_count; ++p) incident_begin[p + 1] += incident_begin[p];
+      incident.resize(triangles.size() * 3);
+      std::vector<uint32_t> fill(incident_begin.begin(), incident_begin.end() - 1);
       for (size_t i = 0; i < triangles.size(); ++i)
         for (int k = 0; k < 3; ++k) {
           const auto& c = triangles[i];
           Eigen::Vector3f a = points[c[(k + 1) % 3].point] - points[c[k].point];
           Eigen::Vector3f b = points[c[(k + 2) % 3].point] - points[c[k].point];
           float angle = std::atan2(a.cross(b).norm(), a.dot(b));
-          incident[c[k].point].push_back({uint32_t(i), angle});
+          incident[fill[c[k].point]++] = {uint32_t(i), angle};
         }
     }
     const float cos_crease = std::cos(std::min(crease, 3.14159265f));
@@ -312,8 +310,10 @@ SoCallbackAction::Response on_indexed_face_set(void* data, SoCallbackAction* act
           if (k >= 0 && k < normal_count) n = Eigen::Vector3f(normals[k][0], normals[k][1], normals[k][2]).normalized();
         } else {
           Eigen::Vector3f sum = Eigen::Vector3f::Zero();
-          for (auto [other, angle] : incident[c.point])
+          for (uint32_t e = incident_begin[c.point]; e < incident_begin[c.point + 1]; ++e) {
+            auto [other, angle] = incident[e];
             if (face_normals[other].dot(face_normals[i]) >= cos_crease - 1e-6f) sum += angle * face_normals[other];
+          }
           if (sum.norm() > 0) n = sum.normalized();
         }
         part.normals.push_back({n.x(), n.y(), n.z()});
@@ -321,11 +321,7 @@ SoCallbackAction::Response on_indexed_face_set(void* data, SoCallbackAction* act
       part.triangles.push_back({base, base + 1, base + 2});
     }
   }
-  const bool has_colors = !part.triangle_reflectivity.empty();
-  part.materials = {Material{}};
-  part.triangle_material.assign(part.triangles.size(), 0);
-  if (!has_colors) part.triangle_reflectivity.assign(part.triangles.size(), 0.0f);
-  add_part(t, std::move(part), action, has_colors);
+  add_part(t, std::move(part), action, std::move(reflectivity));
   return SoCallbackAction::PRUNE;
 }
 
@@ -390,11 +386,7 @@ SoCallbackAction::Response on_coin_shape_end(void* data, SoCallbackAction* actio
   auto& t = *static_cast<Traversal*>(data);
   if (!t.coin_active) return SoCallbackAction::CONTINUE;
   t.coin_active = false;
-  Mesh part = std::move(t.coin_part);
-  part.materials = {Material{}};
-  part.triangle_material.assign(part.triangles.size(), 0);
-  part.triangle_reflectivity.assign(part.triangles.size(), 0.0f);
-  add_part(t, std::move(part), action);
+  add_part(t, std::move(t.coin_part), action);
   t.coin_part = Mesh{};
   return SoCallbackAction::CONTINUE;
 }
@@ -418,8 +410,24 @@ InputError read_error(const std::string& path, const std::vector<std::string>& e
 }  // namespace
 
 Mesh load_vrml(const std::string& path) {
-  std::string text = read_maybe_gzipped(path);
-  if (text.rfind("#VRML V2.0", 0) != 0 && text.rfind("#VRML V1.0", 0) != 0 && text.rfind("#Inventor", 0) != 0)
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw InputError(SourceLoc{path}, std::filesystem::exists(path, ec) ? "is not a regular file" : "no such file");
+  // Plain files are handed to Coin by name (no copy of a file that may be hundreds of MB);
+  // gzipped ones are inflated here, so that reading them does not depend on Coin finding zlib.
+  std::string head(16, '\0');
+  {
+    std::ifstream in(path, std::ios::binary);
+    in.read(head.data(), std::streamsize(head.size()));
+    head.resize(size_t(in.gcount()));
+  }
+  const bool gzipped = head.size() >= 2 && uint8_t(head[0]) == 0x1f && uint8_t(head[1]) == 0x8b;
+  std::string text;
+  if (gzipped) {
+    text = read_maybe_gzipped(path);
+    head = text.substr(0, 16);
+  }
+  if (head.rfind("#VRML V2.0", 0) != 0 && head.rfind("#VRML V1.0", 0) != 0 && head.rfind("#Inventor", 0) != 0)
     throw InputError(SourceLoc{path, 1, 1}, "not a VRML97 file: it must start with '#VRML V2.0 utf8'");
 
   std::lock_guard lock(coin_mutex());
@@ -430,7 +438,15 @@ Mesh load_vrml(const std::string& path) {
   const std::string directory = std::filesystem::absolute(path).parent_path().string();
   SoInput::addDirectoryFirst(directory.c_str());
   SoInput input;
-  input.setBuffer(text.data(), text.size());
+  bool opened = true;
+  if (gzipped) input.setBuffer(text.data(), text.size());
+  else opened = input.openFile(std::filesystem::absolute(path).c_str());
+  if (!opened) {
+    SoInput::removeDirectory(directory.c_str());
+    SoReadError::setHandlerCallback(nullptr, nullptr);
+    SoDebugError::setHandlerCallback(nullptr, nullptr);
+    throw InputError(SourceLoc{path}, "cannot open the file");
+  }
   SoVRMLGroup* root = SoDB::readAllVRML(&input);
   SoInput::removeDirectory(directory.c_str());
   if (!root) {

@@ -36,9 +36,9 @@ struct Mesh {
   size_t triangle_count() const { return triangles.size(); }
   bool empty() const { return triangles.empty(); }
 
-  // Appends `other` with its vertices transformed by `transform` (normals by its
-  // inverse transpose), keeping its materials.
-  void append(const Mesh& other, const Eigen::Affine3d& transform = Eigen::Affine3d::Identity());
+  // Appends the positions, normals and triangles of `other`, its vertices transformed by
+  // `transform` (normals by its inverse transpose); the caller adds the per-triangle data.
+  void append_geometry(Mesh other, const Eigen::Affine3d& transform = Eigen::Affine3d::Identity());
 
   // Unit normal of triangle i from its winding.
   Eigen::Vector3f face_normal(size_t i) const;

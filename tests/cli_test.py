@@ -1,0 +1,205 @@
+#!/usr/bin/env python3
+"""End-to-end test of the tofsim command line; the files are read back with numpy.
+
+Usage: cli_test.py PATH/TO/tofsim SOURCE_DIR
+"""
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import unittest
+
+import numpy as np
+
+TOFSIM = os.path.abspath(sys.argv[1]) if len(sys.argv) > 1 else "tofsim"
+SOURCE = os.path.abspath(sys.argv[2]) if len(sys.argv) > 2 else "."
+EXAMPLE = os.path.join(SOURCE, "examples", "default", "scene.toml")
+
+PLANE = """format = 1
+[sensor]
+resolution = [32, 24]
+fov_deg = 50.0
+[sequence]
+frames = 3
+[[object]]
+name = "wall"
+shape = "plane"
+size = [10.0, 10.0]
+position = [0.0, 0.0, -3.0]
+nir_reflectivity = 0.5
+"""
+
+
+def run(*args):
+    return subprocess.run([TOFSIM, *args], capture_output=True, text=True)
+
+
+def tree(folder):
+    out = {}
+    for root, _, files in os.walk(folder):
+        for f in files:
+            p = os.path.join(root, f)
+            with open(p, "rb") as fh:
+                out[os.path.relpath(p, folder)] = fh.read()
+    return out
+
+
+class CommandLine(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory()
+        self.dir = self.tmp.name
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def write(self, name, text):
+        path = os.path.join(self.dir, name)
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        with open(path, "w") as f:
+            f.write(text)
+        return path
+
+    def test_default_example_renders_readable_files(self):
+        out = os.path.join(self.dir, "out")
+        r = run("render", EXAMPLE, "-o", out)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(len(r.stdout.strip().splitlines()), 1, "one-line summary")
+        self.assertIn("rendered 2 frame(s)", r.stdout)
+        with open(os.path.join(out, "meta.json")) as f:
+            meta = json.load(f)
+        for key in ["width", "height", "fx", "fy", "cx", "cy", "distortion", "modulation_frequency_hz",
+                    "phases", "seed", "phase_unit", "frames"]:
+            self.assertIn(key, meta)
+        self.assertEqual((meta["width"], meta["height"]), (176, 144))
+        self.assertEqual(len(meta["frames"]), 2)
+        f1 = meta["frames"][1]
+        self.assertAlmostEqual(f1["start_time_s"], 1 / 30.0)
+        self.assertEqual(len(f1["exposures"]), 4)
+        # gt_time_s is the middle of [first exposure start, last exposure end].
+        last = f1["exposures"][-1]
+        self.assertAlmostEqual(f1["gt_time_s"], 0.5 * (f1["start_time_s"] + last["start_time_s"] + last["duration_s"]))
+        self.assertAlmostEqual(f1["exposures"][1]["phase_offset_rad"], np.pi / 2)
+
+        depth = np.load(os.path.join(out, "gt_depth", "000000.npy"))
+        dist = np.load(os.path.join(out, "gt_distance", "000000.npy"))
+        normal = np.load(os.path.join(out, "gt_normal", "000000.npy"))
+        ids = np.load(os.path.join(out, "object_id", "000000.npy"))
+        refl = np.load(os.path.join(out, "reflectivity", "000000.npy"))
+        self.assertEqual(depth.dtype, np.float32)
+        self.assertEqual(depth.shape, (144, 176))
+        self.assertEqual(normal.shape, (144, 176, 3))
+        self.assertEqual(ids.dtype, np.int32)
+        self.assertTrue(set(np.unique(ids)) <= {-1, 0, 1, 2, 3, 4})
+        self.assertTrue({0, 1, 2, 3, 4} <= set(np.unique(ids)), "every object is visible")
+        hit = ids >= 0
+        # depth = distance * z of the unit ray, from the intrinsics in meta.json.
+        v, u = np.mgrid[0:144, 0:176]
+        x = (u - meta["cx"]) / meta["fx"]
+        y = (v - meta["cy"]) / meta["fy"]
+        ray_z = 1 / np.sqrt(x * x + y * y + 1)
+        np.testing.assert_allclose(depth[hit], (dist * ray_z)[hit], rtol=1e-5)
+        np.testing.assert_allclose(np.linalg.norm(normal[hit], axis=-1), 1.0, atol=1e-5)
+        # Normals face the camera: against the pixel's ray (x, y, 1). Flat objects exactly; the
+        # interpolated normals of the curved stool may lean a little past a silhouette.
+        facing = normal[..., 0] * x + normal[..., 1] * y + normal[..., 2]
+        flat = (ids == 0) | (ids == 1) | (ids == 3) | (ids == 4)
+        self.assertTrue(np.all(facing[flat] < 0), "flat surfaces face the camera")
+        self.assertTrue(np.all(facing[hit] < 0.1), "normals face the camera")
+        self.assertTrue(np.all(dist[~hit] == 0) and np.all(refl[~hit] == 0))
+        # The scene's reflectivities: back wall 0.7, floor 0.4.
+        self.assertTrue(np.allclose(refl[ids == 0], 0.7) and np.allclose(refl[ids == 1], 0.4))
+
+    def test_plane_depth_and_overrides(self):
+        scene = self.write("plane.toml", PLANE)
+        out = os.path.join(self.dir, "out")
+        r = run("render", scene, "-o", out, "--set", "object.wall.position=[0, 0, -4.5]", "--frames", "1:2")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(sorted(os.listdir(os.path.join(out, "gt_depth"))), ["000001.npy"])
+        depth = np.load(os.path.join(out, "gt_depth", "000001.npy"))
+        np.testing.assert_allclose(depth, 4.5, rtol=2e-6)
+        refl = np.load(os.path.join(out, "reflectivity", "000001.npy"))
+        np.testing.assert_array_equal(refl, np.float32(0.5))
+
+    def test_channels_selection(self):
+        scene = self.write("plane.toml", PLANE)
+        out = os.path.join(self.dir, "out")
+        r = run("render", scene, "-o", out, "--channels", "gt_depth,object_id")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(sorted(d for d in os.listdir(out) if d != "meta.json"), ["gt_depth", "object_id"])
+
+    def test_deterministic_for_any_thread_count_and_frame_range(self):
+        scene = EXAMPLE
+        a, b, c = (os.path.join(self.dir, n) for n in "abc")
+        self.assertEqual(run("render", scene, "-o", a, "--threads", "1").returncode, 0)
+        self.assertEqual(run("render", scene, "-o", b, "--threads", "2").returncode, 0)
+        self.assertEqual(tree(a), tree(b))
+        self.assertEqual(run("render", scene, "-o", c, "--frames", "1:2").returncode, 0)
+        alone = tree(c)
+        full = tree(a)
+        for name, data in alone.items():
+            if name != "meta.json":
+                self.assertEqual(data, full[name], name)
+
+    def test_resume_skips_complete_frames(self):
+        scene = self.write("plane.toml", PLANE)
+        out = os.path.join(self.dir, "out")
+        self.assertEqual(run("render", scene, "-o", out, "--frames", "0:2").returncode, 0)
+        r = run("render", scene, "-o", out, "--resume")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("rendered 1 frame(s), skipped 2 complete", r.stdout)
+
+    def test_validate(self):
+        r = run("validate", EXAMPLE)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("valid", r.stdout)
+
+    def expect_bad_input(self, args, pattern, out=None):
+        r = run(*args)
+        self.assertEqual(r.returncode, 2, f"{args}: {r.stdout} {r.stderr}")
+        self.assertRegex(r.stderr, pattern)
+        if out is not None:
+            self.assertFalse(os.path.exists(out), f"{args} wrote {out}")
+
+    def test_bad_input_exits_2_and_writes_nothing(self):
+        out = os.path.join(self.dir, "never")
+        good = self.write("plane.toml", PLANE)
+        typo = self.write("typo.toml", PLANE.replace("fov_deg", "fov_dge"))
+        self.expect_bad_input(["render", typo, "-o", out],
+                              re.escape(typo) + r":4:1: error: unknown key 'sensor.fov_dge' \(did you mean 'fov_deg'\?\)", out)
+        self.expect_bad_input(["validate", typo], r"error: unknown key")
+        self.expect_bad_input(["render", os.path.join(self.dir, "missing.toml"), "-o", out], r"no such scene file", out)
+        nan = self.write("nan.toml", PLANE.replace("fov_deg = 50.0", "fov_deg = nan"))
+        self.expect_bad_input(["render", nan, "-o", out], r"nan.toml:4:11: error: sensor.fov_deg must be a finite number", out)
+        broken = self.write("broken.toml", "format = 1\n[sensor\n")
+        self.expect_bad_input(["render", broken, "-o", out], r"broken.toml:2:\d+: error:", out)
+        for frames in ["3:4", "2:1", "x", "-1:2", "0:9"]:
+            self.expect_bad_input(["render", good, "-o", out, "--frames", frames], r"--frames", out)
+        self.expect_bad_input(["render", good, "-o", out, "--threads", "0"], r"threads", out)
+        self.expect_bad_input(["render", good, "-o", out, "--channels", "gt_dpeth"], r"did you mean 'gt_depth'", out)
+        self.expect_bad_input(["render", good, "-o", out, "--format", "tiff"], r"unknown format 'tiff'", out)
+        self.expect_bad_input(["render", good, "-o", out, "--set", "sensor.phases=2"], r"--set sensor.phases=2: error", out)
+        garbage = self.write("garbage.wrl", "#VRML V2.0 utf8\nShape { geometry Box { size 1 } \n")
+        uses = self.write("uses.toml", 'format = 1\n[[object]]\nname = "g"\nfile = "garbage.wrl"\n')
+        self.expect_bad_input(["render", uses, "-o", out],
+                              re.escape(uses) + r":4:8: error: object 'g': cannot load 'garbage.wrl': .*garbage.wrl", out)
+        self.write("noise.ply", "\x00\x01binary junk")
+        junk = self.write("junk.toml", 'format = 1\n[[object]]\nfile = "noise.ply"\n')
+        self.expect_bad_input(["render", junk, "-o", out], r"junk.toml:3:8: error: .*noise.ply", out)
+        empty = self.write("empty.toml", 'format = 1\n[[object]]\nfile = "nothing.obj"\n')
+        self.write("nothing.obj", "# no faces\n")
+        self.expect_bad_input(["render", empty, "-o", out], r"nothing.obj", out)
+
+    def test_help_lists_the_commands(self):
+        r = run("--help")
+        self.assertEqual(r.returncode, 0)
+        for word in ["render", "validate"]:
+            self.assertIn(word, r.stdout)
+        r = run("render", "--help")
+        for word in ["--frames", "--threads", "--seed", "--set", "--channels", "--format", "--resume"]:
+            self.assertIn(word, r.stdout)
+
+
+if __name__ == "__main__":
+    unittest.main(argv=[sys.argv[0], "-v"])
