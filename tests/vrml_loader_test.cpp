@@ -289,6 +289,19 @@ Transform { translation 1 0 0 children Post { postHeight 4.0 postColor 0.3 0.3 0
   EXPECT_NEAR(proto.triangle_reflectivity[0], 0.3f, 1e-6);
 }
 
+TEST(VrmlLoader, GroupingNodesAndVrml1) {
+  Mesh groups = load_text(R"(#VRML V2.0 utf8
+Anchor { url "http://example.org" children Shape { geometry Box { size 1 1 1 } } }
+Collision { collide FALSE children Transform { translation 0 5 0 children Shape { geometry Box { size 1 1 1 } } } }
+)");
+  EXPECT_EQ(groups.triangle_count(), 24u);
+  expect_bounds(groups, {-0.5, -0.5, -0.5}, {0.5, 5.5, 0.5});
+  // VRML 1.0 goes through Coin's own tessellation.
+  Mesh v1 = load_text("#VRML V1.0 ascii\nSeparator { Translation { translation 1 0 0 } Cube { width 2 height 4 depth 6 } }\n");
+  EXPECT_EQ(v1.triangle_count(), 12u);
+  expect_bounds(v1, {0, -2, -3}, {2, 2, 3});
+}
+
 TEST(VrmlLoader, InlineWithRelativeUrl) {
   test::TempDir dir;
   dir.write("parts/leg.wrl", "#VRML V2.0 utf8\nShape { geometry Box { size 1 1 1 } }\n");
