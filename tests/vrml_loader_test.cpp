@@ -348,6 +348,11 @@ TEST(VrmlLoader, BadFilesGiveClearErrors) {
                                                   "Thing { }\n"));
               }),
               HasSubstr("cannot read VRML"));
+  EXPECT_THAT(test::input_error_of([&] {
+                load_vrml(dir.write("range.wrl", "#VRML V2.0 utf8\nShape { geometry DEF Tri IndexedFaceSet {\n"
+                                                 "coord Coordinate { point [ 0 0 0, 1 0 0, 1 1 0 ] } coordIndex [ 0, 1, 7 ] } }\n"));
+              }),
+              HasSubstr("IndexedFaceSet 'Tri': coordIndex[2] = 7 but the Coordinate node has 3 points"));
   std::string truncated = dir.write("truncated.wrl", "#VRML V2.0 utf8\nTransform { children [ Shape { geometry Box {");
   EXPECT_THAT(test::input_error_of([&] { load_vrml(truncated); }), HasSubstr("truncated.wrl"));
 }

@@ -82,6 +82,7 @@ struct Traversal {
   bool coin_active = false;  // the current shape is tessellated by Coin
   Mesh coin_part;
   std::string path;
+  std::string error;  // set by a callback that found the file inconsistent
 };
 
 uint32_t intern_material(Traversal& t, const Material& m) {
@@ -218,10 +219,15 @@ SoCallbackAction::Response on_indexed_face_set(void* data, SoCallbackAction* act
   for (int i = 0; i <= index_count; ++i) {
     int index = i < index_count ? coord_index[i] : -1;
     if (index >= 0) {
-      if (index < point_count) {
-        polygon.push_back(index);
-        slots.push_back(i);
+      if (index >= point_count) {
+        // Coin callbacks must not throw: record the problem and stop the traversal.
+        std::string name = node->getName().getString();
+        t.error = fmt::format("IndexedFaceSet{}: coordIndex[{}] = {} but the Coordinate node has {} points",
+                              name.empty() ? "" : " '" + name + "'", i, index, point_count);
+        return SoCallbackAction::ABORT;
       }
+      polygon.push_back(index);
+      slots.push_back(i);
       continue;
     }
     if (polygon.size() >= 3) {
@@ -495,6 +501,7 @@ Mesh load_vrml(const std::string& path) {
   action.addPostCallback(SoShape::getClassTypeId(), on_coin_shape_end, &traversal);
   action.apply(root);
 
+  if (!traversal.error.empty()) throw InputError(SourceLoc{path}, traversal.error);
   if (traversal.mesh.empty())
     throw InputError(SourceLoc{path}, "the file has no surface geometry (no faces in any Shape)");
   traversal.mesh.check(path);
