@@ -275,6 +275,7 @@ LOD { range [ 10 ] level [
 
   Mesh billboard = load_text("#VRML V2.0 utf8\nBillboard { children Shape { geometry Box { size 1 2 3 } } }\n");
   EXPECT_EQ(billboard.triangle_count(), 12u);
+  expect_bounds(billboard, {-0.5, -1, -1.5}, {0.5, 1, 1.5});  // children as modelled, unrotated
 
   Mesh proto = load_text(R"(#VRML V2.0 utf8
 PROTO Post [ field SFFloat postHeight 1.0 field SFColor postColor 0.9 0.9 0.9 ] {

@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <tbb/global_control.h>
+#include <unistd.h>
 
 #include "tof/core/error.h"
 #include "tof/core/text.h"
@@ -105,8 +106,29 @@ void check_formats(const std::string& list) {
   }
 }
 
+// CONTRACT section 3: a frame's buffers must fit in memory, else it is bad input (exit 2),
+// found before any work rather than as an allocation failure halfway through.
+void check_frame_fits_memory(const tof::SceneDesc& scene) {
+  size_t bytes_per_pixel = 0, largest_channel = 0;
+  for (const auto& c : tof::channel_table()) {
+    if (!c.produced) continue;
+    size_t b = tof::dtype_size(c.dtype) * c.components;
+    bytes_per_pixel += b;
+    largest_channel = std::max(largest_channel, b);
+  }
+  // The frame, plus one channel's encoded copy on its way to disk.
+  const double needed = double(scene.sensor.width) * scene.sensor.height * (bytes_per_pixel + largest_channel);
+  const double physical = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE));
+  if (physical > 0 && needed > 0.75 * physical)
+    throw tof::InputError(scene.loc("sensor.resolution"),
+                          fmt::format("a {}x{} frame needs {:.1f} GiB, more than this machine's memory allows ({:.1f} GiB)",
+                                      scene.sensor.width, scene.sensor.height, needed / (1 << 30), physical / (1 << 30)));
+}
+
 int run_validate(const Options& o) {
-  tof::Simulator sim(tof::parse_scene_file(o.scene, overrides_of(o)));
+  tof::SceneDesc desc = tof::parse_scene_file(o.scene, overrides_of(o));
+  check_frame_fits_memory(desc);
+  tof::Simulator sim(std::move(desc));
   std::printf("%s: valid: %d object(s), %zu triangles, %dx%d, %d frame(s)\n", o.scene.c_str(),
               int(sim.scene().objects.size()), sim.scene().triangle_count(), sim.intrinsics().width,
               sim.intrinsics().height, sim.frame_count());
@@ -122,6 +144,7 @@ int run_render(const Options& o) {
   auto [first, last] = parse_frames(o.frames, desc.sequence.frames);
   std::vector<std::string> channels = select_channels(o.channels, desc);
   check_formats(o.formats);
+  check_frame_fits_memory(desc);
   tof::Simulator sim(std::move(desc));
   if (!o.quiet)
     for (const auto& p : sim.pending_features())

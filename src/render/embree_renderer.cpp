@@ -47,6 +47,11 @@ struct EmbreeRenderer::Impl {
     rtcAttachGeometryByID(scene, geometry, 0);
     rtcReleaseGeometry(geometry);
     rtcCommitScene(scene);
+    if (RTCError e = rtcGetDeviceError(device); e != RTC_ERROR_NONE) {
+      rtcReleaseScene(scene);
+      throw RuntimeError(e == RTC_ERROR_OUT_OF_MEMORY ? "Embree ran out of memory building a mesh"
+                                                      : "Embree could not build a mesh (error " + std::to_string(int(e)) + ")");
+    }
     return scene;
   }
 };
@@ -73,6 +78,9 @@ EmbreeRenderer::EmbreeRenderer(const Scene& scene) : impl_(std::make_unique<Impl
     rtcReleaseGeometry(geometry);
   }
   rtcCommitScene(impl_->top);
+  if (RTCError e = rtcGetDeviceError(device); e != RTC_ERROR_NONE)
+    throw RuntimeError(e == RTC_ERROR_OUT_OF_MEMORY ? "Embree ran out of memory building the scene"
+                                                    : "Embree could not build the scene (error " + std::to_string(int(e)) + ")");
 }
 
 EmbreeRenderer::~EmbreeRenderer() = default;

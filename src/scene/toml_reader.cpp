@@ -228,11 +228,24 @@ const toml::array* TableReader::optional_array(const std::string& key) {
   return a;
 }
 
+// The first origin found in a subtree: tables created on the way to a `--set` value have
+// none of their own, but the value inside them does.
+static SourceLoc first_origin(const toml::node& n) {
+  if (n.source().path) return loc_of(n);
+  if (auto t = n.as_table())
+    for (auto&& [k, v] : *t)
+      if (SourceLoc l = first_origin(v); !l.empty()) return l;
+  if (auto a = n.as_array())
+    for (const auto& e : *a)
+      if (SourceLoc l = first_origin(e); !l.empty()) return l;
+  return {};
+}
+
 void TableReader::finish() const {
   for (auto&& [k, v] : table_) {
     std::string key(k.str());
     if (std::find(known_.begin(), known_.end(), key) != known_.end()) continue;
-    SourceLoc where = k.source().path ? loc_of(k.source()) : loc_of(v);
+    SourceLoc where = k.source().path ? loc_of(k.source()) : first_origin(v);
     throw InputError(where, fmt::format("unknown key '{}'{}", path(key), did_you_mean(key, known_)));
   }
 }
