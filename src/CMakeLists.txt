@@ -15,6 +15,10 @@ add_library(tof
   render/schedule.cpp
   render/embree_device.cpp
   render/embree_renderer.cpp
+  render/gather.cpp
+  render/ground_truth.cpp
+  render/lens.cpp
+  render/pixel_samples.cpp
   io/npy.cpp
   io/atomic_file.cpp
   io/channels.cpp

@@ -4,12 +4,16 @@
 
 #include "tof/core/error.h"
 #include "tof/render/embree_renderer.h"
+#include "tof/render/ground_truth.h"
 
 namespace tof {
 
 Simulator::Simulator(SceneDesc desc)
     : scene_(build_scene(std::move(desc))),
       intrinsics_(Intrinsics::from_sensor(scene_.desc.sensor)),
+      lens_(intrinsics_, scene_.desc.sensor.depth_of_field, scene_.desc.sensor.aperture_mm * 1e-3,
+            scene_.desc.sensor.focus_distance_m),
+      pattern_(SamplePattern::from_scene(scene_.desc.sampling, scene_.desc.sensor)),
       renderer_(std::make_unique<EmbreeRenderer>(scene_)) {}
 
 Simulator::~Simulator() = default;
@@ -21,9 +25,22 @@ FrameTiming Simulator::timing(int frame_index) const {
 Frame Simulator::render(int frame_index) const {
   if (frame_index < 0 || frame_index >= frame_count())
     throw InputError(fmt::format("frame {} is outside the sequence (0 .. {})", frame_index, frame_count() - 1));
-  Frame frame = renderer_->render_ground_truth(intrinsics_, camera_pose(scene_.desc.camera));
+  Frame frame = render_ground_truth(*renderer_, view_at(timing(frame_index).gt_time_s));
   frame.index = frame_index;
   return frame;
+}
+
+const Renderer& Simulator::renderer() const { return *renderer_; }
+
+View Simulator::view_at(double time_s) const {
+  View view;
+  view.lens = &lens_;
+  view.pattern = &pattern_;
+  view.camera_to_world = camera_pose(scene_.desc.camera);
+  view.lights = place_lights(scene_.desc.lights, view.camera_to_world);
+  view.shadows = scene_.desc.sampling.shadows;
+  view.time_s = time_s;
+  return view;
 }
 
 std::vector<std::string> Simulator::pending_features() const {
@@ -33,12 +50,8 @@ std::vector<std::string> Simulator::pending_features() const {
   for (const auto& o : d.objects) keys |= !o.keys.empty();
   if (keys) out.push_back("keyframe animation: poses are held at their static values");
   if (!d.pipeline.empty()) out.push_back("[[pipeline]] stages: parsed and kept, not yet run");
-  if (d.sampling.spatial > 1 || d.sampling.temporal > 1)
-    out.push_back("super-sampling: ground truth uses the pixel-centre ray only");
-  bool distorted = false;
-  for (double k : d.sensor.distortion) distorted |= k != 0.0;
-  if (distorted) out.push_back("lens distortion: rays are pinhole rays");
-  if (d.sensor.depth_of_field) out.push_back("depth of field: rays are pinhole rays");
+  if (d.sampling.spatial > 1 || d.sampling.lens > 1 || d.sampling.temporal > 1 || d.sensor.depth_of_field)
+    out.push_back("super-sampling and depth of field: gathered, but only the sensor simulation uses the samples");
   return out;
 }
 

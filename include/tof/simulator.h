@@ -7,6 +7,9 @@
 
 #include "tof/core/frame.h"
 #include "tof/render/camera.h"
+#include "tof/render/lens.h"
+#include "tof/render/pixel_samples.h"
+#include "tof/render/renderer.h"
 #include "tof/render/schedule.h"
 #include "tof/scene/scene.h"
 
@@ -24,6 +27,11 @@ class Simulator {
   const Scene& scene() const { return scene_; }
   const SceneDesc& desc() const { return scene_.desc; }
   const Intrinsics& intrinsics() const { return intrinsics_; }
+  const Lens& lens() const { return lens_; }
+  const SamplePattern& pattern() const { return pattern_; }
+  const Renderer& renderer() const;
+  // The view of the scene at a time: camera pose, lens, samples, illuminators.
+  View view_at(double time_s) const;
   FrameTiming timing(int frame_index) const;
 
   Frame render(int frame_index) const;
@@ -34,6 +42,8 @@ class Simulator {
  private:
   Scene scene_;
   Intrinsics intrinsics_;
+  Lens lens_;
+  SamplePattern pattern_;
   std::unique_ptr<EmbreeRenderer> renderer_;
 };
 

@@ -203,6 +203,44 @@ void read_sensor(TableReader& r, SensorDesc& s) {
                                  s.phases, s.exposure_time_s, s.readout_time_s, busy_s, period_s));
 }
 
+void read_sampling(TableReader& r, SamplingDesc& s) {
+  s.spatial = static_cast<int>(r.integer("spatial", 1, 1, 64));
+  s.temporal = static_cast<int>(r.integer("temporal", 1, 1, 1024));
+  s.lens = static_cast<int>(r.integer("lens", 1, 1, 16));
+  if (s.spatial * s.spatial * s.lens * s.lens > 4096)
+    throw InputError(r.loc("lens"), fmt::format("sampling: spatial^2 x lens^2 = {} rays per pixel is more than 4096",
+                                                s.spatial * s.spatial * s.lens * s.lens));
+  std::string weights = r.string("weights", "box", {"box", "gaussian", "matrix"});
+  s.weights = weights == "box" ? SampleWeights::box : weights == "gaussian" ? SampleWeights::gaussian : SampleWeights::matrix;
+  s.gaussian_sigma_px = r.number("gaussian_sigma_px", s.gaussian_sigma_px, Range::positive());
+  if (const toml::array* rows = r.optional_array("weight_matrix")) {
+    if (s.weights != SampleWeights::matrix)
+      throw InputError(r.loc("weight_matrix"), "sampling.weight_matrix needs weights = \"matrix\"");
+    if (int(rows->size()) != s.spatial)
+      throw InputError(r.loc("weight_matrix"), fmt::format("sampling.weight_matrix needs {} rows (sampling.spatial), got {}",
+                                                           s.spatial, rows->size()));
+    for (size_t j = 0; j < rows->size(); ++j) {
+      const toml::node& row = *rows->get(j);
+      auto a = row.as_array();
+      if (!a || int(a->size()) != s.spatial)
+        throw InputError(loc_of(row), fmt::format("sampling.weight_matrix[{}] must be an array of {} numbers", j, s.spatial));
+      for (size_t i = 0; i < a->size(); ++i) {
+        auto v = number_of(*a->get(i));
+        if (!v || !std::isfinite(*v) || *v < 0)
+          throw InputError(loc_of(*a->get(i)), fmt::format("sampling.weight_matrix[{}][{}] must be a finite number >= 0", j, i));
+        s.weight_matrix.push_back(*v);
+      }
+    }
+    double sum = 0;
+    for (double w : s.weight_matrix) sum += w;
+    if (!(sum > 0)) throw InputError(r.loc("weight_matrix"), "sampling.weight_matrix must not be all zero");
+  } else if (s.weights == SampleWeights::matrix) {
+    throw InputError(r.loc("weights"), "weights = \"matrix\" needs sampling.weight_matrix");
+  }
+  s.shadows = r.boolean("shadows", true);
+  r.finish();
+}
+
 void read_camera(TableReader& r, CameraDesc& c, std::map<std::string, SourceLoc>& locs) {
   if (auto p = r.optional_numbers("position", 3)) c.position = to_vec3(*p);
   if (auto p = r.optional_numbers("look_at", 3)) c.look_at = to_vec3(*p);
@@ -368,11 +406,11 @@ SceneDesc read_scene(toml::table& root, const std::string& path, const std::vect
     TableReader d(defaults, "sensor", file_loc, scene.locations);
     read_sensor(d, scene.sensor);
   }
-  if (auto s = section("sampling")) {
-    scene.sampling.spatial = static_cast<int>(s->integer("spatial", 1, 1, 64));
-    scene.sampling.temporal = static_cast<int>(s->integer("temporal", 1, 1, 1024));
-    s->finish();
-  }
+  if (auto s = section("sampling")) read_sampling(*s, scene.sampling);
+  if (scene.sensor.depth_of_field && scene.sampling.spatial * scene.sampling.lens == 1)
+    throw InputError(scene.loc("sensor.depth_of_field"),
+                     "depth_of_field needs several rays per pixel: set sampling.lens (aperture samples per "
+                     "spatial sample) or sampling.spatial above 1");
   if (auto s = section("sequence")) {
     scene.sequence.frames = static_cast<int>(s->integer("frames", 1, 1, 100000000));
     scene.sequence.start_time_s = s->number("start_time_s", 0.0);

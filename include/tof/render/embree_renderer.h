@@ -4,22 +4,23 @@
 // renderer is immutable and may be used from any number of threads.
 #include <memory>
 
-#include "tof/core/frame.h"
-#include "tof/render/camera.h"
+#include "tof/render/renderer.h"
 #include "tof/scene/scene.h"
 
 namespace tof {
 
-class EmbreeRenderer {
+class EmbreeRenderer final : public Renderer {
  public:
   explicit EmbreeRenderer(const Scene& scene);
-  ~EmbreeRenderer();
+  ~EmbreeRenderer() override;
   EmbreeRenderer(const EmbreeRenderer&) = delete;
   EmbreeRenderer& operator=(const EmbreeRenderer&) = delete;
 
-  // The ground-truth channels of CONTRACT.md section 4 from pixel-centre rays:
-  // gt_distance, gt_depth, gt_normal, object_id, reflectivity.
-  Frame render_ground_truth(const Intrinsics& intrinsics, const Pose& camera_to_world) const;
+  // Traces 16-wide packets, with shadow packets towards illuminators away from the lens.
+  void gather(const View& view, const Tile& tile, SampleBuffer& out) const override;
+
+  // The top-level Embree scene, for benchmarks that trace the same rays bare.
+  void* embree_scene() const;
 
  private:
   struct Impl;

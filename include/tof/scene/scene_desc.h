@@ -49,9 +49,16 @@ struct SensorDesc {
   double ambient_w_m2 = 0.0;
 };
 
+enum class SampleWeights { box, gaussian, matrix };
+
 struct SamplingDesc {
   int spatial = 1;
   int temporal = 1;
+  int lens = 1;  // lens x lens aperture samples per spatial sample (depth of field)
+  SampleWeights weights = SampleWeights::box;
+  double gaussian_sigma_px = 0.5;
+  std::vector<double> weight_matrix;  // spatial x spatial, row-major from the top-left
+  bool shadows = true;                // shadow rays towards illuminators away from the lens
 };
 
 struct SequenceDesc {

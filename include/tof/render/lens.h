@@ -1,0 +1,47 @@
+#pragma once
+// The camera's lens: OpenCV pinhole with radial-tangential distortion, inverted exactly, and
+// an optional thin lens for depth of field.
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "tof/render/camera.h"
+
+namespace tof {
+
+// OpenCV's forward model: undistorted normalised (x, y) to distorted normalised coordinates.
+Eigen::Vector2d distort(const std::array<double, 5>& k, const Eigen::Vector2d& undistorted);
+
+class Lens {
+ public:
+  // Precomputes the undistorted direction of every pixel centre (the ray table). Throws
+  // InputError when the distortion cannot be inverted somewhere in the image.
+  Lens(const Intrinsics& intrinsics, bool thin_lens, double aperture_m, double focus_distance_m);
+
+  const Intrinsics& intrinsics() const { return k_; }
+  bool distorted() const { return distorted_; }
+  bool thin_lens() const { return thin_lens_; }
+  double aperture_radius_m() const { return aperture_radius_m_; }
+  double focus_distance_m() const { return focus_distance_m_; }
+
+  // Undistorted normalised coordinates (x, y) of the ray through the image point (u, v), so
+  // that the OpenCV forward model maps them back to (u, v) within 1e-6 px. Pixel centres come
+  // from the table; other points are refined by Newton's method from the nearest centre.
+  Eigen::Vector2d undistort(double u, double v) const;
+  // Table entry for a pixel centre.
+  Eigen::Vector2d undistort_pixel(int u, int v) const {
+    return table_[size_t(v) * k_.width + u].cast<double>();
+  }
+
+ private:
+  Eigen::Vector2d newton(double u, double v, Eigen::Vector2d start, bool* converged) const;
+
+  Intrinsics k_;
+  bool distorted_ = false;
+  bool thin_lens_ = false;
+  double aperture_radius_m_ = 0;
+  double focus_distance_m_ = 0;
+  std::vector<Eigen::Vector2d> table_;
+};
+
+}  // namespace tof

@@ -1,0 +1,52 @@
+#pragma once
+// The renderer interface: fills the sample buffer of one image tile for one view (camera
+// pose, lens, sample pattern, illuminators, time). EmbreeRenderer implements it on the CPU;
+// a GPU backend would implement the same call.
+#include <functional>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "tof/render/lens.h"
+#include "tof/render/pixel_samples.h"
+#include "tof/render/sample_buffer.h"
+#include "tof/scene/pose.h"
+
+namespace tof {
+
+struct Tile {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // pixels [x0, x1) x [y0, y1)
+  int pixel_count() const { return (x1 - x0) * (y1 - y0); }
+};
+
+struct LightPlacement {
+  Eigen::Vector3d position_world = Eigen::Vector3d::Zero();
+  bool at_optical_centre = true;  // co-located with the lens: it sees what the camera sees
+};
+
+struct View {
+  const Lens* lens = nullptr;
+  const SamplePattern* pattern = nullptr;
+  Pose camera_to_world;  // rig frame (x right, y up, -z forward) to world
+  std::vector<LightPlacement> lights;
+  bool shadows = true;
+  double time_s = 0;
+};
+
+class Renderer {
+ public:
+  virtual ~Renderer() = default;
+  // Every sample of every pixel of `tile`; `out` is resized to tile pixels x pattern samples.
+  virtual void gather(const View& view, const Tile& tile, SampleBuffer& out) const = 0;
+};
+
+// Runs `gather` over the image in tiles of tile_px x tile_px, in parallel, and hands each
+// filled tile to `consume` (called concurrently for different tiles). Memory is bounded by a
+// tile's samples per thread, whatever the image size.
+void gather_image(const Renderer& renderer, const View& view,
+                  const std::function<void(const Tile&, const SampleBuffer&)>& consume, int tile_px = 16);
+
+// Places the scene's illuminators for a camera pose (offsets are in the rig frame).
+std::vector<LightPlacement> place_lights(const std::vector<LightDesc>& lights, const Pose& camera_to_world);
+
+}  // namespace tof

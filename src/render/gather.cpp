@@ -1,0 +1,38 @@
+#include <tbb/blocked_range2d.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include "tof/render/renderer.h"
+
+namespace tof {
+
+void gather_image(const Renderer& renderer, const View& view,
+                  const std::function<void(const Tile&, const SampleBuffer&)>& consume, int tile_px) {
+  const Intrinsics& k = view.lens->intrinsics();
+  const int tiles_x = (k.width + tile_px - 1) / tile_px, tiles_y = (k.height + tile_px - 1) / tile_px;
+  tbb::enumerable_thread_specific<SampleBuffer> buffers;
+  tbb::parallel_for(tbb::blocked_range2d<int>(0, tiles_y, 1, 0, tiles_x, 1), [&](const tbb::blocked_range2d<int>& r) {
+    SampleBuffer& buffer = buffers.local();
+    for (int ty = r.rows().begin(); ty != r.rows().end(); ++ty)
+      for (int tx = r.cols().begin(); tx != r.cols().end(); ++tx) {
+        Tile tile{tx * tile_px, ty * tile_px, std::min(k.width, (tx + 1) * tile_px),
+                  std::min(k.height, (ty + 1) * tile_px)};
+        renderer.gather(view, tile, buffer);
+        consume(tile, buffer);
+      }
+  });
+}
+
+std::vector<LightPlacement> place_lights(const std::vector<LightDesc>& lights, const Pose& camera_to_world) {
+  std::vector<LightPlacement> out;
+  for (const auto& l : lights) {
+    LightPlacement p;
+    const Eigen::Vector3d offset = to_eigen(l.offset);
+    p.at_optical_centre = offset.squaredNorm() == 0.0;
+    p.position_world = camera_to_world.position + camera_to_world.orientation * offset;
+    out.push_back(p);
+  }
+  return out;
+}
+
+}  // namespace tof

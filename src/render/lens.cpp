@@ -1,0 +1,96 @@
+#include "tof/render/lens.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "tof/core/error.h"
+
+namespace tof {
+namespace {
+
+// Forward model and its Jacobian d(x_d, y_d) / d(x, y).
+void distort_with_jacobian(const std::array<double, 5>& k, double x, double y, Eigen::Vector2d& out,
+                           Eigen::Matrix2d& jacobian) {
+  const double k1 = k[0], k2 = k[1], p1 = k[2], p2 = k[3], k3 = k[4];
+  const double r2 = x * x + y * y;
+  const double radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
+  const double radial_d = k1 + r2 * (2 * k2 + 3 * k3 * r2);  // d radial / d r^2
+  out = {x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x), y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y};
+  jacobian << radial + 2 * x * x * radial_d + 2 * p1 * y + 6 * p2 * x, 2 * x * y * radial_d + 2 * p1 * x + 2 * p2 * y,
+      2 * x * y * radial_d + 2 * p1 * x + 2 * p2 * y, radial + 2 * y * y * radial_d + 6 * p1 * y + 2 * p2 * x;
+}
+
+}  // namespace
+
+Eigen::Vector2d distort(const std::array<double, 5>& k, const Eigen::Vector2d& p) {
+  Eigen::Vector2d out;
+  Eigen::Matrix2d j;
+  distort_with_jacobian(k, p.x(), p.y(), out, j);
+  return out;
+}
+
+Lens::Lens(const Intrinsics& intrinsics, bool thin_lens, double aperture_m, double focus_distance_m)
+    : k_(intrinsics), thin_lens_(thin_lens), aperture_radius_m_(aperture_m / 2), focus_distance_m_(focus_distance_m) {
+  for (double c : k_.distortion) distorted_ |= c != 0.0;
+  table_.resize(size_t(k_.width) * k_.height);
+  for (int v = 0; v < k_.height; ++v) {
+    // Each row starts from its neighbour above: along a row and down the image the solution
+    // moves smoothly, so Newton needs few steps.
+    Eigen::Vector2d start((0 - k_.cx) / k_.fx, (v - k_.cy) / k_.fy);
+    if (v > 0) start = table_[size_t(v - 1) * k_.width];
+    for (int u = 0; u < k_.width; ++u) {
+      Eigen::Vector2d pinhole((u - k_.cx) / k_.fx, (v - k_.cy) / k_.fy);
+      if (!distorted_) {
+        table_[size_t(v) * k_.width + u] = pinhole;
+        continue;
+      }
+      bool converged = false;
+      Eigen::Vector2d x = newton(u, v, u == 0 ? start : table_[size_t(v) * k_.width + u - 1], &converged);
+      if (!converged) x = newton(u, v, pinhole, &converged);
+      if (!converged)
+        throw InputError(fmt::format("sensor.distortion cannot be inverted at pixel ({}, {}): the lens model folds "
+                                     "over inside the image (check the coefficients' signs and sizes)",
+                                     u, v));
+      table_[size_t(v) * k_.width + u] = x;
+    }
+  }
+}
+
+Eigen::Vector2d Lens::newton(double u, double v, Eigen::Vector2d x, bool* converged) const {
+  const Eigen::Vector2d target((u - k_.cx) / k_.fx, (v - k_.cy) / k_.fy);
+  // Stop at a reprojection error far below the 1e-6 px promised, or give up.
+  const double tolerance_px = 1e-9;
+  for (int i = 0; i < 50; ++i) {
+    Eigen::Vector2d d;
+    Eigen::Matrix2d j;
+    distort_with_jacobian(k_.distortion, x.x(), x.y(), d, j);
+    Eigen::Vector2d residual = d - target;
+    if (std::abs(residual.x() * k_.fx) < tolerance_px && std::abs(residual.y() * k_.fy) < tolerance_px) {
+      // The inverse must be on the fold-free branch: the Jacobian keeps its orientation.
+      *converged = j.determinant() > 0;
+      return x;
+    }
+    Eigen::Vector2d step = j.partialPivLu().solve(residual);
+    if (!step.allFinite()) break;
+    // Damp steps that would jump far: the model is a polynomial that grows fast.
+    const double limit = 0.5 * (1.0 + x.norm());
+    if (step.norm() > limit) step *= limit / step.norm();
+    x -= step;
+  }
+  *converged = false;
+  return x;
+}
+
+Eigen::Vector2d Lens::undistort(double u, double v) const {
+  const int pu = std::clamp(int(std::lround(u)), 0, k_.width - 1);
+  const int pv = std::clamp(int(std::lround(v)), 0, k_.height - 1);
+  if (!distorted_) return {(u - k_.cx) / k_.fx, (v - k_.cy) / k_.fy};
+  if (u == pu && v == pv) return undistort_pixel(pu, pv);
+  bool converged = false;
+  Eigen::Vector2d x = newton(u, v, undistort_pixel(pu, pv), &converged);
+  return x;  // from a neighbour less than a pixel away Newton converges; the table proved the region
+}
+
+}  // namespace tof
