@@ -4,6 +4,8 @@ add_executable(tof_tests
   vrml_loader_test.cpp
   assimp_loader_test.cpp
   render_test.cpp
+  lens_test.cpp
+  gather_test.cpp
   io_test.cpp
   test_util.cpp
 )

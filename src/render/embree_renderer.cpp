@@ -91,12 +91,61 @@ namespace {
 
 constexpr int kPacket = 16;
 
-// Where one sample's ray starts and goes, in the world and in the OpenCV camera frame.
-struct SampleRay {
-  Eigen::Vector3f origin_world, dir_world;
-  float cos_axis;         // chief ray against the optical axis
-  float path_offset_m;    // thin lens: added to the hit distance (equal optical paths)
+// One packet's values per lane, structure of arrays, so that the arithmetic below runs as
+// plain loops over 16 lanes that the compiler turns into SIMD (target_clones picks AVX-512 or
+// AVX2 at run time). Only +, -, *, / and sqrt are used there, and floating-point contraction
+// is off (-std=c++20), so every ISA gives the same bits.
+struct alignas(64) Lanes {
+  float x[kPacket], y[kPacket];  // chief ray through the pixel, OpenCV frame, z = 1
+  float cos_axis[kPacket];
+  float ox[kPacket], oy[kPacket], oz[kPacket], dx[kPacket], dy[kPacket], dz[kPacket];
+  float path_offset[kPacket];
+  float m[9][kPacket];                 // the hit instance's normal matrix, row-major
+  float gx[kPacket], gy[kPacket], gz[kPacket];  // geometric normal, object space -> world
+  float sx[kPacket], sy[kPacket], sz[kPacket];  // shading normal, object space -> world
+  float px[kPacket], py[kPacket], pz[kPacket];
+  float depth[kPacket];
 };
+
+// Unit chief rays from (x, y, 1), rotated into the world; origins at the optical centre.
+__attribute__((target_clones("avx512f", "avx2", "default"))) void pinhole_rays(Lanes& l, const float* m,
+                                                                               const float* c) {
+  for (int k = 0; k < kPacket; ++k) {
+    const float inv = 1.0f / std::sqrt(l.x[k] * l.x[k] + l.y[k] * l.y[k] + 1.0f);
+    const float ux = l.x[k] * inv, uy = l.y[k] * inv, uz = inv;
+    l.cos_axis[k] = uz;
+    l.dx[k] = m[0] * ux + m[1] * uy + m[2] * uz;
+    l.dy[k] = m[3] * ux + m[4] * uy + m[5] * uz;
+    l.dz[k] = m[6] * ux + m[7] * uy + m[8] * uz;
+    l.ox[k] = c[0];
+    l.oy[k] = c[1];
+    l.oz[k] = c[2];
+    l.path_offset[k] = 0.0f;
+  }
+}
+
+// World normals (normalised, facing the ray), hit points and depths for all lanes.
+__attribute__((target_clones("avx512f", "avx2", "default"))) void shade_lanes(Lanes& l, const float* t,
+                                                                              const float* axis, const float* c) {
+  for (int k = 0; k < kPacket; ++k) {
+    float gx = l.m[0][k] * l.gx[k] + l.m[1][k] * l.gy[k] + l.m[2][k] * l.gz[k];
+    float gy = l.m[3][k] * l.gx[k] + l.m[4][k] * l.gy[k] + l.m[5][k] * l.gz[k];
+    float gz = l.m[6][k] * l.gx[k] + l.m[7][k] * l.gy[k] + l.m[8][k] * l.gz[k];
+    float sx = l.m[0][k] * l.sx[k] + l.m[1][k] * l.sy[k] + l.m[2][k] * l.sz[k];
+    float sy = l.m[3][k] * l.sx[k] + l.m[4][k] * l.sy[k] + l.m[5][k] * l.sz[k];
+    float sz = l.m[6][k] * l.sx[k] + l.m[7][k] * l.sy[k] + l.m[8][k] * l.sz[k];
+    const float gl = std::sqrt(gx * gx + gy * gy + gz * gz), sl = std::sqrt(sx * sx + sy * sy + sz * sz);
+    // Two-sided surfaces: turn both normals towards where the ray came from.
+    const float facing = (gx * l.dx[k] + gy * l.dy[k] + gz * l.dz[k]) > 0 ? -1.0f : 1.0f;
+    const float gi = gl > 0 ? facing / gl : 0.0f, si = sl > 0 ? facing / sl : 0.0f;
+    l.gx[k] = gx * gi, l.gy[k] = gy * gi, l.gz[k] = gz * gi;
+    l.sx[k] = sx * si, l.sy[k] = sy * si, l.sz[k] = sz * si;
+    l.px[k] = l.ox[k] + t[k] * l.dx[k];
+    l.py[k] = l.oy[k] + t[k] * l.dy[k];
+    l.pz[k] = l.oz[k] + t[k] * l.dz[k];
+    l.depth[k] = (l.px[k] - c[0]) * axis[0] + (l.py[k] - c[1]) * axis[1] + (l.pz[k] - c[2]) * axis[2];
+  }
+}
 
 }  // namespace
 
@@ -105,7 +154,6 @@ void EmbreeRenderer::gather(const View& view, const Tile& tile, SampleBuffer& ou
   const Lens& lens = *view.lens;
   const SamplePattern& pattern = *view.pattern;
   const int per_pixel = pattern.count();
-  const int tile_w = tile.x1 - tile.x0;
   const int width = lens.intrinsics().width;
   const int light_count = int(view.lights.size());
   out.resize(tile.pixel_count() * per_pixel, light_count);
@@ -117,54 +165,111 @@ void EmbreeRenderer::gather(const View& view, const Tile& tile, SampleBuffer& ou
   cv_to_world.col(1) *= -1.0f;
   cv_to_world.col(2) *= -1.0f;
   const Eigen::Vector3f axis_world = cv_to_world.col(2);
+  const Eigen::Matrix<float, 3, 3, Eigen::RowMajor> cv_to_world_rows = cv_to_world;
   const bool thin = lens.thin_lens();
+  const bool distorted = lens.distorted();
+  const Intrinsics& intrinsics = lens.intrinsics();
+  const double inv_fx = 1.0 / intrinsics.fx, inv_fy = 1.0 / intrinsics.fy;
   const float aperture_r = float(lens.aperture_radius_m()), focus = float(lens.focus_distance_m());
   const Impl& impl = *impl_;
+  if (light_count > 16) throw RuntimeError("at most 16 illuminators are supported");
+  Eigen::Vector3f light_positions[16];
+  bool light_at_centre[16];
+  for (int l = 0; l < light_count; ++l) {
+    light_positions[l] = view.lights[l].position_world.cast<float>();
+    light_at_centre[l] = view.lights[l].at_optical_centre;
+  }
 
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;  // neighbouring samples of one tile
+  // Shadow rays fan out from the hit points: no coherence to promise. (Embree 3.13 hangs in
+  // rtcOccluded16 with the coherent flag on packets like these.)
+  RTCIntersectContext incoherent;
+  rtcInitIntersectContext(&incoherent);
   alignas(64) RTCRayHit16 packet;
   alignas(64) RTCRay16 shadow;
   alignas(64) int valid[kPacket];
   alignas(64) int shadow_valid[kPacket];
-  SampleRay rays[kPacket];
+  Lanes lanes;
+  bool from_centre[kPacket];
 
-  for (int first = 0; first < out.count; first += kPacket) {
-    const int n = std::min(kPacket, out.count - first);
+  // Raw pointers, loaded once: stores through uint8_t may alias anything, so through the
+  // vectors the compiler would reload every data pointer after each of them.
+  float* const __restrict out_cos_axis = out.cos_axis.data();
+  float* const __restrict out_depth_m = out.depth_m.data();
+  float* const __restrict out_distance_m = out.distance_m.data();
+  Vec3f* const __restrict out_geometric_normal = out.geometric_normal.data();
+  uint8_t* const __restrict out_hit = out.hit.data();
+  float* const __restrict out_light_cos = out.light_cos.data();
+  float* const __restrict out_light_distance_m = out.light_distance_m.data();
+  uint8_t* const __restrict out_light_visible = out.light_visible.data();
+  uint32_t* const __restrict out_material_id = out.material_id.data();
+  Vec3f* const __restrict out_normal = out.normal.data();
+  int32_t* const __restrict out_object_id = out.object_id.data();
+  int32_t* const __restrict out_pixel = out.pixel.data();
+  Vec3f* const __restrict out_position = out.position.data();
+  float* const __restrict out_reflectivity = out.reflectivity.data();
+  uint16_t* const __restrict out_sample = out.sample.data();
+  float* const __restrict out_weight = out.weight.data();
+
+  const int total = out.count;
+  int next_sample = 0, next_u = tile.x0, next_v = tile.y0;
+  for (int first = 0; first < total; first += kPacket) {
+    const int n = std::min(kPacket, total - first);
+    bool any_special = false;  // a lane through a distorted lens or off the lens centre
     for (int k = 0; k < kPacket; ++k) {
       if (k >= n) {
-        valid[k] = 0;
+        lanes.x[k] = lanes.y[k] = 0.0f;
+        from_centre[k] = true;
         continue;
       }
       const int index = first + k;
-      const int pixel_in_tile = index / per_pixel, s = index % per_pixel;
-      const int u = tile.x0 + pixel_in_tile % tile_w, v = tile.y0 + pixel_in_tile / tile_w;
-      const PixelSample& ps = pattern[s];
-      const Eigen::Vector2d xy =
-          (ps.du == 0 && ps.dv == 0) ? lens.undistort_pixel(u, v) : lens.undistort(u + ps.du, v + ps.dv);
-      Eigen::Vector3f chief(float(xy.x()), float(xy.y()), 1.0f);
-      const float chief_len = chief.norm();
-      SampleRay& ray = rays[k];
-      ray.cos_axis = 1.0f / chief_len;
-      Eigen::Vector3f origin_cv = Eigen::Vector3f::Zero(), dir_cv = chief / chief_len;
-      ray.path_offset_m = 0.0f;
-      if (thin && (ps.lens.x() != 0 || ps.lens.y() != 0)) {
-        // Through the lens point towards where the chief ray meets the plane of focus.
-        const Eigen::Vector3f focus_point = chief * focus;
-        origin_cv = Eigen::Vector3f(float(ps.lens.x()) * aperture_r, float(ps.lens.y()) * aperture_r, 0.0f);
-        const Eigen::Vector3f to_focus = focus_point - origin_cv;
-        dir_cv = to_focus.normalized();
-        ray.path_offset_m = focus_point.norm() - to_focus.norm();
+      // Samples run pixel by pixel, row by row: step the counters instead of dividing.
+      const int s = next_sample, u = next_u, v = next_v;
+      if (++next_sample == per_pixel) {
+        next_sample = 0;
+        if (++next_u == tile.x1) {
+          next_u = tile.x0;
+          ++next_v;
+        }
       }
-      ray.origin_world = centre + cv_to_world * origin_cv;
-      ray.dir_world = cv_to_world * dir_cv;
-      valid[k] = -1;
-      packet.ray.org_x[k] = ray.origin_world.x();
-      packet.ray.org_y[k] = ray.origin_world.y();
-      packet.ray.org_z[k] = ray.origin_world.z();
-      packet.ray.dir_x[k] = ray.dir_world.x();
-      packet.ray.dir_y[k] = ray.dir_world.y();
-      packet.ray.dir_z[k] = ray.dir_world.z();
+      const PixelSample& ps = pattern[s];
+      Eigen::Vector2d xy;
+      if (!distorted) xy = {(u + ps.du - intrinsics.cx) * inv_fx, (v + ps.dv - intrinsics.cy) * inv_fy};
+      else if (ps.du == 0 && ps.dv == 0) xy = lens.undistort_pixel(u, v);
+      else xy = lens.undistort(u + ps.du, v + ps.dv);
+      lanes.x[k] = float(xy.x());
+      lanes.y[k] = float(xy.y());
+      from_centre[k] = !(thin && (ps.lens.x() != 0 || ps.lens.y() != 0));
+      any_special |= !from_centre[k];
+      out_pixel[index] = v * width + u;
+      out_sample[index] = uint16_t(s);
+      out_weight[index] = float(ps.weight);
+    }
+    pinhole_rays(lanes, cv_to_world_rows.data(), centre.data());
+    if (any_special) {
+      for (int k = 0; k < n; ++k) {
+        if (from_centre[k]) continue;
+        // Through the lens point towards where the chief ray meets the plane of focus.
+        const PixelSample& ps = pattern[out_sample[first + k]];
+        const Eigen::Vector3f focus_point = Eigen::Vector3f(lanes.x[k], lanes.y[k], 1.0f) * focus;
+        const Eigen::Vector3f origin_cv(float(ps.lens.x()) * aperture_r, float(ps.lens.y()) * aperture_r, 0.0f);
+        const Eigen::Vector3f to_focus = focus_point - origin_cv;
+        const Eigen::Vector3f o = centre + cv_to_world * origin_cv, d = cv_to_world * to_focus.normalized();
+        lanes.ox[k] = o.x(), lanes.oy[k] = o.y(), lanes.oz[k] = o.z();
+        lanes.dx[k] = d.x(), lanes.dy[k] = d.y(), lanes.dz[k] = d.z();
+        lanes.path_offset[k] = focus_point.norm() - to_focus.norm();
+      }
+    }
+    for (int k = 0; k < kPacket; ++k) {
+      valid[k] = k < n ? -1 : 0;
+      packet.ray.org_x[k] = lanes.ox[k];
+      packet.ray.org_y[k] = lanes.oy[k];
+      packet.ray.org_z[k] = lanes.oz[k];
+      packet.ray.dir_x[k] = lanes.dx[k];
+      packet.ray.dir_y[k] = lanes.dy[k];
+      packet.ray.dir_z[k] = lanes.dz[k];
       packet.ray.tnear[k] = 0.0f;
       packet.ray.tfar[k] = std::numeric_limits<float>::infinity();
       packet.ray.mask[k] = 0xFFFFFFFF;
@@ -172,26 +277,59 @@ void EmbreeRenderer::gather(const View& view, const Tile& tile, SampleBuffer& ou
       packet.ray.flags[k] = 0;
       packet.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
       packet.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
-      out.pixel[index] = v * width + u;
-      out.sample[index] = uint16_t(s);
-      out.weight[index] = float(ps.weight);
     }
     rtcIntersect16(valid, impl.top, &context, &packet);
 
+    // Per lane: the instance's normal matrix and the object-space normals (the per-triangle
+    // tables of big meshes miss the cache, so ask for every lane's entries first).
+    for (int k = 0; k < n; ++k) {
+      if (packet.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
+      const Mesh& mesh = *impl.instances[packet.hit.instID[0][k]].mesh;
+      const unsigned prim = packet.hit.primID[k];
+      __builtin_prefetch(&mesh.triangle_material[prim]);
+      __builtin_prefetch(&mesh.triangle_reflectivity[prim]);
+      if (!mesh.normals.empty()) __builtin_prefetch(&mesh.triangles[prim]);
+    }
+    for (int k = 0; k < kPacket; ++k) {
+      const bool hit = k < n && packet.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+      if (!hit) {
+        for (auto& row : lanes.m) row[k] = 0.0f;
+        lanes.gx[k] = lanes.gy[k] = lanes.gz[k] = lanes.sx[k] = lanes.sy[k] = lanes.sz[k] = 0.0f;
+        packet.ray.tfar[k] = 0.0f;
+        continue;
+      }
+      const Impl::Instance& instance = impl.instances[packet.hit.instID[0][k]];
+      const Mesh& mesh = *instance.mesh;
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) lanes.m[3 * r + c][k] = instance.normal_to_world(r, c);
+      // Embree reports the normal in the instance's object space.
+      lanes.gx[k] = packet.hit.Ng_x[k], lanes.gy[k] = packet.hit.Ng_y[k], lanes.gz[k] = packet.hit.Ng_z[k];
+      if (mesh.normals.empty()) {
+        lanes.sx[k] = lanes.gx[k], lanes.sy[k] = lanes.gy[k], lanes.sz[k] = lanes.gz[k];
+      } else {
+        const auto& tri = mesh.triangles[packet.hit.primID[k]];
+        const Vec3f &n0 = mesh.normals[tri[0]], &n1 = mesh.normals[tri[1]], &n2 = mesh.normals[tri[2]];
+        const float b1 = packet.hit.u[k], b2 = packet.hit.v[k], b0 = 1.0f - b1 - b2;
+        lanes.sx[k] = b0 * n0.x + b1 * n1.x + b2 * n2.x;
+        lanes.sy[k] = b0 * n0.y + b1 * n1.y + b2 * n2.y;
+        lanes.sz[k] = b0 * n0.z + b1 * n1.z + b2 * n2.z;
+      }
+    }
+    shade_lanes(lanes, packet.ray.tfar, axis_world.data(), centre.data());
+
     for (int k = 0; k < n; ++k) {
       const int index = first + k;
-      const SampleRay& ray = rays[k];
-      out.cos_axis[index] = ray.cos_axis;
+      out_cos_axis[index] = lanes.cos_axis[k];
       if (packet.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) {
-        out.hit[index] = 0;
-        out.object_id[index] = -1;
-        out.distance_m[index] = out.depth_m[index] = out.reflectivity[index] = 0.0f;
-        out.position[index] = out.normal[index] = out.geometric_normal[index] = Vec3f{};
-        out.material_id[index] = 0;
+        out_hit[index] = 0;
+        out_object_id[index] = -1;
+        out_distance_m[index] = out_depth_m[index] = out_reflectivity[index] = 0.0f;
+        out_position[index] = out_normal[index] = out_geometric_normal[index] = Vec3f{};
+        out_material_id[index] = 0;
         for (int l = 0; l < light_count; ++l) {
-          out.light_distance_m[size_t(index) * light_count + l] = 0.0f;
-          out.light_cos[size_t(index) * light_count + l] = 0.0f;
-          out.light_visible[size_t(index) * light_count + l] = 0;
+          out_light_distance_m[size_t(index) * light_count + l] = 0.0f;
+          out_light_cos[size_t(index) * light_count + l] = 0.0f;
+          out_light_visible[size_t(index) * light_count + l] = 0;
         }
         continue;
       }
@@ -200,63 +338,56 @@ void EmbreeRenderer::gather(const View& view, const Tile& tile, SampleBuffer& ou
       const Mesh& mesh = *instance.mesh;
       const unsigned prim = packet.hit.primID[k];
       const float t = packet.ray.tfar[k];
-      // Embree reports the normal in the instance's object space.
-      Eigen::Vector3f geometric(packet.hit.Ng_x[k], packet.hit.Ng_y[k], packet.hit.Ng_z[k]);
-      Eigen::Vector3f shading = geometric;
-      if (!mesh.normals.empty()) {
-        const auto& tri = mesh.triangles[prim];
-        const Vec3f &n0 = mesh.normals[tri[0]], &n1 = mesh.normals[tri[1]], &n2 = mesh.normals[tri[2]];
-        const float b1 = packet.hit.u[k], b2 = packet.hit.v[k], b0 = 1.0f - b1 - b2;
-        shading = {b0 * n0.x + b1 * n1.x + b2 * n2.x, b0 * n0.y + b1 * n1.y + b2 * n2.y,
-                   b0 * n0.z + b1 * n1.z + b2 * n2.z};
-      }
-      geometric = (instance.normal_to_world * geometric).normalized();
-      shading = (instance.normal_to_world * shading).normalized();
-      // Every surface is two-sided: normals face where the ray came from.
-      if (geometric.dot(ray.dir_world) > 0) {
-        geometric = -geometric;
-        shading = -shading;
-      }
-      const Eigen::Vector3f p = ray.origin_world + t * ray.dir_world;
-      out.hit[index] = 1;
-      out.object_id[index] = int32_t(object);
-      out.material_id[index] = mesh.triangle_material[prim];
-      out.reflectivity[index] = instance.nir_reflectivity ? *instance.nir_reflectivity : mesh.triangle_reflectivity[prim];
-      out.distance_m[index] = t + ray.path_offset_m;
-      out.depth_m[index] = (p - centre).dot(axis_world);
-      out.position[index] = {p.x(), p.y(), p.z()};
-      out.normal[index] = {shading.x(), shading.y(), shading.z()};
-      out.geometric_normal[index] = {geometric.x(), geometric.y(), geometric.z()};
+      out_hit[index] = 1;
+      out_object_id[index] = int32_t(object);
+      out_material_id[index] = mesh.triangle_material[prim];
+      out_reflectivity[index] = instance.nir_reflectivity ? *instance.nir_reflectivity : mesh.triangle_reflectivity[prim];
+      out_distance_m[index] = t + lanes.path_offset[k];
+      out_depth_m[index] = from_centre[k] ? t * lanes.cos_axis[k] : lanes.depth[k];
+      out_position[index] = {lanes.px[k], lanes.py[k], lanes.pz[k]};
+      out_normal[index] = {lanes.sx[k], lanes.sy[k], lanes.sz[k]};
+      out_geometric_normal[index] = {lanes.gx[k], lanes.gy[k], lanes.gz[k]};
+      const Eigen::Vector3f p(lanes.px[k], lanes.py[k], lanes.pz[k]);
+      const Eigen::Vector3f shading(lanes.sx[k], lanes.sy[k], lanes.sz[k]);
+      const Eigen::Vector3f geometric(lanes.gx[k], lanes.gy[k], lanes.gz[k]);
       for (int l = 0; l < light_count; ++l) {
-        const Eigen::Vector3f to_light = view.lights[l].position_world.cast<float>() - p;
-        const float d = to_light.norm();
         const size_t slot = size_t(index) * light_count + l;
-        out.light_distance_m[slot] = d;
-        out.light_cos[slot] = d > 0 ? std::max(0.0f, shading.dot(to_light) / d) : 0.0f;
-        // A light at the optical centre sees exactly what the camera sees; one on the far
-        // side of the surface (cosine 0 against the geometric normal) is blocked by it.
-        out.light_visible[slot] = geometric.dot(to_light) > 0 ? 1 : 0;
+        if (from_centre[k] && light_at_centre[l]) {
+          // The light sits where the ray started: same distance, seen along the ray, and
+          // it sees exactly what the camera sees.
+          out_light_distance_m[slot] = t;
+          out_light_cos[slot] =
+              std::max(0.0f, -(shading.x() * lanes.dx[k] + shading.y() * lanes.dy[k] + shading.z() * lanes.dz[k]));
+          out_light_visible[slot] = 1;
+          continue;
+        }
+        const Eigen::Vector3f to_light = light_positions[l] - p;
+        const float d = to_light.norm();
+        out_light_distance_m[slot] = d;
+        out_light_cos[slot] = d > 0 ? std::max(0.0f, shading.dot(to_light) / d) : 0.0f;
+        // A light on the far side of the surface (against the geometric normal) is blocked by it.
+        out_light_visible[slot] = geometric.dot(to_light) > 0 ? 1 : 0;
       }
     }
 
     // Shadow packets: one per illuminator away from the optical centre.
     if (!view.shadows) continue;
     for (int l = 0; l < light_count; ++l) {
-      if (view.lights[l].at_optical_centre) continue;
+      if (light_at_centre[l]) continue;
       bool any = false;
       for (int k = 0; k < kPacket; ++k) {
         const int index = first + k;
         const size_t slot = size_t(index) * light_count + l;
-        if (k >= n || !out.hit[index] || !out.light_visible[slot]) {
+        if (k >= n || !out_hit[index] || !out_light_visible[slot]) {
           shadow_valid[k] = 0;
           continue;
         }
         any = true;
         shadow_valid[k] = -1;
-        const Vec3f& p = out.position[index];
-        const Vec3f& g = out.geometric_normal[index];
-        const float d = out.light_distance_m[slot];
-        const Eigen::Vector3f dir = (view.lights[l].position_world.cast<float>() - Eigen::Vector3f(p.x, p.y, p.z)) / d;
+        const Vec3f& p = out_position[index];
+        const Vec3f& g = out_geometric_normal[index];
+        const float d = out_light_distance_m[slot];
+        const Eigen::Vector3f dir = (light_positions[l] - Eigen::Vector3f(p.x, p.y, p.z)) / d;
         // Leave the surface by a small distance that scales with the scene, along the normal.
         const float offset = 1e-4f * std::max(1.0f, d);
         shadow.org_x[k] = p.x + g.x * offset;
@@ -272,10 +403,10 @@ void EmbreeRenderer::gather(const View& view, const Tile& tile, SampleBuffer& ou
         shadow.flags[k] = 0;
       }
       if (!any) continue;
-      rtcOccluded16(shadow_valid, impl.top, &context, &shadow);
+      rtcOccluded16(shadow_valid, impl.top, &incoherent, &shadow);
       for (int k = 0; k < n; ++k)
         if (shadow_valid[k] && shadow.tfar[k] == -std::numeric_limits<float>::infinity())
-          out.light_visible[size_t(first + k) * light_count + l] = 0;
+          out_light_visible[size_t(first + k) * light_count + l] = 0;
     }
   }
 }

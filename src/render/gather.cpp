@@ -2,6 +2,9 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "tof/render/renderer.h"
 
 namespace tof {
@@ -9,6 +12,8 @@ namespace tof {
 void gather_image(const Renderer& renderer, const View& view,
                   const std::function<void(const Tile&, const SampleBuffer&)>& consume, int tile_px) {
   const Intrinsics& k = view.lens->intrinsics();
+  if (tile_px <= 0)
+    tile_px = std::clamp(int(std::lround(16.0 / std::sqrt(double(view.pattern->count())))), 4, 16);
   const int tiles_x = (k.width + tile_px - 1) / tile_px, tiles_y = (k.height + tile_px - 1) / tile_px;
   tbb::enumerable_thread_specific<SampleBuffer> buffers;
   tbb::parallel_for(tbb::blocked_range2d<int>(0, tiles_y, 1, 0, tiles_x, 1), [&](const tbb::blocked_range2d<int>& r) {

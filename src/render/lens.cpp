@@ -56,6 +56,8 @@ Lens::Lens(const Intrinsics& intrinsics, bool thin_lens, double aperture_m, doub
       table_[size_t(v) * k_.width + u] = x;
     }
   }
+  chief_rays_.reserve(table_.size());
+  for (const Eigen::Vector2d& xy : table_) chief_rays_.push_back(Eigen::Vector3d(xy.x(), xy.y(), 1.0).normalized().cast<float>());
 }
 
 Eigen::Vector2d Lens::newton(double u, double v, Eigen::Vector2d x, bool* converged) const {

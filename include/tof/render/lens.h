@@ -29,9 +29,10 @@ class Lens {
   // from the table; other points are refined by Newton's method from the nearest centre.
   Eigen::Vector2d undistort(double u, double v) const;
   // Table entry for a pixel centre.
-  Eigen::Vector2d undistort_pixel(int u, int v) const {
-    return table_[size_t(v) * k_.width + u].cast<double>();
-  }
+  Eigen::Vector2d undistort_pixel(int u, int v) const { return table_[size_t(v) * k_.width + u]; }
+  // The pixel centre's chief ray as a unit vector in the OpenCV camera frame; its z is the
+  // cosine to the optical axis.
+  const Eigen::Vector3f& chief_ray(int u, int v) const { return chief_rays_[size_t(v) * k_.width + u]; }
 
  private:
   Eigen::Vector2d newton(double u, double v, Eigen::Vector2d start, bool* converged) const;
@@ -42,6 +43,7 @@ class Lens {
   double aperture_radius_m_ = 0;
   double focus_distance_m_ = 0;
   std::vector<Eigen::Vector2d> table_;
+  std::vector<Eigen::Vector3f> chief_rays_;  // normalised (x, y, 1) of table_, for tracing
 };
 
 }  // namespace tof

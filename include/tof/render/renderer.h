@@ -42,9 +42,10 @@ class Renderer {
 
 // Runs `gather` over the image in tiles of tile_px x tile_px, in parallel, and hands each
 // filled tile to `consume` (called concurrently for different tiles). Memory is bounded by a
-// tile's samples per thread, whatever the image size.
+// tile's samples per thread, whatever the image size. tile_px = 0 picks a tile of about 256
+// samples, which keeps a tile's buffer in the first-level caches.
 void gather_image(const Renderer& renderer, const View& view,
-                  const std::function<void(const Tile&, const SampleBuffer&)>& consume, int tile_px = 16);
+                  const std::function<void(const Tile&, const SampleBuffer&)>& consume, int tile_px = 0);
 
 // Places the scene's illuminators for a camera pose (offsets are in the rig frame).
 std::vector<LightPlacement> place_lights(const std::vector<LightDesc>& lights, const Pose& camera_to_world);

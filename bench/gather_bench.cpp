@@ -1,0 +1,175 @@
+// Rays per second of the whole gathering path (ray generation, rtcIntersect16, per-sample
+// attributes into the tile buffers) against a bare rtcIntersect16 loop over the same rays,
+// tiles and threads, in the same run.
+//   ./build/bench/gather_bench
+#include <benchmark/benchmark.h>
+#include <embree3/rtcore.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <atomic>
+#include <cmath>
+#include <limits>
+
+#include "tof/render/embree_device.h"
+#include "tof/render/embree_renderer.h"
+#include "tof/scene/scene.h"
+
+namespace {
+
+using namespace tof;
+
+// A bumpy n x n-quad height field 4 m wide, 2 m in front of the camera, filling the view.
+// ("hit" reports the fraction of rays that hit it: Embree's triangle test is not
+// watertight, so a ray through a shared vertex can slip through.)
+std::shared_ptr<Mesh> height_field(int quads) {
+  auto m = std::make_shared<Mesh>();
+  const int n = quads + 1;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      float x = -2 + 4.0f * i / quads, y = -2 + 4.0f * j / quads;
+      m->positions.push_back({x, y, 0.02f * std::sin(40 * x) * std::cos(37 * y)});
+    }
+  for (int j = 0; j < quads; ++j)
+    for (int i = 0; i < quads; ++i) {
+      uint32_t a = j * n + i, b = a + 1, c = a + n + 1, d = a + n;
+      m->triangles.push_back({a, b, c});
+      m->triangles.push_back({a, c, d});
+    }
+  m->materials = {Material{"default"}};
+  m->triangle_material.assign(m->triangles.size(), 0);
+  m->triangle_reflectivity.assign(m->triangles.size(), 0.8f);
+  return m;
+}
+
+struct Setup {
+  Scene scene;
+  std::unique_ptr<EmbreeRenderer> renderer;
+  Intrinsics k;
+  std::unique_ptr<Lens> lens;
+  SamplePattern pattern;
+  View view;
+
+  Setup(int quads, int width, int height, int spatial) {
+    SceneObject o;
+    o.name = "field";
+    o.mesh = height_field(quads);
+    o.pose.position = Eigen::Vector3d(0, 0, -2);
+    scene.objects.push_back(o);
+    renderer = std::make_unique<EmbreeRenderer>(scene);
+    SensorDesc sensor;
+    sensor.width = width;
+    sensor.height = height;
+    k = Intrinsics::from_sensor(sensor);
+    lens = std::make_unique<Lens>(k, false, 0.005, 2.0);
+    SamplingDesc sampling;
+    sampling.spatial = spatial;
+    pattern = SamplePattern::from_scene(sampling, sensor);
+    view.lens = lens.get();
+    view.pattern = &pattern;
+    view.lights = {LightPlacement{}};
+  }
+  double rays() const { return double(k.width) * k.height * pattern.count(); }
+};
+
+// 100k: 224 x 224 quads = 100,352 triangles; 1M: 708 x 708 = 1,002,528.
+int quads_for(int64_t thousand_triangles) { return thousand_triangles == 100 ? 224 : 708; }
+
+void BM_Gather(benchmark::State& state) {
+  Setup s(quads_for(state.range(0)), int(state.range(1)), int(state.range(2)), int(state.range(3)));
+  std::atomic<int64_t> hits{0};
+  for (auto _ : state) {
+    gather_image(*s.renderer, s.view, [&](const Tile&, const SampleBuffer& b) {
+      int64_t n = 0;
+      for (int i = 0; i < b.count; ++i) n += b.hit[i];
+      hits += n;
+    });
+  }
+  state.counters["rays/s"] = benchmark::Counter(s.rays(), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["hit"] = double(hits.load()) / (s.rays() * double(state.iterations()));
+}
+
+// The same rays, precomputed in the same tile order, through rtcIntersect16 and nothing else.
+void BM_BareIntersect16(benchmark::State& state) {
+  Setup s(quads_for(state.range(0)), int(state.range(1)), int(state.range(2)), int(state.range(3)));
+  const int tile_px = std::clamp(int(std::lround(16.0 / std::sqrt(double(s.pattern.count())))), 4, 16);
+  const int w = s.k.width, h = s.k.height, per_pixel = s.pattern.count();
+  const int tiles_x = (w + tile_px - 1) / tile_px, tiles_y = (h + tile_px - 1) / tile_px;
+  struct Ray {
+    float dx, dy, dz;
+  };
+  std::vector<std::vector<Ray>> tiles(size_t(tiles_x) * tiles_y);
+  for (int ty = 0; ty < tiles_y; ++ty)
+    for (int tx = 0; tx < tiles_x; ++tx)
+      for (int v = ty * tile_px; v < std::min(h, (ty + 1) * tile_px); ++v)
+        for (int u = tx * tile_px; u < std::min(w, (tx + 1) * tile_px); ++u)
+          for (int i = 0; i < per_pixel; ++i) {
+            Eigen::Vector3f d(float((u + s.pattern[i].du - s.k.cx) / s.k.fx), float(-(v + s.pattern[i].dv - s.k.cy) / s.k.fy),
+                              -1.0f);
+            d.normalize();
+            tiles[size_t(ty) * tiles_x + tx].push_back({d.x(), d.y(), d.z()});
+          }
+  RTCScene scene = static_cast<RTCScene>(s.renderer->embree_scene());
+  std::atomic<int64_t> hits{0};
+  for (auto _ : state) {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, tiles.size()), [&](const tbb::blocked_range<size_t>& r) {
+      set_tracing_float_mode();
+      RTCIntersectContext context;
+      rtcInitIntersectContext(&context);
+      context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+      alignas(64) RTCRayHit16 packet;
+      alignas(64) int valid[16];
+      int64_t n_hits = 0;
+      for (size_t t = r.begin(); t != r.end(); ++t) {
+        const auto& rays = tiles[t];
+        for (size_t first = 0; first < rays.size(); first += 16) {
+          for (int k = 0; k < 16; ++k) {
+            valid[k] = first + k < rays.size() ? -1 : 0;
+            if (!valid[k]) continue;
+            const Ray& ray = rays[first + k];
+            packet.ray.org_x[k] = packet.ray.org_y[k] = packet.ray.org_z[k] = 0.0f;
+            packet.ray.dir_x[k] = ray.dx;
+            packet.ray.dir_y[k] = ray.dy;
+            packet.ray.dir_z[k] = ray.dz;
+            packet.ray.tnear[k] = 0.0f;
+            packet.ray.tfar[k] = std::numeric_limits<float>::infinity();
+            packet.ray.mask[k] = 0xFFFFFFFF;
+            packet.ray.time[k] = 0.0f;
+            packet.ray.flags[k] = 0;
+            packet.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+          }
+          rtcIntersect16(valid, scene, &context, &packet);
+          for (int k = 0; k < 16; ++k) n_hits += valid[k] && packet.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+        }
+      }
+      hits += n_hits;
+    });
+  }
+  state.counters["rays/s"] = benchmark::Counter(s.rays(), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["hit"] = double(hits.load()) / (s.rays() * double(state.iterations()));
+}
+
+// A PMD frame: four phase images, each gathered on its own (the schedule renders each phase
+// image at its own time), 176 x 144, one sample, the 100k mesh. Reported as frames/s.
+void BM_PmdFrame176x144(benchmark::State& state) {
+  Setup s(quads_for(100), 176, 144, 1);
+  std::atomic<int64_t> hits{0};
+  for (auto _ : state)
+    for (int phase = 0; phase < 4; ++phase)
+      gather_image(*s.renderer, s.view, [&](const Tile&, const SampleBuffer& b) { hits += b.count; });
+  state.counters["frames/s"] = benchmark::Counter(1.0, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void arguments(benchmark::internal::Benchmark* b) {
+  for (int mesh : {100, 1000})
+    for (auto [w, h] : {std::pair{176, 144}, {320, 240}, {640, 480}})
+      for (int spatial : {1, 3}) b->Args({mesh, w, h, spatial});
+  b->ArgNames({"ktri", "w", "h", "spatial"})->Unit(benchmark::kMillisecond)->UseRealTime();
+}
+
+}  // namespace
+
+BENCHMARK(BM_BareIntersect16)->Apply(arguments);
+BENCHMARK(BM_Gather)->Apply(arguments);
+BENCHMARK(BM_PmdFrame176x144)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_MAIN();

@@ -1,0 +1,149 @@
+// The lens model against OpenCV's forward model, written out here independently.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "test_util.h"
+#include "tof/render/lens.h"
+#include "tof/render/pixel_samples.h"
+
+using namespace tof;
+
+namespace {
+
+// OpenCV's projection of undistorted normalised (x, y) to pixels (cv::projectPoints with
+// the k1, k2, p1, p2, k3 model).
+Eigen::Vector2d opencv_project(const Intrinsics& k, double x, double y) {
+  const double k1 = k.distortion[0], k2 = k.distortion[1], p1 = k.distortion[2], p2 = k.distortion[3],
+               k3 = k.distortion[4];
+  const double r2 = x * x + y * y, r4 = r2 * r2, r6 = r4 * r2;
+  const double radial = 1 + k1 * r2 + k2 * r4 + k3 * r6;
+  const double xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
+  const double yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
+  return {k.fx * xd + k.cx, k.fy * yd + k.cy};
+}
+
+Intrinsics strong_barrel() {
+  Intrinsics k;
+  k.width = 320;
+  k.height = 240;
+  k.fx = 250;
+  k.fy = 245;
+  k.cx = 161.3;
+  k.cy = 118.7;
+  k.distortion = {-0.32, 0.11, 0.0012, -0.0021, -0.015};
+  return k;
+}
+
+}  // namespace
+
+TEST(Lens, RayTableReprojectsBelowAMicroPixel) {
+  const Intrinsics k = strong_barrel();
+  Lens lens(k, false, 0.005, 2.0);
+  ASSERT_TRUE(lens.distorted());
+  double worst = 0;
+  for (int v = 0; v < k.height; ++v)
+    for (int u = 0; u < k.width; ++u) {
+      Eigen::Vector2d xy = lens.undistort_pixel(u, v);
+      Eigen::Vector2d uv = opencv_project(k, xy.x(), xy.y());
+      worst = std::max(worst, (uv - Eigen::Vector2d(u, v)).norm());
+    }
+  EXPECT_LT(worst, 1e-6);
+  // Between pixel centres too (where spatial samples land).
+  for (double u : {-0.4, 10.25, 160.5, 319.45})
+    for (double v : {-0.45, 0.3, 119.9, 239.4}) {
+      Eigen::Vector2d xy = lens.undistort(u, v);
+      EXPECT_LT((opencv_project(k, xy.x(), xy.y()) - Eigen::Vector2d(u, v)).norm(), 1e-6) << u << "," << v;
+    }
+}
+
+TEST(Lens, FivePointIterationWouldNotBeEnough) {
+  // cv::undistortPoints' default: 5 fixed-point steps x = (x_d - tangential) / radial. At the
+  // corner of this lens that leaves an error far above the table's; the table must not be it.
+  const Intrinsics k = strong_barrel();
+  const double xd = (0 - k.cx) / k.fx, yd = (0 - k.cy) / k.fy;
+  double x = xd, y = yd;
+  for (int i = 0; i < 5; ++i) {
+    const double r2 = x * x + y * y;
+    const double radial = 1 + k.distortion[0] * r2 + k.distortion[1] * r2 * r2 + k.distortion[4] * r2 * r2 * r2;
+    const double dx = 2 * k.distortion[2] * x * y + k.distortion[3] * (r2 + 2 * x * x);
+    const double dy = k.distortion[2] * (r2 + 2 * y * y) + 2 * k.distortion[3] * x * y;
+    x = (xd - dx) / radial;
+    y = (yd - dy) / radial;
+  }
+  const double opencv_error = (opencv_project(k, x, y) - Eigen::Vector2d(0, 0)).norm();
+  Lens lens(k, false, 0.005, 2.0);
+  Eigen::Vector2d xy = lens.undistort_pixel(0, 0);
+  const double table_error = (opencv_project(k, xy.x(), xy.y()) - Eigen::Vector2d(0, 0)).norm();
+  EXPECT_GT(opencv_error, 1e-3);
+  EXPECT_LT(table_error, 1e-6);
+}
+
+TEST(Lens, FoldingDistortionIsRefused) {
+  Intrinsics k = strong_barrel();
+  k.distortion = {-2.0, 0, 0, 0, 0};  // r (1 - 2 r^2) turns back at r = 0.41, inside the image
+  EXPECT_THAT(test::input_error_of([&] { Lens(k, false, 0.005, 2.0); }), ::testing::HasSubstr("cannot be inverted"));
+}
+
+TEST(SamplePattern, CentreAndStrata) {
+  SamplingDesc sampling;
+  SensorDesc sensor;
+  SamplePattern one = SamplePattern::from_scene(sampling, sensor);
+  ASSERT_EQ(one.count(), 1);
+  EXPECT_EQ(one[0].du, 0.0);
+  EXPECT_EQ(one[0].dv, 0.0);
+  EXPECT_EQ(one[0].weight, 1.0);
+  EXPECT_EQ(one[0].lens, Eigen::Vector2d(0, 0));
+
+  sampling.spatial = 3;
+  sensor.fill_factor = 0.25;  // sensitive area: the central half of the pixel's side
+  SamplePattern nine = SamplePattern::from_scene(sampling, sensor);
+  ASSERT_EQ(nine.count(), 9);
+  double sum = 0;
+  for (const auto& s : nine.samples()) {
+    sum += s.weight;
+    EXPECT_NEAR(s.weight, 1.0 / 9, 1e-12);
+    EXPECT_LE(std::abs(s.du), 0.25);
+    EXPECT_LE(std::abs(s.dv), 0.25);
+  }
+  EXPECT_NEAR(sum, 1.0, 1e-12);
+  EXPECT_NEAR(nine[0].du, -1.0 / 3 * 0.5, 1e-12);  // stratum centres at (i + 0.5) / 3 - 0.5, times 0.5
+  EXPECT_NEAR(nine[4].du, 0.0, 1e-12);
+}
+
+TEST(SamplePattern, GaussianAndMatrixWeights) {
+  SamplingDesc sampling;
+  SensorDesc sensor;
+  sampling.spatial = 3;
+  sampling.weights = SampleWeights::gaussian;
+  sampling.gaussian_sigma_px = 0.4;
+  SamplePattern g = SamplePattern::from_scene(sampling, sensor);
+  // Side neighbour at 1/3 px, corner at sqrt(2)/3 px, relative to the centre.
+  EXPECT_NEAR(g[1].weight / g[4].weight, std::exp(-(1.0 / 9) / (2 * 0.16)), 1e-12);
+  EXPECT_NEAR(g[0].weight / g[4].weight, std::exp(-(2.0 / 9) / (2 * 0.16)), 1e-12);
+  sampling.weights = SampleWeights::matrix;
+  sampling.weight_matrix = {0, 1, 0, 1, 4, 1, 0, 1, 0};
+  SamplePattern m = SamplePattern::from_scene(sampling, sensor);
+  EXPECT_NEAR(m[4].weight, 0.5, 1e-12);
+  EXPECT_NEAR(m[1].weight, 0.125, 1e-12);
+  EXPECT_EQ(m[0].weight, 0.0);
+}
+
+TEST(SamplePattern, LensSamplesAreStratifiedOnTheAperture) {
+  SamplingDesc sampling;
+  SensorDesc sensor;
+  sampling.spatial = 2;
+  sampling.lens = 3;
+  SamplePattern p = SamplePattern::from_scene(sampling, sensor);
+  ASSERT_EQ(p.count(), 36);
+  Eigen::Vector2d mean(0, 0);
+  for (const auto& s : p.samples()) {
+    EXPECT_LE(s.lens.norm(), 1.0 + 1e-12);
+    mean += s.lens / 36.0;
+    EXPECT_NEAR(s.weight, 1.0 / 36, 1e-12);
+  }
+  EXPECT_LT(mean.norm(), 1e-9);  // stratum centres of the concentric map are symmetric
+  for (int i = 0; i < 36; ++i)
+    for (int j = i + 1; j < 36; ++j) EXPECT_GT((p[i].lens - p[j].lens).norm(), 1e-6) << "two samples share a stratum";
+}
