@@ -54,7 +54,9 @@ struct Setup {
     SceneObject o;
     o.name = "field";
     o.mesh = height_field(quads);
-    o.pose.position = Eigen::Vector3d(0, 0, -2);
+    Pose pose;
+    pose.position = Eigen::Vector3d(0, 0, -2);
+    o.track = PoseTrack(pose);
     scene.objects.push_back(o);
     renderer = std::make_unique<EmbreeRenderer>(scene);
     SensorDesc sensor;
@@ -68,6 +70,7 @@ struct Setup {
     view.lens = lens.get();
     view.pattern = &pattern;
     view.lights = {LightPlacement{}};
+    view.scene = renderer->pose(0.0);
   }
   double rays() const { return double(k.width) * k.height * pattern.count(); }
 };
@@ -109,7 +112,7 @@ void BM_BareIntersect16(benchmark::State& state) {
             d.normalize();
             tiles[size_t(ty) * tiles_x + tx].push_back({d.x(), d.y(), d.z()});
           }
-  RTCScene scene = static_cast<RTCScene>(s.renderer->embree_scene());
+  RTCScene scene = static_cast<RTCScene>(EmbreeRenderer::embree_scene(*s.view.scene));
   std::atomic<int64_t> hits{0};
   for (auto _ : state) {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, tiles.size()), [&](const tbb::blocked_range<size_t>& r) {

@@ -11,6 +11,7 @@ add_library(tof
   scene/model_loader.cpp
   scene/pose.cpp
   scene/scene.cpp
+  anim/track.cpp
   render/camera.cpp
   render/schedule.cpp
   render/embree_device.cpp

@@ -14,7 +14,10 @@ Simulator::Simulator(SceneDesc desc)
       lens_(intrinsics_, scene_.desc.sensor.depth_of_field, scene_.desc.sensor.aperture_mm * 1e-3,
             scene_.desc.sensor.focus_distance_m),
       pattern_(SamplePattern::from_scene(scene_.desc.sampling, scene_.desc.sensor)),
-      renderer_(std::make_unique<EmbreeRenderer>(scene_)) {}
+      camera_track_(camera_track(scene_.desc.camera)),
+      renderer_(std::make_unique<EmbreeRenderer>(scene_)) {
+  for (const LightDesc& l : scene_.desc.lights) light_tracks_.push_back(light_track(l));
+}
 
 Simulator::~Simulator() = default;
 
@@ -36,19 +39,18 @@ View Simulator::view_at(double time_s) const {
   View view;
   view.lens = &lens_;
   view.pattern = &pattern_;
-  view.camera_to_world = camera_pose(scene_.desc.camera);
-  view.lights = place_lights(scene_.desc.lights, view.camera_to_world);
+  view.scene = renderer_->pose(time_s);
+  view.camera_to_world = camera_track_.at(time_s);
+  std::vector<Eigen::Vector3d> offsets;
+  for (const PoseTrack& t : light_tracks_) offsets.push_back(t.at(time_s).position);
+  view.lights = place_lights(offsets, view.camera_to_world);
   view.shadows = scene_.desc.sampling.shadows;
-  view.time_s = time_s;
   return view;
 }
 
 std::vector<std::string> Simulator::pending_features() const {
   const SceneDesc& d = scene_.desc;
   std::vector<std::string> out;
-  bool keys = !d.camera.keys.empty();
-  for (const auto& o : d.objects) keys |= !o.keys.empty();
-  if (keys) out.push_back("keyframe animation: poses are held at their static values");
   if (!d.pipeline.empty()) out.push_back("[[pipeline]] stages: parsed and kept, not yet run");
   if (d.sampling.spatial > 1 || d.sampling.lens > 1 || d.sampling.temporal > 1 || d.sensor.depth_of_field)
     out.push_back("super-sampling and depth of field: gathered, but only the sensor simulation uses the samples");

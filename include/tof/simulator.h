@@ -44,6 +44,8 @@ class Simulator {
   Intrinsics intrinsics_;
   Lens lens_;
   SamplePattern pattern_;
+  PoseTrack camera_track_;
+  std::vector<PoseTrack> light_tracks_;
   std::unique_ptr<EmbreeRenderer> renderer_;
 };
 

@@ -10,18 +10,34 @@
 
 namespace tof {
 
-struct EmbreeRenderer::Impl {
+// One instance per object, posed for one time: the top level holds instances only, so
+// posing is an instance-transform update plus a top-level build over a handful of boxes.
+struct EmbreePosedScene final : PosedScene {
   struct Instance {
     const Mesh* mesh;
     Eigen::Matrix3f normal_to_world;  // inverse transpose of the linear part
     std::optional<float> nir_reflectivity;
   };
-  std::map<const Mesh*, RTCScene> mesh_scenes;
-  std::vector<Instance> instances;
   RTCScene top = nullptr;
+  std::vector<Instance> instances;
+  ~EmbreePosedScene() override {
+    if (top) rtcReleaseScene(top);
+  }
+};
+
+struct EmbreeRenderer::Impl {
+  struct Object {
+    const Mesh* mesh;
+    RTCScene mesh_scene;
+    PoseTrack track;
+    std::optional<float> nir_reflectivity;
+  };
+  std::map<const Mesh*, RTCScene> mesh_scenes;
+  std::vector<Object> objects;
+  std::shared_ptr<const EmbreePosedScene> static_scene;  // when nothing moves
 
   ~Impl() {
-    if (top) rtcReleaseScene(top);
+    static_scene.reset();
     for (auto& [mesh, s] : mesh_scenes) rtcReleaseScene(s);
   }
 
@@ -56,36 +72,51 @@ struct EmbreeRenderer::Impl {
     }
     return scene;
   }
+
+  std::shared_ptr<const EmbreePosedScene> build_posed(double time_s) const {
+    RTCDevice device = embree_device();
+    auto posed = std::make_shared<EmbreePosedScene>();
+    posed->time_s = time_s;
+    posed->top = rtcNewScene(device);
+    for (size_t i = 0; i < objects.size(); ++i) {
+      const Object& object = objects[i];
+      const Eigen::Affine3d object_to_world = object.track.at(time_s).matrix();
+      posed->instances.push_back(
+          {object.mesh, object_to_world.linear().inverse().transpose().cast<float>(), object.nir_reflectivity});
+      RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE);
+      rtcSetGeometryInstancedScene(geometry, object.mesh_scene);
+      Eigen::Matrix<float, 3, 4> xfm = object_to_world.matrix().topRows<3>().cast<float>();
+      rtcSetGeometryTransform(geometry, 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, xfm.data());
+      rtcCommitGeometry(geometry);
+      rtcAttachGeometryByID(posed->top, geometry, static_cast<unsigned>(i));
+      rtcReleaseGeometry(geometry);
+    }
+    rtcCommitScene(posed->top);
+    throw_if_failed(device, "the scene");
+    return posed;
+  }
 };
 
 EmbreeRenderer::EmbreeRenderer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
-  RTCDevice device = embree_device();
-  impl_->top = rtcNewScene(device);
-  for (size_t i = 0; i < scene.objects.size(); ++i) {
-    const SceneObject& object = scene.objects[i];
+  bool animated = false;
+  for (const SceneObject& object : scene.objects) {
     const Mesh* mesh = object.mesh.get();
     RTCScene& mesh_scene = impl_->mesh_scenes[mesh];
     if (!mesh_scene) mesh_scene = impl_->build_mesh_scene(*mesh);
-
-    const Eigen::Affine3d object_to_world = object.pose.matrix();
-    impl_->instances.push_back(
-        {mesh, object_to_world.linear().inverse().transpose().cast<float>(), object.nir_reflectivity});
-
-    RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE);
-    rtcSetGeometryInstancedScene(geometry, mesh_scene);
-    Eigen::Matrix<float, 3, 4> xfm = object_to_world.matrix().topRows<3>().cast<float>();
-    rtcSetGeometryTransform(geometry, 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, xfm.data());
-    rtcCommitGeometry(geometry);
-    rtcAttachGeometryByID(impl_->top, geometry, static_cast<unsigned>(i));
-    rtcReleaseGeometry(geometry);
+    impl_->objects.push_back({mesh, mesh_scene, object.track, object.nir_reflectivity});
+    animated |= object.track.animated();
   }
-  rtcCommitScene(impl_->top);
-  Impl::throw_if_failed(device, "the scene");
+  if (!animated) impl_->static_scene = impl_->build_posed(0.0);
 }
 
 EmbreeRenderer::~EmbreeRenderer() = default;
 
-void* EmbreeRenderer::embree_scene() const { return impl_->top; }
+std::shared_ptr<const PosedScene> EmbreeRenderer::pose(double time_s) const {
+  if (impl_->static_scene) return impl_->static_scene;
+  return impl_->build_posed(time_s);
+}
+
+void* EmbreeRenderer::embree_scene(const PosedScene& posed) { return static_cast<const EmbreePosedScene&>(posed).top; }
 
 namespace {
 
@@ -171,7 +202,8 @@ void EmbreeRenderer::gather(const View& view, const Tile& tile, SampleBuffer& ou
   const Intrinsics& intrinsics = lens.intrinsics();
   const double inv_fx = 1.0 / intrinsics.fx, inv_fy = 1.0 / intrinsics.fy;
   const float aperture_r = float(lens.aperture_radius_m()), focus = float(lens.focus_distance_m());
-  const Impl& impl = *impl_;
+  if (!view.scene) throw std::logic_error("View without a posed scene");
+  const auto& impl = static_cast<const EmbreePosedScene&>(*view.scene);
   if (light_count > 16) throw RuntimeError("at most 16 illuminators are supported");
   Eigen::Vector3f light_positions[16];
   bool light_at_centre[16];
@@ -298,7 +330,7 @@ void EmbreeRenderer::gather(const View& view, const Tile& tile, SampleBuffer& ou
         packet.ray.tfar[k] = 0.0f;
         continue;
       }
-      const Impl::Instance& instance = impl.instances[packet.hit.instID[0][k]];
+      const EmbreePosedScene::Instance& instance = impl.instances[packet.hit.instID[0][k]];
       const Mesh& mesh = *instance.mesh;
       for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 3; ++c) lanes.m[3 * r + c][k] = instance.normal_to_world(r, c);
@@ -334,7 +366,7 @@ void EmbreeRenderer::gather(const View& view, const Tile& tile, SampleBuffer& ou
         continue;
       }
       const unsigned object = packet.hit.instID[0][k];
-      const Impl::Instance& instance = impl.instances[object];
+      const EmbreePosedScene::Instance& instance = impl.instances[object];
       const Mesh& mesh = *instance.mesh;
       const unsigned prim = packet.hit.primID[k];
       const float t = packet.ray.tfar[k];

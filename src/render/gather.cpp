@@ -28,11 +28,10 @@ void gather_image(const Renderer& renderer, const View& view,
   });
 }
 
-std::vector<LightPlacement> place_lights(const std::vector<LightDesc>& lights, const Pose& camera_to_world) {
+std::vector<LightPlacement> place_lights(const std::vector<Eigen::Vector3d>& offsets, const Pose& camera_to_world) {
   std::vector<LightPlacement> out;
-  for (const auto& l : lights) {
+  for (const Eigen::Vector3d& offset : offsets) {
     LightPlacement p;
-    const Eigen::Vector3d offset = to_eigen(l.offset);
     p.at_optical_centre = offset.squaredNorm() == 0.0;
     p.position_world = camera_to_world.position + camera_to_world.orientation * offset;
     out.push_back(p);

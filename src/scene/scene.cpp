@@ -50,7 +50,7 @@ Scene build_scene(SceneDesc desc) {
     } else {
       object.mesh = load_object_mesh(desc, i);
     }
-    object.pose = object_pose(o);
+    object.track = object_track(o);
     if (o.nir_reflectivity) object.nir_reflectivity = static_cast<float>(*o.nir_reflectivity);
     scene.objects.push_back(std::move(object));
   }

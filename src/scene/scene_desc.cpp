@@ -124,7 +124,14 @@ Interpolation read_interpolation(TableReader& r) {
   return s == "linear" ? Interpolation::linear : Interpolation::catmull_rom;
 }
 
-std::vector<PoseKey> read_keys(TableReader& owner, bool camera, std::map<std::string, SourceLoc>& locs) {
+RotationInterpolation read_rotation_interpolation(TableReader& r) {
+  return r.string("rotation_interpolation", "slerp", {"slerp", "squad"}) == "slerp" ? RotationInterpolation::slerp
+                                                                                    : RotationInterpolation::squad;
+}
+
+enum class KeyOwner { object, camera, light };
+
+std::vector<PoseKey> read_keys(TableReader& owner, KeyOwner who, std::map<std::string, SourceLoc>& locs) {
   std::vector<PoseKey> keys;
   const toml::array* arr = owner.optional_array("keys");
   if (!arr) return keys;
@@ -137,9 +144,18 @@ std::vector<PoseKey> read_keys(TableReader& owner, bool camera, std::map<std::st
     PoseKey key;
     if (!r.has("time_s")) throw InputError(loc_of(n), fmt::format("{} needs time_s", path));
     key.time_s = r.number("time_s", 0.0);
+    if (who == KeyOwner::light) {
+      if (auto p = r.optional_numbers("offset", 3)) key.position = to_vec3(*p);
+      r.finish();
+      if (!keys.empty() && !(key.time_s > keys.back().time_s))
+        throw InputError(r.loc("time_s"), fmt::format("{}.time_s must be greater than the previous key's ({:g})", path,
+                                                      keys.back().time_s));
+      keys.push_back(key);
+      continue;
+    }
     if (auto p = r.optional_numbers("position", 3)) key.position = to_vec3(*p);
     if (auto o = r.node("orientation")) key.orientation = read_axis_angle(*o, r.path("orientation"), locs);
-    if (camera) {
+    if (who == KeyOwner::camera) {
       if (auto p = r.optional_numbers("look_at", 3)) key.look_at = to_vec3(*p);
       if (auto p = r.optional_numbers("up", 3)) key.up = to_vec3(*p);
       if (key.look_at && key.orientation)
@@ -250,8 +266,9 @@ void read_camera(TableReader& r, CameraDesc& c, std::map<std::string, SourceLoc>
     c.orientation = read_axis_angle(*o, "camera.orientation", locs);
   }
   c.interpolation = read_interpolation(r);
+  c.rotation_interpolation = read_rotation_interpolation(r);
   c.loop = r.boolean("loop", false);
-  c.keys = read_keys(r, true, locs);
+  c.keys = read_keys(r, KeyOwner::camera, locs);
   r.finish();
   if (!c.orientation) {
     Vec3d f{c.look_at[0] - c.position[0], c.look_at[1] - c.position[1], c.look_at[2] - c.position[2]};
@@ -263,11 +280,14 @@ void read_camera(TableReader& r, CameraDesc& c, std::map<std::string, SourceLoc>
   }
 }
 
-LightDesc read_light(TableReader& r) {
+LightDesc read_light(TableReader& r, std::map<std::string, SourceLoc>& locs) {
   LightDesc l;
   if (auto p = r.optional_numbers("offset", 3)) l.offset = to_vec3(*p);
   l.power_w = r.number("power_w", l.power_w, Range::non_negative());
   l.cone_deg = r.optional_number("cone_deg", {0.0, 360.0, true, false});
+  l.interpolation = read_interpolation(r);
+  l.loop = r.boolean("loop", false);
+  l.keys = read_keys(r, KeyOwner::light, locs);
   r.finish();
   return l;
 }
@@ -310,8 +330,9 @@ ObjectDesc read_object(TableReader& r, size_t index, const std::string& director
   if (auto s = read_scale(r)) o.scale = *s;
   o.nir_reflectivity = r.optional_number("nir_reflectivity", Range::unit());
   o.interpolation = read_interpolation(r);
+  o.rotation_interpolation = read_rotation_interpolation(r);
   o.loop = r.boolean("loop", false);
-  o.keys = read_keys(r, false, locs);
+  o.keys = read_keys(r, KeyOwner::object, locs);
   r.finish();
   return o;
 }
@@ -419,7 +440,7 @@ SceneDesc read_scene(toml::table& root, const std::string& path, const std::vect
   if (auto s = section("camera")) read_camera(*s, scene.camera, scene.locations);
   for_each_table(r, "light", [&](const toml::table& t, size_t i) {
     TableReader lr(t, fmt::format("light.{}", i), loc_of(t), scene.locations);
-    scene.lights.push_back(read_light(lr));
+    scene.lights.push_back(read_light(lr, scene.locations));
   });
   if (scene.lights.empty()) scene.lights.push_back(LightDesc{});
   std::set<std::string> names;

@@ -16,11 +16,14 @@ class EmbreeRenderer final : public Renderer {
   EmbreeRenderer(const EmbreeRenderer&) = delete;
   EmbreeRenderer& operator=(const EmbreeRenderer&) = delete;
 
+  // A top-level scene of instances at their poses for the time; the same one for every time
+  // when nothing moves.
+  std::shared_ptr<const PosedScene> pose(double time_s) const override;
   // Traces 16-wide packets, with shadow packets towards illuminators away from the lens.
   void gather(const View& view, const Tile& tile, SampleBuffer& out) const override;
 
-  // The top-level Embree scene, for benchmarks that trace the same rays bare.
-  void* embree_scene() const;
+  // The top-level Embree scene of a posed scene, for benchmarks that trace the same rays bare.
+  static void* embree_scene(const PosedScene& posed);
 
  private:
   struct Impl;

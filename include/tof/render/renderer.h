@@ -3,6 +3,7 @@
 // pose, lens, sample pattern, illuminators, time). EmbreeRenderer implements it on the CPU;
 // a GPU backend would implement the same call.
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include <Eigen/Core>
@@ -24,18 +25,26 @@ struct LightPlacement {
   bool at_optical_centre = true;  // co-located with the lens: it sees what the camera sees
 };
 
+// The scene's objects posed for one time, ready to trace: immutable, shareable between threads.
+struct PosedScene {
+  virtual ~PosedScene() = default;
+  double time_s = 0;
+};
+
 struct View {
+  std::shared_ptr<const PosedScene> scene;
   const Lens* lens = nullptr;
   const SamplePattern* pattern = nullptr;
   Pose camera_to_world;  // rig frame (x right, y up, -z forward) to world
   std::vector<LightPlacement> lights;
   bool shadows = true;
-  double time_s = 0;
 };
 
 class Renderer {
  public:
   virtual ~Renderer() = default;
+  // The objects posed at a time (their tracks evaluated). Cheap: meshes are shared.
+  virtual std::shared_ptr<const PosedScene> pose(double time_s) const = 0;
   // Every sample of every pixel of `tile`; `out` is resized to tile pixels x pattern samples.
   virtual void gather(const View& view, const Tile& tile, SampleBuffer& out) const = 0;
 };
@@ -47,7 +56,7 @@ class Renderer {
 void gather_image(const Renderer& renderer, const View& view,
                   const std::function<void(const Tile&, const SampleBuffer&)>& consume, int tile_px = 0);
 
-// Places the scene's illuminators for a camera pose (offsets are in the rig frame).
-std::vector<LightPlacement> place_lights(const std::vector<LightDesc>& lights, const Pose& camera_to_world);
+// Places illuminators for a camera pose; offsets are in the rig frame.
+std::vector<LightPlacement> place_lights(const std::vector<Eigen::Vector3d>& offsets, const Pose& camera_to_world);
 
 }  // namespace tof

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "tof/anim/track.h"
 #include "tof/scene/mesh.h"
 #include "tof/scene/pose.h"
 #include "tof/scene/scene_desc.h"
@@ -15,7 +16,7 @@ namespace tof {
 struct SceneObject {
   std::string name;
   std::shared_ptr<const Mesh> mesh;  // shared between objects that use the same file
-  Pose pose;
+  PoseTrack track;  // object -> world over time
   std::optional<float> nir_reflectivity;  // overrides the mesh's per-triangle values
 };
 

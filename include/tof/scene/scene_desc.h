@@ -77,6 +77,7 @@ struct PoseKey {
 };
 
 enum class Interpolation { linear, catmull_rom };
+enum class RotationInterpolation { slerp, squad };
 
 struct CameraDesc {
   Vec3d position{0, 0, 0};
@@ -84,6 +85,7 @@ struct CameraDesc {
   Vec3d up{0, 1, 0};
   std::optional<AxisAngle> orientation;  // instead of look_at: rotation of the rig frame
   Interpolation interpolation = Interpolation::linear;
+  RotationInterpolation rotation_interpolation = RotationInterpolation::slerp;
   bool loop = false;
   std::vector<PoseKey> keys;
 };
@@ -92,6 +94,9 @@ struct LightDesc {
   Vec3d offset{0, 0, 0};  // metres, camera rig frame
   double power_w = 1.0;
   std::optional<double> cone_deg;  // full angle; absent: isotropic
+  Interpolation interpolation = Interpolation::linear;
+  bool loop = false;
+  std::vector<PoseKey> keys;  // `offset` keys, kept in PoseKey::position
 };
 
 enum class BuiltinShape { none, plane, box, sphere };
@@ -108,6 +113,7 @@ struct ObjectDesc {
   Vec3d scale{1, 1, 1};
   std::optional<double> nir_reflectivity;
   Interpolation interpolation = Interpolation::linear;
+  RotationInterpolation rotation_interpolation = RotationInterpolation::slerp;
   bool loop = false;
   std::vector<PoseKey> keys;
 };
