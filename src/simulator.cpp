@@ -8,8 +8,9 @@
 
 namespace tof {
 
-Simulator::Simulator(SceneDesc desc)
-    : scene_(build_scene(std::move(desc))),
+Simulator::Simulator(SceneDesc desc, uint64_t seed)
+    : seed_(seed),
+      scene_(build_scene(std::move(desc))),
       intrinsics_(Intrinsics::from_sensor(scene_.desc.sensor)),
       lens_(intrinsics_, scene_.desc.sensor.depth_of_field, scene_.desc.sensor.aperture_mm * 1e-3,
             scene_.desc.sensor.focus_distance_m),
@@ -22,7 +23,7 @@ Simulator::Simulator(SceneDesc desc)
 Simulator::~Simulator() = default;
 
 FrameTiming Simulator::timing(int frame_index) const {
-  return frame_timing(scene_.desc.sensor, scene_.desc.sequence, frame_index);
+  return frame_timing(scene_.desc, frame_index, seed_);
 }
 
 Frame Simulator::render(int frame_index) const {
@@ -34,6 +35,15 @@ Frame Simulator::render(int frame_index) const {
 }
 
 const Renderer& Simulator::renderer() const { return *renderer_; }
+
+void Simulator::gather_exposure(const FrameTiming& timing, int exposure,
+                                const std::function<void(const Tile&, const SampleBuffer&, int)>& consume) const {
+  const Exposure& e = timing.exposures.at(size_t(exposure));
+  for (size_t j = 0; j < e.sample_times_s.size(); ++j) {
+    const View view = view_at(e.sample_times_s[j]);
+    gather_image(*renderer_, view, [&](const Tile& tile, const SampleBuffer& b) { consume(tile, b, int(j)); });
+  }
+}
 
 View Simulator::view_at(double time_s) const {
   View view;
@@ -52,8 +62,10 @@ std::vector<std::string> Simulator::pending_features() const {
   const SceneDesc& d = scene_.desc;
   std::vector<std::string> out;
   if (!d.pipeline.empty()) out.push_back("[[pipeline]] stages: parsed and kept, not yet run");
-  if (d.sampling.spatial > 1 || d.sampling.lens > 1 || d.sampling.temporal > 1 || d.sensor.depth_of_field)
-    out.push_back("super-sampling and depth of field: gathered, but only the sensor simulation uses the samples");
+  if (d.sampling.spatial > 1 || d.sampling.lens > 1 || d.sampling.temporal > 1 || d.sensor.depth_of_field ||
+      !d.exposures.empty())
+    out.push_back("super-sampling, depth of field and the exposure schedule: gathered, but only the sensor "
+                  "simulation (pending) turns them into outputs");
   return out;
 }
 

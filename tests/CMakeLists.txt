@@ -5,6 +5,7 @@ add_executable(tof_tests
   assimp_loader_test.cpp
   render_test.cpp
   lens_test.cpp
+  anim_test.cpp
   gather_test.cpp
   io_test.cpp
   test_util.cpp

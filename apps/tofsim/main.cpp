@@ -145,7 +145,7 @@ int run_render(const Options& o) {
   std::vector<std::string> channels = select_channels(o.channels, desc);
   check_formats(o.formats);
   check_frame_fits_memory(desc);
-  tof::Simulator sim(std::move(desc));
+  tof::Simulator sim(std::move(desc), o.seed);
   if (!o.quiet)
     for (const auto& p : sim.pending_features())
       std::fprintf(stderr, "%s: note: not simulated yet: %s\n", o.scene.c_str(), p.c_str());

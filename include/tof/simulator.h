@@ -20,7 +20,7 @@ class EmbreeRenderer;
 class Simulator {
  public:
   // Loads every model and builds the acceleration structures. Throws InputError.
-  explicit Simulator(SceneDesc desc);
+  explicit Simulator(SceneDesc desc, uint64_t seed = 0);
   ~Simulator();
 
   int frame_count() const { return scene_.desc.sequence.frames; }
@@ -36,10 +36,17 @@ class Simulator {
 
   Frame render(int frame_index) const;
 
+  // Gathers every temporal sample of exposure `exposure` of a frame: the scene is posed at
+  // each sample's own time. `consume` gets the tile, its samples and the temporal sample index.
+  void gather_exposure(const FrameTiming& timing, int exposure,
+                       const std::function<void(const Tile&, const SampleBuffer&, int)>& consume) const;
+  uint64_t seed() const { return seed_; }
+
   // Scene features that are parsed and kept but not yet simulated, one line each.
   std::vector<std::string> pending_features() const;
 
  private:
+  uint64_t seed_;
   Scene scene_;
   Intrinsics intrinsics_;
   Lens lens_;

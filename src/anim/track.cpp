@@ -42,9 +42,13 @@ Eigen::Vector3d catmull_rom(const std::vector<double>& t, const std::vector<Eige
 
 std::vector<Eigen::Quaterniond> squad_controls(const std::vector<Eigen::Quaterniond>& q) {
   std::vector<Eigen::Quaterniond> s(q.size());
-  for (size_t i = 0; i < q.size(); ++i) {
-    const Eigen::Quaterniond& prev = q[i == 0 ? 0 : i - 1];
-    const Eigen::Quaterniond& next = q[std::min(i + 1, q.size() - 1)];
+  const size_t n = q.size();
+  for (size_t i = 0; i < n; ++i) {
+    // Past the ends, the neighbour is mirrored (q0 (q1^-1 q0)), so that the curve leaves the
+    // first key and reaches the last at the speed of its neighbouring segment, as the
+    // duplicated end keys do for Catmull-Rom positions.
+    const Eigen::Quaterniond prev = i > 0 ? q[i - 1] : (n > 1 ? q[0] * (q[1].conjugate() * q[0]) : q[0]);
+    const Eigen::Quaterniond next = i + 1 < n ? q[i + 1] : (n > 1 ? q[n - 1] * (q[n - 2].conjugate() * q[n - 1]) : q[0]);
     const Eigen::Quaterniond inv = q[i].conjugate();
     const Eigen::Vector3d a = -(log_unit(inv * next) + log_unit(inv * prev)) / 4.0;
     s[i] = (q[i] * exp_pure(a)).normalized();

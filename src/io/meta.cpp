@@ -11,6 +11,7 @@ using nlohmann::json;
 json axis_angle(const AxisAngle& a) { return {{"axis", a.axis}, {"angle_deg", a.angle_deg}}; }
 
 const char* interpolation_name(Interpolation i) { return i == Interpolation::linear ? "linear" : "catmull-rom"; }
+const char* rotation_name(RotationInterpolation r) { return r == RotationInterpolation::slerp ? "slerp" : "squad"; }
 
 json keys_json(const std::vector<PoseKey>& keys) {
   json out = json::array();
@@ -69,6 +70,7 @@ json scene_to_json(const SceneDesc& d) {
   json camera = {{"position", d.camera.position},
                  {"up", d.camera.up},
                  {"interpolation", interpolation_name(d.camera.interpolation)},
+                 {"rotation_interpolation", rotation_name(d.camera.rotation_interpolation)},
                  {"loop", d.camera.loop},
                  {"keys", keys_json(d.camera.keys)}};
   if (d.camera.orientation) camera["orientation"] = axis_angle(*d.camera.orientation);
@@ -76,7 +78,10 @@ json scene_to_json(const SceneDesc& d) {
 
   json lights = json::array();
   for (const auto& l : d.lights) {
-    json j = {{"offset", l.offset}, {"power_w", l.power_w}};
+    json keys = json::array();
+    for (const auto& k : l.keys) keys.push_back({{"time_s", k.time_s}, {"offset", k.position.value_or(l.offset)}});
+    json j = {{"offset", l.offset}, {"power_w", l.power_w}, {"interpolation", interpolation_name(l.interpolation)},
+              {"loop", l.loop}, {"keys", keys}};
     if (l.cone_deg) j["cone_deg"] = *l.cone_deg;
     lights.push_back(j);
   }
@@ -87,6 +92,7 @@ json scene_to_json(const SceneDesc& d) {
               {"orientation", axis_angle(o.orientation)},
               {"scale", o.scale},
               {"interpolation", interpolation_name(o.interpolation)},
+              {"rotation_interpolation", rotation_name(o.rotation_interpolation)},
               {"loop", o.loop},
               {"keys", keys_json(o.keys)}};
     switch (o.shape) {
@@ -104,12 +110,26 @@ json scene_to_json(const SceneDesc& d) {
     for (const auto& [k, v] : st.values) j[k] = value_json(v);
     pipeline.push_back(j);
   }
+  const char* weights = d.sampling.weights == SampleWeights::box        ? "box"
+                        : d.sampling.weights == SampleWeights::gaussian ? "gaussian"
+                                                                        : "matrix";
+  json sampling = {{"spatial", d.sampling.spatial}, {"temporal", d.sampling.temporal}, {"lens", d.sampling.lens},
+                   {"weights", weights},         {"gaussian_sigma_px", d.sampling.gaussian_sigma_px},
+                   {"shadows", d.sampling.shadows}, {"jitter", d.sampling.jitter}};
+  if (!d.sampling.weight_matrix.empty()) sampling["weight_matrix"] = d.sampling.weight_matrix;
+  json exposures = json::array();
+  for (const auto& e : d.exposures)
+    exposures.push_back({{"modulation_frequency_hz", e.modulation_frequency_hz},
+                         {"phase_offset_deg", e.phase_offset_deg},
+                         {"start_s", e.start_s},
+                         {"duration_s", e.duration_s}});
   json parameters = json::object();
   for (const auto& [k, v] : d.parameters) parameters[k] = value_json(v);
 
   return {{"format", d.format},
           {"sensor", sensor},
-          {"sampling", {{"spatial", d.sampling.spatial}, {"temporal", d.sampling.temporal}}},
+          {"sampling", sampling},
+          {"exposure", exposures},
           {"sequence", {{"frames", d.sequence.frames}, {"start_time_s", d.sequence.start_time_s}}},
           {"camera", camera},
           {"light", lights},
@@ -121,13 +141,14 @@ json scene_to_json(const SceneDesc& d) {
 json make_meta(const SceneDesc& scene, const Intrinsics& k, const RunInfo& run) {
   json frames = json::array();
   for (int i = 0; i < scene.sequence.frames; ++i) {
-    FrameTiming t = frame_timing(scene.sensor, scene.sequence, i);
+    FrameTiming t = frame_timing(scene, i, run.seed);
     json exposures = json::array();
     for (const auto& e : t.exposures)
       exposures.push_back({{"phase_offset_rad", e.phase_offset_rad},
                            {"start_time_s", e.start_time_s},
                            {"duration_s", e.duration_s},
-                           {"modulation_frequency_hz", e.modulation_frequency_hz}});
+                           {"modulation_frequency_hz", e.modulation_frequency_hz},
+                           {"sample_times_s", e.sample_times_s}});
     frames.push_back({{"index", i}, {"start_time_s", t.start_time_s}, {"gt_time_s", t.gt_time_s}, {"exposures", exposures}});
   }
   json channels = json::object();

@@ -2,19 +2,43 @@
 
 #include <cmath>
 
+#include "tof/core/random.h"
+
 namespace tof {
 
-FrameTiming frame_timing(const SensorDesc& sensor, const SequenceDesc& sequence, int frame_index) {
+FrameTiming frame_timing(const SceneDesc& scene, int frame_index, uint64_t seed) {
+  const SensorDesc& sensor = scene.sensor;
   FrameTiming f;
   f.index = frame_index;
-  f.start_time_s = sequence.start_time_s + frame_index / sensor.frame_rate_hz;
-  for (int i = 0; i < sensor.phases; ++i) {
-    Exposure e;
-    e.modulation_frequency_hz = sensor.modulation_frequency_hz;
-    e.phase_offset_rad = 2.0 * M_PI * i / sensor.phases;
-    e.start_time_s = f.start_time_s + i * (sensor.exposure_time_s + sensor.readout_time_s);
-    e.duration_s = sensor.exposure_time_s;
-    f.exposures.push_back(e);
+  f.start_time_s = scene.sequence.start_time_s + frame_index / sensor.frame_rate_hz;
+  if (scene.exposures.empty()) {
+    for (int i = 0; i < sensor.phases; ++i) {
+      Exposure e;
+      e.modulation_frequency_hz = sensor.modulation_frequency_hz;
+      e.phase_offset_rad = 2.0 * M_PI * i / sensor.phases;
+      e.start_time_s = f.start_time_s + i * (sensor.exposure_time_s + sensor.readout_time_s);
+      e.duration_s = sensor.exposure_time_s;
+      f.exposures.push_back(e);
+    }
+  } else {
+    for (const ExposureDesc& d : scene.exposures) {
+      Exposure e;
+      e.modulation_frequency_hz = d.modulation_frequency_hz;
+      e.phase_offset_rad = d.phase_offset_deg * M_PI / 180.0;
+      e.start_time_s = f.start_time_s + d.start_s;
+      e.duration_s = d.duration_s;
+      f.exposures.push_back(e);
+    }
+  }
+  const int samples = scene.sampling.temporal;
+  for (size_t i = 0; i < f.exposures.size(); ++i) {
+    Exposure& e = f.exposures[i];
+    for (int j = 0; j < samples; ++j) {
+      const double within = scene.sampling.jitter
+                                ? random_uniform(seed, uint64_t(RandomStream::temporal_jitter), uint64_t(frame_index), i, j)
+                                : 0.5;
+      e.sample_times_s.push_back(e.start_time_s + (j + within) / samples * e.duration_s);
+    }
   }
   const Exposure& last = f.exposures.back();
   f.gt_time_s = 0.5 * (f.exposures.front().start_time_s + last.start_time_s + last.duration_s);

@@ -254,6 +254,7 @@ void read_sampling(TableReader& r, SamplingDesc& s) {
     throw InputError(r.loc("weights"), "weights = \"matrix\" needs sampling.weight_matrix");
   }
   s.shadows = r.boolean("shadows", true);
+  s.jitter = r.boolean("jitter", false);
   r.finish();
 }
 
@@ -452,6 +453,29 @@ SceneDesc read_scene(toml::table& root, const std::string& path, const std::vect
     scene.objects.push_back(std::move(o));
   });
   if (scene.objects.empty()) throw InputError(file_loc, "the scene needs at least one [[object]]");
+  for_each_table(r, "exposure", [&](const toml::table& t, size_t i) {
+    TableReader er(t, fmt::format("exposure.{}", i), loc_of(t), scene.locations);
+    ExposureDesc e;
+    e.modulation_frequency_hz =
+        er.number("modulation_frequency_hz", scene.sensor.modulation_frequency_hz, Range::positive());
+    e.phase_offset_deg = er.number("phase_offset_deg", 0.0);
+    e.start_s = er.number("start_s", 0.0, Range::non_negative());
+    e.duration_s = er.number("duration_s", scene.sensor.exposure_time_s, Range::positive());
+    er.finish();
+    const double period = 1.0 / scene.sensor.frame_rate_hz;
+    if (e.start_s + e.duration_s > period * (1 + 1e-12))
+      throw InputError(er.table_loc(), fmt::format("exposure {} ends at {:g} s, after the frame period 1 / frame_rate_hz = "
+                                                   "{:g} s",
+                                                   i, e.start_s + e.duration_s, period));
+    if (!scene.exposures.empty()) {
+      const ExposureDesc& prev = scene.exposures.back();
+      if (e.start_s < prev.start_s + prev.duration_s * (1 - 1e-12))
+        throw InputError(er.loc("start_s"), fmt::format("exposure {} starts at {:g} s, before exposure {} ends ({:g} s): a "
+                                                        "pixel integrates one exposure at a time, in order",
+                                                        i, e.start_s, i - 1, prev.start_s + prev.duration_s));
+    }
+    scene.exposures.push_back(e);
+  });
   for_each_table(r, "pipeline", [&](const toml::table& t, size_t i) { scene.pipeline.push_back(read_stage(t, i, scene)); });
   if (auto p = r.optional_table("parameters")) read_parameters(*p, scene);
   r.finish();

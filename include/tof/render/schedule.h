@@ -1,6 +1,7 @@
 #pragma once
 // The acquisition schedule (the paper's timer unit): when each frame and each phase image
 // is exposed. A schedule is data, so that other sensors are other schedules.
+#include <cstdint>
 #include <vector>
 
 #include "tof/scene/scene_desc.h"
@@ -12,6 +13,7 @@ struct Exposure {
   double phase_offset_rad = 0;
   double start_time_s = 0;
   double duration_s = 0;
+  std::vector<double> sample_times_s;  // temporal samples, inside [start, start + duration)
 };
 
 struct FrameTiming {
@@ -21,8 +23,10 @@ struct FrameTiming {
   std::vector<Exposure> exposures;
 };
 
-// Frame k starts at start_time_s + k / frame_rate_hz; phase image i integrates over
-// [t_k + i (T_exp + T_read), + T_exp] with offset 2 pi i / N.
-FrameTiming frame_timing(const SensorDesc& sensor, const SequenceDesc& sequence, int frame_index);
+// Frame k starts at start_time_s + k / frame_rate_hz. Without explicit exposures, phase image
+// i integrates over [t_k + i (T_exp + T_read), + T_exp] with offset 2 pi i / N; with them,
+// each `[[exposure]]` is placed at its start after t_k. Temporal samples sit at (j + 0.5) / T
+// of each exposure, or jittered within their strata from the seed.
+FrameTiming frame_timing(const SceneDesc& scene, int frame_index, uint64_t seed = 0);
 
 }  // namespace tof

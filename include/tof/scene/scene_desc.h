@@ -59,6 +59,15 @@ struct SamplingDesc {
   double gaussian_sigma_px = 0.5;
   std::vector<double> weight_matrix;  // spatial x spatial, row-major from the top-left
   bool shadows = true;                // shadow rays towards illuminators away from the lens
+  bool jitter = false;                // temporal samples jittered within their strata (from the seed)
+};
+
+// One exposure of an explicit schedule (`[[exposure]]`), relative to the frame start.
+struct ExposureDesc {
+  double modulation_frequency_hz = 0;
+  double phase_offset_deg = 0;
+  double start_s = 0;
+  double duration_s = 0;
 };
 
 struct SequenceDesc {
@@ -139,6 +148,7 @@ struct SceneDesc {
   CameraDesc camera;
   std::vector<LightDesc> lights;  // never empty after parsing: defaults to one at the camera
   std::vector<ObjectDesc> objects;
+  std::vector<ExposureDesc> exposures;  // empty: the sensor's `phases` equally spaced images
   std::vector<StageDesc> pipeline;
   std::map<std::string, ParameterValue> parameters;
   std::map<std::string, SourceLoc> locations;
