@@ -53,7 +53,9 @@ struct Setup {
   Setup(int quads, int width, int height, int spatial) {
     SceneObject o;
     o.name = "field";
-    o.mesh = height_field(quads);
+    auto model = std::make_shared<Model>();
+    model->static_mesh = std::move(*height_field(quads));
+    o.model = model;
     Pose pose;
     pose.position = Eigen::Vector3d(0, 0, -2);
     o.track = PoseTrack(pose);

@@ -7,6 +7,7 @@ add_library(tof
   scene/shapes.cpp
   scene/gzip.cpp
   scene/vrml_loader.cpp
+  scene/vrml_animation.cpp
   scene/assimp_loader.cpp
   scene/model_loader.cpp
   scene/pose.cpp

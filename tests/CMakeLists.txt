@@ -6,6 +6,7 @@ add_executable(tof_tests
   render_test.cpp
   lens_test.cpp
   anim_test.cpp
+  vrml_animation_test.cpp
   gather_test.cpp
   io_test.cpp
   test_util.cpp

@@ -191,7 +191,7 @@ TEST(AssimpLoader, FormatsWrittenByOtherExporters) {
   for (const auto& f : formats) {
     std::string path = dir.path() + "/box_" + f.format_id + "." + f.extension;
     ASSERT_EQ(exporter.Export(scene.get(), f.format_id, path), AI_SUCCESS) << f.format_id << ": " << exporter.GetErrorString();
-    Mesh m = load_model(path);
+    Mesh m = load_mesh(path);
     expect_box(m, f.format_id);
     if (f.keeps_material) {
       // mean(0.9, 0.6, 0.3) = 0.6
@@ -209,13 +209,13 @@ TEST(AssimpLoader, NodeTransformsAreApplied) {
   for (const char* format : {"gltf2", "collada"}) {
     std::string path = dir.path() + "/moved." + (std::string(format) == "gltf2" ? "gltf" : "dae");
     ASSERT_EQ(exporter.Export(scene.get(), format, path), AI_SUCCESS) << exporter.GetErrorString();
-    expect_box(load_model(path), format, {10, 20, 30});
+    expect_box(load_mesh(path), format, {10, 20, 30});
   }
 }
 
 TEST(AssimpLoader, BinaryFbxAsOtherToolsWriteIt) {
   test::TempDir dir;
-  Mesh m = load_model(dir.write("box.fbx", binary_fbx_box()));
+  Mesh m = load_mesh(dir.write("box.fbx", binary_fbx_box()));
   expect_box(m, "binary fbx");
   for (float r : m.triangle_reflectivity) EXPECT_NEAR(r, 0.6f, 1e-6);
 }
@@ -240,19 +240,19 @@ TEST(AssimpLoader, HandWrittenOff) {
 4 0 4 6 2
 4 1 3 7 5
 )");
-  expect_box(load_model(path), "off");
+  expect_box(load_mesh(path), "off");
 }
 
 TEST(AssimpLoader, BadFilesGiveClearErrors) {
   test::TempDir dir;
-  EXPECT_THAT(test::input_error_of([&] { load_model(dir.write("garbage.ply", "ply\nthis is not a ply header\n")); }),
+  EXPECT_THAT(test::input_error_of([&] { load_mesh(dir.write("garbage.ply", "ply\nthis is not a ply header\n")); }),
               HasSubstr("cannot read model"));
-  EXPECT_THAT(test::input_error_of([&] { load_model(dir.write("random.obj", std::string("\x01\x02\x03\xff", 4))); }),
+  EXPECT_THAT(test::input_error_of([&] { load_mesh(dir.write("random.obj", std::string("\x01\x02\x03\xff", 4))); }),
               HasSubstr("random.obj"));
-  EXPECT_THAT(test::input_error_of([&] { load_model(dir.write("thing.xyzzy", "data")); }),
+  EXPECT_THAT(test::input_error_of([&] { load_mesh(dir.write("thing.xyzzy", "data")); }),
               HasSubstr("unsupported model format '.xyzzy'"));
-  EXPECT_THAT(test::input_error_of([&] { load_model(dir.write("empty.obj", "# nothing\n")); }), HasSubstr("empty.obj"));
-  EXPECT_THAT(test::input_error_of([&] { load_model(dir.write("lines.obj", "v 0 0 0\nv 1 0 0\nl 1 2\n")); }),
+  EXPECT_THAT(test::input_error_of([&] { load_mesh(dir.write("empty.obj", "# nothing\n")); }), HasSubstr("empty.obj"));
+  EXPECT_THAT(test::input_error_of([&] { load_mesh(dir.write("lines.obj", "v 0 0 0\nv 1 0 0\nl 1 2\n")); }),
               HasSubstr("lines.obj"));
-  EXPECT_THAT(test::input_error_of([&] { load_model(dir.path()); }), HasSubstr("directory"));
+  EXPECT_THAT(test::input_error_of([&] { load_mesh(dir.path()); }), HasSubstr("directory"));
 }

@@ -326,8 +326,8 @@ TEST(VrmlLoader, GzippedFileReadsLikePlain) {
   gzFile f = gzopen(path.c_str(), "wb");
   gzwrite(f, text.data(), unsigned(text.size()));
   gzclose(f);
-  Mesh gz = load_model(path);
-  Mesh plain = load_model(dir.write("cube.wrl", text));
+  Mesh gz = load_mesh(path);
+  Mesh plain = load_mesh(dir.write("cube.wrl", text));
   EXPECT_EQ(gz.triangle_count(), 12u);
   EXPECT_EQ(gz.triangle_count(), plain.triangle_count());
 }

@@ -15,6 +15,7 @@ namespace tof {
 struct EmbreePosedScene final : PosedScene {
   struct Instance {
     const Mesh* mesh;
+    int32_t object_id;
     Eigen::Matrix3f normal_to_world;  // inverse transpose of the linear part
     std::optional<float> nir_reflectivity;
   };
@@ -26,12 +27,18 @@ struct EmbreePosedScene final : PosedScene {
 };
 
 struct EmbreeRenderer::Impl {
+  // One Embree instance: an object's static mesh, or one animated part of its model.
   struct Object {
     const Mesh* mesh;
     RTCScene mesh_scene;
-    PoseTrack track;
+    int32_t object_id;
+    const PoseTrack* track;
+    const ModelAnimation* animation;  // with `part`: the part's frame inside the model
+    int part = -1;
     std::optional<float> nir_reflectivity;
   };
+  std::vector<std::shared_ptr<const Model>> models;  // keeps meshes, tracks and animations alive
+  std::vector<PoseTrack> tracks;
   std::map<const Mesh*, RTCScene> mesh_scenes;
   std::vector<Object> objects;
   std::shared_ptr<const EmbreePosedScene> static_scene;  // when nothing moves
@@ -78,11 +85,16 @@ struct EmbreeRenderer::Impl {
     auto posed = std::make_shared<EmbreePosedScene>();
     posed->time_s = time_s;
     posed->top = rtcNewScene(device);
+    // Each animated model's part frames, evaluated once per model for this time.
+    std::map<const ModelAnimation*, std::vector<Eigen::Affine3d>> frames;
+    for (const Object& object : objects)
+      if (object.animation && !frames.count(object.animation)) frames[object.animation] = object.animation->part_frames(time_s);
     for (size_t i = 0; i < objects.size(); ++i) {
       const Object& object = objects[i];
-      const Eigen::Affine3d object_to_world = object.track.at(time_s).matrix();
-      posed->instances.push_back(
-          {object.mesh, object_to_world.linear().inverse().transpose().cast<float>(), object.nir_reflectivity});
+      Eigen::Affine3d object_to_world = object.track->at(time_s).matrix();
+      if (object.animation) object_to_world = object_to_world * frames[object.animation][size_t(object.part)];
+      posed->instances.push_back({object.mesh, object.object_id,
+                                  object_to_world.linear().inverse().transpose().cast<float>(), object.nir_reflectivity});
       RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE);
       rtcSetGeometryInstancedScene(geometry, object.mesh_scene);
       Eigen::Matrix<float, 3, 4> xfm = object_to_world.matrix().topRows<3>().cast<float>();
@@ -99,12 +111,22 @@ struct EmbreeRenderer::Impl {
 
 EmbreeRenderer::EmbreeRenderer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
   bool animated = false;
-  for (const SceneObject& object : scene.objects) {
-    const Mesh* mesh = object.mesh.get();
-    RTCScene& mesh_scene = impl_->mesh_scenes[mesh];
-    if (!mesh_scene) mesh_scene = impl_->build_mesh_scene(*mesh);
-    impl_->objects.push_back({mesh, mesh_scene, object.track, object.nir_reflectivity});
-    animated |= object.track.animated();
+  impl_->tracks.reserve(scene.objects.size());  // Objects point into it
+  for (size_t id = 0; id < scene.objects.size(); ++id) {
+    const SceneObject& object = scene.objects[id];
+    impl_->models.push_back(object.model);
+    impl_->tracks.push_back(object.track);
+    const PoseTrack* track = &impl_->tracks.back();
+    auto add = [&](const Mesh& mesh, int part) {
+      if (mesh.empty()) return;
+      RTCScene& mesh_scene = impl_->mesh_scenes[&mesh];
+      if (!mesh_scene) mesh_scene = impl_->build_mesh_scene(mesh);
+      impl_->objects.push_back({&mesh, mesh_scene, int32_t(id), track,
+                                part >= 0 ? object.model->animation.get() : nullptr, part, object.nir_reflectivity});
+    };
+    add(object.model->static_mesh, -1);
+    for (size_t p = 0; p < object.model->parts.size(); ++p) add(object.model->parts[p], int(p));
+    animated |= object.track.animated() || object.model->animation != nullptr;
   }
   if (!animated) impl_->static_scene = impl_->build_posed(0.0);
 }
@@ -365,13 +387,12 @@ void EmbreeRenderer::gather(const View& view, const Tile& tile, SampleBuffer& ou
         }
         continue;
       }
-      const unsigned object = packet.hit.instID[0][k];
-      const EmbreePosedScene::Instance& instance = impl.instances[object];
+      const EmbreePosedScene::Instance& instance = impl.instances[packet.hit.instID[0][k]];
       const Mesh& mesh = *instance.mesh;
       const unsigned prim = packet.hit.primID[k];
       const float t = packet.ray.tfar[k];
       out_hit[index] = 1;
-      out_object_id[index] = int32_t(object);
+      out_object_id[index] = instance.object_id;
       out_material_id[index] = mesh.triangle_material[prim];
       out_reflectivity[index] = instance.nir_reflectivity ? *instance.nir_reflectivity : mesh.triangle_reflectivity[prim];
       out_distance_m[index] = t + lanes.path_offset[k];

@@ -8,22 +8,39 @@
 
 namespace tof {
 
-Mesh load_model(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw InputError(SourceLoc{path}, "no such file");
+size_t Model::triangle_count() const {
+  size_t n = static_mesh.triangle_count();
+  for (const auto& p : parts) n += p.triangle_count();
+  return n;
+}
+
+bool is_vrml(const std::string& path) {
   const std::string name = to_lower(std::filesystem::path(path).filename().string());
   auto ends_with = [&](const std::string& suffix) {
     return name.size() >= suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
   };
-  if (ends_with(".wrl") || ends_with(".wrz") || ends_with(".wrl.gz") || ends_with(".vrml")) return load_vrml(path);
+  if (ends_with(".wrl") || ends_with(".wrz") || ends_with(".wrl.gz") || ends_with(".vrml")) return true;
   // Contents decide for odd names: a gzip stream or a #VRML header.
   char head[6] = {};
   std::ifstream in(path, std::ios::binary);
   in.read(head, sizeof head);
-  if ((static_cast<unsigned char>(head[0]) == 0x1f && static_cast<unsigned char>(head[1]) == 0x8b) ||
-      std::string(head, 5) == "#VRML")
-    return load_vrml(path);
-  return load_with_assimp(path);
+  return (static_cast<unsigned char>(head[0]) == 0x1f && static_cast<unsigned char>(head[1]) == 0x8b) ||
+         std::string(head, 5) == "#VRML";
+}
+
+Model load_model(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw InputError(SourceLoc{path}, "no such file");
+  if (is_vrml(path)) return load_vrml_model(path);
+  Model m;
+  m.static_mesh = load_with_assimp(path);
+  return m;
+}
+
+Mesh load_mesh(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw InputError(SourceLoc{path}, "no such file");
+  return is_vrml(path) ? load_vrml(path) : load_with_assimp(path);
 }
 
 }  // namespace tof

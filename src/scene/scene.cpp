@@ -12,20 +12,25 @@ namespace tof {
 
 size_t Scene::triangle_count() const {
   size_t n = 0;
-  for (const auto& o : objects) n += o.mesh->triangle_count();
+  for (const auto& o : objects) n += o.model->triangle_count();
   return n;
 }
 
-std::shared_ptr<const Mesh> load_object_mesh(const SceneDesc& desc, size_t object_index) {
+std::shared_ptr<const Model> load_object_model(const SceneDesc& desc, size_t object_index) {
   const ObjectDesc& o = desc.objects.at(object_index);
+  auto shape = [](Mesh mesh) {
+    auto model = std::make_shared<Model>();
+    model->static_mesh = std::move(mesh);
+    return model;
+  };
   switch (o.shape) {
-    case BuiltinShape::plane: return std::make_shared<Mesh>(make_plane(o.size[0], o.size[1]));
-    case BuiltinShape::box: return std::make_shared<Mesh>(make_box(o.size[0], o.size[1], o.size[2]));
-    case BuiltinShape::sphere: return std::make_shared<Mesh>(make_sphere(o.radius));
+    case BuiltinShape::plane: return shape(make_plane(o.size[0], o.size[1]));
+    case BuiltinShape::box: return shape(make_box(o.size[0], o.size[1], o.size[2]));
+    case BuiltinShape::sphere: return shape(make_sphere(o.radius));
     case BuiltinShape::none: break;
   }
   try {
-    return std::make_shared<Mesh>(load_model(o.resolved_file));
+    return std::make_shared<Model>(load_model(o.resolved_file));
   } catch (const InputError& e) {
     std::string detail = e.loc().empty() ? e.message() : e.loc().str() + ": " + e.message();
     throw InputError(desc.loc(fmt::format("object.{}.file", object_index)),
@@ -38,17 +43,17 @@ std::shared_ptr<const Mesh> load_object_mesh(const SceneDesc& desc, size_t objec
 
 Scene build_scene(SceneDesc desc) {
   Scene scene;
-  std::map<std::string, std::shared_ptr<const Mesh>> by_file;
+  std::map<std::string, std::shared_ptr<const Model>> by_file;
   for (size_t i = 0; i < desc.objects.size(); ++i) {
     const ObjectDesc& o = desc.objects[i];
     SceneObject object;
     object.name = o.name;
     if (o.shape == BuiltinShape::none) {
       auto& cached = by_file[o.resolved_file];
-      if (!cached) cached = load_object_mesh(desc, i);
-      object.mesh = cached;
+      if (!cached) cached = load_object_model(desc, i);
+      object.model = cached;
     } else {
-      object.mesh = load_object_mesh(desc, i);
+      object.model = load_object_model(desc, i);
     }
     object.track = object_track(o);
     if (o.nir_reflectivity) object.nir_reflectivity = static_cast<float>(*o.nir_reflectivity);

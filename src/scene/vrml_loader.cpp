@@ -20,7 +20,11 @@
 #include <Inventor/VRMLnodes/SoVRMLNormal.h>
 #include <Inventor/VRMLnodes/SoVRMLShape.h>
 #include <Inventor/VRMLnodes/SoVRMLSphere.h>
+#include <Inventor/SbViewportRegion.h>
+#include <Inventor/SoPath.h>
+#include <Inventor/VRMLnodes/SoVRMLTransform.h>
 #include <Inventor/actions/SoCallbackAction.h>
+#include <Inventor/actions/SoGetMatrixAction.h>
 #include <Inventor/actions/SoSearchAction.h>
 #include <Inventor/errors/SoDebugError.h>
 #include <Inventor/errors/SoReadError.h>
@@ -39,13 +43,20 @@
 #include "tof/core/error.h"
 #include "tof/scene/model_loader.h"
 #include "tof/scene/shapes.h"
+#include "vrml_animation.h"
+
+#include <set>
+
+#include <spdlog/spdlog.h>
 
 namespace tof {
 namespace {
 
-// Coin keeps global state (type system, search directories, error handlers): one load at a time.
-std::mutex& coin_mutex() {
-  static std::mutex m;
+// Coin keeps global state (type system, search directories, error handlers, the scene graphs
+// of animated models): one user at a time. Recursive, because a graph released while loading
+// (on an error) takes the lock again.
+std::recursive_mutex& coin_mutex() {
+  static std::recursive_mutex m;
   return m;
 }
 
@@ -73,10 +84,20 @@ void on_error(const SoError* error, void* data) {
   static_cast<Collected*>(data)->errors.emplace_back(error->getDebugString().getString());
 }
 
-struct Traversal {
+// Geometry that moves together: the static rest of the file, or everything below one
+// animated Transform (the deepest on the shape's path), in that Transform's frame.
+struct PartBuild {
   Mesh mesh;
-  Material current_material;
   std::map<std::tuple<std::string, float, float, float>, uint32_t> material_index;
+  Eigen::Affine3d inverse_frame = Eigen::Affine3d::Identity();  // file root -> part frame, at load
+  SoPath* prefix = nullptr;  // root .. the animated Transform (ref'd); null for the static part
+};
+
+struct Traversal {
+  std::vector<PartBuild> parts = std::vector<PartBuild>(1);  // [0]: static
+  std::map<std::vector<int>, size_t> part_by_path;
+  std::set<const SoNode*> animated;  // Transforms with driven fields
+  Material current_material;
   // Coin's triangle callback state for the node being converted by Coin.
   bool flip_winding = false;
   bool coin_active = false;  // the current shape is tessellated by Coin
@@ -85,29 +106,75 @@ struct Traversal {
   std::string error;  // set by a callback that found the file inconsistent
 };
 
-uint32_t intern_material(Traversal& t, const Material& m) {
+Eigen::Affine3d matrix_of_path(SoPath* path) {
+  SoGetMatrixAction action{SbViewportRegion()};
+  action.apply(path);
+  return to_eigen(action.getMatrix());
+}
+
+// The part the shape being traversed belongs to.
+PartBuild& current_part(Traversal& t, SoCallbackAction* action) {
+  const SoPath* path = action->getCurPath();
+  for (int i = path->getLength() - 1; i >= 0; --i) {
+    if (!t.animated.count(path->getNode(i))) continue;
+    std::vector<int> key;  // child indices down to the Transform: one per DEF/USE instance
+    for (int j = 1; j <= i; ++j) key.push_back(path->getIndex(j));
+    auto [it, inserted] = t.part_by_path.try_emplace(key, t.parts.size());
+    if (inserted) {
+      PartBuild part;
+      part.prefix = path->copy(0, i + 1);
+      part.prefix->ref();
+      part.inverse_frame = matrix_of_path(part.prefix).inverse();
+      t.parts.push_back(std::move(part));
+    }
+    return t.parts[it->second];
+  }
+  return t.parts[0];
+}
+
+uint32_t intern_material(PartBuild& part, const Material& m) {
   auto key = std::make_tuple(m.name, m.diffuse_rgb[0], m.diffuse_rgb[1], m.diffuse_rgb[2]);
-  auto it = t.material_index.find(key);
-  if (it != t.material_index.end()) return it->second;
-  uint32_t index = static_cast<uint32_t>(t.mesh.materials.size());
-  t.mesh.materials.push_back(m);
-  t.material_index[key] = index;
+  auto it = part.material_index.find(key);
+  if (it != part.material_index.end()) return it->second;
+  uint32_t index = static_cast<uint32_t>(part.mesh.materials.size());
+  part.mesh.materials.push_back(m);
+  part.material_index[key] = index;
   return index;
 }
 
-// Adds a part built in object space with the current model matrix and the Shape's material.
+// Adds geometry built in object space with the current model matrix and the Shape's material.
 // `reflectivity`, when not empty, gives each triangle its own (from colours).
-void add_part(Traversal& t, Mesh part, SoCallbackAction* action, std::vector<float> reflectivity = {}) {
-  if (part.empty()) return;
-  const size_t n = part.triangles.size();
-  const uint32_t material = intern_material(t, t.current_material);
-  t.mesh.append_geometry(std::move(part), to_eigen(action->getModelMatrix()));
-  t.mesh.triangle_material.insert(t.mesh.triangle_material.end(), n, material);
+void add_part(Traversal& t, Mesh geometry, SoCallbackAction* action, std::vector<float> reflectivity = {}) {
+  if (geometry.empty()) return;
+  PartBuild& part = current_part(t, action);
+  Mesh& mesh = part.mesh;
+  const size_t n = geometry.triangles.size();
+  const uint32_t material = intern_material(part, t.current_material);
+  mesh.append_geometry(std::move(geometry), part.inverse_frame * to_eigen(action->getModelMatrix()));
+  mesh.triangle_material.insert(mesh.triangle_material.end(), n, material);
   if (reflectivity.size() == n)
-    t.mesh.triangle_reflectivity.insert(t.mesh.triangle_reflectivity.end(), reflectivity.begin(), reflectivity.end());
+    mesh.triangle_reflectivity.insert(mesh.triangle_reflectivity.end(), reflectivity.begin(), reflectivity.end());
   else
-    t.mesh.triangle_reflectivity.insert(t.mesh.triangle_reflectivity.end(), n, t.current_material.nir_reflectivity);
+    mesh.triangle_reflectivity.insert(mesh.triangle_reflectivity.end(), n, t.current_material.nir_reflectivity);
 }
+
+// Keeps Coin's scene graph alive for evaluating the animation; released under the Coin lock.
+struct CoinGraph {
+  SoNode* root = nullptr;
+  std::vector<SoPath*> prefixes;
+  ~CoinGraph();
+};
+
+class VrmlAnimation final : public ModelAnimation {
+ public:
+  VrmlAnimation(std::shared_ptr<CoinGraph> graph, std::vector<TransformDriver> drivers)
+      : graph_(std::move(graph)), drivers_(std::move(drivers)) {}
+  std::vector<Eigen::Affine3d> part_frames(double time_s) const override;
+
+ private:
+  std::shared_ptr<CoinGraph> graph_;
+  std::vector<TransformDriver> drivers_;
+};
 
 SoCallbackAction::Response on_shape(void* data, SoCallbackAction*, const SoNode*) {
   auto& t = *static_cast<Traversal*>(data);
@@ -413,9 +480,24 @@ InputError read_error(const std::string& path, const std::vector<std::string>& e
   return InputError(loc, "cannot read VRML: " + flat);
 }
 
+
+CoinGraph::~CoinGraph() {
+  std::lock_guard lock(coin_mutex());
+  for (SoPath* p : prefixes) p->unref();
+  if (root) root->unref();
+}
+
+std::vector<Eigen::Affine3d> VrmlAnimation::part_frames(double time_s) const {
+  std::lock_guard lock(coin_mutex());
+  apply_animation(drivers_, time_s);
+  std::vector<Eigen::Affine3d> frames;
+  for (SoPath* prefix : graph_->prefixes) frames.push_back(matrix_of_path(prefix));
+  return frames;
+}
+
 }  // namespace
 
-Mesh load_vrml(const std::string& path) {
+Model load_vrml_model(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec))
     throw InputError(SourceLoc{path}, std::filesystem::exists(path, ec) ? "is not a regular file" : "no such file");
@@ -461,14 +543,14 @@ Mesh load_vrml(const std::string& path) {
     throw read_error(path, collected.errors, "the file is not valid VRML97");
   }
   root->ref();
-  struct Unref {
-    SoVRMLGroup* node;
-    ~Unref() {
-      node->unref();
+  auto graph = std::make_shared<CoinGraph>();  // unrefs the graph (under the lock) when done
+  graph->root = root;
+  struct ResetHandlers {
+    ~ResetHandlers() {
       SoReadError::setHandlerCallback(nullptr, nullptr);
       SoDebugError::setHandlerCallback(nullptr, nullptr);
     }
-  } unref{root};
+  } reset_handlers;
 
   // An Inline that did not resolve leaves no children; Coin only warns about it.
   SoSearchAction search;
@@ -486,9 +568,14 @@ Mesh load_vrml(const std::string& path) {
     }
   }
 
+  std::vector<std::string> ignored;
+  std::vector<TransformDriver> drivers = take_over_transform_animation(root, ignored);
+  for (const auto& why : ignored) spdlog::warn("{}: {}", path, why);
+
   Traversal traversal;
   traversal.path = path;
   traversal.current_material.name = "default";
+  for (const TransformDriver& d : drivers) traversal.animated.insert(d.transform);
   SoCallbackAction action;
   action.addPreCallback(SoVRMLShape::getClassTypeId(), on_shape, &traversal);
   action.addPreCallback(SoVRMLMaterial::getClassTypeId(), on_material, &traversal);
@@ -500,12 +587,36 @@ Mesh load_vrml(const std::string& path) {
   action.addTriangleCallback(SoShape::getClassTypeId(), on_coin_triangle, &traversal);
   action.addPostCallback(SoShape::getClassTypeId(), on_coin_shape_end, &traversal);
   action.apply(root);
+  for (size_t i = 1; i < traversal.parts.size(); ++i) graph->prefixes.push_back(traversal.parts[i].prefix);
 
   if (!traversal.error.empty()) throw InputError(SourceLoc{path}, traversal.error);
-  if (traversal.mesh.empty())
+  Model model;
+  model.static_mesh = std::move(traversal.parts[0].mesh);
+  for (size_t i = 1; i < traversal.parts.size(); ++i) model.parts.push_back(std::move(traversal.parts[i].mesh));
+  if (model.triangle_count() == 0)
     throw InputError(SourceLoc{path}, "the file has no surface geometry (no faces in any Shape)");
-  traversal.mesh.check(path);
-  return std::move(traversal.mesh);
+  model.static_mesh.check(path);
+  for (const Mesh& part : model.parts) part.check(path);
+  if (!model.parts.empty()) model.animation = std::make_shared<VrmlAnimation>(graph, std::move(drivers));
+  return model;
+}
+
+Mesh load_vrml(const std::string& path) {
+  Model model = load_vrml_model(path);
+  if (model.parts.empty()) return std::move(model.static_mesh);
+  // The animated parts where the file puts them before anything fires.
+  Mesh merged = std::move(model.static_mesh);
+  const std::vector<Eigen::Affine3d> frames = model.animation->part_frames(-1e300);
+  for (size_t i = 0; i < model.parts.size(); ++i) {
+    Mesh& part = model.parts[i];
+    const uint32_t material_base = uint32_t(merged.materials.size());
+    for (uint32_t m : part.triangle_material) merged.triangle_material.push_back(m + material_base);
+    merged.triangle_reflectivity.insert(merged.triangle_reflectivity.end(), part.triangle_reflectivity.begin(),
+                                        part.triangle_reflectivity.end());
+    merged.materials.insert(merged.materials.end(), part.materials.begin(), part.materials.end());
+    merged.append_geometry(std::move(part), frames[i]);
+  }
+  return merged;
 }
 
 }  // namespace tof

@@ -1,22 +1,54 @@
 #pragma once
 // Model files to meshes. Errors are InputError located in the model file where the reader
 // says where (VRML), else naming the file.
+#include <memory>
 #include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
 
 #include "tof/scene/mesh.h"
 
 namespace tof {
 
+// The moving parts of a model file (VRML Transforms driven by TimeSensors and interpolators
+// through ROUTEs), evaluated at any scene time.
+class ModelAnimation {
+ public:
+  virtual ~ModelAnimation() = default;
+  // part -> model-file frame of every animated part at `time_s` (deterministic: a pure
+  // function of the time).
+  virtual std::vector<Eigen::Affine3d> part_frames(double time_s) const = 0;
+};
+
+// A loaded model: its static geometry in the file's frame, and animated parts, each in its
+// own frame, which `animation` places over time.
+struct Model {
+  Mesh static_mesh;
+  std::vector<Mesh> parts;
+  std::shared_ptr<const ModelAnimation> animation;  // null when `parts` is empty
+
+  size_t triangle_count() const;
+};
+
+// Any supported file as a Model (VRML97 animation kept).
+Model load_model(const std::string& path);
+// Any supported file as one static mesh, animated parts at their time-0 poses (tests, tools).
+Mesh load_mesh(const std::string& path);
+// VRML97 with its animation.
+Model load_vrml_model(const std::string& path);
+
 // VRML97 (.wrl, .wrz, gzipped or not) through Coin3D, headless. All shapes of the file are
-// merged into one mesh in the file's root frame, with its transforms applied.
+// merged into one mesh in the file's root frame, with its transforms applied (animated ones
+// at their initial values).
 Mesh load_vrml(const std::string& path);
 
 // Any format Assimp imports (OBJ, PLY, STL, glTF/GLB, OFF, DAE, X3D, FBX, 3DS, ...), node
 // transforms applied.
 Mesh load_with_assimp(const std::string& path);
 
-// Chooses the reader from the file's contents (a #VRML header, or gzip) and extension.
-Mesh load_model(const std::string& path);
+// Whether `path` is read as VRML97: by extension, or by a gzip or #VRML header.
+bool is_vrml(const std::string& path);
 
 // The whole file, transparently gunzipped when it is gzip-compressed.
 std::string read_maybe_gzipped(const std::string& path);

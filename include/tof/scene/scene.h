@@ -8,6 +8,7 @@
 
 #include "tof/anim/track.h"
 #include "tof/scene/mesh.h"
+#include "tof/scene/model_loader.h"
 #include "tof/scene/pose.h"
 #include "tof/scene/scene_desc.h"
 
@@ -15,7 +16,7 @@ namespace tof {
 
 struct SceneObject {
   std::string name;
-  std::shared_ptr<const Mesh> mesh;  // shared between objects that use the same file
+  std::shared_ptr<const Model> model;  // shared between objects that use the same file
   PoseTrack track;  // object -> world over time
   std::optional<float> nir_reflectivity;  // overrides the mesh's per-triangle values
 };
@@ -27,9 +28,9 @@ struct Scene {
   size_t triangle_count() const;
 };
 
-// Builds the mesh for one object description (built-in shape or model file). Errors point at
+// Builds the model of one object description (built-in shape or model file). Errors point at
 // the object's `file` key in the scene.
-std::shared_ptr<const Mesh> load_object_mesh(const SceneDesc& desc, size_t object_index);
+std::shared_ptr<const Model> load_object_model(const SceneDesc& desc, size_t object_index);
 
 // Loads every model (each file once) and places the objects. Throws InputError.
 Scene build_scene(SceneDesc desc);
