@@ -9,6 +9,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "tof/render/embree_device.h"
@@ -165,6 +166,116 @@ void BM_PmdFrame176x144(benchmark::State& state) {
   state.counters["frames/s"] = benchmark::Counter(1.0, benchmark::Counter::kIsIterationInvariantRate);
 }
 
+// Temporal samples of a moving object: a new instances-only top level per time sample
+// (what tofsim does) against Embree's motion blur (an instance with two time steps and a
+// time per ray), both tracing 176 x 144 x `temporal` bare rays on the 100k mesh.
+struct MotionSetup {
+  RTCScene mesh = nullptr;
+  std::vector<Eigen::Vector3f> dirs;
+  MotionSetup() {
+    auto field = height_field(224);
+    RTCDevice device = embree_device();
+    RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    std::memcpy(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 12, field->positions.size()),
+                field->positions.data(), field->positions.size() * 12);
+    std::memcpy(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 12, field->triangles.size()),
+                field->triangles.data(), field->triangles.size() * 12);
+    rtcCommitGeometry(g);
+    mesh = rtcNewScene(device);
+    rtcAttachGeometry(mesh, g);
+    rtcReleaseGeometry(g);
+    rtcCommitScene(mesh);
+    SensorDesc sensor;
+    Intrinsics k = Intrinsics::from_sensor(sensor);
+    for (int v = 0; v < k.height; ++v)
+      for (int u = 0; u < k.width; ++u)
+        dirs.push_back(Eigen::Vector3f(float((u - k.cx) / k.fx), float(-(v - k.cy) / k.fy), -1.0f).normalized());
+  }
+  ~MotionSetup() { rtcReleaseScene(mesh); }
+  // Object at x = 0.1 t, 2 m in front.
+  static Eigen::Matrix<float, 3, 4> transform_at(double t) {
+    Eigen::Matrix<float, 3, 4> m = Eigen::Matrix<float, 3, 4>::Identity();
+    m(0, 3) = float(0.1 * t);
+    m(2, 3) = -2.0f;
+    return m;
+  }
+  int64_t trace(RTCScene top, float time) const {
+    std::atomic<int64_t> hits{0};
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, dirs.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+      set_tracing_float_mode();
+      RTCIntersectContext context;
+      rtcInitIntersectContext(&context);
+      context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+      alignas(64) RTCRayHit16 packet;
+      alignas(64) int valid[16];
+      int64_t n = 0;
+      for (size_t first = r.begin(); first < r.end(); first += 16) {
+        for (int k = 0; k < 16; ++k) {
+          valid[k] = first + k < r.end() ? -1 : 0;
+          const Eigen::Vector3f& d = dirs[std::min(first + k, dirs.size() - 1)];
+          packet.ray.org_x[k] = packet.ray.org_y[k] = packet.ray.org_z[k] = 0.0f;
+          packet.ray.dir_x[k] = d.x(), packet.ray.dir_y[k] = d.y(), packet.ray.dir_z[k] = d.z();
+          packet.ray.tnear[k] = 0.0f;
+          packet.ray.tfar[k] = std::numeric_limits<float>::infinity();
+          packet.ray.mask[k] = 0xFFFFFFFF;
+          packet.ray.time[k] = time;
+          packet.ray.flags[k] = 0;
+          packet.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+        }
+        rtcIntersect16(valid, top, &context, &packet);
+        for (int k = 0; k < 16; ++k) n += valid[k] && packet.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+      }
+      hits += n;
+    });
+    return hits;
+  }
+};
+
+void BM_TemporalInstanceUpdates(benchmark::State& state) {
+  MotionSetup s;
+  const int temporal = int(state.range(0));
+  RTCDevice device = embree_device();
+  for (auto _ : state)
+    for (int j = 0; j < temporal; ++j) {
+      RTCScene top = rtcNewScene(device);
+      RTCGeometry inst = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE);
+      rtcSetGeometryInstancedScene(inst, s.mesh);
+      auto m = MotionSetup::transform_at((j + 0.5) / temporal);
+      rtcSetGeometryTransform(inst, 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, m.data());
+      rtcCommitGeometry(inst);
+      rtcAttachGeometry(top, inst);
+      rtcReleaseGeometry(inst);
+      rtcCommitScene(top);
+      benchmark::DoNotOptimize(s.trace(top, 0.0f));
+      rtcReleaseScene(top);
+    }
+  state.counters["rays/s"] =
+      benchmark::Counter(double(s.dirs.size()) * temporal, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void BM_TemporalMotionBlur(benchmark::State& state) {
+  MotionSetup s;
+  const int temporal = int(state.range(0));
+  RTCDevice device = embree_device();
+  for (auto _ : state) {
+    RTCScene top = rtcNewScene(device);
+    RTCGeometry inst = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE);
+    rtcSetGeometryInstancedScene(inst, s.mesh);
+    rtcSetGeometryTimeStepCount(inst, 2);
+    auto m0 = MotionSetup::transform_at(0.0), m1 = MotionSetup::transform_at(1.0);
+    rtcSetGeometryTransform(inst, 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, m0.data());
+    rtcSetGeometryTransform(inst, 1, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, m1.data());
+    rtcCommitGeometry(inst);
+    rtcAttachGeometry(top, inst);
+    rtcReleaseGeometry(inst);
+    rtcCommitScene(top);
+    for (int j = 0; j < temporal; ++j) benchmark::DoNotOptimize(s.trace(top, float((j + 0.5) / temporal)));
+    rtcReleaseScene(top);
+  }
+  state.counters["rays/s"] =
+      benchmark::Counter(double(s.dirs.size()) * temporal, benchmark::Counter::kIsIterationInvariantRate);
+}
+
 void arguments(benchmark::internal::Benchmark* b) {
   for (int mesh : {100, 1000})
     for (auto [w, h] : {std::pair{176, 144}, {320, 240}, {640, 480}})
@@ -177,4 +288,6 @@ void arguments(benchmark::internal::Benchmark* b) {
 BENCHMARK(BM_BareIntersect16)->Apply(arguments);
 BENCHMARK(BM_Gather)->Apply(arguments);
 BENCHMARK(BM_PmdFrame176x144)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_TemporalInstanceUpdates)->Arg(1)->Arg(4)->Arg(16)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_TemporalMotionBlur)->Arg(1)->Arg(4)->Arg(16)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_MAIN();

@@ -218,7 +218,10 @@ TEST(SceneDesc, StructuralErrors) {
   EXPECT_THAT(error_of("format = 1\n[sensor]\nfov_deg = 50.0\nfx = 1.0\nfy = 1.0\n[[object]]\nshape = \"plane\"\n"),
               HasSubstr("either sensor.fov_deg or sensor.fx/fy"));
   EXPECT_THAT(error_of("format = 1\n[camera]\nlook_at = [0, 0, 0]\n[[object]]\nshape = \"plane\"\n"),
-              HasSubstr("look_at must differ from camera.position"));
+              HasSubstr("camera: look_at must differ from the position"));
+  EXPECT_THAT(error_of("format = 1\n[camera]\nkeys = [ { time_s = 0.0 }, { time_s = 1.0, position = [0, 0, -1] } ]\n"
+                       "[[object]]\nshape = \"plane\"\n"),
+              HasSubstr("camera.keys.1: look_at must differ from the position"));
   EXPECT_THAT(error_of("format = 1\n[[pipeline]]\noutput = \"x\"\n[[object]]\nshape = \"plane\"\n"),
               HasSubstr("needs stage = \"NAME\""));
 }

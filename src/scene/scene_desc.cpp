@@ -271,13 +271,22 @@ void read_camera(TableReader& r, CameraDesc& c, std::map<std::string, SourceLoc>
   c.loop = r.boolean("loop", false);
   c.keys = read_keys(r, KeyOwner::camera, locs);
   r.finish();
-  if (!c.orientation) {
-    Vec3d f{c.look_at[0] - c.position[0], c.look_at[1] - c.position[1], c.look_at[2] - c.position[2]};
+  // Every pose built from look_at must be well defined: the static one and each key's.
+  auto check_view = [](const Vec3d& position, const Vec3d& look_at, const Vec3d& up, const SourceLoc& where,
+                       const std::string& what) {
+    Vec3d f{look_at[0] - position[0], look_at[1] - position[1], look_at[2] - position[2]};
     double fl = std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
-    if (fl < 1e-12) throw InputError(r.loc("look_at"), "camera.look_at must differ from camera.position");
-    Vec3d cr{f[1] * c.up[2] - f[2] * c.up[1], f[2] * c.up[0] - f[0] * c.up[2], f[0] * c.up[1] - f[1] * c.up[0]};
+    if (fl < 1e-12) throw InputError(where, what + ": look_at must differ from the position");
+    Vec3d cr{f[1] * up[2] - f[2] * up[1], f[2] * up[0] - f[0] * up[2], f[0] * up[1] - f[1] * up[0]};
     if (std::sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]) < 1e-9 * fl)
-      throw InputError(r.loc("up"), "camera.up must not be parallel to the viewing direction");
+      throw InputError(where, what + ": up must not be parallel to the viewing direction");
+  };
+  if (!c.orientation) check_view(c.position, c.look_at, c.up, r.loc("look_at"), "camera");
+  for (size_t i = 0; i < c.keys.size(); ++i) {
+    const PoseKey& k = c.keys[i];
+    if (k.orientation || (c.orientation && !k.look_at)) continue;
+    check_view(k.position.value_or(c.position), k.look_at.value_or(c.look_at), k.up.value_or(c.up),
+               locs[fmt::format("camera.keys.{}.time_s", i)], fmt::format("camera.keys.{}", i));
   }
 }
 
