@@ -158,6 +158,7 @@ struct alignas(64) Lanes {
   float sx[kPacket], sy[kPacket], sz[kPacket];  // shading normal, object space -> world
   float px[kPacket], py[kPacket], pz[kPacket];
   float depth[kPacket];
+  float facing[kPacket];  // -1 where the normals were turned towards the ray
 };
 
 // Unit chief rays from (x, y, 1), rotated into the world; origins at the optical centre.
@@ -197,6 +198,40 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void shade_lanes(La
     l.py[k] = l.oy[k] + t[k] * l.dy[k];
     l.pz[k] = l.oz[k] + t[k] * l.dz[k];
     l.depth[k] = (l.px[k] - c[0]) * axis[0] + (l.py[k] - c[1]) * axis[1] + (l.pz[k] - c[2]) * axis[2];
+  }
+}
+
+// shade_lanes for packets whose hits all share one instance: the normal matrix is one value
+// for every lane, and without vertex normals the shading normal is the geometric one.
+__attribute__((target_clones("avx512f", "avx2", "default"))) void shade_lanes_uniform(
+    Lanes& l, const float* t, const float* axis, const float* c, const float* m, bool shading_normals) {
+  for (int k = 0; k < kPacket; ++k) {
+    const float gx = m[0] * l.gx[k] + m[1] * l.gy[k] + m[2] * l.gz[k];
+    const float gy = m[3] * l.gx[k] + m[4] * l.gy[k] + m[5] * l.gz[k];
+    const float gz = m[6] * l.gx[k] + m[7] * l.gy[k] + m[8] * l.gz[k];
+    const float gl = std::sqrt(gx * gx + gy * gy + gz * gz);
+    const float facing = (gx * l.dx[k] + gy * l.dy[k] + gz * l.dz[k]) > 0 ? -1.0f : 1.0f;
+    const float gi = gl > 0 ? facing / gl : 0.0f;
+    l.facing[k] = facing;
+    l.gx[k] = gx * gi, l.gy[k] = gy * gi, l.gz[k] = gz * gi;
+    l.px[k] = l.ox[k] + t[k] * l.dx[k];
+    l.py[k] = l.oy[k] + t[k] * l.dy[k];
+    l.pz[k] = l.oz[k] + t[k] * l.dz[k];
+    l.depth[k] = (l.px[k] - c[0]) * axis[0] + (l.py[k] - c[1]) * axis[1] + (l.pz[k] - c[2]) * axis[2];
+  }
+  if (!shading_normals) {
+    for (int k = 0; k < kPacket; ++k) l.sx[k] = l.gx[k], l.sy[k] = l.gy[k], l.sz[k] = l.gz[k];
+    return;
+  }
+  for (int k = 0; k < kPacket; ++k) {
+    const float sx = m[0] * l.sx[k] + m[1] * l.sy[k] + m[2] * l.sz[k];
+    const float sy = m[3] * l.sx[k] + m[4] * l.sy[k] + m[5] * l.sz[k];
+    const float sz = m[6] * l.sx[k] + m[7] * l.sy[k] + m[8] * l.sz[k];
+    const float sl = std::sqrt(sx * sx + sy * sy + sz * sz);
+    // Same side as the geometric normal, which already faces the ray.
+    // Flipped with the geometric normal, as in shade_lanes.
+    const float si = sl > 0 ? l.facing[k] / sl : 0.0f;
+    l.sx[k] = sx * si, l.sy[k] = sy * si, l.sz[k] = sz * si;
   }
 }
 
@@ -344,18 +379,28 @@ void EmbreeRenderer::gather(const View& view, const Tile& tile, SampleBuffer& ou
       __builtin_prefetch(&mesh.triangle_reflectivity[prim]);
       if (!mesh.normals.empty()) __builtin_prefetch(&mesh.triangles[prim]);
     }
+    // Usually every hit of a packet lies on one instance: then its matrix is one value.
+    unsigned shared = RTC_INVALID_GEOMETRY_ID;
+    bool uniform = true;
+    for (int k = 0; k < n; ++k) {
+      if (packet.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
+      if (shared == RTC_INVALID_GEOMETRY_ID) shared = packet.hit.instID[0][k];
+      else uniform &= packet.hit.instID[0][k] == shared;
+    }
     for (int k = 0; k < kPacket; ++k) {
       const bool hit = k < n && packet.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
       if (!hit) {
-        for (auto& row : lanes.m) row[k] = 0.0f;
+        if (!uniform)
+          for (auto& row : lanes.m) row[k] = 0.0f;
         lanes.gx[k] = lanes.gy[k] = lanes.gz[k] = lanes.sx[k] = lanes.sy[k] = lanes.sz[k] = 0.0f;
         packet.ray.tfar[k] = 0.0f;
         continue;
       }
       const EmbreePosedScene::Instance& instance = impl.instances[packet.hit.instID[0][k]];
       const Mesh& mesh = *instance.mesh;
-      for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) lanes.m[3 * r + c][k] = instance.normal_to_world(r, c);
+      if (!uniform)
+        for (int r = 0; r < 3; ++r)
+          for (int c = 0; c < 3; ++c) lanes.m[3 * r + c][k] = instance.normal_to_world(r, c);
       // Embree reports the normal in the instance's object space.
       lanes.gx[k] = packet.hit.Ng_x[k], lanes.gy[k] = packet.hit.Ng_y[k], lanes.gz[k] = packet.hit.Ng_z[k];
       if (mesh.normals.empty()) {
@@ -369,7 +414,14 @@ void EmbreeRenderer::gather(const View& view, const Tile& tile, SampleBuffer& ou
         lanes.sz[k] = b0 * n0.z + b1 * n1.z + b2 * n2.z;
       }
     }
-    shade_lanes(lanes, packet.ray.tfar, axis_world.data(), centre.data());
+    if (uniform && shared != RTC_INVALID_GEOMETRY_ID) {
+      const EmbreePosedScene::Instance& instance = impl.instances[shared];
+      const Eigen::Matrix<float, 3, 3, Eigen::RowMajor> m = instance.normal_to_world;
+      shade_lanes_uniform(lanes, packet.ray.tfar, axis_world.data(), centre.data(), m.data(),
+                          !instance.mesh->normals.empty());
+    } else {
+      shade_lanes(lanes, packet.ray.tfar, axis_world.data(), centre.data());
+    }
 
     for (int k = 0; k < n; ++k) {
       const int index = first + k;
