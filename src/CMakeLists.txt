@@ -27,6 +27,15 @@ add_library(tof
   io/meta.cpp
   io/output.cpp
   simulator.cpp
+  sensor/registry.cpp
+  sensor/pipeline.cpp
+  sensor/stages/registration.cpp
+  sensor/stages/radiometry.cpp
+  sensor/stages/correlation.cpp
+  sensor/stages/shot_noise.cpp
+  sensor/stages/read_noise.cpp
+  sensor/stages/saturation.cpp
+  sensor/stages/demodulation.cpp
 )
 target_include_directories(tof PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_compile_definitions(tof PUBLIC TOF_VERSION="${PROJECT_VERSION}")

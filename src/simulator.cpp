@@ -1,10 +1,16 @@
 #include "tof/simulator.h"
 
+#include <algorithm>
+
 #include <fmt/format.h>
 
 #include "tof/core/error.h"
 #include "tof/render/embree_renderer.h"
 #include "tof/render/ground_truth.h"
+#include "tof/io/channels.h"
+#include "tof/sensor/pipeline.h"
+
+#include <tbb/enumerable_thread_specific.h>
 
 namespace tof {
 
@@ -16,7 +22,8 @@ Simulator::Simulator(SceneDesc desc, uint64_t seed)
             scene_.desc.sensor.focus_distance_m),
       pattern_(SamplePattern::from_scene(scene_.desc.sampling, scene_.desc.sensor)),
       camera_track_(camera_track(scene_.desc.camera)),
-      renderer_(std::make_unique<EmbreeRenderer>(scene_)) {
+      renderer_(std::make_unique<EmbreeRenderer>(scene_)),
+      pipeline_(std::make_unique<Pipeline>(scene_.desc, StageRegistry::global())) {
   for (const LightDesc& l : scene_.desc.lights) light_tracks_.push_back(light_track(l));
 }
 
@@ -29,12 +36,66 @@ FrameTiming Simulator::timing(int frame_index) const {
 Frame Simulator::render(int frame_index) const {
   if (frame_index < 0 || frame_index >= frame_count())
     throw InputError(fmt::format("frame {} is outside the sequence (0 .. {})", frame_index, frame_count() - 1));
-  Frame frame = render_ground_truth(*renderer_, view_at(timing(frame_index).gt_time_s));
+  const FrameTiming t = timing(frame_index);
+  Frame frame = render_ground_truth(*renderer_, view_at(t.gt_time_s));
   frame.index = frame_index;
+  if (pipeline_->empty()) return frame;
+
+  StageContext context{&scene_.desc, &t, &lens_, seed_, intrinsics_.width, intrinsics_.height};
+  const size_t pixels = size_t(intrinsics_.width) * intrinsics_.height;
+  TapSums taps;
+  taps.a.assign(t.exposures.size(), std::vector<float>(pixels, 0.0f));
+  taps.b = taps.a;
+  tbb::enumerable_thread_specific<SampleValues> scratch;
+  for (size_t i = 0; i < t.exposures.size(); ++i) {
+    const float time_weight = 1.0f / float(t.exposures[i].sample_times_s.size());
+    gather_exposure(t, int(i), [&](const Tile&, const SampleBuffer& samples, int) {
+      SampleValues& values = scratch.local();
+      for (const auto& stage : pipeline_->sample_stages())
+        stage->run(context, int(i), samples, values, taps, time_weight);
+    });
+  }
+  for (size_t i = 0; i < t.exposures.size(); ++i) {
+    Channel& a = frame.add(fmt::format("tap_a_{}", i), DType::f32, intrinsics_.width, intrinsics_.height);
+    std::copy(taps.a[i].begin(), taps.a[i].end(), a.data<float>());
+    Channel& b = frame.add(fmt::format("tap_b_{}", i), DType::f32, intrinsics_.width, intrinsics_.height);
+    std::copy(taps.b[i].begin(), taps.b[i].end(), b.data<float>());
+  }
+  for (const auto& stage : pipeline_->pixel_stages()) stage->run(context, frame);
   return frame;
 }
 
 const Renderer& Simulator::renderer() const { return *renderer_; }
+
+int Simulator::phase_images() const {
+  return scene_.desc.exposures.empty() ? scene_.desc.sensor.phases : int(scene_.desc.exposures.size());
+}
+
+std::vector<std::string> Simulator::available_channels() const {
+  std::vector<std::string> out = {"gt_distance", "gt_depth", "gt_normal", "object_id", "reflectivity"};
+  auto add = [&](const std::string& c) {
+    if (std::find(out.begin(), out.end(), c) == out.end()) out.push_back(c);
+  };
+  for (const auto& name : pipeline_->names()) {
+    const StageInfo* info = StageRegistry::global().find(name);
+    if (info->kind != StageKind::pixel && name != "correlation") continue;
+    for (const auto& w : info->writes) {
+      const auto at = w.find("<i>");
+      if (at == std::string::npos) add(w);
+      else
+        for (int i = 0; i < phase_images(); ++i) add(w.substr(0, at) + std::to_string(i) + w.substr(at + 3));
+    }
+  }
+  return out;
+}
+
+std::vector<std::string> Simulator::default_channels() const {
+  const std::vector<std::string> available = available_channels();
+  std::vector<std::string> out;
+  for (const auto& c : produced_channels(phase_images()))
+    if (std::find(available.begin(), available.end(), c) != available.end()) out.push_back(c);
+  return out;
+}
 
 void Simulator::gather_exposure(const FrameTiming& timing, int exposure,
                                 const std::function<void(const Tile&, const SampleBuffer&, int)>& consume) const {
@@ -61,7 +122,6 @@ View Simulator::view_at(double time_s) const {
 std::vector<std::string> Simulator::pending_features() const {
   const SceneDesc& d = scene_.desc;
   std::vector<std::string> out;
-  if (!d.pipeline.empty()) out.push_back("[[pipeline]] stages: parsed and kept, not yet run");
   if (d.sampling.spatial > 1 || d.sampling.lens > 1 || d.sampling.temporal > 1 || d.sensor.depth_of_field ||
       !d.exposures.empty())
     out.push_back("super-sampling, depth of field and the exposure schedule: gathered, but only the sensor "

@@ -18,6 +18,7 @@
 #include "tof/io/channels.h"
 #include "tof/io/meta.h"
 #include "tof/io/output.h"
+#include "tof/sensor/registry.h"
 #include "tof/simulator.h"
 
 namespace {
@@ -75,20 +76,21 @@ std::pair<int, int> parse_frames(const std::string& spec, int frames) {
   return {a, b};
 }
 
-std::vector<std::string> select_channels(const std::string& list, const tof::SceneDesc& scene) {
-  if (list.empty()) return tof::produced_channels();
+std::vector<std::string> select_channels(const std::string& list, const tof::Simulator& sim) {
+  if (list.empty()) return sim.default_channels();
   std::vector<std::string> known;
   for (const auto& c : tof::channel_table()) known.push_back(c.name);
-  for (int i = 0; i < scene.sensor.phases; ++i) known.push_back(tof::phase_channel(i).name);
+  for (int i = 0; i < sim.phase_images(); ++i) known.push_back(tof::phase_channel(i).name);
+  const std::vector<std::string> available = sim.available_channels();
+  for (const auto& c : available)
+    if (std::find(known.begin(), known.end(), c) == known.end()) known.push_back(c);
   std::vector<std::string> out;
   for (const auto& name : split_list(list)) {
     if (std::find(known.begin(), known.end(), name) == known.end())
       throw tof::InputError(fmt::format("--channels: unknown channel '{}'{}", name, tof::did_you_mean(name, known)));
-    auto produced = tof::produced_channels();
-    if (std::find(produced.begin(), produced.end(), name) == produced.end())
-      throw tof::InputError(fmt::format("--channels: '{}' needs the sensor simulation, which this version does not "
-                                        "run yet; available: {}",
-                                        name, fmt::join(produced, ",")));
+    if (std::find(available.begin(), available.end(), name) == available.end())
+      throw tof::InputError(fmt::format("--channels: no stage of this scene's pipeline writes '{}'; available: {}", name,
+                                        fmt::join(available, ",")));
     if (std::find(out.begin(), out.end(), name) == out.end()) out.push_back(name);
   }
   if (out.empty()) throw tof::InputError("--channels: the list is empty");
@@ -142,10 +144,10 @@ int run_render(const Options& o) {
   // Everything that can be wrong with the input is checked before the first file is written.
   tof::SceneDesc desc = tof::parse_scene_file(o.scene, overrides_of(o));
   auto [first, last] = parse_frames(o.frames, desc.sequence.frames);
-  std::vector<std::string> channels = select_channels(o.channels, desc);
   check_formats(o.formats);
   check_frame_fits_memory(desc);
   tof::Simulator sim(std::move(desc), o.seed);
+  std::vector<std::string> channels = select_channels(o.channels, sim);
   if (!o.quiet)
     for (const auto& p : sim.pending_features())
       std::fprintf(stderr, "%s: note: not simulated yet: %s\n", o.scene.c_str(), p.c_str());
@@ -194,13 +196,17 @@ int main(int argc, char** argv) {
   render->add_option("--threads", o.threads, "worker threads (default: all cores)")->check(CLI::PositiveNumber);
   render->add_option("--seed", o.seed, "seed of every random process (default 0)");
   render->add_option("--channels", o.channels,
-                     "comma-separated channels to write (default: all this version produces: " +
-                         fmt::format("{}", fmt::join(tof::produced_channels(), ",")) + ")");
+                     "comma-separated channels to write (default: those of CONTRACT section 4 that the scene's "
+                     "pipeline produces: phase_<i>, intensity, amplitude, distance, depth, valid and the ground "
+                     "truth; also tap_a_<i>, tap_b_<i>, saturated)");
   render->add_option("--format", o.formats, "comma-separated output formats (this version: npy)");
   render->add_flag("--resume", o.resume, "skip frames whose files are all complete");
   render->add_flag("-q,--quiet", o.quiet, "print nothing but errors");
   CLI::App* validate = app.add_subcommand("validate", "parse, load and check a scene; render nothing");
   add_scene_options(validate);
+  bool markdown = false;
+  CLI::App* stages = app.add_subcommand("stages", "list every pipeline stage with its parameters, units and defaults");
+  stages->add_flag("--markdown", markdown, "print docs/stages.md");
 
   try {
     app.parse(argc, argv);
@@ -213,6 +219,10 @@ int main(int argc, char** argv) {
     if (o.threads > 0) threads.emplace(tbb::global_control::max_allowed_parallelism, static_cast<size_t>(o.threads));
     if (*render) return run_render(o);
     if (*validate) return run_validate(o);
+    if (*stages) {
+      std::fputs(tof::describe_stages(tof::StageRegistry::global(), markdown).c_str(), stdout);
+      return kExitOk;
+    }
   } catch (const tof::InputError& e) {
     std::fprintf(stderr, "%s\n", e.what());
     return kExitBadInput;

@@ -16,6 +16,7 @@
 namespace tof {
 
 class EmbreeRenderer;
+class Pipeline;
 
 class Simulator {
  public:
@@ -34,6 +35,8 @@ class Simulator {
   View view_at(double time_s) const;
   FrameTiming timing(int frame_index) const;
 
+  // Ground truth, then the Sensor Simulation Unit: every exposure's temporal samples gathered
+  // at their own times through the sample stages into taps, then the pixel stages.
   Frame render(int frame_index) const;
 
   // Gathers every temporal sample of exposure `exposure` of a frame: the scene is posed at
@@ -41,6 +44,13 @@ class Simulator {
   void gather_exposure(const FrameTiming& timing, int exposure,
                        const std::function<void(const Tile&, const SampleBuffer&, int)>& consume) const;
   uint64_t seed() const { return seed_; }
+
+  // Phase images per frame: the [[exposure]] list, or sensor.phases.
+  int phase_images() const;
+  // Every channel a rendered frame holds: the ground truth and what the pipeline writes.
+  std::vector<std::string> available_channels() const;
+  // The contract's channels (CONTRACT.md section 4) among them: what is written by default.
+  std::vector<std::string> default_channels() const;
 
   // Scene features that are parsed and kept but not yet simulated, one line each.
   std::vector<std::string> pending_features() const;
@@ -54,6 +64,7 @@ class Simulator {
   PoseTrack camera_track_;
   std::vector<PoseTrack> light_tracks_;
   std::unique_ptr<EmbreeRenderer> renderer_;
+  std::unique_ptr<Pipeline> pipeline_;
 };
 
 }  // namespace tof

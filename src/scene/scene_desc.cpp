@@ -486,6 +486,7 @@ SceneDesc read_scene(toml::table& root, const std::string& path, const std::vect
     scene.exposures.push_back(e);
   });
   for_each_table(r, "pipeline", [&](const toml::table& t, size_t i) { scene.pipeline.push_back(read_stage(t, i, scene)); });
+  scene.default_pipeline = r.boolean("default_pipeline", true);
   if (auto p = r.optional_table("parameters")) read_parameters(*p, scene);
   r.finish();
   return scene;

@@ -21,7 +21,7 @@ struct ChannelInfo {
 const std::vector<ChannelInfo>& channel_table();
 ChannelInfo phase_channel(int index);
 
-// The channels this build renders, in output order.
-std::vector<std::string> produced_channels();
+// The channels a frame of `phases` phase images has, in output order.
+std::vector<std::string> produced_channels(int phases);
 
 }  // namespace tof

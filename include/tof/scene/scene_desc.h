@@ -150,6 +150,7 @@ struct SceneDesc {
   std::vector<ObjectDesc> objects;
   std::vector<ExposureDesc> exposures;  // empty: the sensor's `phases` equally spaced images
   std::vector<StageDesc> pipeline;
+  bool default_pipeline = true;  // false: only the [[pipeline]] tables run
   std::map<std::string, ParameterValue> parameters;
   std::map<std::string, SourceLoc> locations;
 

@@ -1,0 +1,37 @@
+#pragma once
+// The Sensor Simulation Unit: the ordered stages of a scene, built and wired before the first
+// ray is cast.
+//
+// The default PMD pipeline is radiometry, correlation (sample stages), then shot_noise,
+// read_noise, saturation, demodulation (pixel stages). A [[pipeline]] table naming one of
+// those configures it in place; any other table adds its stage after them, in file order.
+// `default_pipeline = false` at the top of the scene runs the [[pipeline]] tables alone.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "tof/sensor/registry.h"
+
+namespace tof {
+
+class Pipeline {
+ public:
+  // Throws InputError (at the [[pipeline]] table or key) for an unknown stage or parameter, an
+  // out-of-range value, or wiring where a stage reads what no earlier stage writes.
+  Pipeline(const SceneDesc& scene, const StageRegistry& registry);
+
+  const std::vector<std::unique_ptr<SampleStage>>& sample_stages() const { return sample_; }
+  const std::vector<std::unique_ptr<PixelStage>>& pixel_stages() const { return pixel_; }
+  const std::vector<std::string>& names() const { return names_; }
+  bool empty() const { return sample_.empty() && pixel_.empty(); }
+
+ private:
+  std::vector<std::unique_ptr<SampleStage>> sample_;
+  std::vector<std::unique_ptr<PixelStage>> pixel_;
+  std::vector<std::string> names_;
+};
+
+// The default PMD stages, in order.
+const std::vector<std::string>& default_stage_names();
+
+}  // namespace tof

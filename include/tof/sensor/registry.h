@@ -1,0 +1,44 @@
+#pragma once
+// Stages by name. Built-ins register in one place (src/sensor/stages/registration.cpp); a
+// plugin or the Python module adds its own through the same calls.
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "tof/sensor/stage.h"
+
+namespace tof {
+
+class StageRegistry {
+ public:
+  using SampleFactory = std::function<std::unique_ptr<SampleStage>(const StageParams&)>;
+  using PixelFactory = std::function<std::unique_ptr<PixelStage>(const StageParams&)>;
+
+  // The process-wide registry, built-ins included.
+  static StageRegistry& global();
+
+  void add(StageInfo info, SampleFactory factory);
+  void add(StageInfo info, PixelFactory factory);
+
+  const StageInfo* find(const std::string& name) const;
+  std::vector<const StageInfo*> all() const;  // sorted by name
+  std::unique_ptr<SampleStage> make_sample(const std::string& name, const StageParams& params) const;
+  std::unique_ptr<PixelStage> make_pixel(const std::string& name, const StageParams& params) const;
+
+ private:
+  struct Entry {
+    StageInfo info;
+    SampleFactory sample;
+    PixelFactory pixel;
+  };
+  std::map<std::string, Entry> entries_;
+};
+
+void register_builtin_stages(StageRegistry& registry);
+
+// The reference text of every stage (what `tofsim stages` prints and docs/stages.md holds).
+std::string describe_stages(const StageRegistry& registry, bool markdown);
+
+}  // namespace tof

@@ -1,0 +1,83 @@
+#pragma once
+// The Sensor Simulation Unit's building block (Keller et al. 2007, III-D): a named, documented,
+// parameterised step. Sample stages see every gathered sample of every exposure (taps are
+// summed over samples before any noise); pixel stages see whole frames of channels.
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "tof/core/frame.h"
+#include "tof/render/renderer.h"
+#include "tof/render/schedule.h"
+#include "tof/scene/scene_desc.h"
+
+namespace tof {
+
+enum class StageKind { sample, pixel };
+
+struct StageParameter {
+  std::string name;
+  std::string unit;      // "" for dimensionless
+  double default_value;
+  double min, max;       // inclusive range
+  std::string meaning;
+};
+
+// What a stage declares about itself; `tofsim stages` and docs/stages.md print exactly this.
+struct StageInfo {
+  std::string name;
+  StageKind kind = StageKind::pixel;
+  std::string summary;
+  std::vector<StageParameter> parameters;
+  std::vector<std::string> reads;   // channels (pixel stages) or sample values (sample stages)
+  std::vector<std::string> writes;
+  std::string example;  // a [[pipeline]] table
+};
+
+// A stage's resolved parameters: its own table's values over the scene's [parameters] over
+// the declared defaults.
+class StageParams {
+ public:
+  double number(const std::string& name) const;
+  std::map<std::string, double> values;
+};
+
+// Everything a stage may look at: the scene (sensor, sampling, lights), the frame's schedule,
+// the seed.
+struct StageContext {
+  const SceneDesc* scene = nullptr;
+  const FrameTiming* timing = nullptr;
+  const Lens* lens = nullptr;
+  uint64_t seed = 0;
+  int width = 0, height = 0;
+};
+
+// Per-sample values that sample stages hand to each other within one tile.
+struct SampleValues {
+  std::vector<float> light_signal_e;  // [sample * lights + light]: modulated photo-electrons
+  std::vector<float> ambient_e;       // [sample]: unmodulated photo-electrons
+};
+
+// Per-exposure tap sums of the frame, [exposure][pixel].
+struct TapSums {
+  std::vector<std::vector<float>> a, b;
+};
+
+class SampleStage {
+ public:
+  virtual ~SampleStage() = default;
+  // Called for every tile of every temporal sample of exposure `exposure`; concurrent calls
+  // get different tiles. `time_weight` is 1 / temporal samples.
+  virtual void run(const StageContext& context, int exposure, const SampleBuffer& samples, SampleValues& values,
+                   TapSums& taps, float time_weight) const = 0;
+};
+
+class PixelStage {
+ public:
+  virtual ~PixelStage() = default;
+  virtual void run(const StageContext& context, Frame& frame) const = 0;
+};
+
+}  // namespace tof

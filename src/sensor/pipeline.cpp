@@ -1,0 +1,111 @@
+#include "tof/sensor/pipeline.h"
+
+#include <algorithm>
+#include <set>
+
+#include <fmt/format.h>
+
+#include "tof/core/error.h"
+#include "tof/core/text.h"
+
+namespace tof {
+
+const std::vector<std::string>& default_stage_names() {
+  static const std::vector<std::string> names = {"radiometry", "correlation", "shot_noise",
+                                                 "read_noise", "saturation",  "demodulation"};
+  return names;
+}
+
+namespace {
+
+// Declared defaults, under the scene's [parameters], under the stage's own table.
+StageParams resolve(const StageInfo& info, const SceneDesc& scene, const StageDesc* desc, size_t index) {
+  StageParams params;
+  std::vector<std::string> declared;
+  for (const auto& p : info.parameters) {
+    declared.push_back(p.name);
+    double v = p.default_value;
+    SourceLoc where{scene.path};
+    if (auto it = scene.parameters.find(p.name); it != scene.parameters.end() && std::holds_alternative<double>(it->second)) {
+      v = std::get<double>(it->second);
+      where = scene.loc("parameters." + p.name);
+    }
+    if (desc)
+      if (auto it = desc->values.find(p.name); it != desc->values.end()) {
+        if (!std::holds_alternative<double>(it->second))
+          throw InputError(desc->value_locations.at(p.name),
+                           fmt::format("pipeline.{}.{} must be a number ({})", index, p.name, p.unit));
+        v = std::get<double>(it->second);
+        where = desc->value_locations.at(p.name);
+      }
+    if (v < p.min || v > p.max)
+      throw InputError(where, fmt::format("{} of stage '{}' must be in [{:g}, {:g}] {}, got {:g}", p.name, info.name,
+                                          p.min, p.max, p.unit, v));
+    params.values[p.name] = v;
+  }
+  if (desc)
+    for (const auto& [key, value] : desc->values)
+      if (std::find(declared.begin(), declared.end(), key) == declared.end())
+        throw InputError(desc->value_locations.at(key),
+                         fmt::format("stage '{}' has no parameter '{}'{}", info.name, key, did_you_mean(key, declared)));
+  return params;
+}
+
+}  // namespace
+
+Pipeline::Pipeline(const SceneDesc& scene, const StageRegistry& registry) {
+  std::vector<std::string> known;
+  for (const StageInfo* s : registry.all()) known.push_back(s->name);
+
+  // Which table configures which stage.
+  std::vector<std::pair<std::string, const StageDesc*>> order;
+  std::set<size_t> used;
+  if (scene.default_pipeline)
+    for (const auto& name : default_stage_names()) {
+      const StageDesc* desc = nullptr;
+      for (size_t i = 0; i < scene.pipeline.size(); ++i)
+        if (scene.pipeline[i].stage == name && !used.count(i)) {
+          desc = &scene.pipeline[i];
+          used.insert(i);
+          break;
+        }
+      order.push_back({name, desc});
+    }
+  for (size_t i = 0; i < scene.pipeline.size(); ++i)
+    if (!used.count(i)) order.push_back({scene.pipeline[i].stage, &scene.pipeline[i]});
+
+  // Wiring: what the gathering stage provides per sample, then what stages add.
+  std::set<std::string> sample_values = {"hit",       "distance_m",       "depth_m",   "cos_axis",
+                                         "position",  "normal",           "weight",    "object_id",
+                                         "material_id", "reflectivity",   "light_distance_m", "light_cos",
+                                         "light_visible"};
+  std::set<std::string> channels = {"gt_distance", "gt_depth", "gt_normal", "object_id", "reflectivity"};
+  for (const auto& [name, desc] : order) {
+    const size_t index = desc ? size_t(desc - scene.pipeline.data()) : 0;
+    const StageInfo* info = registry.find(name);
+    if (!info)
+      throw InputError(desc ? desc->loc : SourceLoc{scene.path},
+                       fmt::format("unknown stage '{}'{}; `tofsim stages` lists them", name, did_you_mean(name, known)));
+    const StageParams params = resolve(*info, scene, desc, index);
+    auto& available = info->kind == StageKind::sample ? sample_values : channels;
+    for (const auto& r : info->reads)
+      if (!available.count(r))
+        throw InputError(desc ? desc->loc : SourceLoc{scene.path},
+                         fmt::format("stage '{}' reads '{}', which no earlier stage writes", name, r));
+    if (info->kind == StageKind::sample) {
+      if (!pixel_.empty())
+        throw InputError(desc ? desc->loc : SourceLoc{scene.path},
+                         fmt::format("sample stage '{}' comes after a pixel stage: sample stages see the gathered "
+                                     "samples and run first",
+                                     name));
+      sample_.push_back(registry.make_sample(name, params));
+      for (const auto& w : info->writes) (w.rfind("tap_", 0) == 0 ? channels : sample_values).insert(w);
+    } else {
+      pixel_.push_back(registry.make_pixel(name, params));
+      for (const auto& w : info->writes) channels.insert(w);
+    }
+    names_.push_back(name);
+  }
+}
+
+}  // namespace tof

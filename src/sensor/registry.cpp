@@ -1,0 +1,86 @@
+#include "tof/sensor/registry.h"
+
+#include <fmt/format.h>
+
+#include "tof/core/error.h"
+
+namespace tof {
+
+double StageParams::number(const std::string& name) const {
+  auto it = values.find(name);
+  if (it == values.end()) throw std::logic_error("stage parameter not declared: " + name);
+  return it->second;
+}
+
+StageRegistry& StageRegistry::global() {
+  static StageRegistry* registry = [] {
+    auto* r = new StageRegistry;
+    register_builtin_stages(*r);
+    return r;
+  }();
+  return *registry;
+}
+
+void StageRegistry::add(StageInfo info, SampleFactory factory) {
+  info.kind = StageKind::sample;
+  const std::string name = info.name;
+  entries_[name] = Entry{std::move(info), std::move(factory), nullptr};
+}
+
+void StageRegistry::add(StageInfo info, PixelFactory factory) {
+  info.kind = StageKind::pixel;
+  const std::string name = info.name;
+  entries_[name] = Entry{std::move(info), nullptr, std::move(factory)};
+}
+
+const StageInfo* StageRegistry::find(const std::string& name) const {
+  auto it = entries_.find(name);
+  return it == entries_.end() ? nullptr : &it->second.info;
+}
+
+std::vector<const StageInfo*> StageRegistry::all() const {
+  std::vector<const StageInfo*> out;
+  for (const auto& [name, e] : entries_) out.push_back(&e.info);
+  return out;
+}
+
+std::unique_ptr<SampleStage> StageRegistry::make_sample(const std::string& name, const StageParams& params) const {
+  return entries_.at(name).sample(params);
+}
+
+std::unique_ptr<PixelStage> StageRegistry::make_pixel(const std::string& name, const StageParams& params) const {
+  return entries_.at(name).pixel(params);
+}
+
+std::string describe_stages(const StageRegistry& registry, bool markdown) {
+  std::string out;
+  if (markdown)
+    out += "# Pipeline stages\n\nGenerated from the stages' own declarations (`tofsim stages --markdown`); do not "
+           "edit by hand.\n";
+  for (const StageInfo* s : registry.all()) {
+    const char* kind = s->kind == StageKind::sample ? "sample stage" : "pixel stage";
+    if (markdown) {
+      out += fmt::format("\n## `{}` ({})\n\n{}\n\n", s->name, kind, s->summary);
+      out += fmt::format("- reads: {}\n- writes: {}\n", s->reads.empty() ? "-" : fmt::format("`{}`", fmt::join(s->reads, "`, `")),
+                         s->writes.empty() ? "-" : fmt::format("`{}`", fmt::join(s->writes, "`, `")));
+      if (!s->parameters.empty()) {
+        out += "\n| parameter | unit | default | range | meaning |\n|---|---|---|---|---|\n";
+        for (const auto& p : s->parameters)
+          out += fmt::format("| `{}` | {} | {:g} | [{:g}, {:g}] | {} |\n", p.name, p.unit.empty() ? "-" : p.unit,
+                             p.default_value, p.min, p.max, p.meaning);
+      }
+      if (!s->example.empty()) out += fmt::format("\n```toml\n{}\n```\n", s->example);
+    } else {
+      out += fmt::format("{} ({})\n  {}\n", s->name, kind, s->summary);
+      out += fmt::format("  reads: {}\n  writes: {}\n", s->reads.empty() ? "-" : fmt::format("{}", fmt::join(s->reads, ", ")),
+                         s->writes.empty() ? "-" : fmt::format("{}", fmt::join(s->writes, ", ")));
+      for (const auto& p : s->parameters)
+        out += fmt::format("  {} [{}] = {:g}  (range {:g} .. {:g})  {}\n", p.name, p.unit.empty() ? "-" : p.unit,
+                           p.default_value, p.min, p.max, p.meaning);
+      out += "\n";
+    }
+  }
+  return out;
+}
+
+}  // namespace tof

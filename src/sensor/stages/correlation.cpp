@@ -1,0 +1,66 @@
+// The two-tap pixel's correlation (PHYSICS.md): each sample's electrons split between taps A
+// and B by the correlation function at the light path's phase plus the exposure's offset.
+#include <cmath>
+
+#include "stages.h"
+
+namespace tof {
+namespace {
+
+// Square-wave light against square-wave gating correlates to a triangle of the same period:
+// 1 at 0, -1 at pi. Its odd harmonics (1/n^2) fold onto the fundamental under N-phase
+// sampling and give the wiggling error.
+double triangle(double x) {
+  double y = std::fmod(x, 2 * M_PI);
+  if (y < 0) y += 2 * M_PI;
+  return y <= M_PI ? 1 - 2 * y / M_PI : -3 + 2 * y / M_PI;
+}
+
+class Correlation final : public SampleStage {
+ public:
+  void run(const StageContext& ctx, int exposure, const SampleBuffer& b, SampleValues& values, TapSums& taps,
+           float time_weight) const override {
+    const SensorDesc& s = ctx.scene->sensor;
+    const Exposure& e = ctx.timing->exposures[size_t(exposure)];
+    const bool sinusoidal = s.correlation == "sinusoidal";
+    const double k = 2 * M_PI * e.modulation_frequency_hz / kSpeedOfLight_m_s;  // phase per metre of path
+    const double contrast = s.demodulation_contrast;
+    float* a = taps.a[size_t(exposure)].data();
+    float* bb = taps.b[size_t(exposure)].data();
+    for (int i = 0; i < b.count; ++i) {
+      if (!b.hit[i]) continue;
+      const double w = double(b.weight[i]) * time_weight;
+      double tap_a = 0.5 * values.ambient_e[i], tap_b = tap_a;
+      for (int l = 0; l < b.lights; ++l) {
+        const size_t slot = size_t(i) * b.lights + l;
+        const double signal = values.light_signal_e[slot];
+        if (signal == 0) continue;
+        // Path from the light to the surface and on to the optical centre.
+        const double phase = k * (double(b.light_distance_m[slot]) + double(b.distance_m[i])) + e.phase_offset_rad;
+        const double c = sinusoidal ? std::cos(phase) : triangle(phase);
+        tap_a += 0.5 * signal * (1 + contrast * c);
+        tap_b += 0.5 * signal * (1 - contrast * c);
+      }
+      a[b.pixel[i]] += float(w * tap_a);
+      bb[b.pixel[i]] += float(w * tap_b);
+    }
+  }
+};
+
+}  // namespace
+
+void register_correlation(StageRegistry& r) {
+  r.add(StageInfo{"correlation",
+                  StageKind::sample,
+                  "Splits each sample's electrons between the pixel's taps: A = N/2 (1 + C_d c(phi + tau)) + N_amb/2, "
+                  "B = N/2 (1 - C_d c(phi + tau)) + N_amb/2, phi = 2 pi f (|L - P| + |P - C|) / c, summed over samples "
+                  "with their weights. c is cos for sensor.correlation = \"sinusoidal\", the triangle of square-wave "
+                  "modulation for \"square\" or \"triangle\".",
+                  {},
+                  {"light_signal_e", "ambient_e", "distance_m", "light_distance_m", "weight"},
+                  {"tap_a_<i>", "tap_b_<i>"},
+                  ""},
+        StageRegistry::SampleFactory([](const StageParams&) { return std::make_unique<Correlation>(); }));
+}
+
+}  // namespace tof

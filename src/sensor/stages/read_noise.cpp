@@ -1,0 +1,40 @@
+// Read noise: Gaussian, sensor.read_noise_e standard deviation per tap.
+#include <fmt/format.h>
+
+#include "noise_util.h"
+#include "stages.h"
+
+namespace tof {
+namespace {
+
+class ReadNoise final : public PixelStage {
+ public:
+  void run(const StageContext& ctx, Frame& frame) const override {
+    const double sigma = ctx.scene->sensor.read_noise_e;
+    if (!ctx.scene->sensor.noise || sigma == 0) return;
+    const size_t pixels = size_t(ctx.width) * ctx.height;
+    for (size_t i = 0; i < ctx.timing->exposures.size(); ++i)
+      for (int tap = 0; tap < 2; ++tap) {
+        float* t = frame.channels.at(fmt::format("tap_{}_{}", tap == 0 ? "a" : "b", i)).data<float>();
+        for (size_t p = 0; p < pixels; ++p) {
+          const NoiseKey key{ctx.seed, uint64_t(RandomStream::read_noise), uint64_t(ctx.timing->index), i * 2 + tap, p};
+          t[p] += float(sigma * standard_normal(key));
+        }
+      }
+  }
+};
+
+}  // namespace
+
+void register_read_noise(StageRegistry& r) {
+  r.add(StageInfo{"read_noise",
+                  StageKind::pixel,
+                  "Adds Normal(0, sensor.read_noise_e^2) electrons to every tap. Off when sensor.noise = false.",
+                  {},
+                  {"tap_a_<i>", "tap_b_<i>"},
+                  {"tap_a_<i>", "tap_b_<i>"},
+                  ""},
+        StageRegistry::PixelFactory([](const StageParams&) { return std::make_unique<ReadNoise>(); }));
+}
+
+}  // namespace tof

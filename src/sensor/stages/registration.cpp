@@ -1,0 +1,15 @@
+// Every built-in stage, registered in one place (OSPRay's registration.cpp pattern).
+#include "stages.h"
+
+namespace tof {
+
+void register_builtin_stages(StageRegistry& r) {
+  register_radiometry(r);
+  register_correlation(r);
+  register_shot_noise(r);
+  register_read_noise(r);
+  register_saturation(r);
+  register_demodulation(r);
+}
+
+}  // namespace tof

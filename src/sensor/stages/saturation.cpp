@@ -1,0 +1,42 @@
+// Full-well saturation: a tap at or above sensor.full_well_e clips and the pixel is invalid.
+#include <algorithm>
+
+#include <fmt/format.h>
+
+#include "stages.h"
+
+namespace tof {
+namespace {
+
+class Saturation final : public PixelStage {
+ public:
+  void run(const StageContext& ctx, Frame& frame) const override {
+    const float full = float(ctx.scene->sensor.full_well_e);
+    const size_t pixels = size_t(ctx.width) * ctx.height;
+    uint8_t* saturated = frame.add("saturated", DType::u8, ctx.width, ctx.height).data<uint8_t>();
+    for (size_t i = 0; i < ctx.timing->exposures.size(); ++i)
+      for (const char* tap : {"a", "b"}) {
+        float* t = frame.channels.at(fmt::format("tap_{}_{}", tap, i)).data<float>();
+        for (size_t p = 0; p < pixels; ++p) {
+          if (t[p] >= full) saturated[p] = 1;
+          t[p] = std::min(t[p], full);
+        }
+      }
+  }
+};
+
+}  // namespace
+
+void register_saturation(StageRegistry& r) {
+  r.add(StageInfo{"saturation",
+                  StageKind::pixel,
+                  "Clips every tap at sensor.full_well_e; a pixel with any tap at or above it is marked saturated "
+                  "(and invalid).",
+                  {},
+                  {"tap_a_<i>", "tap_b_<i>"},
+                  {"tap_a_<i>", "tap_b_<i>", "saturated"},
+                  ""},
+        StageRegistry::PixelFactory([](const StageParams&) { return std::make_unique<Saturation>(); }));
+}
+
+}  // namespace tof
