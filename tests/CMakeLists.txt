@@ -7,6 +7,7 @@ add_executable(tof_tests
   lens_test.cpp
   anim_test.cpp
   vrml_animation_test.cpp
+  sensor_test.cpp
   gather_test.cpp
   io_test.cpp
   test_util.cpp
@@ -20,3 +21,8 @@ gtest_discover_tests(tof_tests DISCOVERY_TIMEOUT 60)
 find_package(Python COMPONENTS Interpreter REQUIRED)
 add_test(NAME cli_end_to_end
   COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.py $<TARGET_FILE:tofsim> ${PROJECT_SOURCE_DIR})
+
+# docs/stages.md is generated from the stages' own declarations; it must not drift.
+add_test(NAME stages_doc_in_sync
+  COMMAND ${CMAKE_COMMAND} -DTOFSIM=$<TARGET_FILE:tofsim> -DDOC=${PROJECT_SOURCE_DIR}/docs/stages.md
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_stages_doc.cmake)

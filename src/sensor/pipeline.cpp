@@ -87,6 +87,7 @@ Pipeline::Pipeline(const SceneDesc& scene, const StageRegistry& registry) {
       throw InputError(desc ? desc->loc : SourceLoc{scene.path},
                        fmt::format("unknown stage '{}'{}; `tofsim stages` lists them", name, did_you_mean(name, known)));
     const StageParams params = resolve(*info, scene, desc, index);
+    if (info->check) info->check(scene, desc ? desc->loc : SourceLoc{scene.path});
     auto& available = info->kind == StageKind::sample ? sample_values : channels;
     for (const auto& r : info->reads)
       if (!available.count(r))

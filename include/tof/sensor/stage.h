@@ -3,6 +3,7 @@
 // parameterised step. Sample stages see every gathered sample of every exposure (taps are
 // summed over samples before any noise); pixel stages see whole frames of channels.
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -34,6 +35,8 @@ struct StageInfo {
   std::vector<std::string> reads;   // channels (pixel stages) or sample values (sample stages)
   std::vector<std::string> writes;
   std::string example;  // a [[pipeline]] table
+  // Optional: refuses scenes the stage cannot serve (throws InputError at `where`).
+  std::function<void(const SceneDesc& scene, const SourceLoc& where)> check;
 };
 
 // A stage's resolved parameters: its own table's values over the scene's [parameters] over

@@ -3,6 +3,8 @@
 
 #include <fmt/format.h>
 
+#include "tof/core/error.h"
+
 #include "stages.h"
 
 namespace tof {
@@ -72,7 +74,18 @@ void register_demodulation(StageRegistry& r) {
                   {{"min_amplitude_e", "e-", 1e-3, 0.0, 1e12, "smallest amplitude of a valid pixel"}},
                   {"tap_a_<i>", "tap_b_<i>"},  // and `saturated` when a saturation stage ran
                   {"phase_<i>", "intensity", "amplitude", "distance", "depth", "valid"},
-                  "[[pipeline]]\nstage = \"demodulation\"\nmin_amplitude_e = 20.0"},
+                  "[[pipeline]]\nstage = \"demodulation\"\nmin_amplitude_e = 20.0",
+                  [](const SceneDesc& scene, const SourceLoc&) {
+                    for (size_t i = 1; i < scene.exposures.size(); ++i)
+                      if (scene.exposures[i].modulation_frequency_hz != scene.exposures[0].modulation_frequency_hz)
+                        throw InputError(scene.loc(fmt::format("exposure.{}.modulation_frequency_hz", i)),
+                                         "the demodulation stage needs one modulation frequency for all exposures; "
+                                         "multi-frequency unwrapping is not implemented yet (set "
+                                         "default_pipeline = false to gather such a schedule without it)");
+                    if (scene.exposures.size() == 1 || scene.exposures.size() == 2)
+                      throw InputError(scene.loc("exposure.0.start_s"),
+                                       "the demodulation stage needs at least 3 phase images");
+                  }},
         StageRegistry::PixelFactory(
             [](const StageParams& p) { return std::make_unique<Demodulation>(p.number("min_amplitude_e")); }));
 }

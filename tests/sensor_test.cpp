@@ -1,0 +1,245 @@
+// The Sensor Simulation Unit against closed forms (PHYSICS.md): radiometry worked out here,
+// demodulation, wrap-around, contrast, ambient light, saturation, shot-noise statistics and
+// the wiggling error of square-wave modulation.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+#include <numeric>
+
+#include "test_util.h"
+#include "tof/simulator.h"
+
+using namespace tof;
+
+namespace {
+
+constexpr double c0 = 299792458.0;
+
+// A fronto-parallel wall at `distance_m`, seen by a narrow camera, light at the lens.
+std::string wall(double distance_m, const std::string& sensor_extra = "", const std::string& extra = "") {
+  return R"(format = 1
+[sensor]
+resolution = [9, 9]
+fx = 100.0
+fy = 100.0
+noise = false
+)" + sensor_extra +
+         R"(
+[[object]]
+name = "wall"
+shape = "plane"
+size = [100.0, 100.0]
+position = [0.0, 0.0, )" +
+         std::to_string(-distance_m) + R"(]
+nir_reflectivity = 0.5
+)" + extra;
+}
+
+Frame render(const std::string& toml, uint64_t seed = 0, int frame = 0) {
+  Simulator sim(parse_scene_text(toml, "sensor.toml"), seed);
+  return sim.render(frame);
+}
+
+float at(const Frame& f, const std::string& channel, int u = 4, int v = 4) {
+  const Channel& c = f.channels.at(channel);
+  return c.data<float>()[size_t(v) * c.width + u];
+}
+
+// Electrons of one phase image at the centre pixel, from PHYSICS.md's chain written out here.
+double expected_electrons(double d, double power_w = 1.0, double rho = 0.5) {
+  const double pitch = 45e-6, fill = 1.0, t_exp = 1e-3, qe = 0.8, lambda = 850e-9, h = 6.62607015e-34;
+  const double aperture = 5e-3, focal = 8e-3;
+  const double intensity = power_w / (4 * M_PI);        // W/sr
+  const double irradiance = intensity * 1.0 / (d * d);  // at normal incidence
+  const double radiance = rho * irradiance / M_PI;
+  const double image_irradiance = radiance * M_PI / 4 * (aperture / focal) * (aperture / focal) * 1.0;  // cos^4 = 1
+  const double energy = image_irradiance * pitch * pitch * fill * t_exp;
+  return qe * energy * lambda / (h * c0);
+}
+
+}  // namespace
+
+TEST(Sensor, IdealSensorMeasuresThePlane) {
+  Frame f = render(wall(2.5));
+  // The centre pixel's ray is the optical axis: distance 2.5 m, and within 1 mm everywhere.
+  EXPECT_NEAR(at(f, "distance"), 2.5, 1e-3);
+  EXPECT_NEAR(at(f, "depth"), 2.5, 1e-3);
+  for (int v = 0; v < 9; ++v)
+    for (int u = 0; u < 9; ++u) {
+      EXPECT_NEAR(at(f, "distance", u, v), at(f, "gt_distance", u, v), 1e-3);
+      EXPECT_NEAR(at(f, "depth", u, v), 2.5, 1e-3);
+      EXPECT_EQ(f.channels.at("valid").data<uint8_t>()[v * 9 + u], 1);
+    }
+}
+
+TEST(Sensor, DistanceWrapsAtTheUnambiguousRange) {
+  const double range = c0 / (2 * 20e6);  // 7.49 m
+  Frame f = render(wall(range + 1.0));
+  EXPECT_NEAR(at(f, "distance"), 1.0, 1e-3);
+  EXPECT_NEAR(at(f, "gt_distance"), range + 1.0, 1e-5);
+  // At 30 MHz the range is 5 m: 6 m reads as 1 m.
+  Frame g = render(wall(6.0, "modulation_frequency_hz = 30e6"));
+  EXPECT_NEAR(at(g, "distance"), 6.0 - c0 / 60e6, 1e-3);
+}
+
+TEST(Sensor, ElectronCountFollowsTheRadiometricChain) {
+  Frame f = render(wall(2.0));
+  const double n = expected_electrons(2.0);
+  // Tap sum = N per phase image; intensity is its mean; amplitude = N C_d.
+  EXPECT_NEAR(at(f, "intensity"), n, 1e-4 * n);
+  EXPECT_NEAR(at(f, "amplitude"), n, 1e-4 * n);
+  // Phase images: D_i = N cos(phi + 2 pi i / 4), phi = 4 pi f d / c.
+  const double phi = 4 * M_PI * 20e6 * 2.0 / c0;
+  for (int i = 0; i < 4; ++i)
+    EXPECT_NEAR(at(f, "phase_" + std::to_string(i)), n * std::cos(phi + i * M_PI / 2), 1e-4 * n);
+}
+
+TEST(Sensor, InverseSquareReflectivityPowerAndContrast) {
+  const double i2 = at(render(wall(2.0)), "intensity"), i4 = at(render(wall(4.0)), "intensity");
+  EXPECT_NEAR(i2 / i4, 4.0, 1e-3);
+  const std::string brighter = "[[light]]\npower_w = 3.0\n";
+  EXPECT_NEAR(at(render(wall(2.0, "", brighter)), "intensity") / i2, 3.0, 1e-4);
+  std::string dark = wall(2.0);
+  dark.replace(dark.find("nir_reflectivity = 0.5"), 22, "nir_reflectivity = 0.1");
+  EXPECT_NEAR(at(render(dark), "intensity") / i2, 0.2, 1e-4);
+  Frame c = render(wall(2.0, "demodulation_contrast = 0.7"));
+  EXPECT_NEAR(at(c, "amplitude") / at(c, "intensity"), 0.7, 1e-5);
+}
+
+TEST(Sensor, LambertCosine) {
+  // The wall turned by 60 degrees about y: at the centre pixel the light hits at 60 degrees,
+  // so half the electrons of the same wall facing the camera at the same distance.
+  std::string turned = wall(2.0);
+  turned += "";
+  turned.replace(turned.find("nir_reflectivity"), 0, "orientation = { axis = [0.0, 1.0, 0.0], angle_deg = 60.0 }\n");
+  EXPECT_NEAR(at(render(turned), "intensity") / at(render(wall(2.0)), "intensity"), 0.5, 1e-3);
+}
+
+TEST(Sensor, AmbientRaisesIntensityNotAmplitude) {
+  Frame dark = render(wall(2.0)), lit = render(wall(2.0, "ambient_w_m2 = 0.5"));
+  EXPECT_GT(at(lit, "intensity"), 2 * at(dark, "intensity"));
+  EXPECT_NEAR(at(lit, "amplitude"), at(dark, "amplitude"), 1e-4 * at(dark, "amplitude"));
+  EXPECT_NEAR(at(lit, "distance"), at(dark, "distance"), 1e-4);
+}
+
+TEST(Sensor, SaturationMarksPixelsInvalid) {
+  const double n = expected_electrons(2.0);
+  Frame f = render(wall(2.0, "full_well_e = " + std::to_string(0.5 * n)));
+  EXPECT_EQ(f.channels.at("valid").data<uint8_t>()[4 * 9 + 4], 0);
+  EXPECT_EQ(at(f, "distance"), 0.0f);
+  Frame ok = render(wall(2.0, "full_well_e = " + std::to_string(2 * n)));
+  EXPECT_EQ(ok.channels.at("valid").data<uint8_t>()[4 * 9 + 4], 1);
+}
+
+TEST(Sensor, ShotNoiseStatistics) {
+  // Many frames of one pixel: Var(A - B) = A + B per phase image, and the distance noise
+  // c / (4 pi f) sqrt(I) / (sqrt(2) a) (N = 4, shot noise only).
+  std::string scene = wall(2.0, "", "[sequence]\nframes = 400\n");
+  scene.replace(scene.find("noise = false"), 13, "noise = true");
+  Simulator sim(parse_scene_text(scene, "noise.toml"), 11);
+  std::vector<double> d0, dist;
+  double mean_intensity = 0, mean_amplitude = 0;
+  for (int k = 0; k < 400; ++k) {
+    Frame f = sim.render(k);
+    d0.push_back(at(f, "phase_0"));
+    dist.push_back(at(f, "distance"));
+    mean_intensity += at(f, "intensity") / 400;
+    mean_amplitude += at(f, "amplitude") / 400;
+  }
+  auto variance = [](const std::vector<double>& x) {
+    const double m = std::accumulate(x.begin(), x.end(), 0.0) / x.size();
+    double v = 0;
+    for (double e : x) v += (e - m) * (e - m);
+    return v / (x.size() - 1);
+  };
+  // With 400 samples the sample variance is within ~15% (3 sigma) of the truth.
+  EXPECT_NEAR(variance(d0) / mean_intensity, 1.0, 0.2);
+  const double sigma_d = c0 / (4 * M_PI * 20e6) * std::sqrt(mean_intensity) / (std::sqrt(2.0) * mean_amplitude);
+  EXPECT_NEAR(std::sqrt(variance(dist)) / sigma_d, 1.0, 0.12);
+  // Different frames differ; the same frame and seed repeat exactly.
+  EXPECT_NE(d0[0], d0[1]);
+  EXPECT_EQ(at(sim.render(5), "phase_0"), d0[5]);
+}
+
+TEST(Sensor, SquareWaveModulationWiggles) {
+  // Triangle correlation c = sum over odd n of (8 / pi^2) cos(n x) / n^2. Four-phase sampling
+  // folds harmonics 3, 5, 7, ... onto the fundamental; the error, worked out here by summing
+  // the series, is periodic in distance with c / (8 f) (phase 4 phi) and about +-8.5 cm.
+  const double f = 20e6, range = c0 / (2 * f);
+  double worst = 0;
+  std::vector<double> errors;
+  for (int k = 0; k < 24; ++k) {
+    const double d = 0.3 + range * k / 24.0;
+    Frame fr = render(wall(d, "correlation = \"square\""));
+    double measured = at(fr, "distance") - at(fr, "gt_distance");
+    measured = std::remainder(measured, range);
+    // The series' prediction for the same phase.
+    const double phi = 4 * M_PI * f * at(fr, "gt_distance") / c0;
+    std::complex<double> z = 0;
+    for (int i = 0; i < 4; ++i) {
+      double corr = 0;
+      for (int n = 1; n < 400; n += 2) corr += 8 / (M_PI * M_PI) * std::cos(n * (phi + i * M_PI / 2)) / (n * n);
+      z += corr * std::exp(std::complex<double>(0, -i * M_PI / 2));
+    }
+    const double predicted = std::remainder(std::arg(z) - phi, 2 * M_PI) * c0 / (4 * M_PI * f);
+    EXPECT_NEAR(measured, predicted, 2e-3) << "d = " << d;
+    worst = std::max(worst, std::abs(measured));
+    errors.push_back(measured);
+  }
+  EXPECT_NEAR(worst, 0.085, 0.01);
+  // Sinusoidal correlation has none.
+  EXPECT_NEAR(at(render(wall(1.3)), "distance") - at(render(wall(1.3)), "gt_distance"), 0.0, 1e-4);
+}
+
+TEST(Sensor, MixedPixelsAppearAtDepthEdgesWithSeveralSamples) {
+  // A near plate covering the left half of the view in front of a far wall: the edge pixel's
+  // taps mix both distances, so it reads between them, only with several samples per pixel.
+  auto edge_distance = [](int spatial) {
+    const std::string scene = R"(format = 1
+[sensor]
+resolution = [10, 3]
+fx = 10.0
+fy = 10.0
+cx = 4.75
+noise = false
+[sampling]
+spatial = )" + std::to_string(spatial) + R"(
+[[object]]
+name = "far"
+shape = "plane"
+size = [100.0, 100.0]
+position = [0.0, 0.0, -3.0]
+[[object]]
+name = "near"
+shape = "plane"
+size = [10.0, 10.0]
+position = [-5.0, 0.0, -1.0]
+)";
+    Frame f = render(scene);
+    return at(f, "distance", 5, 1);
+  };
+  // cx = 4.75 puts the edge (x = 0) a quarter pixel into pixel 5: its centre sees the far
+  // wall, but a quarter of its area sees the near plate.
+  const double one = edge_distance(1), four = edge_distance(4);
+  EXPECT_GT(one, 2.9);
+  EXPECT_LT(four, 2.9);
+  EXPECT_GT(four, 1.0);
+}
+
+TEST(Sensor, PipelineErrorsAreLocated) {
+  using ::testing::HasSubstr;
+  EXPECT_THAT(test::input_error_of([] { render(wall(2.0, "", "[[pipeline]]\nstage = \"demodulatoin\"\n")); }),
+              HasSubstr("unknown stage 'demodulatoin' (did you mean 'demodulation'?)"));
+  EXPECT_THAT(test::input_error_of([] { render(wall(2.0, "", "[[pipeline]]\nstage = \"shot_noise\"\ndark_e = 3.0\n")); }),
+              HasSubstr("stage 'shot_noise' has no parameter 'dark_e'"));
+  EXPECT_THAT(test::input_error_of([] {
+                render(wall(2.0, "", "[[pipeline]]\nstage = \"shot_noise\"\ndark_current_e_s = -1.0\n"));
+              }),
+              HasSubstr("dark_current_e_s of stage 'shot_noise' must be in [0, 1e+12]"));
+  EXPECT_THAT(test::input_error_of([] {
+                render("default_pipeline = false\n" + wall(2.0, "", "[[pipeline]]\nstage = \"demodulation\"\n"));
+              }),
+              HasSubstr("stage 'demodulation' reads 'tap_a_<i>', which no earlier stage writes"));
+}
