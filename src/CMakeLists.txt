@@ -36,9 +36,14 @@ add_library(tof
   sensor/stages/read_noise.cpp
   sensor/stages/saturation.cpp
   sensor/stages/demodulation.cpp
+  sensor/stages/fixed_pattern.cpp
+  sensor/stages/adc.cpp
+  sensor/stages/distance_noise.cpp
+  sensor/stages/subframe_average.cpp
+  sensor/stages/expression.cpp
 )
 target_include_directories(tof PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_compile_definitions(tof PUBLIC TOF_VERSION="${PROJECT_VERSION}")
 target_link_libraries(tof
   PUBLIC Eigen3::Eigen fmt::fmt nlohmann_json::nlohmann_json
-  PRIVATE embree TBB::tbb Coin::Coin assimp::assimp tomlplusplus::tomlplusplus ZLIB::ZLIB spdlog::spdlog)
+  PRIVATE embree TBB::tbb Coin::Coin muparser::muparser assimp::assimp tomlplusplus::tomlplusplus ZLIB::ZLIB spdlog::spdlog)

@@ -86,6 +86,7 @@ std::vector<std::string> Simulator::available_channels() const {
         for (int i = 0; i < phase_images(); ++i) add(w.substr(0, at) + std::to_string(i) + w.substr(at + 3));
     }
   }
+  for (const auto& c : pipeline_->configured_writes()) add(c);
   return out;
 }
 

@@ -43,9 +43,28 @@ StageParams resolve(const StageInfo& info, const SceneDesc& scene, const StageDe
                                           p.min, p.max, p.unit, v));
     params.values[p.name] = v;
   }
+  if (desc) params.loc = desc->loc;
+  for (const auto& [name, meaning] : info.text_parameters) {
+    declared.push_back(name);
+    auto it = desc ? desc->values.find(name) : decltype(desc->values.end()){};
+    if (!desc || it == desc->values.end())
+      throw InputError(desc ? desc->loc : SourceLoc{scene.path},
+                       fmt::format("stage '{}' needs {} = \"...\" ({})", info.name, name, meaning));
+    if (!std::holds_alternative<std::string>(it->second))
+      throw InputError(desc->value_locations.at(name), fmt::format("{} of stage '{}' must be text", name, info.name));
+    params.texts[name] = std::get<std::string>(it->second);
+  }
+  if (info.takes_any_number) {
+    for (const auto& [key, value] : scene.parameters)
+      if (std::holds_alternative<double>(value)) params.values.try_emplace(key, std::get<double>(value));
+    if (desc)
+      for (const auto& [key, value] : desc->values)
+        if (std::holds_alternative<double>(value)) params.values[key] = std::get<double>(value);
+  }
   if (desc)
     for (const auto& [key, value] : desc->values)
-      if (std::find(declared.begin(), declared.end(), key) == declared.end())
+      if (std::find(declared.begin(), declared.end(), key) == declared.end() &&
+          !(info.takes_any_number && std::holds_alternative<double>(value)))
         throw InputError(desc->value_locations.at(key),
                          fmt::format("stage '{}' has no parameter '{}'{}", info.name, key, did_you_mean(key, declared)));
   return params;
@@ -103,7 +122,8 @@ Pipeline::Pipeline(const SceneDesc& scene, const StageRegistry& registry) {
       for (const auto& w : info->writes) (w.rfind("tap_", 0) == 0 ? channels : sample_values).insert(w);
     } else {
       pixel_.push_back(registry.make_pixel(name, params));
-      for (const auto& w : info->writes) channels.insert(w);
+      for (const auto& w : info->writes_of ? info->writes_of(params) : info->writes) channels.insert(w);
+      for (const auto& w : info->writes_of ? info->writes_of(params) : std::vector<std::string>{}) extra_writes_.push_back(w);
     }
     names_.push_back(name);
   }

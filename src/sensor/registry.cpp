@@ -12,6 +12,12 @@ double StageParams::number(const std::string& name) const {
   return it->second;
 }
 
+const std::string& StageParams::text(const std::string& name) const {
+  auto it = texts.find(name);
+  if (it == texts.end()) throw std::logic_error("stage text parameter not declared: " + name);
+  return it->second;
+}
+
 StageRegistry& StageRegistry::global() {
   static StageRegistry* registry = [] {
     auto* r = new StageRegistry;
@@ -69,6 +75,8 @@ std::string describe_stages(const StageRegistry& registry, bool markdown) {
           out += fmt::format("| `{}` | {} | {:g} | [{:g}, {:g}] | {} |\n", p.name, p.unit.empty() ? "-" : p.unit,
                              p.default_value, p.min, p.max, p.meaning);
       }
+      for (const auto& [name, meaning] : s->text_parameters) out += fmt::format("- `{}` (text, required): {}\n", name, meaning);
+      if (s->takes_any_number) out += "- any other number in the table or in `[parameters]` is available by name\n";
       if (!s->example.empty()) out += fmt::format("\n```toml\n{}\n```\n", s->example);
     } else {
       out += fmt::format("{} ({})\n  {}\n", s->name, kind, s->summary);
@@ -77,6 +85,7 @@ std::string describe_stages(const StageRegistry& registry, bool markdown) {
       for (const auto& p : s->parameters)
         out += fmt::format("  {} [{}] = {:g}  (range {:g} .. {:g})  {}\n", p.name, p.unit.empty() ? "-" : p.unit,
                            p.default_value, p.min, p.max, p.meaning);
+      for (const auto& [name, meaning] : s->text_parameters) out += fmt::format("  {} (text, required)  {}\n", name, meaning);
       out += "\n";
     }
   }

@@ -35,6 +35,12 @@ struct StageInfo {
   std::vector<std::string> reads;   // channels (pixel stages) or sample values (sample stages)
   std::vector<std::string> writes;
   std::string example;  // a [[pipeline]] table
+  // Text parameters (name -> meaning), all required; and whether any other number in the
+  // stage's table or in [parameters] is passed on (as the expression stage's constants).
+  std::map<std::string, std::string> text_parameters;
+  bool takes_any_number = false;
+  // Optional: the channels a configured instance writes, when they depend on its parameters.
+  std::function<std::vector<std::string>(const class StageParams&)> writes_of;
   // Optional: refuses scenes the stage cannot serve (throws InputError at `where`).
   std::function<void(const SceneDesc& scene, const SourceLoc& where)> check;
 };
@@ -44,7 +50,10 @@ struct StageInfo {
 class StageParams {
  public:
   double number(const std::string& name) const;
+  const std::string& text(const std::string& name) const;
   std::map<std::string, double> values;
+  std::map<std::string, std::string> texts;
+  SourceLoc loc;  // the [[pipeline]] table, for errors found while running
 };
 
 // Everything a stage may look at: the scene (sensor, sampling, lights), the frame's schedule,

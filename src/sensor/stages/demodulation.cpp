@@ -65,7 +65,7 @@ class Demodulation final : public PixelStage {
 }  // namespace
 
 void register_demodulation(StageRegistry& r) {
-  r.add(StageInfo{"demodulation",
+  StageInfo info{"demodulation",
                   StageKind::pixel,
                   "phase_i = A_i - B_i; phi = atan2(-sum D_i sin tau_i, sum D_i cos tau_i) in [0, 2 pi); amplitude = "
                   "(2/N) |sum D_i exp(-j tau_i)|; intensity = mean(A_i + B_i); distance = c phi / (4 pi f), wrapped "
@@ -74,8 +74,8 @@ void register_demodulation(StageRegistry& r) {
                   {{"min_amplitude_e", "e-", 1e-3, 0.0, 1e12, "smallest amplitude of a valid pixel"}},
                   {"tap_a_<i>", "tap_b_<i>"},  // and `saturated` when a saturation stage ran
                   {"phase_<i>", "intensity", "amplitude", "distance", "depth", "valid"},
-                  "[[pipeline]]\nstage = \"demodulation\"\nmin_amplitude_e = 20.0",
-                  [](const SceneDesc& scene, const SourceLoc&) {
+                  "[[pipeline]]\nstage = \"demodulation\"\nmin_amplitude_e = 20.0"};
+  info.check = [](const SceneDesc& scene, const SourceLoc&) {
                     for (size_t i = 1; i < scene.exposures.size(); ++i)
                       if (scene.exposures[i].modulation_frequency_hz != scene.exposures[0].modulation_frequency_hz)
                         throw InputError(scene.loc(fmt::format("exposure.{}.modulation_frequency_hz", i)),
@@ -85,8 +85,8 @@ void register_demodulation(StageRegistry& r) {
                     if (scene.exposures.size() == 1 || scene.exposures.size() == 2)
                       throw InputError(scene.loc("exposure.0.start_s"),
                                        "the demodulation stage needs at least 3 phase images");
-                  }},
-        StageRegistry::PixelFactory(
+                  };
+  r.add(std::move(info), StageRegistry::PixelFactory(
             [](const StageParams& p) { return std::make_unique<Demodulation>(p.number("min_amplitude_e")); }));
 }
 

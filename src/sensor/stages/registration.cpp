@@ -10,6 +10,11 @@ void register_builtin_stages(StageRegistry& r) {
   register_read_noise(r);
   register_saturation(r);
   register_demodulation(r);
+  register_fixed_pattern(r);
+  register_adc(r);
+  register_distance_noise(r);
+  register_subframe_average(r);
+  register_expression(r);
 }
 
 }  // namespace tof

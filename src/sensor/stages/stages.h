@@ -13,5 +13,10 @@ void register_shot_noise(StageRegistry& r);
 void register_read_noise(StageRegistry& r);
 void register_saturation(StageRegistry& r);
 void register_demodulation(StageRegistry& r);
+void register_fixed_pattern(StageRegistry& r);
+void register_adc(StageRegistry& r);
+void register_distance_noise(StageRegistry& r);
+void register_subframe_average(StageRegistry& r);
+void register_expression(StageRegistry& r);
 
 }  // namespace tof

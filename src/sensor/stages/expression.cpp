@@ -1,0 +1,99 @@
+// The expression stage: a per-pixel formula over channels and parameters, straight from the
+// scene file (muParser, evaluated in bulk over the whole frame).
+#include <muParser.h>
+
+#include <fmt/format.h>
+
+#include "stages.h"
+#include "tof/core/error.h"
+
+namespace tof {
+namespace {
+
+double* remember_name(const char* name, void* user) {
+  static thread_local double dummy;
+  static_cast<std::vector<std::string>*>(user)->push_back(name);
+  return &dummy;
+}
+
+class Expression final : public PixelStage {
+ public:
+  explicit Expression(const StageParams& p) : params_(p) {
+    // Parse once up front, so that a syntax error is reported before the first ray.
+    try {
+      mu::Parser parser;
+      define_constants(parser);
+      parser.SetVarFactory(remember_name, &variables_);
+      parser.SetExpr(p.text("expression"));
+      parser.GetUsedVar();
+    } catch (const mu::Parser::exception_type& e) {
+      throw InputError(p.loc, fmt::format("expression \"{}\": {}", p.text("expression"), e.GetMsg()));
+    }
+  }
+
+  void run(const StageContext& ctx, Frame& frame) const override {
+    const size_t n = size_t(ctx.width) * ctx.height;
+    std::vector<std::vector<double>> inputs;
+    mu::Parser parser;
+    define_constants(parser);
+    for (const std::string& name : variables_) {
+      auto it = frame.channels.find(name);
+      if (it == frame.channels.end() || it->second.components != 1)
+        throw InputError(params_.loc, fmt::format("expression \"{}\": '{}' is neither a parameter nor a one-component "
+                                                  "channel of this frame",
+                                                  params_.text("expression"), name));
+      const Channel& c = it->second;
+      std::vector<double> values(n);
+      for (size_t p = 0; p < n; ++p)
+        values[p] = c.dtype == DType::f32 ? c.data<float>()[p] : c.dtype == DType::i32 ? c.data<int32_t>()[p]
+                                                                                        : c.data<uint8_t>()[p];
+      inputs.push_back(std::move(values));
+      parser.DefineVar(name, inputs.back().data());
+    }
+    std::vector<double> result(n);
+    try {
+      parser.SetExpr(params_.text("expression"));
+      parser.Eval(result.data(), int(n));
+    } catch (const mu::Parser::exception_type& e) {
+      throw InputError(params_.loc, fmt::format("expression \"{}\": {}", params_.text("expression"), e.GetMsg()));
+    }
+    const std::string& output = params_.text("output");
+    auto existing = frame.channels.find(output);
+    if (existing != frame.channels.end() && existing->second.dtype == DType::u8) {
+      uint8_t* out = existing->second.data<uint8_t>();
+      for (size_t p = 0; p < n; ++p) out[p] = result[p] != 0 ? 1 : 0;  // masks stay masks
+      return;
+    }
+    float* out = frame.add(output, DType::f32, ctx.width, ctx.height).data<float>();
+    for (size_t p = 0; p < n; ++p) out[p] = float(result[p]);
+  }
+
+ private:
+  void define_constants(mu::Parser& parser) const {
+    for (const auto& [name, value] : params_.values) parser.DefineConst(name, value);
+  }
+  StageParams params_;
+  std::vector<std::string> variables_;
+};
+
+}  // namespace
+
+void register_expression(StageRegistry& r) {
+  StageInfo info{"expression",
+                 StageKind::pixel,
+                 "Sets a channel per pixel from a formula over channels and parameters (muParser syntax: + - * / ^, "
+                 "sin, cos, sqrt, exp, log, abs, min, max, a ? b : c, ...). Channels are read by name (distance, "
+                 "amplitude, gt_distance, phase_0, ...); numbers of the stage's own table and of [parameters] are "
+                 "constants. The output is float32, or stays a 0/1 mask when it is one (valid).",
+                 {},
+                 {},
+                 {},
+                 "[[pipeline]]\nstage = \"expression\"\noutput = \"distance\"\nexpression = \"distance + bias_m\"\nbias_m "
+                 "= 0.01"};
+  info.text_parameters = {{"output", "the channel to write"}, {"expression", "the formula"}};
+  info.takes_any_number = true;
+  info.writes_of = [](const StageParams& p) { return std::vector<std::string>{p.text("output")}; };
+  r.add(std::move(info), StageRegistry::PixelFactory([](const StageParams& p) { return std::make_unique<Expression>(p); }));
+}
+
+}  // namespace tof

@@ -1,0 +1,51 @@
+// Fixed-pattern noise (Schmidt and Jaehne 2009): per-pixel gain (PRNU) and offset (DSNU), fixed
+// per sensor and seed: the same in every frame.
+#include <fmt/format.h>
+
+#include "noise_util.h"
+#include "stages.h"
+
+namespace tof {
+namespace {
+
+class FixedPattern final : public PixelStage {
+ public:
+  FixedPattern(double prnu, double dsnu_e) : prnu_(prnu), dsnu_e_(dsnu_e) {}
+  void run(const StageContext& ctx, Frame& frame) const override {
+    if (!ctx.scene->sensor.noise || (prnu_ == 0 && dsnu_e_ == 0)) return;
+    const size_t pixels = size_t(ctx.width) * ctx.height;
+    for (size_t i = 0; i < ctx.timing->exposures.size(); ++i)
+      for (int tap = 0; tap < 2; ++tap) {
+        float* t = frame.channels.at(fmt::format("tap_{}_{}", tap == 0 ? "a" : "b", i)).data<float>();
+        for (size_t p = 0; p < pixels; ++p) {
+          // Keyed without the frame: the pattern belongs to the chip.
+          const NoiseKey key{ctx.seed, uint64_t(RandomStream::fixed_pattern), 0, uint64_t(tap), p};
+          const double gain = 1 + prnu_ * standard_normal(key, 0), offset = dsnu_e_ * standard_normal(key, 2);
+          t[p] = float(t[p] * gain + offset);
+        }
+      }
+  }
+
+ private:
+  double prnu_, dsnu_e_;
+};
+
+}  // namespace
+
+void register_fixed_pattern(StageRegistry& r) {
+  r.add(StageInfo{"fixed_pattern",
+                  StageKind::pixel,
+                  "Photo-response (PRNU: gain 1 + prnu z) and dark-signal (DSNU: offset dsnu_e z) non-uniformity per "
+                  "pixel and tap, z standard normal, fixed by the seed and the same in every frame. Not in the default "
+                  "pipeline: add it with default_pipeline = false where your chip model needs it (usually before shot_noise). Off when sensor.noise "
+                  "= false.",
+                  {{"prnu", "", 0.0, 0.0, 1.0, "relative standard deviation of the per-pixel gain"},
+                   {"dsnu_e", "e-", 0.0, 0.0, 1e9, "standard deviation of the per-pixel offset"}},
+                  {"tap_a_<i>", "tap_b_<i>"},
+                  {"tap_a_<i>", "tap_b_<i>"},
+                  "[[pipeline]]\nstage = \"fixed_pattern\"\nprnu = 0.01\ndsnu_e = 5.0"},
+        StageRegistry::PixelFactory(
+            [](const StageParams& p) { return std::make_unique<FixedPattern>(p.number("prnu"), p.number("dsnu_e")); }));
+}
+
+}  // namespace tof
