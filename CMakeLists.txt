@@ -31,6 +31,7 @@ add_compile_options(-Wall -Wextra -Wno-unused-parameter -Werror=return-type)
 
 add_subdirectory(src)
 add_subdirectory(apps/tofsim)
+add_subdirectory(examples/plugin)
 
 if(TOF_BUILD_TESTS)
   enable_testing()

@@ -67,6 +67,11 @@ Frame Simulator::render(int frame_index) const {
 
 const Renderer& Simulator::renderer() const { return *renderer_; }
 
+std::string Simulator::phase_unit() const {
+  const auto& names = pipeline_->names();
+  return std::find(names.begin(), names.end(), "adc") != names.end() ? "DN" : "electrons";
+}
+
 int Simulator::phase_images() const {
   return scene_.desc.exposures.empty() ? scene_.desc.sensor.phases : int(scene_.desc.exposures.size());
 }

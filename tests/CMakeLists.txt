@@ -13,7 +13,10 @@ add_executable(tof_tests
   test_util.cpp
 )
 target_link_libraries(tof_tests PRIVATE tof GTest::gtest_main assimp::assimp ZLIB::ZLIB)
-target_compile_definitions(tof_tests PRIVATE TOF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(tof_tests PRIVATE TOF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                             TOF_EXAMPLE_PLUGIN="$<TARGET_FILE:tofsim_example_stage>")
+set_target_properties(tof_tests PROPERTIES ENABLE_EXPORTS ON)
+add_dependencies(tof_tests tofsim_example_stage)
 include(GoogleTest)
 gtest_discover_tests(tof_tests DISCOVERY_TIMEOUT 60)
 

@@ -243,3 +243,87 @@ TEST(Sensor, PipelineErrorsAreLocated) {
               }),
               HasSubstr("stage 'demodulation' reads 'tap_a_<i>', which no earlier stage writes"));
 }
+
+TEST(Stages, ExpressionChangesTheOutputAsWritten) {
+  const std::string scene = wall(2.0, "", "[parameters]\nbias_m = 0.25\n[[pipeline]]\nstage = \"expression\"\n"
+                                          "output = \"distance\"\nexpression = \"distance + bias_m * gain\"\ngain = 2.0\n");
+  Frame f = render(scene);
+  EXPECT_NEAR(at(f, "distance"), 2.0 + 0.5, 1e-3);
+  // A new channel from several inputs.
+  Frame g = render(wall(2.0, "", "[[pipeline]]\nstage = \"expression\"\noutput = \"error_m\"\n"
+                                 "expression = \"abs(distance - gt_distance)\"\n"));
+  EXPECT_LT(at(g, "error_m"), 1e-3);
+  using ::testing::HasSubstr;
+  EXPECT_THAT(test::input_error_of([] {
+                render(wall(2.0, "", "[[pipeline]]\nstage = \"expression\"\noutput = \"x\"\nexpression = \"distance +\"\n"));
+              }),
+              HasSubstr("expression \"distance +\""));
+  EXPECT_THAT(test::input_error_of([] {
+                render(wall(2.0, "", "[[pipeline]]\nstage = \"expression\"\noutput = \"x\"\nexpression = \"nosuch * 2\"\n"));
+              }),
+              HasSubstr("'nosuch' is neither a parameter nor a one-component channel"));
+  EXPECT_THAT(test::input_error_of([] { render(wall(2.0, "", "[[pipeline]]\nstage = \"expression\"\noutput = \"x\"\n")); }),
+              HasSubstr("needs expression"));
+}
+
+TEST(Stages, ExamplePluginIsLoadedAndRuns) {
+  test::TempDir dir;
+  const std::string scene = wall(2.0, "", std::string("[[pipeline]]\nplugin = \"") + TOF_EXAMPLE_PLUGIN +
+                                              "\"\nstage = \"example_offset\"\noffset_m = 0.25\n");
+  Frame f = render(scene);
+  EXPECT_NEAR(at(f, "distance"), 2.25, 1e-3);
+  using ::testing::HasSubstr;
+  EXPECT_THAT(test::input_error_of([] {
+                render(wall(2.0, "", "[[pipeline]]\nplugin = \"/nonexistent/libx.so\"\nstage = \"x\"\n"));
+              }),
+              HasSubstr("plugin '/nonexistent/libx.so': no such file"));
+}
+
+std::string with_noise(std::string scene) {
+  scene.replace(scene.find("noise = false"), 13, "noise = true");
+  return scene;
+}
+
+TEST(Stages, AdcFixedPatternCheapModelAndSubframeAverage) {
+  // ADC: DN = round(gain N + offset) clipped to 12 bits, before demodulation.
+  const std::string adc_pipeline =
+      "[[pipeline]]\nstage = \"radiometry\"\n[[pipeline]]\nstage = \"correlation\"\n[[pipeline]]\nstage = \"adc\"\n"
+      "gain_dn_per_e = 0.1\noffset_dn = 10.0\nbits = 12.0\n[[pipeline]]\nstage = \"demodulation\"\n";
+  Frame plain = render(wall(2.0));
+  Frame digital = render("default_pipeline = false\n" + with_noise(wall(2.0, "", adc_pipeline)));
+  // noise = true here only turns rounding on; no noise stage is in this pipeline.
+  const double a0 = expected_electrons(2.0) / 2 * (1 + std::cos(4 * M_PI * 20e6 * 2.0 / c0));
+  EXPECT_NEAR(at(digital, "tap_a_0"), std::min(4095.0, std::round(0.1 * a0 + 10.0)), 0.5);
+  EXPECT_NEAR(at(digital, "distance"), at(plain, "distance"), 0.02);
+
+  // PRNU: a fixed gain pattern, the same in every frame; 1% PRNU gives ~1% spread.
+  const std::string prnu = "[[pipeline]]\nstage = \"fixed_pattern\"\nprnu = 0.01\n";
+  std::string noisy = "default_pipeline = false\n" + with_noise(wall(2.0, "", "[sequence]\nframes = 2\n"
+      "[[pipeline]]\nstage = \"radiometry\"\n[[pipeline]]\nstage = \"correlation\"\n" + prnu +
+      "[[pipeline]]\nstage = \"demodulation\"\n"));
+  Simulator sim(parse_scene_text(noisy, "p.toml"), 3);
+  Frame f0 = sim.render(0), f1 = sim.render(1);
+  EXPECT_EQ(at(f0, "tap_a_0", 2, 3), at(f1, "tap_a_0", 2, 3));
+  EXPECT_NE(at(f0, "tap_a_0", 2, 3), at(f0, "tap_a_0", 3, 3) * 1.0f);
+
+  // The cheap model: sigma(d) = k0 + k2 d^2 on the ideal distance.
+  std::string cheap = "default_pipeline = false\n" +
+                      with_noise(wall(3.0, "", "[[pipeline]]\nstage = \"distance_noise\"\nk0_m = 0.01\nk2_per_m = 0.001\n"));
+  cheap.replace(cheap.find("resolution = [9, 9]"), 19, "resolution = [64, 64]");
+  Frame c = render(cheap, 5);
+  const Channel& d = c.channels.at("distance");
+  const Channel& g = c.channels.at("gt_distance");
+  double sum = 0, sq = 0;
+  for (size_t p = 0; p < 64 * 64; ++p) {
+    const double e = d.data<float>()[p] - g.data<float>()[p];
+    sum += e;
+    sq += e * e;
+  }
+  const double sigma = std::sqrt(sq / 4096 - (sum / 4096) * (sum / 4096));
+  EXPECT_NEAR(sigma, 0.01 + 0.001 * 9, 0.0015);
+
+  // The paper's test SSU: mean of the sub-frames' distances of a static wall is its distance.
+  Frame s = render("default_pipeline = false\n" + wall(2.0, "", "[[pipeline]]\nstage = \"subframe_sum\"\n"
+                                                              "[[pipeline]]\nstage = \"subframe_average\"\n"));
+  EXPECT_NEAR(at(s, "subframe_distance"), 2.0, 1e-5);
+}

@@ -154,7 +154,7 @@ int run_render(const Options& o) {
 
   tof::OutputDirectory out(o.output, channels);
   out.prepare();
-  tof::RunInfo run{o.seed, channels};
+  tof::RunInfo run{o.seed, channels, sim.phase_unit()};
   out.write_meta(tof::make_meta(sim.desc(), sim.intrinsics(), run));
   int rendered = 0, skipped = 0;
   for (int f = first; f < last; ++f) {

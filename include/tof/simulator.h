@@ -45,6 +45,8 @@ class Simulator {
                        const std::function<void(const Tile&, const SampleBuffer&, int)>& consume) const;
   uint64_t seed() const { return seed_; }
 
+  // "DN" when the pipeline digitises (an adc stage), else "electrons".
+  std::string phase_unit() const;
   // Phase images per frame: the [[exposure]] list, or sensor.phases.
   int phase_images() const;
   // Every channel a rendered frame holds: the ground truth and what the pipeline writes.

@@ -154,7 +154,8 @@ json make_meta(const SceneDesc& scene, const Intrinsics& k, const RunInfo& run) 
   json channels = json::object();
   auto describe = [&](const ChannelInfo& c) {
     const char* dtype = c.dtype == DType::f32 ? "float32" : c.dtype == DType::i32 ? "int32" : "uint8";
-    channels[c.name] = {{"dtype", dtype}, {"components", c.components}, {"unit", c.unit}, {"meaning", c.meaning}};
+    const std::string unit = c.unit == "electrons" ? run.phase_unit : c.unit;
+    channels[c.name] = {{"dtype", dtype}, {"components", c.components}, {"unit", unit}, {"meaning", c.meaning}};
   };
   for (const auto& name : run.channels) {
     for (const auto& c : channel_table())
@@ -173,7 +174,7 @@ json make_meta(const SceneDesc& scene, const Intrinsics& k, const RunInfo& run) 
           {"modulation_frequency_hz", scene.sensor.modulation_frequency_hz},
           {"phases", scene.sensor.phases},
           {"seed", run.seed},
-          {"phase_unit", "electrons"},
+          {"phase_unit", run.phase_unit},
           {"channels", channels},
           {"frames", frames},
           {"scene", scene_to_json(scene)}};

@@ -7,6 +7,9 @@
 
 #include "tof/core/error.h"
 #include "tof/core/text.h"
+#include "tof/sensor/plugin.h"
+
+#include <filesystem>
 
 namespace tof {
 
@@ -21,7 +24,7 @@ namespace {
 // Declared defaults, under the scene's [parameters], under the stage's own table.
 StageParams resolve(const StageInfo& info, const SceneDesc& scene, const StageDesc* desc, size_t index) {
   StageParams params;
-  std::vector<std::string> declared;
+  std::vector<std::string> declared = {"plugin"};  // handled by the pipeline
   for (const auto& p : info.parameters) {
     declared.push_back(p.name);
     double v = p.default_value;
@@ -72,7 +75,17 @@ StageParams resolve(const StageInfo& info, const SceneDesc& scene, const StageDe
 
 }  // namespace
 
-Pipeline::Pipeline(const SceneDesc& scene, const StageRegistry& registry) {
+Pipeline::Pipeline(const SceneDesc& scene, StageRegistry& registry) {
+  // Plugins first: their stages join the registry before any name is looked up.
+  for (const StageDesc& d : scene.pipeline) {
+    auto it = d.values.find("plugin");
+    if (it == d.values.end()) continue;
+    const auto* path = std::get_if<std::string>(&it->second);
+    if (!path) throw InputError(d.value_locations.at("plugin"), "plugin must be a path to a shared library");
+    const std::filesystem::path p(*path);
+    load_stage_plugin((p.is_absolute() ? p : std::filesystem::path(scene.directory) / p).string(),
+                      d.value_locations.at("plugin"), registry);
+  }
   std::vector<std::string> known;
   for (const StageInfo* s : registry.all()) known.push_back(s->name);
 

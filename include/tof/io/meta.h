@@ -13,6 +13,7 @@ namespace tof {
 struct RunInfo {
   uint64_t seed = 0;
   std::vector<std::string> channels;  // the channels written
+  std::string phase_unit = "electrons";  // "DN" when an ADC stage ran
 };
 
 // The resolved scene with every default filled in.

@@ -18,7 +18,8 @@ class Pipeline {
  public:
   // Throws InputError (at the [[pipeline]] table or key) for an unknown stage or parameter, an
   // out-of-range value, or wiring where a stage reads what no earlier stage writes.
-  Pipeline(const SceneDesc& scene, const StageRegistry& registry);
+  // Loads the plugins the scene names into `registry` first.
+  Pipeline(const SceneDesc& scene, StageRegistry& registry);
 
   const std::vector<std::unique_ptr<SampleStage>>& sample_stages() const { return sample_; }
   const std::vector<std::unique_ptr<PixelStage>>& pixel_stages() const { return pixel_; }

@@ -1,0 +1,41 @@
+// An out-of-tree pipeline stage: adds a constant to the measured distance of valid pixels.
+// Built by the project as libtofsim_example_stage.so; use it from a scene with
+//
+//   [[pipeline]]
+//   plugin = "libtofsim_example_stage.so"
+//   stage = "example_offset"
+//   offset_m = 0.25
+#include <memory>
+
+#include "tof/sensor/plugin.h"
+
+namespace {
+
+class ExampleOffset final : public tof::PixelStage {
+ public:
+  explicit ExampleOffset(double offset_m) : offset_m_(offset_m) {}
+  void run(const tof::StageContext& context, tof::Frame& frame) const override {
+    float* distance = frame.channels.at("distance").data<float>();
+    const uint8_t* valid = frame.channels.at("valid").data<uint8_t>();
+    for (size_t p = 0; p < size_t(context.width) * context.height; ++p)
+      if (valid[p]) distance[p] += float(offset_m_);
+  }
+
+ private:
+  double offset_m_;
+};
+
+}  // namespace
+
+extern "C" void tofsim_register_stages(tof::StageRegistry& registry) {
+  tof::StageInfo info;
+  info.name = "example_offset";
+  info.kind = tof::StageKind::pixel;
+  info.summary = "Example plugin: adds offset_m to the distance of valid pixels.";
+  info.parameters = {{"offset_m", "m", 0.0, -100.0, 100.0, "added to the distance"}};
+  info.reads = {"distance", "valid"};
+  info.writes = {"distance"};
+  registry.add(std::move(info), tof::StageRegistry::PixelFactory([](const tof::StageParams& p) {
+                 return std::make_unique<ExampleOffset>(p.number("offset_m"));
+               }));
+}

@@ -1,0 +1,34 @@
+#include "tof/sensor/plugin.h"
+
+#include <dlfcn.h>
+
+#include <filesystem>
+#include <mutex>
+#include <set>
+
+#include <fmt/format.h>
+
+#include "tof/core/error.h"
+
+namespace tof {
+
+void load_stage_plugin(const std::string& path, const SourceLoc& where, StageRegistry& registry) {
+  static std::mutex mutex;
+  static std::set<std::string> loaded;
+  std::lock_guard lock(mutex);
+  std::error_code ec;
+  const std::string canonical = std::filesystem::weakly_canonical(path, ec).string();
+  if (loaded.count(canonical)) return;
+  if (!std::filesystem::exists(canonical, ec)) throw InputError(where, fmt::format("plugin '{}': no such file", path));
+  // The handle is kept for the life of the process: its stages live in the registry.
+  void* handle = dlopen(canonical.c_str(), RTLD_NOW | RTLD_LOCAL);
+  if (!handle) throw InputError(where, fmt::format("plugin '{}' cannot be loaded: {}", path, dlerror()));
+  using Entry = void (*)(StageRegistry&);
+  auto entry = reinterpret_cast<Entry>(dlsym(handle, "tofsim_register_stages"));
+  if (!entry)
+    throw InputError(where, fmt::format("plugin '{}' does not export tofsim_register_stages(tof::StageRegistry&)", path));
+  entry(registry);
+  loaded.insert(canonical);
+}
+
+}  // namespace tof
