@@ -4,3 +4,7 @@ set_target_properties(load_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_B
 add_executable(gather_bench gather_bench.cpp)
 target_link_libraries(gather_bench PRIVATE tof benchmark::benchmark embree TBB::tbb)
 set_target_properties(gather_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+add_executable(ssu_bench ssu_bench.cpp)
+target_link_libraries(ssu_bench PRIVATE tof benchmark::benchmark)
+target_compile_definitions(ssu_bench PRIVATE TOF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+set_target_properties(ssu_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)

@@ -36,8 +36,10 @@ class Correlation final : public SampleStage {
         const double signal = values.light_signal_e[slot];
         if (signal == 0) continue;
         // Path from the light to the surface and on to the optical centre.
+        // The phase in double, its cosine in float: float's range reduction is exact for the
+        // few tens of radians a scene spans, and 1e-7 of a cycle is a micrometre.
         const double phase = k * (double(b.light_distance_m[slot]) + double(b.distance_m[i])) + e.phase_offset_rad;
-        const double c = sinusoidal ? std::cos(phase) : triangle(phase);
+        const double c = sinusoidal ? double(std::cos(float(phase))) : triangle(phase);
         tap_a += 0.5 * signal * (1 + contrast * c);
         tap_b += 0.5 * signal * (1 - contrast * c);
       }

@@ -2,6 +2,7 @@
 #include <cmath>
 
 #include <fmt/format.h>
+#include <tbb/parallel_for.h>
 
 #include "tof/core/error.h"
 
@@ -33,15 +34,20 @@ class Demodulation final : public PixelStage {
     uint8_t* valid = frame.add("valid", DType::u8, w, h).data<uint8_t>();
     const auto sat = frame.channels.find("saturated");
     const uint8_t* saturated = sat == frame.channels.end() ? nullptr : sat->second.data<uint8_t>();
-    for (int v = 0; v < h; ++v)
+    std::vector<double> cos_tau(n), sin_tau(n);
+    for (size_t i = 0; i < n; ++i) {
+      cos_tau[i] = std::cos(exposures[i].phase_offset_rad);
+      sin_tau[i] = std::sin(exposures[i].phase_offset_rad);
+    }
+    tbb::parallel_for(0, h, [&](int v) {
       for (int u = 0; u < w; ++u) {
         const size_t p = size_t(v) * w + u;
         double re = 0, im = 0, sum = 0;
         for (size_t i = 0; i < n; ++i) {
           const double d = double(a[i][p]) - double(b[i][p]);
           phase[i][p] = float(d);
-          re += d * std::cos(exposures[i].phase_offset_rad);
-          im -= d * std::sin(exposures[i].phase_offset_rad);
+          re += d * cos_tau[i];
+          im -= d * sin_tau[i];
           sum += double(a[i][p]) + double(b[i][p]);
         }
         double phi = std::atan2(im, re);
@@ -56,6 +62,7 @@ class Demodulation final : public PixelStage {
         distance[p] = ok ? float(d) : 0.0f;
         depth[p] = ok ? float(d * ctx.lens->chief_ray(u, v).z()) : 0.0f;
       }
+    });
   }
 
  private:

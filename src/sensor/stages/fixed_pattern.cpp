@@ -1,6 +1,7 @@
 // Fixed-pattern noise (Schmidt and Jaehne 2009): per-pixel gain (PRNU) and offset (DSNU), fixed
 // per sensor and seed: the same in every frame.
 #include <fmt/format.h>
+#include <tbb/parallel_for.h>
 
 #include "noise_util.h"
 #include "stages.h"
@@ -17,12 +18,12 @@ class FixedPattern final : public PixelStage {
     for (size_t i = 0; i < ctx.timing->exposures.size(); ++i)
       for (int tap = 0; tap < 2; ++tap) {
         float* t = frame.channels.at(fmt::format("tap_{}_{}", tap == 0 ? "a" : "b", i)).data<float>();
-        for (size_t p = 0; p < pixels; ++p) {
+        tbb::parallel_for(size_t(0), pixels, [&](size_t p) {
           // Keyed without the frame: the pattern belongs to the chip.
           const NoiseKey key{ctx.seed, uint64_t(RandomStream::fixed_pattern), 0, uint64_t(tap), p};
           const double gain = 1 + prnu_ * standard_normal(key, 0), offset = dsnu_e_ * standard_normal(key, 2);
           t[p] = float(t[p] * gain + offset);
-        }
+        });
       }
   }
 

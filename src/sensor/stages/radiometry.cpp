@@ -37,7 +37,7 @@ class Radiometry final : public SampleStage {
     values.ambient_e.assign(size_t(b.count), 0.0f);
     for (int i = 0; i < b.count; ++i) {
       if (!b.hit[i]) continue;
-      const double cos4 = std::pow(double(b.cos_axis[i]), 4);
+      const double cos2 = double(b.cos_axis[i]) * b.cos_axis[i], cos4 = cos2 * cos2;
       // Lambertian: radiance = rho E / pi; image irradiance = radiance (pi/4)(D/f)^2 cos^4.
       const double per_irradiance = b.reflectivity[i] / M_PI * cos4 * electrons_per_irradiance;
       values.ambient_e[i] = float(s.ambient_w_m2 * per_irradiance);

@@ -1,5 +1,6 @@
 // Read noise: Gaussian, sensor.read_noise_e standard deviation per tap.
 #include <fmt/format.h>
+#include <tbb/parallel_for.h>
 
 #include "noise_util.h"
 #include "stages.h"
@@ -16,10 +17,10 @@ class ReadNoise final : public PixelStage {
     for (size_t i = 0; i < ctx.timing->exposures.size(); ++i)
       for (int tap = 0; tap < 2; ++tap) {
         float* t = frame.channels.at(fmt::format("tap_{}_{}", tap == 0 ? "a" : "b", i)).data<float>();
-        for (size_t p = 0; p < pixels; ++p) {
+        tbb::parallel_for(size_t(0), pixels, [&](size_t p) {
           const NoiseKey key{ctx.seed, uint64_t(RandomStream::read_noise), uint64_t(ctx.timing->index), i * 2 + tap, p};
           t[p] += float(sigma * standard_normal(key));
-        }
+        });
       }
   }
 };

@@ -1,5 +1,6 @@
 // Photon shot noise and dark current (Lange 2000; PHYSICS.md): each tap becomes a Poisson count.
 #include <fmt/format.h>
+#include <tbb/parallel_for.h>
 
 #include "noise_util.h"
 #include "stages.h"
@@ -17,10 +18,10 @@ class ShotNoise final : public PixelStage {
       const double dark_e = dark_e_s_ * ctx.timing->exposures[i].duration_s;
       for (int tap = 0; tap < 2; ++tap) {
         float* t = frame.channels.at(fmt::format("tap_{}_{}", tap == 0 ? "a" : "b", i)).data<float>();
-        for (size_t p = 0; p < pixels; ++p) {
+        tbb::parallel_for(size_t(0), pixels, [&](size_t p) {
           const NoiseKey key{ctx.seed, uint64_t(RandomStream::shot_noise), uint64_t(ctx.timing->index), i * 2 + tap, p};
           t[p] = float(poisson(key, double(t[p]) + dark_e));
-        }
+        });
       }
     }
   }
