@@ -111,6 +111,30 @@ class CommandLine(unittest.TestCase):
         # The scene's reflectivities: back wall 0.7, floor 0.4.
         self.assertTrue(np.allclose(refl[ids == 0], 0.7) and np.allclose(refl[ids == 1], 0.4))
 
+    def test_ideal_sensor_measures_the_ground_truth(self):
+        out = os.path.join(self.dir, "out")
+        r = run("render", EXAMPLE, "-o", out, "--set", "sensor.noise=false", "--frames", "0:1")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        for name in ["phase_0", "phase_3", "intensity", "amplitude", "distance", "depth", "valid"]:
+            self.assertTrue(os.path.exists(os.path.join(out, name, "000000.npy")), name)
+        valid = np.load(os.path.join(out, "valid", "000000.npy"))
+        self.assertEqual(valid.dtype, np.uint8)
+        dist = np.load(os.path.join(out, "distance", "000000.npy"))
+        gt = np.load(os.path.join(out, "gt_distance", "000000.npy"))
+        ok = valid == 1
+        self.assertGreater(ok.mean(), 0.9)
+        np.testing.assert_allclose(dist[ok], gt[ok], atol=1e-3)
+        with open(os.path.join(out, "meta.json")) as f:
+            meta = json.load(f)
+        self.assertEqual(meta["phase_unit"], "electrons")
+        self.assertEqual(meta["channels"]["distance"]["unit"], "m")
+
+    def test_stages_lists_every_stage(self):
+        r = run("stages")
+        self.assertEqual(r.returncode, 0)
+        for name in ["radiometry", "correlation", "shot_noise", "demodulation", "expression", "adc"]:
+            self.assertIn(name, r.stdout)
+
     def test_plane_depth_and_overrides(self):
         scene = self.write("plane.toml", PLANE)
         out = os.path.join(self.dir, "out")
@@ -194,7 +218,7 @@ class CommandLine(unittest.TestCase):
     def test_help_lists_the_commands(self):
         r = run("--help")
         self.assertEqual(r.returncode, 0)
-        for word in ["render", "validate"]:
+        for word in ["render", "validate", "stages"]:
             self.assertIn(word, r.stdout)
         r = run("render", "--help")
         for word in ["--frames", "--threads", "--seed", "--set", "--channels", "--format", "--resume"]:

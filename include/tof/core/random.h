@@ -29,6 +29,12 @@ inline double random_uniform(uint64_t seed, uint64_t a, uint64_t b = 0, uint64_t
 }
 
 // Streams, so that different random processes never share numbers.
-enum class RandomStream : uint64_t { temporal_jitter = 1, shot_noise = 2, read_noise = 3, fixed_pattern = 4 };
+enum class RandomStream : uint64_t {
+  temporal_jitter = 1,
+  shot_noise = 2,
+  read_noise = 3,
+  fixed_pattern = 4,
+  distance_noise = 5
+};
 
 }  // namespace tof

@@ -27,24 +27,26 @@ class Correlation final : public SampleStage {
     const double contrast = s.demodulation_contrast;
     float* a = taps.a[size_t(exposure)].data();
     float* bb = taps.b[size_t(exposure)].data();
+    const float* signal = values.light_signal_e.data();
+    const float* ambient = values.ambient_e.data();
+    const float half_contrast = float(0.5 * contrast);
     for (int i = 0; i < b.count; ++i) {
       if (!b.hit[i]) continue;
-      const double w = double(b.weight[i]) * time_weight;
-      double tap_a = 0.5 * values.ambient_e[i], tap_b = tap_a;
+      const float w = b.weight[i] * time_weight;
+      float sum = ambient[i], difference = 0.0f;  // A + B and A - B of this sample
       for (int l = 0; l < b.lights; ++l) {
         const size_t slot = size_t(i) * b.lights + l;
-        const double signal = values.light_signal_e[slot];
-        if (signal == 0) continue;
-        // Path from the light to the surface and on to the optical centre.
-        // The phase in double, its cosine in float: float's range reduction is exact for the
-        // few tens of radians a scene spans, and 1e-7 of a cycle is a micrometre.
+        if (signal[slot] == 0.0f) continue;
+        // Path from the light to the surface and on to the optical centre; the phase in
+        // double, its cosine in float (float's range reduction is exact for the few tens of
+        // radians a scene spans, and 1e-7 of a cycle is a micrometre).
         const double phase = k * (double(b.light_distance_m[slot]) + double(b.distance_m[i])) + e.phase_offset_rad;
-        const double c = sinusoidal ? double(std::cos(float(phase))) : triangle(phase);
-        tap_a += 0.5 * signal * (1 + contrast * c);
-        tap_b += 0.5 * signal * (1 - contrast * c);
+        const float c = sinusoidal ? std::cos(float(phase)) : float(triangle(phase));
+        sum += signal[slot];
+        difference += 2.0f * half_contrast * signal[slot] * c;
       }
-      a[b.pixel[i]] += float(w * tap_a);
-      bb[b.pixel[i]] += float(w * tap_b);
+      a[b.pixel[i]] += w * 0.5f * (sum + difference);
+      bb[b.pixel[i]] += w * 0.5f * (sum - difference);
     }
   }
 };

@@ -17,6 +17,7 @@ class DistanceNoise final : public PixelStage {
     float* distance = frame.add("distance", DType::f32, w, h).data<float>();
     float* depth = frame.add("depth", DType::f32, w, h).data<float>();
     uint8_t* valid = frame.add("valid", DType::u8, w, h).data<uint8_t>();
+    const NoiseStream stream(ctx.seed, RandomStream::distance_noise, uint64_t(ctx.timing->index), 0);
     for (int v = 0; v < h; ++v)
       for (int u = 0; u < w; ++u) {
         const size_t p = size_t(v) * w + u;
@@ -27,8 +28,7 @@ class DistanceNoise final : public PixelStage {
           continue;
         }
         const double sigma = k0_ + k1_ * d + k2_ * d * d;
-        const NoiseKey key{ctx.seed, uint64_t(RandomStream::read_noise) + 100, uint64_t(ctx.timing->index), 0, p};
-        const double noisy = ctx.scene->sensor.noise ? d + sigma * standard_normal(key) : d;
+        const double noisy = ctx.scene->sensor.noise ? d + sigma * standard_normal(stream, p) : d;
         distance[p] = float(noisy);
         depth[p] = float(noisy * ctx.lens->chief_ray(u, v).z());
         valid[p] = 1;

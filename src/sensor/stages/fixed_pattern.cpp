@@ -18,10 +18,10 @@ class FixedPattern final : public PixelStage {
     for (size_t i = 0; i < ctx.timing->exposures.size(); ++i)
       for (int tap = 0; tap < 2; ++tap) {
         float* t = frame.channels.at(fmt::format("tap_{}_{}", tap == 0 ? "a" : "b", i)).data<float>();
+        // Keyed without the frame or phase image: the pattern belongs to the chip.
+        const NoiseStream stream(ctx.seed, RandomStream::fixed_pattern, 0, uint64_t(tap));
         tbb::parallel_for(size_t(0), pixels, [&](size_t p) {
-          // Keyed without the frame: the pattern belongs to the chip.
-          const NoiseKey key{ctx.seed, uint64_t(RandomStream::fixed_pattern), 0, uint64_t(tap), p};
-          const double gain = 1 + prnu_ * standard_normal(key, 0), offset = dsnu_e_ * standard_normal(key, 2);
+          const double gain = 1 + prnu_ * standard_normal(stream, p, 0), offset = dsnu_e_ * standard_normal(stream, p, 2);
           t[p] = float(t[p] * gain + offset);
         });
       }

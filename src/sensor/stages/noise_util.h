@@ -1,7 +1,8 @@
 #pragma once
-// Normal and Poisson variates from the counter-based generator: the k-th draw of a process is
-// random_uniform(seed, stream, a, b, (c << 8) | k), so each pixel, tap and frame has its own
-// sequence whatever the thread count.
+// Normal and Poisson variates from the counter-based generator. A NoiseStream fixes
+// (seed, process, frame, phase image and tap); its k-th draw for pixel p is SplitMix64's
+// finaliser of prefix + (p << 8 | k) x golden gamma, so each pixel, tap and frame has its own
+// sequence whatever the thread count, at one mix per draw.
 #include <cmath>
 #include <cstdint>
 
@@ -9,30 +10,32 @@
 
 namespace tof {
 
-struct NoiseKey {
-  uint64_t seed, stream, a, b, c;
-  double uniform(uint64_t k) const {
-    // Never exactly 0, so that logarithms stay finite.
-    return (double(random_bits(seed, stream, a, b, (c << 8) | k) >> 11) + 0.5) * 0x1.0p-53;
+struct NoiseStream {
+  uint64_t prefix;
+  NoiseStream(uint64_t seed, RandomStream stream, uint64_t frame, uint64_t image_and_tap)
+      : prefix(random_bits(seed, uint64_t(stream), frame, image_and_tap)) {}
+  // Uniform in (0, 1): never exactly 0, so that logarithms stay finite.
+  double uniform(uint64_t pixel, uint64_t k) const {
+    return (double(mix64(prefix + ((pixel << 8) | k) * 0x9E3779B97F4A7C15ull) >> 11) + 0.5) * 0x1.0p-53;
   }
 };
 
-inline double standard_normal(const NoiseKey& key, uint64_t k = 0) {
-  return std::sqrt(-2.0 * std::log(key.uniform(k))) * std::cos(2 * M_PI * key.uniform(k + 1));
+inline double standard_normal(const NoiseStream& s, uint64_t pixel, uint64_t k = 0) {
+  return std::sqrt(-2.0 * std::log(s.uniform(pixel, k))) * std::cos(2 * M_PI * s.uniform(pixel, k + 1));
 }
 
 // Exact (Knuth's product of uniforms) below a mean of 30; above, the normal approximation
 // rounded to an integer, whose variance (mean + 1/12) is the Poisson one to 0.3%.
-inline double poisson(const NoiseKey& key, double mean) {
+inline double poisson(const NoiseStream& s, uint64_t pixel, double mean) {
   if (!(mean > 0)) return 0;
   if (mean < 30) {
     const double limit = std::exp(-mean);
-    double product = key.uniform(2);
+    double product = s.uniform(pixel, 2);
     int k = 0;
-    while (product > limit && k < 200) product *= key.uniform(uint64_t(3 + k++));
+    while (product > limit && k < 200) product *= s.uniform(pixel, uint64_t(3 + k++));
     return k;
   }
-  return std::max(0.0, std::round(mean + std::sqrt(mean) * standard_normal(key, 0)));
+  return std::max(0.0, std::round(mean + std::sqrt(mean) * standard_normal(s, pixel, 0)));
 }
 
 }  // namespace tof

@@ -22,7 +22,9 @@ class Radiometry final : public SampleStage {
                                             s.quantum_efficiency * (s.wavelength_nm * 1e-9) /
                                             (kPlanck_J_s * kSpeedOfLight_m_s);
     // Radiant intensity of each light (W/sr), and the cone's half-angle cosine.
-    std::vector<double> intensity(n_lights), cone_cos(n_lights, -2.0);
+    if (n_lights > 16) throw std::logic_error("at most 16 illuminators");
+    double intensity[16], cone_cos[16];
+    for (int l = 0; l < n_lights; ++l) cone_cos[l] = -2.0;
     for (int l = 0; l < n_lights; ++l) {
       const LightDesc& light = lights[size_t(l)];
       if (light.cone_deg) {
@@ -33,24 +35,26 @@ class Radiometry final : public SampleStage {
         intensity[l] = light.power_w / (4 * M_PI);
       }
     }
-    values.light_signal_e.assign(size_t(b.count) * n_lights, 0.0f);
-    values.ambient_e.assign(size_t(b.count), 0.0f);
+    values.light_signal_e.resize(size_t(b.count) * n_lights);
+    values.ambient_e.resize(size_t(b.count));
+    const float per_irradiance_scale = float(electrons_per_irradiance / M_PI);
+    const float ambient = float(s.ambient_w_m2);
+    float light_intensity[16], light_cone_cos[16];
+    for (int l = 0; l < n_lights; ++l) light_intensity[l] = float(intensity[l]), light_cone_cos[l] = float(cone_cos[l]);
+    float* signal = values.light_signal_e.data();
+    float* ambient_e = values.ambient_e.data();
     for (int i = 0; i < b.count; ++i) {
-      if (!b.hit[i]) continue;
-      const double cos2 = double(b.cos_axis[i]) * b.cos_axis[i], cos4 = cos2 * cos2;
       // Lambertian: radiance = rho E / pi; image irradiance = radiance (pi/4)(D/f)^2 cos^4.
-      const double per_irradiance = b.reflectivity[i] / M_PI * cos4 * electrons_per_irradiance;
-      values.ambient_e[i] = float(s.ambient_w_m2 * per_irradiance);
+      const float cos2 = b.cos_axis[i] * b.cos_axis[i];
+      const float per_irradiance = b.hit[i] ? b.reflectivity[i] * cos2 * cos2 * per_irradiance_scale : 0.0f;
+      ambient_e[i] = ambient * per_irradiance;
       for (int l = 0; l < n_lights; ++l) {
         const size_t slot = size_t(i) * n_lights + l;
-        if (!b.light_visible[slot]) continue;
-        const double d = b.light_distance_m[slot];
-        if (!(d > 0)) continue;
+        const float d = b.light_distance_m[slot];
         // Cone lights emit along the optical axis; outside the cone nothing arrives. The
         // sample's chief-ray cosine approximates the emission angle for lights near the lens.
-        if (cone_cos[l] > -1.5 && b.cos_axis[i] < cone_cos[l]) continue;
-        const double irradiance = intensity[l] * b.light_cos[slot] / (d * d);
-        values.light_signal_e[slot] = float(irradiance * per_irradiance);
+        const bool lit = b.light_visible[slot] && d > 0 && b.cos_axis[i] >= light_cone_cos[l];
+        signal[slot] = lit ? light_intensity[l] * b.light_cos[slot] / (d * d) * per_irradiance : 0.0f;
       }
     }
   }

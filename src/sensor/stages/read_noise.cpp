@@ -17,9 +17,9 @@ class ReadNoise final : public PixelStage {
     for (size_t i = 0; i < ctx.timing->exposures.size(); ++i)
       for (int tap = 0; tap < 2; ++tap) {
         float* t = frame.channels.at(fmt::format("tap_{}_{}", tap == 0 ? "a" : "b", i)).data<float>();
+        const NoiseStream stream(ctx.seed, RandomStream::read_noise, uint64_t(ctx.timing->index), i * 2 + tap);
         tbb::parallel_for(size_t(0), pixels, [&](size_t p) {
-          const NoiseKey key{ctx.seed, uint64_t(RandomStream::read_noise), uint64_t(ctx.timing->index), i * 2 + tap, p};
-          t[p] += float(sigma * standard_normal(key));
+          t[p] += float(sigma * standard_normal(stream, p));
         });
       }
   }

@@ -18,9 +18,9 @@ class ShotNoise final : public PixelStage {
       const double dark_e = dark_e_s_ * ctx.timing->exposures[i].duration_s;
       for (int tap = 0; tap < 2; ++tap) {
         float* t = frame.channels.at(fmt::format("tap_{}_{}", tap == 0 ? "a" : "b", i)).data<float>();
+        const NoiseStream stream(ctx.seed, RandomStream::shot_noise, uint64_t(ctx.timing->index), i * 2 + tap);
         tbb::parallel_for(size_t(0), pixels, [&](size_t p) {
-          const NoiseKey key{ctx.seed, uint64_t(RandomStream::shot_noise), uint64_t(ctx.timing->index), i * 2 + tap, p};
-          t[p] = float(poisson(key, double(t[p]) + dark_e));
+          t[p] = float(poisson(stream, p, double(t[p]) + dark_e));
         });
       }
     }
