@@ -15,15 +15,13 @@ class Adc final : public PixelStage {
   void run(const StageContext& ctx, Frame& frame) const override {
     const size_t pixels = size_t(ctx.width) * ctx.height;
     const bool quantise = ctx.scene->sensor.noise;  // an ideal sensor has no quantisation
-    for (size_t i = 0; i < ctx.timing->exposures.size(); ++i)
-      for (const char* tap : {"a", "b"}) {
-        float* t = frame.channels.at(fmt::format("tap_{}_{}", tap, i)).data<float>();
-        for (size_t p = 0; p < pixels; ++p) {
-          double dn = gain_ * t[p] + offset_;
-          if (quantise) dn = std::round(dn);
-          t[p] = float(std::clamp(dn, 0.0, max_));
-        }
+    for_each_tap(ctx, frame, [&](float* t, size_t, int) {
+      for (size_t p = 0; p < pixels; ++p) {
+        double dn = gain_ * t[p] + offset_;
+        if (quantise) dn = std::round(dn);
+        t[p] = float(std::clamp(dn, 0.0, max_));
       }
+    });
   }
 
  private:

@@ -23,8 +23,8 @@ class Demodulation final : public PixelStage {
     std::vector<const float*> a(n), b(n);
     std::vector<float*> phase(n);
     for (size_t i = 0; i < n; ++i) {
-      a[i] = frame.channels.at(fmt::format("tap_a_{}", i)).data<float>();
-      b[i] = frame.channels.at(fmt::format("tap_b_{}", i)).data<float>();
+      a[i] = frame.channels.at(tap_channel(i, 0)).data<float>();
+      b[i] = frame.channels.at(tap_channel(i, 1)).data<float>();
     }
     for (size_t i = 0; i < n; ++i) phase[i] = frame.add(fmt::format("phase_{}", i), DType::f32, w, h).data<float>();
     float* intensity = frame.add("intensity", DType::f32, w, h).data<float>();

@@ -15,16 +15,14 @@ class FixedPattern final : public PixelStage {
   void run(const StageContext& ctx, Frame& frame) const override {
     if (!ctx.scene->sensor.noise || (prnu_ == 0 && dsnu_e_ == 0)) return;
     const size_t pixels = size_t(ctx.width) * ctx.height;
-    for (size_t i = 0; i < ctx.timing->exposures.size(); ++i)
-      for (int tap = 0; tap < 2; ++tap) {
-        float* t = frame.channels.at(fmt::format("tap_{}_{}", tap == 0 ? "a" : "b", i)).data<float>();
-        // Keyed without the frame or phase image: the pattern belongs to the chip.
-        const NoiseStream stream(ctx.seed, RandomStream::fixed_pattern, 0, uint64_t(tap));
-        tbb::parallel_for(size_t(0), pixels, [&](size_t p) {
-          const double gain = 1 + prnu_ * standard_normal(stream, p, 0), offset = dsnu_e_ * standard_normal(stream, p, 2);
-          t[p] = float(t[p] * gain + offset);
-        });
-      }
+    for_each_tap(ctx, frame, [&](float* t, size_t, int tap) {
+      // Keyed without the frame or phase image: the pattern belongs to the chip.
+      const NoiseStream stream(ctx.seed, RandomStream::fixed_pattern, 0, uint64_t(tap));
+      tbb::parallel_for(size_t(0), pixels, [&](size_t p) {
+        const double gain = 1 + prnu_ * standard_normal(stream, p, 0), offset = dsnu_e_ * standard_normal(stream, p, 2);
+        t[p] = float(t[p] * gain + offset);
+      });
+    });
   }
 
  private:

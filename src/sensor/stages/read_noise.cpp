@@ -14,14 +14,10 @@ class ReadNoise final : public PixelStage {
     const double sigma = ctx.scene->sensor.read_noise_e;
     if (!ctx.scene->sensor.noise || sigma == 0) return;
     const size_t pixels = size_t(ctx.width) * ctx.height;
-    for (size_t i = 0; i < ctx.timing->exposures.size(); ++i)
-      for (int tap = 0; tap < 2; ++tap) {
-        float* t = frame.channels.at(fmt::format("tap_{}_{}", tap == 0 ? "a" : "b", i)).data<float>();
-        const NoiseStream stream(ctx.seed, RandomStream::read_noise, uint64_t(ctx.timing->index), i * 2 + tap);
-        tbb::parallel_for(size_t(0), pixels, [&](size_t p) {
-          t[p] += float(sigma * standard_normal(stream, p));
-        });
-      }
+    for_each_tap(ctx, frame, [&](float* t, size_t image, int tap) {
+      const NoiseStream stream(ctx.seed, RandomStream::read_noise, uint64_t(ctx.timing->index), image * 2 + tap);
+      tbb::parallel_for(size_t(0), pixels, [&](size_t p) { t[p] += float(sigma * standard_normal(stream, p)); });
+    });
   }
 };
 

@@ -14,14 +14,12 @@ class Saturation final : public PixelStage {
     const float full = float(ctx.scene->sensor.full_well_e);
     const size_t pixels = size_t(ctx.width) * ctx.height;
     uint8_t* saturated = frame.add("saturated", DType::u8, ctx.width, ctx.height).data<uint8_t>();
-    for (size_t i = 0; i < ctx.timing->exposures.size(); ++i)
-      for (const char* tap : {"a", "b"}) {
-        float* t = frame.channels.at(fmt::format("tap_{}_{}", tap, i)).data<float>();
-        for (size_t p = 0; p < pixels; ++p) {
-          if (t[p] >= full) saturated[p] = 1;
-          t[p] = std::min(t[p], full);
-        }
+    for_each_tap(ctx, frame, [&](float* t, size_t, int) {
+      for (size_t p = 0; p < pixels; ++p) {
+        if (t[p] >= full) saturated[p] = 1;
+        t[p] = std::min(t[p], full);
       }
+    });
   }
 };
 

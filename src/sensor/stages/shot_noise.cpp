@@ -14,16 +14,11 @@ class ShotNoise final : public PixelStage {
   void run(const StageContext& ctx, Frame& frame) const override {
     if (!ctx.scene->sensor.noise) return;
     const size_t pixels = size_t(ctx.width) * ctx.height;
-    for (size_t i = 0; i < ctx.timing->exposures.size(); ++i) {
-      const double dark_e = dark_e_s_ * ctx.timing->exposures[i].duration_s;
-      for (int tap = 0; tap < 2; ++tap) {
-        float* t = frame.channels.at(fmt::format("tap_{}_{}", tap == 0 ? "a" : "b", i)).data<float>();
-        const NoiseStream stream(ctx.seed, RandomStream::shot_noise, uint64_t(ctx.timing->index), i * 2 + tap);
-        tbb::parallel_for(size_t(0), pixels, [&](size_t p) {
-          t[p] = float(poisson(stream, p, double(t[p]) + dark_e));
-        });
-      }
-    }
+    for_each_tap(ctx, frame, [&](float* t, size_t image, int tap) {
+      const double dark_e = dark_e_s_ * ctx.timing->exposures[image].duration_s;
+      const NoiseStream stream(ctx.seed, RandomStream::shot_noise, uint64_t(ctx.timing->index), image * 2 + tap);
+      tbb::parallel_for(size_t(0), pixels, [&](size_t p) { t[p] = float(poisson(stream, p, double(t[p]) + dark_e)); });
+    });
   }
 
  private:

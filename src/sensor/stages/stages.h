@@ -1,11 +1,25 @@
 #pragma once
 // Each built-in stage's registration function, defined in the stage's own file.
+#include <string>
+
+#include <fmt/format.h>
+
 #include "tof/sensor/registry.h"
 
 namespace tof {
 
 inline constexpr double kSpeedOfLight_m_s = 299792458.0;
 inline constexpr double kPlanck_J_s = 6.62607015e-34;
+
+// "tap_a_3", "tap_b_3": the channel of phase image `image`'s tap A (0) or B (1).
+inline std::string tap_channel(size_t image, int tap) { return fmt::format("tap_{}_{}", tap == 0 ? "a" : "b", image); }
+
+// Calls fn(tap data, phase image, tap) for both taps of every phase image of the frame.
+template <class Fn>
+void for_each_tap(const StageContext& ctx, Frame& frame, Fn&& fn) {
+  for (size_t i = 0; i < ctx.timing->exposures.size(); ++i)
+    for (int tap = 0; tap < 2; ++tap) fn(frame.channels.at(tap_channel(i, tap)).data<float>(), i, tap);
+}
 
 void register_radiometry(StageRegistry& r);
 void register_correlation(StageRegistry& r);
