@@ -27,7 +27,7 @@ find_package(nlohmann_json REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(muparser REQUIRED)
 
-add_compile_options(-Wall -Wextra -Wno-unused-parameter -Werror=return-type)
+add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers -Werror=return-type)
 
 add_subdirectory(src)
 add_subdirectory(apps/tofsim)

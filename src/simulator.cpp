@@ -125,14 +125,5 @@ View Simulator::view_at(double time_s) const {
   return view;
 }
 
-std::vector<std::string> Simulator::pending_features() const {
-  const SceneDesc& d = scene_.desc;
-  std::vector<std::string> out;
-  if (d.sampling.spatial > 1 || d.sampling.lens > 1 || d.sampling.temporal > 1 || d.sensor.depth_of_field ||
-      !d.exposures.empty())
-    out.push_back("super-sampling, depth of field and the exposure schedule: gathered, but only the sensor "
-                  "simulation (pending) turns them into outputs");
-  return out;
-}
 
 }  // namespace tof

@@ -134,7 +134,6 @@ int run_validate(const Options& o) {
   std::printf("%s: valid: %d object(s), %zu triangles, %dx%d, %d frame(s)\n", o.scene.c_str(),
               int(sim.scene().objects.size()), sim.scene().triangle_count(), sim.intrinsics().width,
               sim.intrinsics().height, sim.frame_count());
-  for (const auto& p : sim.pending_features()) std::fprintf(stderr, "%s: note: not simulated yet: %s\n", o.scene.c_str(), p.c_str());
   return kExitOk;
 }
 
@@ -148,9 +147,6 @@ int run_render(const Options& o) {
   check_frame_fits_memory(desc);
   tof::Simulator sim(std::move(desc), o.seed);
   std::vector<std::string> channels = select_channels(o.channels, sim);
-  if (!o.quiet)
-    for (const auto& p : sim.pending_features())
-      std::fprintf(stderr, "%s: note: not simulated yet: %s\n", o.scene.c_str(), p.c_str());
 
   tof::OutputDirectory out(o.output, channels);
   out.prepare();

@@ -54,9 +54,6 @@ class Simulator {
   // The contract's channels (CONTRACT.md section 4) among them: what is written by default.
   std::vector<std::string> default_channels() const;
 
-  // Scene features that are parsed and kept but not yet simulated, one line each.
-  std::vector<std::string> pending_features() const;
-
  private:
   uint64_t seed_;
   Scene scene_;
