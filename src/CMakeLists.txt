@@ -46,5 +46,5 @@ add_library(tof
 target_include_directories(tof PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_compile_definitions(tof PUBLIC TOF_VERSION="${PROJECT_VERSION}")
 target_link_libraries(tof
-  PUBLIC Eigen3::Eigen fmt::fmt nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS}
+  PUBLIC Eigen3::Eigen fmt::fmt nlohmann_json::nlohmann_json TBB::tbb TBB::tbbmalloc ${CMAKE_DL_LIBS}
   PRIVATE embree TBB::tbb Coin::Coin muparser::muparser assimp::assimp tomlplusplus::tomlplusplus ZLIB::ZLIB spdlog::spdlog)

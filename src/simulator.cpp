@@ -44,7 +44,7 @@ Frame Simulator::render(int frame_index) const {
   StageContext context{&scene_.desc, &t, &lens_, seed_, intrinsics_.width, intrinsics_.height};
   const size_t pixels = size_t(intrinsics_.width) * intrinsics_.height;
   TapSums taps;
-  taps.a.assign(t.exposures.size(), std::vector<float>(pixels, 0.0f));
+  taps.a.assign(t.exposures.size(), FrameVector<float>(pixels, 0.0f));
   taps.b = taps.a;
   tbb::enumerable_thread_specific<SampleValues> scratch;
   for (size_t i = 0; i < t.exposures.size(); ++i) {

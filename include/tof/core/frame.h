@@ -8,7 +8,14 @@
 #include <string>
 #include <vector>
 
+#include <tbb/scalable_allocator.h>
+
 namespace tof {
+
+// Frame buffers come from TBB's scalable allocator, which keeps freed memory for the next
+// frame: with the system allocator every frame's megabytes were handed back to the kernel
+// and faulted in again (a third of the sensor stages' time on this VM).
+template <class T> using FrameVector = std::vector<T, tbb::scalable_allocator<T>>;
 
 enum class DType : uint8_t { f32, i32, u8 };
 
@@ -22,7 +29,7 @@ struct Channel {
   DType dtype = DType::f32;
   int width = 0, height = 0;
   int components = 1;  // 1, or 3 for vectors stored (H, W, 3)
-  std::vector<std::byte> bytes;
+  FrameVector<std::byte> bytes;
 
   Channel() = default;
   Channel(DType type, int w, int h, int c = 1)

@@ -70,11 +70,12 @@ struct StageContext {
 struct SampleValues {
   std::vector<float> light_signal_e;  // [sample * lights + light]: modulated photo-electrons
   std::vector<float> ambient_e;       // [sample]: unmodulated photo-electrons
+  std::vector<float> scratch;         // [sample]: free for a stage's own use within one call
 };
 
 // Per-exposure tap sums of the frame, [exposure][pixel].
 struct TapSums {
-  std::vector<std::vector<float>> a, b;
+  std::vector<FrameVector<float>> a, b;
 };
 
 class SampleStage {

@@ -16,6 +16,26 @@ double triangle(double x) {
   return y <= M_PI ? 1 - 2 * y / M_PI : -3 + 2 * y / M_PI;
 }
 
+// cos(2 pi x) for all samples of a tile at once, as a loop the compiler vectorises: x is the
+// light path in cycles, reduced to [-1/2, 1/2], then the Taylor series of cos to degree 16
+// (error below 1.5e-7 over the range, a fraction of a micrometre of distance).
+__attribute__((target_clones("avx512f", "avx2", "default"))) void cos_cycles(const float* cycles, float* out, int n) {
+  const float two_pi = 6.28318530717958647692f;
+  for (int i = 0; i < n; ++i) {
+    const float r = cycles[i] - std::nearbyint(cycles[i]);
+    const float x = two_pi * r, x2 = x * x;
+    float c = 1.0f / 20922789888000.0f;  // 1 / 16!
+    c = c * x2 - 1.0f / 87178291200.0f;
+    c = c * x2 + 1.0f / 479001600.0f;
+    c = c * x2 - 1.0f / 3628800.0f;
+    c = c * x2 + 1.0f / 40320.0f;
+    c = c * x2 - 1.0f / 720.0f;
+    c = c * x2 + 1.0f / 24.0f;
+    c = c * x2 - 0.5f;
+    out[i] = c * x2 + 1.0f;
+  }
+}
+
 class Correlation final : public SampleStage {
  public:
   void run(const StageContext& ctx, int exposure, const SampleBuffer& b, SampleValues& values, TapSums& taps,
@@ -30,6 +50,28 @@ class Correlation final : public SampleStage {
     const float* signal = values.light_signal_e.data();
     const float* ambient = values.ambient_e.data();
     const float half_contrast = float(0.5 * contrast);
+    if (sinusoidal && b.lights == 1) {
+      // One illuminator (the usual case): the cosines of the whole tile in one vector pass.
+      values.scratch.resize(size_t(b.count) * 2);
+      float* cycles = values.scratch.data();
+      float* c = cycles + b.count;
+      const double per_metre = e.modulation_frequency_hz / kSpeedOfLight_m_s;  // cycles per metre of path
+      const double offset = e.phase_offset_rad / (2 * M_PI);
+      for (int i = 0; i < b.count; ++i) {
+        // The path in cycles, reduced in double so float keeps its precision for the cosine.
+        const double x = per_metre * (double(b.light_distance_m[i]) + double(b.distance_m[i])) + offset;
+        cycles[i] = float(x - std::floor(x));
+      }
+      cos_cycles(cycles, c, b.count);
+      for (int i = 0; i < b.count; ++i) {
+        if (!b.hit[i]) continue;
+        const float w = b.weight[i] * time_weight;
+        const float sum = ambient[i] + signal[i], difference = 2.0f * half_contrast * signal[i] * c[i];
+        a[b.pixel[i]] += w * 0.5f * (sum + difference);
+        bb[b.pixel[i]] += w * 0.5f * (sum - difference);
+      }
+      return;
+    }
     for (int i = 0; i < b.count; ++i) {
       if (!b.hit[i]) continue;
       const float w = b.weight[i] * time_weight;

@@ -50,9 +50,10 @@ class Demodulation final : public PixelStage {
           im -= d * sin_tau[i];
           sum += double(a[i][p]) + double(b[i][p]);
         }
-        double phi = std::atan2(im, re);
+        // float atan2 is exact to ~1e-7 rad, a tenth of a micrometre of distance.
+        double phi = std::atan2(float(im), float(re));
         if (phi < 0) phi += 2 * M_PI;
-        const double amp = 2.0 / n * std::hypot(re, im);
+        const double amp = 2.0 / n * std::sqrt(re * re + im * im);
         intensity[p] = float(sum / n);
         amplitude[p] = float(amp);
         const bool ok = amp > min_amplitude_e_ && !(saturated && saturated[p]);

@@ -3,6 +3,7 @@
 // (seed, process, frame, phase image and tap); its k-th draw for pixel p is SplitMix64's
 // finaliser of prefix + (p << 8 | k) x golden gamma, so each pixel, tap and frame has its own
 // sequence whatever the thread count, at one mix per draw.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 
@@ -20,8 +21,10 @@ struct NoiseStream {
   }
 };
 
+// Box-Muller in float: its 24-bit resolution is far below any noise level of interest.
 inline double standard_normal(const NoiseStream& s, uint64_t pixel, uint64_t k = 0) {
-  return std::sqrt(-2.0 * std::log(s.uniform(pixel, k))) * std::cos(2 * M_PI * s.uniform(pixel, k + 1));
+  const float u1 = float(s.uniform(pixel, k)), u2 = float(s.uniform(pixel, k + 1));
+  return std::sqrt(-2.0f * std::log(std::max(u1, 1e-38f))) * std::cos(6.28318530717958647692f * u2);
 }
 
 // Exact (Knuth's product of uniforms) below a mean of 30; above, the normal approximation

@@ -1,5 +1,6 @@
 // Photon shot noise and dark current (Lange 2000; PHYSICS.md): each tap becomes a Poisson count.
 #include <fmt/format.h>
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include "noise_util.h"
@@ -14,10 +15,19 @@ class ShotNoise final : public PixelStage {
   void run(const StageContext& ctx, Frame& frame) const override {
     if (!ctx.scene->sensor.noise) return;
     const size_t pixels = size_t(ctx.width) * ctx.height;
+    // All taps of a pixel block in one pass: one task per block instead of one per tap.
+    std::vector<float*> taps;
+    std::vector<NoiseStream> streams;
+    std::vector<double> dark_e;
     for_each_tap(ctx, frame, [&](float* t, size_t image, int tap) {
-      const double dark_e = dark_e_s_ * ctx.timing->exposures[image].duration_s;
-      const NoiseStream stream(ctx.seed, RandomStream::shot_noise, uint64_t(ctx.timing->index), image * 2 + tap);
-      tbb::parallel_for(size_t(0), pixels, [&](size_t p) { t[p] = float(poisson(stream, p, double(t[p]) + dark_e)); });
+      taps.push_back(t);
+      streams.emplace_back(ctx.seed, RandomStream::shot_noise, uint64_t(ctx.timing->index), image * 2 + tap);
+      dark_e.push_back(dark_e_s_ * ctx.timing->exposures[image].duration_s);
+    });
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, pixels, 1024), [&](const tbb::blocked_range<size_t>& r) {
+      for (size_t k = 0; k < taps.size(); ++k)
+        for (size_t p = r.begin(); p != r.end(); ++p)
+          taps[k][p] = float(poisson(streams[k], p, double(taps[k][p]) + dark_e[k]));
     });
   }
 
