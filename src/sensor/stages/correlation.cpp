@@ -16,13 +16,17 @@ double triangle(double x) {
   return y <= M_PI ? 1 - 2 * y / M_PI : -3 + 2 * y / M_PI;
 }
 
-// cos(2 pi x) for all samples of a tile at once, as a loop the compiler vectorises: x is the
-// light path in cycles, reduced to [-1/2, 1/2], then the Taylor series of cos to degree 16
-// (error below 1.5e-7 over the range, a fraction of a micrometre of distance).
-__attribute__((target_clones("avx512f", "avx2", "default"))) void cos_cycles(const float* cycles, float* out, int n) {
+// cos(2 pi (f / c) (|L - P| + |P - C|) + tau) for all samples of a tile at once, as a loop
+// the compiler vectorises. The path in cycles stays below a few cycles, where float resolves
+// 1e-6 m; it is reduced to [-1/2, 1/2] and the cosine is its Taylor series to degree 16
+// (error below 1.5e-7 over the range).
+__attribute__((target_clones("avx512f", "avx2", "default"))) void cos_of_paths(
+    const float* __restrict light_distance, const float* __restrict distance, float cycles_per_metre,
+    float offset_cycles, float* __restrict out, int n) {
   const float two_pi = 6.28318530717958647692f;
   for (int i = 0; i < n; ++i) {
-    const float r = cycles[i] - std::nearbyint(cycles[i]);
+    const float cycles = cycles_per_metre * (light_distance[i] + distance[i]) + offset_cycles;
+    const float r = cycles - std::nearbyint(cycles);
     const float x = two_pi * r, x2 = x * x;
     float c = 1.0f / 20922789888000.0f;  // 1 / 16!
     c = c * x2 - 1.0f / 87178291200.0f;
@@ -52,17 +56,11 @@ class Correlation final : public SampleStage {
     const float half_contrast = float(0.5 * contrast);
     if (sinusoidal && b.lights == 1) {
       // One illuminator (the usual case): the cosines of the whole tile in one vector pass.
-      values.scratch.resize(size_t(b.count) * 2);
-      float* cycles = values.scratch.data();
-      float* c = cycles + b.count;
-      const double per_metre = e.modulation_frequency_hz / kSpeedOfLight_m_s;  // cycles per metre of path
+      values.scratch.resize(size_t(b.count));
+      float* c = values.scratch.data();
       const double offset = e.phase_offset_rad / (2 * M_PI);
-      for (int i = 0; i < b.count; ++i) {
-        // The path in cycles, reduced in double so float keeps its precision for the cosine.
-        const double x = per_metre * (double(b.light_distance_m[i]) + double(b.distance_m[i])) + offset;
-        cycles[i] = float(x - std::floor(x));
-      }
-      cos_cycles(cycles, c, b.count);
+      cos_of_paths(b.light_distance_m.data(), b.distance_m.data(), float(e.modulation_frequency_hz / kSpeedOfLight_m_s),
+                   float(offset - std::floor(offset)), c, b.count);
       for (int i = 0; i < b.count; ++i) {
         if (!b.hit[i]) continue;
         const float w = b.weight[i] * time_weight;

@@ -38,7 +38,8 @@ inline double poisson(const NoiseStream& s, uint64_t pixel, double mean) {
     while (product > limit && k < 200) product *= s.uniform(pixel, uint64_t(3 + k++));
     return k;
   }
-  return std::max(0.0, std::round(mean + std::sqrt(mean) * standard_normal(s, pixel, 0)));
+  const double x = mean + std::sqrt(mean) * standard_normal(s, pixel, 0);
+  return x > 0 ? double(int64_t(x + 0.5)) : 0.0;  // round half up, without a libm call
 }
 
 }  // namespace tof

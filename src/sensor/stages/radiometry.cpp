@@ -7,6 +7,21 @@
 namespace tof {
 namespace {
 
+// The one-light case as a loop the compiler vectorises (selects instead of branches).
+__attribute__((target_clones("avx512f", "avx2", "default"))) void one_light(
+    int n, const uint8_t* __restrict hit, const float* __restrict cos_axis, const float* __restrict reflectivity,
+    const float* __restrict distance, const float* __restrict light_cos, const uint8_t* __restrict visible,
+    float intensity, float cone_cos, float scale, float ambient, float* __restrict signal, float* __restrict ambient_e) {
+  for (int i = 0; i < n; ++i) {
+    const float cos2 = cos_axis[i] * cos_axis[i];
+    const float per_irradiance = hit[i] ? reflectivity[i] * cos2 * cos2 * scale : 0.0f;
+    ambient_e[i] = ambient * per_irradiance;
+    const float d = distance[i];
+    const bool lit = visible[i] && d > 0 && cos_axis[i] >= cone_cos;
+    signal[i] = lit ? intensity * light_cos[i] / (d * d) * per_irradiance : 0.0f;
+  }
+}
+
 class Radiometry final : public SampleStage {
  public:
   void run(const StageContext& ctx, int exposure, const SampleBuffer& b, SampleValues& values, TapSums&,
@@ -43,6 +58,12 @@ class Radiometry final : public SampleStage {
     for (int l = 0; l < n_lights; ++l) light_intensity[l] = float(intensity[l]), light_cone_cos[l] = float(cone_cos[l]);
     float* signal = values.light_signal_e.data();
     float* ambient_e = values.ambient_e.data();
+    if (n_lights == 1) {
+      one_light(b.count, b.hit.data(), b.cos_axis.data(), b.reflectivity.data(), b.light_distance_m.data(),
+                b.light_cos.data(), b.light_visible.data(), light_intensity[0], light_cone_cos[0], per_irradiance_scale,
+                ambient, signal, ambient_e);
+      return;
+    }
     for (int i = 0; i < b.count; ++i) {
       // Lambertian: radiance = rho E / pi; image irradiance = radiance (pi/4)(D/f)^2 cos^4.
       const float cos2 = b.cos_axis[i] * b.cos_axis[i];
