@@ -28,6 +28,9 @@ find_package(ZLIB REQUIRED)
 find_package(muparser REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers -Werror=return-type)
+# sqrt without the errno branch, so that the lane loops vectorise; results are unchanged
+# (IEEE sqrt is exact either way, and nothing reads errno).
+add_compile_options(-fno-math-errno)
 
 add_subdirectory(src)
 add_subdirectory(apps/tofsim)
