@@ -1,5 +1,7 @@
 // Photon shot noise and dark current (Lange 2000; PHYSICS.md): each tap becomes a Poisson count.
 #include <fmt/format.h>
+#include <algorithm>
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -8,6 +10,40 @@
 
 namespace tof {
 namespace {
+
+// Standard normal variates for pixels first .. first + n - 1 of a stream, as a loop the
+// compiler vectorises: two 24-bit uniforms from the counter hash, Box-Muller with a
+// polynomial log (atanh series on the mantissa, 1e-7 relative) and cosine (Taylor to degree
+// 16). Used by the normal approximation of large Poisson means, where 24 bits are plenty.
+__attribute__((target_clones("avx512f", "avx2", "default"))) void normals(uint64_t prefix, size_t first, int n,
+                                                                          float* __restrict z) {
+  for (int i = 0; i < n; ++i) {
+    const uint64_t p = first + uint64_t(i);
+    const uint64_t a = mix64(prefix + ((p << 8) | 0) * 0x9E3779B97F4A7C15ull);
+    const uint64_t b = mix64(prefix + ((p << 8) | 1) * 0x9E3779B97F4A7C15ull);
+    const float u1 = (float(uint32_t(a >> 40)) + 0.5f) * 0x1p-24f;  // (0, 1)
+    const float u2 = float(uint32_t(b >> 40)) * 0x1p-24f - 0.5f;     // [-1/2, 1/2)
+    // log(u1) = e ln 2 + log(m), m in [1, 2): log(m) = 2 atanh((m - 1) / (m + 1)).
+    const uint32_t bits = __builtin_bit_cast(uint32_t, u1);
+    const float e = float(int((bits >> 23) & 0xff) - 127);
+    const float m = __builtin_bit_cast(float, (bits & 0x7fffffu) | 0x3f800000u);
+    const float t = (m - 1.0f) / (m + 1.0f), t2 = t * t;
+    const float log_m = 2.0f * t * (1.0f + t2 * (1.0f / 3 + t2 * (1.0f / 5 + t2 * (1.0f / 7 + t2 * (1.0f / 9 + t2 / 11)))));
+    const float log_u1 = e * 0.69314718055994531f + log_m;
+    // cos(2 pi u2) = -cos(2 pi (u2 + 1/2)); with u2 in [-1/2, 1/2) the series argument stays within pi.
+    const float x = 6.28318530717958647692f * u2, x2 = x * x;
+    float c = 1.0f / 20922789888000.0f;
+    c = c * x2 - 1.0f / 87178291200.0f;
+    c = c * x2 + 1.0f / 479001600.0f;
+    c = c * x2 - 1.0f / 3628800.0f;
+    c = c * x2 + 1.0f / 40320.0f;
+    c = c * x2 - 1.0f / 720.0f;
+    c = c * x2 + 1.0f / 24.0f;
+    c = c * x2 - 0.5f;
+    c = c * x2 + 1.0f;
+    z[i] = std::sqrt(-2.0f * log_u1) * c;  // the sign flip of the shifted cosine does not matter
+  }
+}
 
 class ShotNoise final : public PixelStage {
  public:
@@ -24,10 +60,26 @@ class ShotNoise final : public PixelStage {
       streams.emplace_back(ctx.seed, RandomStream::shot_noise, uint64_t(ctx.timing->index), image * 2 + tap);
       dark_e.push_back(dark_e_s_ * ctx.timing->exposures[image].duration_s);
     });
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, pixels, 1024), [&](const tbb::blocked_range<size_t>& r) {
-      for (size_t k = 0; k < taps.size(); ++k)
-        for (size_t p = r.begin(); p != r.end(); ++p)
-          taps[k][p] = float(poisson(streams[k], p, double(taps[k][p]) + dark_e[k]));
+    constexpr size_t kBlock = 1024;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, pixels, kBlock), [&](const tbb::blocked_range<size_t>& r) {
+      float z[kBlock];
+      for (size_t first = r.begin(); first < r.end(); first += kBlock) {
+        const int n = int(std::min(kBlock, r.end() - first));
+        for (size_t k = 0; k < taps.size(); ++k) {
+          normals(streams[k].prefix, first, n, z);
+          float* t = taps[k] + first;
+          for (int i = 0; i < n; ++i) {
+            const double mean = double(t[i]) + dark_e[k];
+            if (mean >= 30) {
+              // The normal approximation (variance mean + 1/12, the Poisson one to 0.3%).
+              const double x = mean + std::sqrt(mean) * z[i];
+              t[i] = x > 0 ? float(int64_t(x + 0.5)) : 0.0f;
+            } else {
+              t[i] = float(poisson(streams[k], first + size_t(i), mean));  // exact below 30
+            }
+          }
+        }
+      }
     });
   }
 
