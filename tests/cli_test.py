@@ -204,6 +204,11 @@ class CommandLine(unittest.TestCase):
         self.expect_bad_input(["render", good, "-o", out, "--channels", "gt_dpeth"], r"did you mean 'gt_depth'", out)
         self.expect_bad_input(["render", good, "-o", out, "--format", "tiff"], r"unknown format 'tiff'", out)
         self.expect_bad_input(["render", good, "-o", out, "--set", "sensor.phases=2"], r"--set sensor.phases=2: error", out)
+        with open("/proc/meminfo") as f:
+            total_bytes = int(f.readline().split()[1]) * 1024
+        if 16384 * 16384 * 126 > 0.75 * total_bytes:  # the frame of a 4-phase sensor
+            self.expect_bad_input(["render", good, "-o", out, "--set", "sensor.resolution=[16384, 16384]"],
+                                  r"frame needs .* GiB, more than this machine's memory allows", out)
         garbage = self.write("garbage.wrl", "#VRML V2.0 utf8\nShape { geometry Box { size 1 } \n")
         uses = self.write("uses.toml", 'format = 1\n[[object]]\nname = "g"\nfile = "garbage.wrl"\n')
         self.expect_bad_input(["render", uses, "-o", out],

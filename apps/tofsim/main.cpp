@@ -111,15 +111,12 @@ void check_formats(const std::string& list) {
 // CONTRACT section 3: a frame's buffers must fit in memory, else it is bad input (exit 2),
 // found before any work rather than as an allocation failure halfway through.
 void check_frame_fits_memory(const tof::SceneDesc& scene) {
-  size_t bytes_per_pixel = 0, largest_channel = 0;
-  for (const auto& c : tof::channel_table()) {
-    if (!c.produced) continue;
-    size_t b = tof::dtype_size(c.dtype) * c.components;
-    bytes_per_pixel += b;
-    largest_channel = std::max(largest_channel, b);
-  }
-  // The frame, plus one channel's encoded copy on its way to disk.
-  const double needed = double(scene.sensor.width) * scene.sensor.height * (bytes_per_pixel + largest_channel);
+  const double images = scene.exposures.empty() ? scene.sensor.phases : double(scene.exposures.size());
+  // Per pixel: the ground truth (28 bytes), the tap sums and their channels (2 x 2 x 4 bytes
+  // per phase image), the phase images (4 each), intensity, amplitude, distance, depth,
+  // valid, saturated (18), and one channel's encoded copy on its way to disk (12).
+  const double bytes_per_pixel = 28 + images * (16 + 4) + 18 + 12;
+  const double needed = double(scene.sensor.width) * scene.sensor.height * bytes_per_pixel;
   const double physical = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE));
   if (physical > 0 && needed > 0.75 * physical)
     throw tof::InputError(scene.loc("sensor.resolution"),
