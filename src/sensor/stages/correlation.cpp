@@ -2,6 +2,7 @@
 // and B by the correlation function at the light path's phase plus the exposure's offset.
 #include <cmath>
 
+#include "fast_math.h"
 #include "stages.h"
 
 namespace tof {
@@ -23,20 +24,9 @@ double triangle(double x) {
 __attribute__((target_clones("avx512f", "avx2", "default"))) void cos_of_paths(
     const float* __restrict light_distance, const float* __restrict distance, float cycles_per_metre,
     float offset_cycles, float* __restrict out, int n) {
-  const float two_pi = 6.28318530717958647692f;
   for (int i = 0; i < n; ++i) {
     const float cycles = cycles_per_metre * (light_distance[i] + distance[i]) + offset_cycles;
-    const float r = cycles - std::nearbyint(cycles);
-    const float x = two_pi * r, x2 = x * x;
-    float c = 1.0f / 20922789888000.0f;  // 1 / 16!
-    c = c * x2 - 1.0f / 87178291200.0f;
-    c = c * x2 + 1.0f / 479001600.0f;
-    c = c * x2 - 1.0f / 3628800.0f;
-    c = c * x2 + 1.0f / 40320.0f;
-    c = c * x2 - 1.0f / 720.0f;
-    c = c * x2 + 1.0f / 24.0f;
-    c = c * x2 - 0.5f;
-    out[i] = c * x2 + 1.0f;
+    out[i] = cos_two_pi(cycles - std::nearbyint(cycles));
   }
 }
 

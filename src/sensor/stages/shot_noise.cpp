@@ -5,6 +5,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "fast_math.h"
 #include "noise_util.h"
 #include "stages.h"
 
@@ -30,18 +31,8 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void normals(uint64
     const float t = (m - 1.0f) / (m + 1.0f), t2 = t * t;
     const float log_m = 2.0f * t * (1.0f + t2 * (1.0f / 3 + t2 * (1.0f / 5 + t2 * (1.0f / 7 + t2 * (1.0f / 9 + t2 / 11)))));
     const float log_u1 = e * 0.69314718055994531f + log_m;
-    // cos(2 pi u2) = -cos(2 pi (u2 + 1/2)); with u2 in [-1/2, 1/2) the series argument stays within pi.
-    const float x = 6.28318530717958647692f * u2, x2 = x * x;
-    float c = 1.0f / 20922789888000.0f;
-    c = c * x2 - 1.0f / 87178291200.0f;
-    c = c * x2 + 1.0f / 479001600.0f;
-    c = c * x2 - 1.0f / 3628800.0f;
-    c = c * x2 + 1.0f / 40320.0f;
-    c = c * x2 - 1.0f / 720.0f;
-    c = c * x2 + 1.0f / 24.0f;
-    c = c * x2 - 0.5f;
-    c = c * x2 + 1.0f;
-    z[i] = std::sqrt(-2.0f * log_u1) * c;  // the sign flip of the shifted cosine does not matter
+    // u2 uniform in [-1/2, 1/2): cos(2 pi u2) has the distribution Box-Muller needs.
+    z[i] = std::sqrt(-2.0f * log_u1) * cos_two_pi(u2);
   }
 }
 
