@@ -81,24 +81,19 @@ std::vector<std::string> Simulator::available_channels() const {
   auto add = [&](const std::string& c) {
     if (std::find(out.begin(), out.end(), c) == out.end()) out.push_back(c);
   };
-  for (const auto& name : pipeline_->names()) {
-    const StageInfo* info = StageRegistry::global().find(name);
-    if (info->kind != StageKind::pixel && name != "correlation") continue;
-    for (const auto& w : info->writes) {
-      const auto at = w.find("<i>");
-      if (at == std::string::npos) add(w);
-      else
-        for (int i = 0; i < phase_images(); ++i) add(w.substr(0, at) + std::to_string(i) + w.substr(at + 3));
-    }
+  for (const auto& w : pipeline_->written_channels()) {
+    const auto at = w.find("<i>");
+    if (at == std::string::npos) add(w);
+    else
+      for (int i = 0; i < phase_images(); ++i) add(w.substr(0, at) + std::to_string(i) + w.substr(at + 3));
   }
-  for (const auto& c : pipeline_->configured_writes()) add(c);
   return out;
 }
 
 std::vector<std::string> Simulator::default_channels() const {
   const std::vector<std::string> available = available_channels();
   std::vector<std::string> out;
-  for (const auto& c : produced_channels(phase_images()))
+  for (const auto& c : contract_channels(phase_images()))
     if (std::find(available.begin(), available.end(), c) != available.end()) out.push_back(c);
   return out;
 }

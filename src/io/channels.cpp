@@ -6,33 +6,30 @@ namespace tof {
 
 const std::vector<ChannelInfo>& channel_table() {
   static const std::vector<ChannelInfo> table = {
-      {"intensity", DType::f32, 1, "electrons", "mean over the phase images of the tap sum (A + B)", true},
-      {"amplitude", DType::f32, 1, "electrons", "demodulated amplitude", true},
-      {"distance", DType::f32, 1, "m", "measured radial distance, wrapped into [0, c / (2 f)); 0 where not valid", true},
-      {"depth", DType::f32, 1, "m", "measured z depth; 0 where not valid", true},
-      {"valid", DType::u8, 1, "", "1 where the measurement is usable (not saturated, amplitude above the demodulation stage's min_amplitude_e)", true},
+      {"intensity", DType::f32, 1, "electrons", "mean over the phase images of the tap sum (A + B)"},
+      {"amplitude", DType::f32, 1, "electrons", "demodulated amplitude"},
+      {"distance", DType::f32, 1, "m", "measured radial distance, wrapped into [0, c / (2 f)); 0 where not valid"},
+      {"depth", DType::f32, 1, "m", "measured z depth; 0 where not valid"},
+      {"valid", DType::u8, 1, "", "1 where the measurement is usable (not saturated, amplitude above the demodulation stage's min_amplitude_e)"},
       {"gt_distance", DType::f32, 1, "m",
-       "ideal radial distance of the pixel-centre ray at the frame's gt_time_s; 0 where nothing is hit", true},
-      {"gt_depth", DType::f32, 1, "m", "ideal z depth (OpenCV camera frame), same ray and time; 0 where nothing is hit",
-       true},
-      {"gt_normal", DType::f32, 3, "", "unit surface normal facing the camera, OpenCV camera frame; 0 where nothing is hit",
-       true},
-      {"object_id", DType::i32, 1, "", "index of the [[object]] hit (file order, from 0), -1 for none", true},
-      {"reflectivity", DType::f32, 1, "", "NIR reflectivity at the hit; 0 where nothing is hit", true},
+       "ideal radial distance of the pixel-centre ray at the frame's gt_time_s; 0 where nothing is hit"},
+      {"gt_depth", DType::f32, 1, "m", "ideal z depth (OpenCV camera frame), same ray and time; 0 where nothing is hit"},
+      {"gt_normal", DType::f32, 3, "", "unit surface normal facing the camera, OpenCV camera frame; 0 where nothing is hit"},
+      {"object_id", DType::i32, 1, "", "index of the [[object]] hit (file order, from 0), -1 for none"},
+      {"reflectivity", DType::f32, 1, "", "NIR reflectivity at the hit; 0 where nothing is hit"},
   };
   return table;
 }
 
 ChannelInfo phase_channel(int index) {
   return {fmt::format("phase_{}", index), DType::f32, 1, "electrons",
-          fmt::format("raw phase image {}: difference of the pixel's two taps (A - B)", index), true};
+          fmt::format("raw phase image {}: difference of the pixel's two taps (A - B)", index)};
 }
 
-std::vector<std::string> produced_channels(int phases) {
+std::vector<std::string> contract_channels(int phases) {
   std::vector<std::string> out;
   for (int i = 0; i < phases; ++i) out.push_back(phase_channel(i).name);
-  for (const auto& c : channel_table())
-    if (c.produced) out.push_back(c.name);
+  for (const auto& c : channel_table()) out.push_back(c.name);
   return out;
 }
 

@@ -21,8 +21,5 @@ Intrinsics Intrinsics::from_sensor(const SensorDesc& sensor) {
   return k;
 }
 
-Eigen::Vector3d Intrinsics::pinhole_ray(double u, double v) const {
-  return Eigen::Vector3d((u - cx) / fx, (v - cy) / fy, 1.0).normalized();
-}
 
 }  // namespace tof

@@ -112,6 +112,10 @@ Pipeline::Pipeline(const SceneDesc& scene, StageRegistry& registry) {
                                          "material_id", "reflectivity",   "light_distance_m", "light_cos",
                                          "light_visible"};
   std::set<std::string> channels = {"gt_distance", "gt_depth", "gt_normal", "object_id", "reflectivity"};
+  auto record_channel = [&](const std::string& c) {
+    if (std::find(written_channels_.begin(), written_channels_.end(), c) == written_channels_.end())
+      written_channels_.push_back(c);
+  };
   for (const auto& [name, desc] : order) {
     const size_t index = desc ? size_t(desc - scene.pipeline.data()) : 0;
     const StageInfo* info = registry.find(name);
@@ -132,11 +136,17 @@ Pipeline::Pipeline(const SceneDesc& scene, StageRegistry& registry) {
                                      "samples and run first",
                                      name));
       sample_.push_back(registry.make_sample(name, params));
-      for (const auto& w : info->writes) (w.rfind("tap_", 0) == 0 ? channels : sample_values).insert(w);
+      for (const auto& w : info->writes) {
+        const bool channel = w.rfind("tap_", 0) == 0;  // taps leave the sample stages as channels
+        (channel ? channels : sample_values).insert(w);
+        if (channel) record_channel(w);
+      }
     } else {
       pixel_.push_back(registry.make_pixel(name, params));
-      for (const auto& w : info->writes_of ? info->writes_of(params) : info->writes) channels.insert(w);
-      for (const auto& w : info->writes_of ? info->writes_of(params) : std::vector<std::string>{}) extra_writes_.push_back(w);
+      for (const auto& w : info->writes_of ? info->writes_of(params) : info->writes) {
+        channels.insert(w);
+        record_channel(w);
+      }
     }
     names_.push_back(name);
   }

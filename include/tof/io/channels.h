@@ -14,14 +14,13 @@ struct ChannelInfo {
   int components;
   std::string unit;
   std::string meaning;
-  bool produced;  // false: part of the contract, produced once the sensor simulation lands
 };
 
 // Every contract channel except the per-phase `phase_<i>`, which phase_channel() describes.
 const std::vector<ChannelInfo>& channel_table();
 ChannelInfo phase_channel(int index);
 
-// The channels a frame of `phases` phase images has, in output order.
-std::vector<std::string> produced_channels(int phases);
+// CONTRACT section 4's channels for `phases` phase images, in output order.
+std::vector<std::string> contract_channels(int phases);
 
 }  // namespace tof

@@ -20,8 +20,6 @@ struct Intrinsics {
   // unless given.
   static Intrinsics from_sensor(const SensorDesc& sensor);
 
-  // Unit ray through pixel (u, v) of the undistorted pinhole model, OpenCV camera frame.
-  Eigen::Vector3d pinhole_ray(double u, double v) const;
 };
 
 // OpenCV camera frame (x right, y down, z forward) -> rig frame (x right, y up, -z forward).

@@ -25,14 +25,14 @@ class Pipeline {
   const std::vector<std::unique_ptr<PixelStage>>& pixel_stages() const { return pixel_; }
   const std::vector<std::string>& names() const { return names_; }
   bool empty() const { return sample_.empty() && pixel_.empty(); }
-  // Channels written by configured stages beyond their declarations (an expression's output).
-  const std::vector<std::string>& configured_writes() const { return extra_writes_; }
+  // The channels the stages write, in stage order, per-phase ones as "name_<i>".
+  const std::vector<std::string>& written_channels() const { return written_channels_; }
 
  private:
   std::vector<std::unique_ptr<SampleStage>> sample_;
   std::vector<std::unique_ptr<PixelStage>> pixel_;
   std::vector<std::string> names_;
-  std::vector<std::string> extra_writes_;
+  std::vector<std::string> written_channels_;
 };
 
 // The default PMD stages, in order.
