@@ -31,6 +31,14 @@ add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initi
 # sqrt without the errno branch, so that the lane loops vectorise; results are unchanged
 # (IEEE sqrt is exact either way, and nothing reads errno).
 add_compile_options(-fno-math-errno)
+# Floating-point operations may run speculatively (nothing here reads the exception flags):
+# without it GCC keeps a comparison or division under a condition as a branch, and a loop
+# with a branch does not vectorise. Values are unchanged.
+add_compile_options(-fno-trapping-math)
+# No fused multiply-add contraction: GCC contracts by default in C++ (even with
+# CMAKE_CXX_EXTENSIONS OFF), and the AVX-512 clone of a lane loop would then round
+# differently from the AVX2 and baseline clones, so a result would depend on the machine.
+add_compile_options(-ffp-contract=off)
 
 add_subdirectory(src)
 add_subdirectory(apps/tofsim)

@@ -15,6 +15,7 @@
 #include "tof/render/embree_device.h"
 #include "tof/render/embree_renderer.h"
 #include "tof/scene/scene.h"
+#include "tof/sensor/pipeline.h"
 
 namespace {
 
@@ -81,8 +82,12 @@ struct Setup {
 // 100k: 224 x 224 quads = 100,352 triangles; 1M: 708 x 708 = 1,002,528.
 int quads_for(int64_t thousand_triangles) { return thousand_triangles == 100 ? 224 : 708; }
 
-void BM_Gather(benchmark::State& state) {
+// Every per-sample value (BM_Gather), or only those the default PMD pipeline's sample stages
+// read (BM_GatherPmdValues: distance, reflectivity, the illuminator's distance, cosine and
+// visibility), which is what `tofsim render` asks for.
+void gather_benchmark(benchmark::State& state, SampleFields fields) {
   Setup s(quads_for(state.range(0)), int(state.range(1)), int(state.range(2)), int(state.range(3)));
+  s.view.fields = fields;
   std::atomic<int64_t> hits{0};
   for (auto _ : state) {
     gather_image(*s.renderer, s.view, [&](const Tile&, const SampleBuffer& b) {
@@ -94,6 +99,16 @@ void BM_Gather(benchmark::State& state) {
   state.counters["rays/s"] = benchmark::Counter(s.rays(), benchmark::Counter::kIsIterationInvariantRate);
   state.counters["hit"] = double(hits.load()) / (s.rays() * double(state.iterations()));
 }
+
+void BM_Gather(benchmark::State& state) { gather_benchmark(state, SampleFields::all()); }
+
+// What the default pipeline's sample stages read, asked of the pipeline itself.
+SampleFields pmd_fields() {
+  static const SampleFields fields = Pipeline(SceneDesc{}, StageRegistry::global()).sample_fields();
+  return fields;
+}
+
+void BM_GatherPmdValues(benchmark::State& state) { gather_benchmark(state, pmd_fields()); }
 
 // The same rays, precomputed in the same tile order, through rtcIntersect16 and nothing else.
 void BM_BareIntersect16(benchmark::State& state) {
@@ -156,9 +171,11 @@ void BM_BareIntersect16(benchmark::State& state) {
 }
 
 // A PMD frame: four phase images, each gathered on its own (the schedule renders each phase
-// image at its own time), 176 x 144, one sample, the 100k mesh. Reported as frames/s.
+// image at its own time), 176 x 144, one sample, the 100k mesh, the values the default
+// pipeline reads. Reported as frames/s.
 void BM_PmdFrame176x144(benchmark::State& state) {
   Setup s(quads_for(100), 176, 144, 1);
+  s.view.fields = pmd_fields();
   std::atomic<int64_t> hits{0};
   for (auto _ : state)
     for (int phase = 0; phase < 4; ++phase)
@@ -287,6 +304,7 @@ void arguments(benchmark::internal::Benchmark* b) {
 
 BENCHMARK(BM_BareIntersect16)->Apply(arguments);
 BENCHMARK(BM_Gather)->Apply(arguments);
+BENCHMARK(BM_GatherPmdValues)->Apply(arguments);
 BENCHMARK(BM_PmdFrame176x144)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_TemporalInstanceUpdates)->Arg(1)->Arg(4)->Arg(16)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_TemporalMotionBlur)->Arg(1)->Arg(4)->Arg(16)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -21,6 +21,7 @@ add_library(tof
   render/ground_truth.cpp
   render/lens.cpp
   render/pixel_samples.cpp
+  render/sample_buffer.cpp
   io/npy.cpp
   io/atomic_file.cpp
   io/channels.cpp

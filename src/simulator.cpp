@@ -49,11 +49,14 @@ Frame Simulator::render(int frame_index) const {
   tbb::enumerable_thread_specific<SampleValues> scratch;
   for (size_t i = 0; i < t.exposures.size(); ++i) {
     const float time_weight = 1.0f / float(t.exposures[i].sample_times_s.size());
-    gather_exposure(t, int(i), [&](const Tile&, const SampleBuffer& samples, int) {
-      SampleValues& values = scratch.local();
-      for (const auto& stage : pipeline_->sample_stages())
-        stage->run(context, int(i), samples, values, taps, time_weight);
-    });
+    gather_exposure(
+        t, int(i),
+        [&](const Tile&, const SampleBuffer& samples, int) {
+          SampleValues& values = scratch.local();
+          for (const auto& stage : pipeline_->sample_stages())
+            stage->run(context, int(i), samples, values, taps, time_weight);
+        },
+        pipeline_->sample_fields());
   }
   for (size_t i = 0; i < t.exposures.size(); ++i) {
     Channel& a = frame.add(fmt::format("tap_a_{}", i), DType::f32, intrinsics_.width, intrinsics_.height);
@@ -99,10 +102,12 @@ std::vector<std::string> Simulator::default_channels() const {
 }
 
 void Simulator::gather_exposure(const FrameTiming& timing, int exposure,
-                                const std::function<void(const Tile&, const SampleBuffer&, int)>& consume) const {
+                                const std::function<void(const Tile&, const SampleBuffer&, int)>& consume,
+                                SampleFields fields) const {
   const Exposure& e = timing.exposures.at(size_t(exposure));
   for (size_t j = 0; j < e.sample_times_s.size(); ++j) {
-    const View view = view_at(e.sample_times_s[j]);
+    View view = view_at(e.sample_times_s[j]);
+    view.fields = fields;
     gather_image(*renderer_, view, [&](const Tile& tile, const SampleBuffer& b) { consume(tile, b, int(j)); });
   }
 }

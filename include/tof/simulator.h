@@ -40,9 +40,11 @@ class Simulator {
   Frame render(int frame_index) const;
 
   // Gathers every temporal sample of exposure `exposure` of a frame: the scene is posed at
-  // each sample's own time. `consume` gets the tile, its samples and the temporal sample index.
+  // each sample's own time. `consume` gets the tile, its samples (with `fields` filled) and
+  // the temporal sample index.
   void gather_exposure(const FrameTiming& timing, int exposure,
-                       const std::function<void(const Tile&, const SampleBuffer&, int)>& consume) const;
+                       const std::function<void(const Tile&, const SampleBuffer&, int)>& consume,
+                       SampleFields fields = SampleFields::all()) const;
   uint64_t seed() const { return seed_; }
 
   // "DN" when the pipeline digitises (an adc stage), else "electrons".

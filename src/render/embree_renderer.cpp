@@ -1,5 +1,6 @@
 #include "tof/render/embree_renderer.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -17,7 +18,10 @@ struct EmbreePosedScene final : PosedScene {
     const Mesh* mesh;
     int32_t object_id;
     Eigen::Matrix3f normal_to_world;  // inverse transpose of the linear part
-    std::optional<float> nir_reflectivity;
+    // Set when every triangle has the same value (or the object overrides the reflectivity):
+    // then no per-triangle table is read, whose entries miss the cache on big meshes.
+    std::optional<float> reflectivity;
+    std::optional<uint32_t> material_id;
   };
   RTCScene top = nullptr;
   std::vector<Instance> instances;
@@ -35,11 +39,19 @@ struct EmbreeRenderer::Impl {
     const PoseTrack* track;
     const ModelAnimation* animation;  // with `part`: the part's frame inside the model
     int part = -1;
-    std::optional<float> nir_reflectivity;
+    std::optional<float> reflectivity;  // see EmbreePosedScene::Instance
+    std::optional<uint32_t> material_id;
   };
   std::vector<std::shared_ptr<const Model>> models;  // keeps meshes, tracks and animations alive
   std::vector<PoseTrack> tracks;
   std::map<const Mesh*, RTCScene> mesh_scenes;
+
+  template <class T>
+  static std::optional<T> constant(const std::vector<T>& values) {
+    if (values.empty() || std::any_of(values.begin(), values.end(), [&](const T& v) { return v != values[0]; }))
+      return std::nullopt;
+    return values[0];
+  }
   std::vector<Object> objects;
   std::shared_ptr<const EmbreePosedScene> static_scene;  // when nothing moves
 
@@ -94,7 +106,8 @@ struct EmbreeRenderer::Impl {
       Eigen::Affine3d object_to_world = object.track->at(time_s).matrix();
       if (object.animation) object_to_world = object_to_world * frames[object.animation][size_t(object.part)];
       posed->instances.push_back({object.mesh, object.object_id,
-                                  object_to_world.linear().inverse().transpose().cast<float>(), object.nir_reflectivity});
+                                  object_to_world.linear().inverse().transpose().cast<float>(), object.reflectivity,
+                                  object.material_id});
       RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE);
       rtcSetGeometryInstancedScene(geometry, object.mesh_scene);
       Eigen::Matrix<float, 3, 4> xfm = object_to_world.matrix().topRows<3>().cast<float>();
@@ -122,7 +135,10 @@ EmbreeRenderer::EmbreeRenderer(const Scene& scene) : impl_(std::make_unique<Impl
       RTCScene& mesh_scene = impl_->mesh_scenes[&mesh];
       if (!mesh_scene) mesh_scene = impl_->build_mesh_scene(mesh);
       impl_->objects.push_back({&mesh, mesh_scene, int32_t(id), track,
-                                part >= 0 ? object.model->animation.get() : nullptr, part, object.nir_reflectivity});
+                                part >= 0 ? object.model->animation.get() : nullptr, part,
+                                object.nir_reflectivity ? object.nir_reflectivity
+                                                        : Impl::constant(mesh.triangle_reflectivity),
+                                Impl::constant(mesh.triangle_material)});
     };
     add(object.model->static_mesh, -1);
     for (size_t p = 0; p < object.model->parts.size(); ++p) add(object.model->parts[p], int(p));
@@ -143,95 +159,172 @@ void* EmbreeRenderer::embree_scene(const PosedScene& posed) { return static_cast
 namespace {
 
 constexpr int kPacket = 16;
+static_assert(SampleBuffer::kPadding == kPacket, "the store loops write whole packets");
+
+#define TOF_LANE_LOOP __attribute__((target_clones("avx512f", "avx2", "default")))
 
 // One packet's values per lane, structure of arrays, so that the arithmetic below runs as
 // plain loops over 16 lanes that the compiler turns into SIMD (target_clones picks AVX-512 or
-// AVX2 at run time). Only +, -, *, / and sqrt are used there, and floating-point contraction
-// is off (-std=c++20), so every ISA gives the same bits.
+// AVX2 at run time). Only +, -, *, /, sqrt and selects are used there, and floating-point
+// contraction is off (-ffp-contract=off), so every ISA gives the same bits. Lanes past the
+// packet's sample count are misses.
 struct alignas(64) Lanes {
-  float x[kPacket], y[kPacket];  // chief ray through the pixel, OpenCV frame, z = 1
+  float x[kPacket], y[kPacket];  // chief ray through the sample, OpenCV frame, z = 1
   float cos_axis[kPacket];
   float ox[kPacket], oy[kPacket], oz[kPacket], dx[kPacket], dy[kPacket], dz[kPacket];
   float path_offset[kPacket];
-  float m[9][kPacket];                 // the hit instance's normal matrix, row-major
+  int32_t from_centre[kPacket];  // 1 when the ray starts at the optical centre
+  int32_t hit[kPacket];
+  float t[kPacket];              // ray parameter of the hit, 0 for a miss
+  float m[9][kPacket];           // the hit instance's normal matrix, row-major
   float gx[kPacket], gy[kPacket], gz[kPacket];  // geometric normal, object space -> world
   float sx[kPacket], sy[kPacket], sz[kPacket];  // shading normal, object space -> world
   float px[kPacket], py[kPacket], pz[kPacket];
   float depth[kPacket];
   float facing[kPacket];  // -1 where the normals were turned towards the ray
+  int32_t object_id[kPacket];
+  uint32_t material_id[kPacket];
+  float reflectivity[kPacket];
+  float light_distance[kPacket], light_cos[kPacket];  // of the illuminator in hand
+  int32_t light_visible[kPacket];
 };
 
-// Unit chief rays from (x, y, 1), rotated into the world; origins at the optical centre.
-__attribute__((target_clones("avx512f", "avx2", "default"))) void pinhole_rays(Lanes& l, const float* m,
-                                                                               const float* c) {
+// (Parameters are __restrict: without it the compiler must assume that a store into `l` may
+// change the other arguments, and leaves the loops scalar.)
+
+// Unit chief rays through the samples' points (x, y, 1) on the image plane, rotated into the
+// world, from the optical centre: into the lanes and Embree's packet, with `n` valid lanes.
+TOF_LANE_LOOP void pinhole_rays(Lanes& __restrict l, RTCRayHit16& __restrict packet, int* __restrict valid, int n,
+                                const float* __restrict x, const float* __restrict y, const float* __restrict m,
+                                const float* __restrict c) {
   for (int k = 0; k < kPacket; ++k) {
-    const float inv = 1.0f / std::sqrt(l.x[k] * l.x[k] + l.y[k] * l.y[k] + 1.0f);
-    const float ux = l.x[k] * inv, uy = l.y[k] * inv, uz = inv;
+    const float inv = 1.0f / std::sqrt(x[k] * x[k] + y[k] * y[k] + 1.0f);
+    const float ux = x[k] * inv, uy = y[k] * inv, uz = inv;
+    l.x[k] = x[k], l.y[k] = y[k];
     l.cos_axis[k] = uz;
     l.dx[k] = m[0] * ux + m[1] * uy + m[2] * uz;
     l.dy[k] = m[3] * ux + m[4] * uy + m[5] * uz;
     l.dz[k] = m[6] * ux + m[7] * uy + m[8] * uz;
-    l.ox[k] = c[0];
-    l.oy[k] = c[1];
-    l.oz[k] = c[2];
+    l.ox[k] = c[0], l.oy[k] = c[1], l.oz[k] = c[2];
     l.path_offset[k] = 0.0f;
+    valid[k] = k < n ? -1 : 0;
+    packet.ray.org_x[k] = c[0], packet.ray.org_y[k] = c[1], packet.ray.org_z[k] = c[2];
+    packet.ray.dir_x[k] = l.dx[k], packet.ray.dir_y[k] = l.dy[k], packet.ray.dir_z[k] = l.dz[k];
+    packet.ray.tnear[k] = 0.0f;
+    packet.ray.tfar[k] = std::numeric_limits<float>::infinity();
+    packet.ray.mask[k] = 0xFFFFFFFF;
+    packet.ray.time[k] = 0.0f;
+    packet.ray.flags[k] = 0;
+    packet.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+    packet.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
   }
 }
 
-// World normals (normalised, facing the ray), hit points and depths for all lanes.
-__attribute__((target_clones("avx512f", "avx2", "default"))) void shade_lanes(Lanes& l, const float* t,
-                                                                              const float* axis, const float* c) {
+// Whether every hit of the packet lies on instance `id`.
+TOF_LANE_LOOP bool all_hits_on(const RTCRayHit16& __restrict packet, int n, unsigned id) {
+  int other = 0;
+  for (int k = 0; k < kPacket; ++k)
+    other |= (k < n) & (packet.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) & (packet.hit.instID[0][k] != id);
+  return other == 0;
+}
+
+// Normalises both world normals and turns them towards where the ray came from (every
+// surface is two-sided); hit points and z depths. Misses come out as zeros.
+TOF_LANE_LOOP void finish_lanes(Lanes& __restrict l, const float* __restrict axis, const float* __restrict c) {
   for (int k = 0; k < kPacket; ++k) {
-    float gx = l.m[0][k] * l.gx[k] + l.m[1][k] * l.gy[k] + l.m[2][k] * l.gz[k];
-    float gy = l.m[3][k] * l.gx[k] + l.m[4][k] * l.gy[k] + l.m[5][k] * l.gz[k];
-    float gz = l.m[6][k] * l.gx[k] + l.m[7][k] * l.gy[k] + l.m[8][k] * l.gz[k];
-    float sx = l.m[0][k] * l.sx[k] + l.m[1][k] * l.sy[k] + l.m[2][k] * l.sz[k];
-    float sy = l.m[3][k] * l.sx[k] + l.m[4][k] * l.sy[k] + l.m[5][k] * l.sz[k];
-    float sz = l.m[6][k] * l.sx[k] + l.m[7][k] * l.sy[k] + l.m[8][k] * l.sz[k];
+    const float gx = l.gx[k], gy = l.gy[k], gz = l.gz[k], sx = l.sx[k], sy = l.sy[k], sz = l.sz[k];
     const float gl = std::sqrt(gx * gx + gy * gy + gz * gz), sl = std::sqrt(sx * sx + sy * sy + sz * sz);
-    // Two-sided surfaces: turn both normals towards where the ray came from.
     const float facing = (gx * l.dx[k] + gy * l.dy[k] + gz * l.dz[k]) > 0 ? -1.0f : 1.0f;
     const float gi = gl > 0 ? facing / gl : 0.0f, si = sl > 0 ? facing / sl : 0.0f;
     l.gx[k] = gx * gi, l.gy[k] = gy * gi, l.gz[k] = gz * gi;
     l.sx[k] = sx * si, l.sy[k] = sy * si, l.sz[k] = sz * si;
-    l.px[k] = l.ox[k] + t[k] * l.dx[k];
-    l.py[k] = l.oy[k] + t[k] * l.dy[k];
-    l.pz[k] = l.oz[k] + t[k] * l.dz[k];
-    l.depth[k] = (l.px[k] - c[0]) * axis[0] + (l.py[k] - c[1]) * axis[1] + (l.pz[k] - c[2]) * axis[2];
+    // t is 0 for a miss: its point is the ray origin, masked below.
+    const float t = l.t[k];
+    const float px = l.ox[k] + t * l.dx[k], py = l.oy[k] + t * l.dy[k], pz = l.oz[k] + t * l.dz[k];
+    const bool hit = l.hit[k] != 0;
+    l.px[k] = hit ? px : 0.0f;
+    l.py[k] = hit ? py : 0.0f;
+    l.pz[k] = hit ? pz : 0.0f;
+    // Along the chief ray, depth is t cos_axis; a thin-lens ray measures its hit point.
+    const float measured = (px - c[0]) * axis[0] + (py - c[1]) * axis[1] + (pz - c[2]) * axis[2];
+    const float along = t * l.cos_axis[k];
+    l.depth[k] = hit ? (l.from_centre[k] != 0 ? along : measured) : 0.0f;
   }
 }
 
-// shade_lanes for packets whose hits all share one instance: the normal matrix is one value
-// for every lane, and without vertex normals the shading normal is the geometric one.
-__attribute__((target_clones("avx512f", "avx2", "default"))) void shade_lanes_uniform(
-    Lanes& l, const float* t, const float* axis, const float* c, const float* m, bool shading_normals) {
+// Object-space normals of every lane through the instance's normal matrix (per lane).
+TOF_LANE_LOOP void normals_to_world(Lanes& __restrict l) {
   for (int k = 0; k < kPacket; ++k) {
-    const float gx = m[0] * l.gx[k] + m[1] * l.gy[k] + m[2] * l.gz[k];
-    const float gy = m[3] * l.gx[k] + m[4] * l.gy[k] + m[5] * l.gz[k];
-    const float gz = m[6] * l.gx[k] + m[7] * l.gy[k] + m[8] * l.gz[k];
-    const float gl = std::sqrt(gx * gx + gy * gy + gz * gz);
-    const float facing = (gx * l.dx[k] + gy * l.dy[k] + gz * l.dz[k]) > 0 ? -1.0f : 1.0f;
-    const float gi = gl > 0 ? facing / gl : 0.0f;
-    l.facing[k] = facing;
-    l.gx[k] = gx * gi, l.gy[k] = gy * gi, l.gz[k] = gz * gi;
-    l.px[k] = l.ox[k] + t[k] * l.dx[k];
-    l.py[k] = l.oy[k] + t[k] * l.dy[k];
-    l.pz[k] = l.oz[k] + t[k] * l.dz[k];
-    l.depth[k] = (l.px[k] - c[0]) * axis[0] + (l.py[k] - c[1]) * axis[1] + (l.pz[k] - c[2]) * axis[2];
+    const float gx = l.gx[k], gy = l.gy[k], gz = l.gz[k], sx = l.sx[k], sy = l.sy[k], sz = l.sz[k];
+    l.gx[k] = l.m[0][k] * gx + l.m[1][k] * gy + l.m[2][k] * gz;
+    l.gy[k] = l.m[3][k] * gx + l.m[4][k] * gy + l.m[5][k] * gz;
+    l.gz[k] = l.m[6][k] * gx + l.m[7][k] * gy + l.m[8][k] * gz;
+    l.sx[k] = l.m[0][k] * sx + l.m[1][k] * sy + l.m[2][k] * sz;
+    l.sy[k] = l.m[3][k] * sx + l.m[4][k] * sy + l.m[5][k] * sz;
+    l.sz[k] = l.m[6][k] * sx + l.m[7][k] * sy + l.m[8][k] * sz;
   }
-  if (!shading_normals) {
-    for (int k = 0; k < kPacket; ++k) l.sx[k] = l.gx[k], l.sy[k] = l.gy[k], l.sz[k] = l.gz[k];
-    return;
-  }
+}
+
+// Distance, cosine and (before shadow rays) visibility of one illuminator from every lane.
+TOF_LANE_LOOP void light_lanes(Lanes& __restrict l, const float* __restrict light, int at_centre) {
   for (int k = 0; k < kPacket; ++k) {
-    const float sx = m[0] * l.sx[k] + m[1] * l.sy[k] + m[2] * l.sz[k];
-    const float sy = m[3] * l.sx[k] + m[4] * l.sy[k] + m[5] * l.sz[k];
-    const float sz = m[6] * l.sx[k] + m[7] * l.sy[k] + m[8] * l.sz[k];
-    const float sl = std::sqrt(sx * sx + sy * sy + sz * sz);
-    // Same side as the geometric normal, which already faces the ray.
-    // Flipped with the geometric normal, as in shade_lanes.
-    const float si = sl > 0 ? l.facing[k] / sl : 0.0f;
-    l.sx[k] = sx * si, l.sy[k] = sy * si, l.sz[k] = sz * si;
+    const float tx = light[0] - l.px[k], ty = light[1] - l.py[k], tz = light[2] - l.pz[k];
+    const float d = std::sqrt(tx * tx + ty * ty + tz * tz);
+    const float towards = l.sx[k] * tx + l.sy[k] * ty + l.sz[k] * tz;
+    const float cos_off = d > 0 ? std::max(0.0f, towards / d) : 0.0f;
+    // A light on the far side of the surface (against the geometric normal) is blocked by it.
+    const int32_t visible_off = (l.gx[k] * tx + l.gy[k] * ty + l.gz[k] * tz) > 0 ? 1 : 0;
+    // The light sits where the ray started: same distance, seen along the ray, and it sees
+    // exactly what the camera sees.
+    const float cos_ray = std::max(0.0f, -(l.sx[k] * l.dx[k] + l.sy[k] * l.dy[k] + l.sz[k] * l.dz[k]));
+    const bool same = (at_centre != 0) & (l.from_centre[k] != 0);
+    const bool hit = l.hit[k] != 0;
+    l.light_distance[k] = hit ? (same ? l.t[k] : d) : 0.0f;
+    l.light_cos[k] = hit ? (same ? cos_ray : cos_off) : 0.0f;
+    l.light_visible[k] = hit ? (same ? 1 : visible_off) : 0;
+  }
+}
+
+// The per-lane hit values when every hit lies on one instance whose triangles share one
+// reflectivity and material and which has no vertex normals (the common case): a loop, no
+// table lookups. `m` is the instance's normal matrix, row-major.
+TOF_LANE_LOOP void uniform_hits(Lanes& __restrict l, const RTCRayHit16& __restrict packet, int n, int32_t object_id,
+                                float reflectivity, uint32_t material_id, const float* __restrict m) {
+  for (int k = 0; k < kPacket; ++k) {
+    const bool hit = (k < n) & (packet.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID);
+    // Embree reports the normal in the instance's object space.
+    const float t = packet.ray.tfar[k], nx = packet.hit.Ng_x[k], ny = packet.hit.Ng_y[k], nz = packet.hit.Ng_z[k];
+    l.hit[k] = hit ? 1 : 0;
+    l.t[k] = hit ? t : 0.0f;
+    l.object_id[k] = hit ? object_id : -1;
+    l.material_id[k] = hit ? material_id : 0u;
+    l.reflectivity[k] = hit ? reflectivity : 0.0f;
+    const float gx = hit ? nx : 0.0f, gy = hit ? ny : 0.0f, gz = hit ? nz : 0.0f;
+    l.gx[k] = m[0] * gx + m[1] * gy + m[2] * gz;
+    l.gy[k] = m[3] * gx + m[4] * gy + m[5] * gz;
+    l.gz[k] = m[6] * gx + m[7] * gy + m[8] * gz;
+    l.sx[k] = l.gx[k], l.sy[k] = l.gy[k], l.sz[k] = l.gz[k];
+  }
+}
+
+// Stores of one packet into a tile's arrays (padded to whole packets).
+TOF_LANE_LOOP void store_floats(const float* __restrict lane, float* __restrict out) {
+  for (int k = 0; k < kPacket; ++k) out[k] = lane[k];
+}
+TOF_LANE_LOOP void store_flags(const int32_t* __restrict lane, uint8_t* __restrict out) {
+  for (int k = 0; k < kPacket; ++k) out[k] = uint8_t(lane[k]);
+}
+TOF_LANE_LOOP void store_vectors(const float* __restrict x, const float* __restrict y, const float* __restrict z,
+                                 Vec3f* __restrict out) {
+  for (int k = 0; k < kPacket; ++k) out[k] = {x[k], y[k], z[k]};
+}
+// With several illuminators, each one's values are interleaved: [sample * lights + light].
+TOF_LANE_LOOP void store_light(const Lanes& __restrict l, int stride, float* __restrict distance,
+                               float* __restrict cosine, uint8_t* __restrict visible) {
+  for (int k = 0; k < kPacket; ++k) {
+    distance[k * stride] = l.light_distance[k];
+    cosine[k * stride] = l.light_cos[k];
+    visible[k * stride] = uint8_t(l.light_visible[k]);
   }
 }
 
@@ -244,7 +337,8 @@ void EmbreeRenderer::gather(const View& view, const Tile& tile, SampleBuffer& ou
   const int per_pixel = pattern.count();
   const int width = lens.intrinsics().width;
   const int light_count = int(view.lights.size());
-  out.resize(tile.pixel_count() * per_pixel, light_count);
+  const SampleFields fields = view.fields;
+  out.resize(tile.pixel_count() * per_pixel, light_count, fields);
 
   const Eigen::Matrix3f rig_to_world = view.camera_to_world.orientation.toRotationMatrix().cast<float>();
   const Eigen::Vector3f centre = view.camera_to_world.position.cast<float>();
@@ -268,6 +362,57 @@ void EmbreeRenderer::gather(const View& view, const Tile& tile, SampleBuffer& ou
     light_positions[l] = view.lights[l].position_world.cast<float>();
     light_at_centre[l] = view.lights[l].at_optical_centre;
   }
+  // Light cosines use the shading normal, visibility the geometric one.
+  const bool want_lights = fields.has(SampleField::lights) && light_count > 0;
+  const bool want_normals =
+      want_lights || fields.has(SampleField::normal) || fields.has(SampleField::geometric_normal);
+  const bool want_points = want_lights || fields.has(SampleField::position) || fields.has(SampleField::depth_m);
+
+  // Every sample's pixel, pattern index, weight and point on the z = 1 image plane, for the
+  // whole tile (samples run pixel by pixel, row by row), before any packet. Without
+  // distortion x depends on the column and y on the row only: tabulate those first.
+  thread_local std::vector<float> plane_x, plane_y, column_x, row_y;
+  thread_local std::vector<uint8_t> off_centre;  // thin-lens samples away from the lens centre
+  const int tile_w = tile.x1 - tile.x0, tile_h = tile.y1 - tile.y0;
+  plane_x.assign(out.pixel.size(), 0.0f);
+  plane_y.assign(out.pixel.size(), 0.0f);
+  off_centre.resize(size_t(per_pixel));
+  column_x.resize(size_t(tile_w) * per_pixel);
+  row_y.resize(size_t(tile_h) * per_pixel);
+  for (int s = 0; s < per_pixel; ++s) {
+    const PixelSample& ps = pattern[s];
+    off_centre[size_t(s)] = thin && (ps.lens.x() != 0 || ps.lens.y() != 0);
+    for (int u = 0; u < tile_w; ++u)
+      column_x[size_t(u) * per_pixel + s] = float((tile.x0 + u + ps.du - intrinsics.cx) * inv_fx);
+    for (int v = 0; v < tile_h; ++v)
+      row_y[size_t(v) * per_pixel + s] = float((tile.y0 + v + ps.dv - intrinsics.cy) * inv_fy);
+  }
+  {
+    int32_t* __restrict pixel = out.pixel.data();
+    uint16_t* __restrict sample = out.sample.data();
+    float* __restrict weight = out.weight.data();
+    float* __restrict x = plane_x.data();
+    float* __restrict y = plane_y.data();
+    size_t i = 0;
+    for (int v = tile.y0; v < tile.y1; ++v)
+      for (int u = tile.x0; u < tile.x1; ++u)
+        for (int s = 0; s < per_pixel; ++s, ++i) {
+          pixel[i] = v * width + u;
+          sample[i] = uint16_t(s);
+          weight[i] = float(pattern[s].weight);
+          if (!distorted) {
+            x[i] = column_x[size_t(u - tile.x0) * per_pixel + s];
+            y[i] = row_y[size_t(v - tile.y0) * per_pixel + s];
+          } else {
+            const PixelSample& ps = pattern[s];
+            const Eigen::Vector2d xy =
+                ps.du == 0 && ps.dv == 0 ? lens.undistort_pixel(u, v) : lens.undistort(u + ps.du, v + ps.dv);
+            x[i] = float(xy.x());
+            y[i] = float(xy.y());
+          }
+        }
+    for (; i < out.pixel.size(); ++i) pixel[i] = 0, sample[i] = 0, weight[i] = 0.0f;
+  }
 
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
@@ -281,67 +426,25 @@ void EmbreeRenderer::gather(const View& view, const Tile& tile, SampleBuffer& ou
   alignas(64) int valid[kPacket];
   alignas(64) int shadow_valid[kPacket];
   Lanes lanes;
-  bool from_centre[kPacket];
-
-  // Raw pointers, loaded once: stores through uint8_t may alias anything, so through the
-  // vectors the compiler would reload every data pointer after each of them.
-  float* const __restrict out_cos_axis = out.cos_axis.data();
-  float* const __restrict out_depth_m = out.depth_m.data();
-  float* const __restrict out_distance_m = out.distance_m.data();
-  Vec3f* const __restrict out_geometric_normal = out.geometric_normal.data();
-  uint8_t* const __restrict out_hit = out.hit.data();
-  float* const __restrict out_light_cos = out.light_cos.data();
-  float* const __restrict out_light_distance_m = out.light_distance_m.data();
-  uint8_t* const __restrict out_light_visible = out.light_visible.data();
-  uint32_t* const __restrict out_material_id = out.material_id.data();
-  Vec3f* const __restrict out_normal = out.normal.data();
-  int32_t* const __restrict out_object_id = out.object_id.data();
-  int32_t* const __restrict out_pixel = out.pixel.data();
-  Vec3f* const __restrict out_position = out.position.data();
-  float* const __restrict out_reflectivity = out.reflectivity.data();
-  uint16_t* const __restrict out_sample = out.sample.data();
-  float* const __restrict out_weight = out.weight.data();
+  for (int k = 0; k < kPacket; ++k) lanes.from_centre[k] = 1;
 
   const int total = out.count;
-  int next_sample = 0, next_u = tile.x0, next_v = tile.y0;
   for (int first = 0; first < total; first += kPacket) {
     const int n = std::min(kPacket, total - first);
-    bool any_special = false;  // a lane through a distorted lens or off the lens centre
-    for (int k = 0; k < kPacket; ++k) {
-      if (k >= n) {
-        lanes.x[k] = lanes.y[k] = 0.0f;
-        from_centre[k] = true;
-        continue;
+    pinhole_rays(lanes, packet, valid, n, &plane_x[size_t(first)], &plane_y[size_t(first)], cv_to_world_rows.data(),
+                 centre.data());
+    bool any_special = false;  // a lane off the lens centre
+    if (thin)
+      for (int k = 0; k < kPacket; ++k) {
+        const bool off = k < n && off_centre[out.sample[size_t(first + k)]];
+        lanes.from_centre[k] = off ? 0 : 1;
+        any_special |= off;
       }
-      const int index = first + k;
-      // Samples run pixel by pixel, row by row: step the counters instead of dividing.
-      const int s = next_sample, u = next_u, v = next_v;
-      if (++next_sample == per_pixel) {
-        next_sample = 0;
-        if (++next_u == tile.x1) {
-          next_u = tile.x0;
-          ++next_v;
-        }
-      }
-      const PixelSample& ps = pattern[s];
-      Eigen::Vector2d xy;
-      if (!distorted) xy = {(u + ps.du - intrinsics.cx) * inv_fx, (v + ps.dv - intrinsics.cy) * inv_fy};
-      else if (ps.du == 0 && ps.dv == 0) xy = lens.undistort_pixel(u, v);
-      else xy = lens.undistort(u + ps.du, v + ps.dv);
-      lanes.x[k] = float(xy.x());
-      lanes.y[k] = float(xy.y());
-      from_centre[k] = !(thin && (ps.lens.x() != 0 || ps.lens.y() != 0));
-      any_special |= !from_centre[k];
-      out_pixel[index] = v * width + u;
-      out_sample[index] = uint16_t(s);
-      out_weight[index] = float(ps.weight);
-    }
-    pinhole_rays(lanes, cv_to_world_rows.data(), centre.data());
     if (any_special) {
       for (int k = 0; k < n; ++k) {
-        if (from_centre[k]) continue;
+        if (lanes.from_centre[k]) continue;
         // Through the lens point towards where the chief ray meets the plane of focus.
-        const PixelSample& ps = pattern[out_sample[first + k]];
+        const PixelSample& ps = pattern[out.sample[size_t(first + k)]];
         const Eigen::Vector3f focus_point = Eigen::Vector3f(lanes.x[k], lanes.y[k], 1.0f) * focus;
         const Eigen::Vector3f origin_cv(float(ps.lens.x()) * aperture_r, float(ps.lens.y()) * aperture_r, 0.0f);
         const Eigen::Vector3f to_focus = focus_point - origin_cv;
@@ -349,169 +452,127 @@ void EmbreeRenderer::gather(const View& view, const Tile& tile, SampleBuffer& ou
         lanes.ox[k] = o.x(), lanes.oy[k] = o.y(), lanes.oz[k] = o.z();
         lanes.dx[k] = d.x(), lanes.dy[k] = d.y(), lanes.dz[k] = d.z();
         lanes.path_offset[k] = focus_point.norm() - to_focus.norm();
+        packet.ray.org_x[k] = o.x(), packet.ray.org_y[k] = o.y(), packet.ray.org_z[k] = o.z();
+        packet.ray.dir_x[k] = d.x(), packet.ray.dir_y[k] = d.y(), packet.ray.dir_z[k] = d.z();
       }
-    }
-    for (int k = 0; k < kPacket; ++k) {
-      valid[k] = k < n ? -1 : 0;
-      packet.ray.org_x[k] = lanes.ox[k];
-      packet.ray.org_y[k] = lanes.oy[k];
-      packet.ray.org_z[k] = lanes.oz[k];
-      packet.ray.dir_x[k] = lanes.dx[k];
-      packet.ray.dir_y[k] = lanes.dy[k];
-      packet.ray.dir_z[k] = lanes.dz[k];
-      packet.ray.tnear[k] = 0.0f;
-      packet.ray.tfar[k] = std::numeric_limits<float>::infinity();
-      packet.ray.mask[k] = 0xFFFFFFFF;
-      packet.ray.time[k] = 0.0f;
-      packet.ray.flags[k] = 0;
-      packet.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
-      packet.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
     }
     rtcIntersect16(valid, impl.top, &context, &packet);
 
-    // Per lane: the instance's normal matrix and the object-space normals (the per-triangle
-    // tables of big meshes miss the cache, so ask for every lane's entries first).
-    for (int k = 0; k < n; ++k) {
-      if (packet.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
-      const Mesh& mesh = *impl.instances[packet.hit.instID[0][k]].mesh;
-      const unsigned prim = packet.hit.primID[k];
-      __builtin_prefetch(&mesh.triangle_material[prim]);
-      __builtin_prefetch(&mesh.triangle_reflectivity[prim]);
-      if (!mesh.normals.empty()) __builtin_prefetch(&mesh.triangles[prim]);
-    }
-    // Usually every hit of a packet lies on one instance: then its matrix is one value.
+    // Usually every hit of a packet lies on one instance (then its normal matrix is one value),
+    // whose triangles all share one reflectivity and material.
     unsigned shared = RTC_INVALID_GEOMETRY_ID;
-    bool uniform = true;
-    for (int k = 0; k < n; ++k) {
-      if (packet.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
-      if (shared == RTC_INVALID_GEOMETRY_ID) shared = packet.hit.instID[0][k];
-      else uniform &= packet.hit.instID[0][k] == shared;
-    }
-    for (int k = 0; k < kPacket; ++k) {
-      const bool hit = k < n && packet.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
-      if (!hit) {
-        if (!uniform)
-          for (auto& row : lanes.m) row[k] = 0.0f;
-        lanes.gx[k] = lanes.gy[k] = lanes.gz[k] = lanes.sx[k] = lanes.sy[k] = lanes.sz[k] = 0.0f;
-        packet.ray.tfar[k] = 0.0f;
-        continue;
+    for (int k = 0; k < n && shared == RTC_INVALID_GEOMETRY_ID; ++k)
+      if (packet.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) shared = packet.hit.instID[0][k];
+    const bool uniform = shared == RTC_INVALID_GEOMETRY_ID || all_hits_on(packet, n, shared);
+    const EmbreePosedScene::Instance* only =
+        uniform && shared != RTC_INVALID_GEOMETRY_ID ? &impl.instances[shared] : nullptr;
+    if (only && only->reflectivity && only->material_id && only->mesh->normals.empty()) {
+      const Eigen::Matrix<float, 3, 3, Eigen::RowMajor> m = only->normal_to_world;
+      uniform_hits(lanes, packet, n, only->object_id, *only->reflectivity, *only->material_id, m.data());
+      if (want_normals || want_points) finish_lanes(lanes, axis_world.data(), centre.data());
+    } else {
+      // Per lane: what the hit instance and triangle say (the per-triangle tables of big
+      // meshes miss the cache, so ask for every lane's entries first).
+      for (int k = 0; k < n; ++k) {
+        if (packet.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
+        const EmbreePosedScene::Instance& instance = impl.instances[packet.hit.instID[0][k]];
+        const unsigned prim = packet.hit.primID[k];
+        if (!instance.material_id) __builtin_prefetch(&instance.mesh->triangle_material[prim]);
+        if (!instance.reflectivity) __builtin_prefetch(&instance.mesh->triangle_reflectivity[prim]);
+        if (!instance.mesh->normals.empty()) __builtin_prefetch(&instance.mesh->triangles[prim]);
       }
-      const EmbreePosedScene::Instance& instance = impl.instances[packet.hit.instID[0][k]];
-      const Mesh& mesh = *instance.mesh;
-      if (!uniform)
+      for (int k = 0; k < kPacket; ++k) {
+        const bool hit = k < n && packet.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+        lanes.hit[k] = hit ? 1 : 0;
+        if (!hit) {
+          for (auto& row : lanes.m) row[k] = 0.0f;
+          lanes.gx[k] = lanes.gy[k] = lanes.gz[k] = lanes.sx[k] = lanes.sy[k] = lanes.sz[k] = 0.0f;
+          lanes.t[k] = 0.0f;
+          lanes.object_id[k] = -1;
+          lanes.material_id[k] = 0;
+          lanes.reflectivity[k] = 0.0f;
+          continue;
+        }
+        const EmbreePosedScene::Instance& instance = impl.instances[packet.hit.instID[0][k]];
+        const Mesh& mesh = *instance.mesh;
+        const unsigned prim = packet.hit.primID[k];
+        lanes.t[k] = packet.ray.tfar[k];
+        lanes.object_id[k] = instance.object_id;
+        lanes.material_id[k] = instance.material_id ? *instance.material_id : mesh.triangle_material[prim];
+        lanes.reflectivity[k] = instance.reflectivity ? *instance.reflectivity : mesh.triangle_reflectivity[prim];
+        if (!want_normals) continue;
         for (int r = 0; r < 3; ++r)
           for (int c = 0; c < 3; ++c) lanes.m[3 * r + c][k] = instance.normal_to_world(r, c);
-      // Embree reports the normal in the instance's object space.
-      lanes.gx[k] = packet.hit.Ng_x[k], lanes.gy[k] = packet.hit.Ng_y[k], lanes.gz[k] = packet.hit.Ng_z[k];
-      if (mesh.normals.empty()) {
-        lanes.sx[k] = lanes.gx[k], lanes.sy[k] = lanes.gy[k], lanes.sz[k] = lanes.gz[k];
-      } else {
-        const auto& tri = mesh.triangles[packet.hit.primID[k]];
-        const Vec3f &n0 = mesh.normals[tri[0]], &n1 = mesh.normals[tri[1]], &n2 = mesh.normals[tri[2]];
-        const float b1 = packet.hit.u[k], b2 = packet.hit.v[k], b0 = 1.0f - b1 - b2;
-        lanes.sx[k] = b0 * n0.x + b1 * n1.x + b2 * n2.x;
-        lanes.sy[k] = b0 * n0.y + b1 * n1.y + b2 * n2.y;
-        lanes.sz[k] = b0 * n0.z + b1 * n1.z + b2 * n2.z;
+        // Embree reports the normal in the instance's object space.
+        lanes.gx[k] = packet.hit.Ng_x[k], lanes.gy[k] = packet.hit.Ng_y[k], lanes.gz[k] = packet.hit.Ng_z[k];
+        if (mesh.normals.empty()) {
+          lanes.sx[k] = lanes.gx[k], lanes.sy[k] = lanes.gy[k], lanes.sz[k] = lanes.gz[k];
+        } else {
+          const auto& tri = mesh.triangles[prim];
+          const Vec3f &n0 = mesh.normals[tri[0]], &n1 = mesh.normals[tri[1]], &n2 = mesh.normals[tri[2]];
+          const float b1 = packet.hit.u[k], b2 = packet.hit.v[k], b0 = 1.0f - b1 - b2;
+          lanes.sx[k] = b0 * n0.x + b1 * n1.x + b2 * n2.x;
+          lanes.sy[k] = b0 * n0.y + b1 * n1.y + b2 * n2.y;
+          lanes.sz[k] = b0 * n0.z + b1 * n1.z + b2 * n2.z;
+        }
       }
-    }
-    if (uniform && shared != RTC_INVALID_GEOMETRY_ID) {
-      const EmbreePosedScene::Instance& instance = impl.instances[shared];
-      const Eigen::Matrix<float, 3, 3, Eigen::RowMajor> m = instance.normal_to_world;
-      shade_lanes_uniform(lanes, packet.ray.tfar, axis_world.data(), centre.data(), m.data(),
-                          !instance.mesh->normals.empty());
-    } else {
-      shade_lanes(lanes, packet.ray.tfar, axis_world.data(), centre.data());
+      if (want_normals) normals_to_world(lanes);
+      if (want_normals || want_points) finish_lanes(lanes, axis_world.data(), centre.data());
     }
 
-    for (int k = 0; k < n; ++k) {
-      const int index = first + k;
-      out_cos_axis[index] = lanes.cos_axis[k];
-      if (packet.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) {
-        out_hit[index] = 0;
-        out_object_id[index] = -1;
-        out_distance_m[index] = out_depth_m[index] = out_reflectivity[index] = 0.0f;
-        out_position[index] = out_normal[index] = out_geometric_normal[index] = Vec3f{};
-        out_material_id[index] = 0;
-        for (int l = 0; l < light_count; ++l) {
-          out_light_distance_m[size_t(index) * light_count + l] = 0.0f;
-          out_light_cos[size_t(index) * light_count + l] = 0.0f;
-          out_light_visible[size_t(index) * light_count + l] = 0;
-        }
-        continue;
-      }
-      const EmbreePosedScene::Instance& instance = impl.instances[packet.hit.instID[0][k]];
-      const Mesh& mesh = *instance.mesh;
-      const unsigned prim = packet.hit.primID[k];
-      const float t = packet.ray.tfar[k];
-      out_hit[index] = 1;
-      out_object_id[index] = instance.object_id;
-      out_material_id[index] = mesh.triangle_material[prim];
-      out_reflectivity[index] = instance.nir_reflectivity ? *instance.nir_reflectivity : mesh.triangle_reflectivity[prim];
-      out_distance_m[index] = t + lanes.path_offset[k];
-      out_depth_m[index] = from_centre[k] ? t * lanes.cos_axis[k] : lanes.depth[k];
-      out_position[index] = {lanes.px[k], lanes.py[k], lanes.pz[k]};
-      out_normal[index] = {lanes.sx[k], lanes.sy[k], lanes.sz[k]};
-      out_geometric_normal[index] = {lanes.gx[k], lanes.gy[k], lanes.gz[k]};
-      const Eigen::Vector3f p(lanes.px[k], lanes.py[k], lanes.pz[k]);
-      const Eigen::Vector3f shading(lanes.sx[k], lanes.sy[k], lanes.sz[k]);
-      const Eigen::Vector3f geometric(lanes.gx[k], lanes.gy[k], lanes.gz[k]);
-      for (int l = 0; l < light_count; ++l) {
-        const size_t slot = size_t(index) * light_count + l;
-        if (from_centre[k] && light_at_centre[l]) {
-          // The light sits where the ray started: same distance, seen along the ray, and
-          // it sees exactly what the camera sees.
-          out_light_distance_m[slot] = t;
-          out_light_cos[slot] =
-              std::max(0.0f, -(shading.x() * lanes.dx[k] + shading.y() * lanes.dy[k] + shading.z() * lanes.dz[k]));
-          out_light_visible[slot] = 1;
-          continue;
-        }
-        const Eigen::Vector3f to_light = light_positions[l] - p;
-        const float d = to_light.norm();
-        out_light_distance_m[slot] = d;
-        out_light_cos[slot] = d > 0 ? std::max(0.0f, shading.dot(to_light) / d) : 0.0f;
-        // A light on the far side of the surface (against the geometric normal) is blocked by it.
-        out_light_visible[slot] = geometric.dot(to_light) > 0 ? 1 : 0;
-      }
-    }
+    const size_t at = size_t(first);
+    store_flags(lanes.hit, &out.hit[at]);
+    store_floats(lanes.cos_axis, &out.cos_axis[at]);
+    if (fields.has(SampleField::distance_m))
+      for (int k = 0; k < kPacket; ++k) out.distance_m[at + k] = lanes.hit[k] ? lanes.t[k] + lanes.path_offset[k] : 0.0f;
+    if (fields.has(SampleField::depth_m)) store_floats(lanes.depth, &out.depth_m[at]);
+    if (fields.has(SampleField::position)) store_vectors(lanes.px, lanes.py, lanes.pz, &out.position[at]);
+    if (fields.has(SampleField::normal)) store_vectors(lanes.sx, lanes.sy, lanes.sz, &out.normal[at]);
+    if (fields.has(SampleField::geometric_normal))
+      store_vectors(lanes.gx, lanes.gy, lanes.gz, &out.geometric_normal[at]);
+    if (fields.has(SampleField::object_id)) std::memcpy(&out.object_id[at], lanes.object_id, sizeof lanes.object_id);
+    if (fields.has(SampleField::material_id))
+      std::memcpy(&out.material_id[at], lanes.material_id, sizeof lanes.material_id);
+    if (fields.has(SampleField::reflectivity)) store_floats(lanes.reflectivity, &out.reflectivity[at]);
+    if (!want_lights) continue;
 
-    // Shadow packets: one per illuminator away from the optical centre.
-    if (!view.shadows) continue;
     for (int l = 0; l < light_count; ++l) {
-      if (light_at_centre[l]) continue;
-      bool any = false;
-      for (int k = 0; k < kPacket; ++k) {
-        const int index = first + k;
-        const size_t slot = size_t(index) * light_count + l;
-        if (k >= n || !out_hit[index] || !out_light_visible[slot]) {
-          shadow_valid[k] = 0;
-          continue;
+      light_lanes(lanes, light_positions[l].data(), light_at_centre[l] ? 1 : 0);
+      // Shadow rays, for an illuminator away from the optical centre.
+      if (view.shadows && !light_at_centre[l]) {
+        bool any = false;
+        for (int k = 0; k < kPacket; ++k) {
+          if (!lanes.light_visible[k]) {
+            shadow_valid[k] = 0;
+            continue;
+          }
+          any = true;
+          shadow_valid[k] = -1;
+          const float d = lanes.light_distance[k];
+          const Eigen::Vector3f p(lanes.px[k], lanes.py[k], lanes.pz[k]);
+          const Eigen::Vector3f dir = (light_positions[l] - p) / d;
+          // Leave the surface by a small distance that scales with the scene, along the normal.
+          const float offset = 1e-4f * std::max(1.0f, d);
+          shadow.org_x[k] = p.x() + lanes.gx[k] * offset;
+          shadow.org_y[k] = p.y() + lanes.gy[k] * offset;
+          shadow.org_z[k] = p.z() + lanes.gz[k] * offset;
+          shadow.dir_x[k] = dir.x();
+          shadow.dir_y[k] = dir.y();
+          shadow.dir_z[k] = dir.z();
+          shadow.tnear[k] = 0.0f;
+          shadow.tfar[k] = d * (1.0f - 1e-4f);
+          shadow.mask[k] = 0xFFFFFFFF;
+          shadow.time[k] = 0.0f;
+          shadow.flags[k] = 0;
         }
-        any = true;
-        shadow_valid[k] = -1;
-        const Vec3f& p = out_position[index];
-        const Vec3f& g = out_geometric_normal[index];
-        const float d = out_light_distance_m[slot];
-        const Eigen::Vector3f dir = (light_positions[l] - Eigen::Vector3f(p.x, p.y, p.z)) / d;
-        // Leave the surface by a small distance that scales with the scene, along the normal.
-        const float offset = 1e-4f * std::max(1.0f, d);
-        shadow.org_x[k] = p.x + g.x * offset;
-        shadow.org_y[k] = p.y + g.y * offset;
-        shadow.org_z[k] = p.z + g.z * offset;
-        shadow.dir_x[k] = dir.x();
-        shadow.dir_y[k] = dir.y();
-        shadow.dir_z[k] = dir.z();
-        shadow.tnear[k] = 0.0f;
-        shadow.tfar[k] = d * (1.0f - 1e-4f);
-        shadow.mask[k] = 0xFFFFFFFF;
-        shadow.time[k] = 0.0f;
-        shadow.flags[k] = 0;
+        if (any) {
+          rtcOccluded16(shadow_valid, impl.top, &incoherent, &shadow);
+          for (int k = 0; k < kPacket; ++k)
+            if (shadow_valid[k] && shadow.tfar[k] == -std::numeric_limits<float>::infinity()) lanes.light_visible[k] = 0;
+        }
       }
-      if (!any) continue;
-      rtcOccluded16(shadow_valid, impl.top, &incoherent, &shadow);
-      for (int k = 0; k < n; ++k)
-        if (shadow_valid[k] && shadow.tfar[k] == -std::numeric_limits<float>::infinity())
-          out_light_visible[size_t(first + k) * light_count + l] = 0;
+      const size_t slot = at * size_t(light_count) + size_t(l);
+      store_light(lanes, light_count, &out.light_distance_m[slot], &out.light_cos[slot], &out.light_visible[slot]);
     }
   }
 }

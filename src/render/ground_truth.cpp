@@ -6,6 +6,12 @@ Frame render_ground_truth(const Renderer& renderer, const View& view) {
   const SamplePattern centre = SamplePattern::centre();
   View gt = view;
   gt.pattern = &centre;
+  gt.fields = SampleFields::none()
+                  .add(SampleField::distance_m)
+                  .add(SampleField::depth_m)
+                  .add(SampleField::normal)
+                  .add(SampleField::object_id)
+                  .add(SampleField::reflectivity);
   // The centre sample's lens point is the lens centre: a thin lens then traces the chief ray.
   const Lens& lens = *view.lens;
 

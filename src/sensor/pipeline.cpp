@@ -130,6 +130,8 @@ Pipeline::Pipeline(const SceneDesc& scene, StageRegistry& registry) {
         throw InputError(desc ? desc->loc : SourceLoc{scene.path},
                          fmt::format("stage '{}' reads '{}', which no earlier stage writes", name, r));
     if (info->kind == StageKind::sample) {
+      for (const auto& r : info->reads)
+        if (auto field = SampleFields::named(r)) sample_fields_.add(*field);
       if (!pixel_.empty())
         throw InputError(desc ? desc->loc : SourceLoc{scene.path},
                          fmt::format("sample stage '{}' comes after a pixel stage: sample stages see the gathered "

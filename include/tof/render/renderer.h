@@ -38,6 +38,7 @@ struct View {
   Pose camera_to_world;  // rig frame (x right, y up, -z forward) to world
   std::vector<LightPlacement> lights;
   bool shadows = true;
+  SampleFields fields = SampleFields::all();  // what gather() fills in the SampleBuffer
 };
 
 class Renderer {
@@ -45,7 +46,8 @@ class Renderer {
   virtual ~Renderer() = default;
   // The objects posed at a time (their tracks evaluated). Cheap: meshes are shared.
   virtual std::shared_ptr<const PosedScene> pose(double time_s) const = 0;
-  // Every sample of every pixel of `tile`; `out` is resized to tile pixels x pattern samples.
+  // Every sample of every pixel of `tile`; `out` is resized to tile pixels x pattern samples
+  // and gets the view's fields.
   virtual void gather(const View& view, const Tile& tile, SampleBuffer& out) const = 0;
 };
 

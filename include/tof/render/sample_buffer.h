@@ -3,24 +3,66 @@
 // arrays (the paper's "gathering fragment program" output, per ray instead of per fragment).
 // Positions and normals are in the world frame; normals face the camera.
 #include <cstdint>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "tof/scene/mesh.h"
 
 namespace tof {
 
+// The per-sample values a consumer reads, so that the renderer fills only those: writing
+// all of them costs as much as Embree's own tracing of a coherent ray. pixel, sample,
+// weight, hit and cos_axis are always filled.
+enum class SampleField : uint32_t {
+  distance_m = 1u << 0,
+  depth_m = 1u << 1,
+  position = 1u << 2,
+  normal = 1u << 3,
+  geometric_normal = 1u << 4,
+  object_id = 1u << 5,
+  material_id = 1u << 6,
+  reflectivity = 1u << 7,
+  lights = 1u << 8,  // light_distance_m, light_cos and light_visible
+};
+
+class SampleFields {
+ public:
+  static SampleFields all() { return SampleFields(0x1FFu); }
+  static SampleFields none() { return SampleFields(0u); }
+  // The field of a SampleBuffer member's name ("light_cos" -> lights); nothing for the
+  // always-filled members and for names that are not SampleBuffer members.
+  static std::optional<SampleField> named(const std::string& name);
+
+  bool has(SampleField f) const { return (bits_ & uint32_t(f)) != 0; }
+  SampleFields& add(SampleField f) {
+    bits_ |= uint32_t(f);
+    return *this;
+  }
+  bool operator==(const SampleFields&) const = default;
+
+ private:
+  explicit SampleFields(uint32_t bits) : bits_(bits) {}
+  uint32_t bits_;
+};
+
 struct SampleBuffer {
+  // Arrays are padded to whole packets of this many samples, so that the renderer's packet
+  // loops may write every lane; entries past `count` mean nothing.
+  static constexpr int kPadding = 16;
+
   int count = 0;   // samples in use
   int lights = 0;  // illuminators per sample
+  SampleFields fields = SampleFields::all();  // which of the members below are filled
 
   std::vector<int32_t> pixel;      // image pixel index v * W + u
   std::vector<uint16_t> sample;    // index into the SamplePattern
   std::vector<float> weight;       // the pattern's weight of this sample (sums to 1 per pixel)
   std::vector<uint8_t> hit;        // 1 when the ray hit a surface; the rest is then valid
+  std::vector<float> cos_axis;     // cosine between the pixel's chief ray and the optical axis
   std::vector<float> distance_m;   // radial distance from the optical centre (thin lens: the
                                    // equal-optical-path distance, see docs/physics.md)
   std::vector<float> depth_m;      // z of the hit in the OpenCV camera frame
-  std::vector<float> cos_axis;     // cosine between the pixel's chief ray and the optical axis
   std::vector<Vec3f> position;     // hit point
   std::vector<Vec3f> normal;       // shading normal
   std::vector<Vec3f> geometric_normal;
@@ -32,15 +74,8 @@ struct SampleBuffer {
   std::vector<float> light_cos;         // cosine between the normal and the direction to L, >= 0
   std::vector<uint8_t> light_visible;   // 1 when nothing blocks P from L
 
-  void resize(int samples, int light_count) {
-    count = samples;
-    lights = light_count;
-    const size_t n = size_t(samples), nl = n * size_t(light_count);
-    pixel.resize(n), sample.resize(n), weight.resize(n), hit.resize(n), distance_m.resize(n), depth_m.resize(n);
-    cos_axis.resize(n), position.resize(n), normal.resize(n), geometric_normal.resize(n), object_id.resize(n);
-    material_id.resize(n), reflectivity.resize(n);
-    light_distance_m.resize(nl), light_cos.resize(nl), light_visible.resize(nl);
-  }
+  // Sizes the filled members for `samples` samples (padded) and empties the others.
+  void resize(int samples, int light_count, SampleFields wanted = SampleFields::all());
 };
 
 }  // namespace tof

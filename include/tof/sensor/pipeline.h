@@ -27,12 +27,15 @@ class Pipeline {
   bool empty() const { return sample_.empty() && pixel_.empty(); }
   // The channels the stages write, in stage order, per-phase ones as "name_<i>".
   const std::vector<std::string>& written_channels() const { return written_channels_; }
+  // The gathered per-sample values the sample stages read: the renderer fills only these.
+  SampleFields sample_fields() const { return sample_fields_; }
 
  private:
   std::vector<std::unique_ptr<SampleStage>> sample_;
   std::vector<std::unique_ptr<PixelStage>> pixel_;
   std::vector<std::string> names_;
   std::vector<std::string> written_channels_;
+  SampleFields sample_fields_ = SampleFields::none();
 };
 
 // The default PMD stages, in order.

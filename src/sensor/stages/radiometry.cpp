@@ -12,13 +12,17 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void one_light(
     int n, const uint8_t* __restrict hit, const float* __restrict cos_axis, const float* __restrict reflectivity,
     const float* __restrict distance, const float* __restrict light_cos, const uint8_t* __restrict visible,
     float intensity, float cone_cos, float scale, float ambient, float* __restrict signal, float* __restrict ambient_e) {
+  // Every load is unconditional (the values of a miss are zeros, not garbage): a load under a
+  // condition keeps GCC from vectorising the loop.
   for (int i = 0; i < n; ++i) {
     const float cos2 = cos_axis[i] * cos_axis[i];
-    const float per_irradiance = hit[i] ? reflectivity[i] * cos2 * cos2 * scale : 0.0f;
+    const float lit_surface = reflectivity[i] * cos2 * cos2 * scale;
+    const float per_irradiance = hit[i] ? lit_surface : 0.0f;
     ambient_e[i] = ambient * per_irradiance;
     const float d = distance[i];
-    const bool lit = visible[i] && d > 0 && cos_axis[i] >= cone_cos;
-    signal[i] = lit ? intensity * light_cos[i] / (d * d) * per_irradiance : 0.0f;
+    const float from_light = intensity * light_cos[i] / (d * d) * per_irradiance;
+    const bool lit = (visible[i] != 0) & (d > 0) & (cos_axis[i] >= cone_cos);  // no short-circuit branches
+    signal[i] = lit ? from_light : 0.0f;
   }
 }
 
