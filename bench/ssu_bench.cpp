@@ -1,6 +1,6 @@
 // What the Sensor Simulation Unit adds to gathering: a whole frame (ground truth, 4 phase
 // images gathered, the default PMD stages) against the same gathers with nothing consuming
-// them, on the bundled example scene at 176 x 144 with 9 samples per pixel.
+// them (gathering the same per-sample values), on the bundled example scene at 176 x 144 with 9 samples per pixel.
 //   ./build/bench/ssu_bench
 #include <benchmark/benchmark.h>
 
@@ -25,7 +25,8 @@ void BM_GatherOnly(benchmark::State& state) {
     const tof::FrameTiming t = sim.timing(0);
     benchmark::DoNotOptimize(tof::render_ground_truth(sim.renderer(), sim.view_at(t.gt_time_s)));
     for (int i = 0; i < int(t.exposures.size()); ++i)
-      sim.gather_exposure(t, i, [&](const tof::Tile&, const tof::SampleBuffer& b, int) { samples += b.count; });
+      sim.gather_exposure(
+          t, i, [&](const tof::Tile&, const tof::SampleBuffer& b, int) { samples += b.count; }, sim.sample_fields());
   }
 }
 

@@ -56,7 +56,7 @@ Frame Simulator::render(int frame_index) const {
           for (const auto& stage : pipeline_->sample_stages())
             stage->run(context, int(i), samples, values, taps, time_weight);
         },
-        pipeline_->sample_fields());
+        sample_fields());
   }
   for (size_t i = 0; i < t.exposures.size(); ++i) {
     Channel& a = frame.add(fmt::format("tap_a_{}", i), DType::f32, intrinsics_.width, intrinsics_.height);
@@ -69,6 +69,8 @@ Frame Simulator::render(int frame_index) const {
 }
 
 const Renderer& Simulator::renderer() const { return *renderer_; }
+
+SampleFields Simulator::sample_fields() const { return pipeline_->sample_fields(); }
 
 std::string Simulator::phase_unit() const {
   const auto& names = pipeline_->names();

@@ -5,7 +5,10 @@
 #include <cmath>
 
 #include "tof/render/embree_renderer.h"
+#include "tof/sensor/pipeline.h"
 #include "tof/simulator.h"
+
+#include <atomic>
 
 using namespace tof;
 
@@ -239,4 +242,57 @@ position = [0.1, 0.0, -1.2]
         ASSERT_EQ(g.all.light_visible[2 * j + 1], reference.all.light_visible[2 * j + 1]);
       }
     }
+}
+
+TEST(Gather, FillsOnlyTheRequestedValuesAndTheSameOnes) {
+  // A wall (one instance, constant tables: the vectorised path) and a ball (vertex normals:
+  // the per-lane path) in the same packets, an offset light with shadows.
+  const std::string scene = std::string(kWall) + R"(
+[[object]]
+name = "ball"
+shape = "sphere"
+radius = 0.3
+position = [0.1, 0.0, -1.2]
+)";
+  Gathered reference = gather_all(scene);
+  const SampleFields wanted = SampleFields::none().add(SampleField::distance_m).add(SampleField::lights);
+  View view = reference.sim->view_at(0.0);
+  view.fields = wanted;
+  const int per_pixel = reference.sim->pattern().count(), lights = int(view.lights.size());
+  std::atomic<int> compared{0};
+  gather_image(reference.sim->renderer(), view, [&](const Tile&, const SampleBuffer& b) {
+    EXPECT_TRUE(b.fields == wanted);
+    EXPECT_TRUE(b.position.empty() && b.normal.empty() && b.geometric_normal.empty() && b.object_id.empty() &&
+                b.material_id.empty() && b.reflectivity.empty() && b.depth_m.empty());
+    for (int i = 0; i < b.count; ++i) {
+      const size_t j = size_t(b.pixel[i]) * per_pixel + b.sample[i];
+      ASSERT_EQ(b.hit[i], reference.all.hit[j]);
+      ASSERT_EQ(b.distance_m[i], reference.all.distance_m[j]);
+      ASSERT_EQ(b.cos_axis[i], reference.all.cos_axis[j]);
+      for (int l = 0; l < lights; ++l) {
+        ASSERT_EQ(b.light_distance_m[size_t(i) * lights + l], reference.all.light_distance_m[j * lights + l]);
+        ASSERT_EQ(b.light_cos[size_t(i) * lights + l], reference.all.light_cos[j * lights + l]);
+        ASSERT_EQ(b.light_visible[size_t(i) * lights + l], reference.all.light_visible[j * lights + l]);
+      }
+      ++compared;
+    }
+  });
+  EXPECT_EQ(compared.load(), reference.all.count);
+  // Both paths ran: some samples hit the ball, some the wall, and the ball has vertex normals.
+  int ball = 0, wall = 0;
+  for (int j = 0; j < reference.all.count; ++j) (reference.all.object_id[j] == 1 ? ball : wall) += reference.all.hit[j];
+  EXPECT_GT(ball, 50);
+  EXPECT_GT(wall, 50);
+}
+
+TEST(Gather, PipelineAsksForWhatItsSampleStagesRead) {
+  const SampleFields pmd = Pipeline(SceneDesc{}, StageRegistry::global()).sample_fields();
+  EXPECT_TRUE(pmd.has(SampleField::distance_m));
+  EXPECT_TRUE(pmd.has(SampleField::reflectivity));
+  EXPECT_TRUE(pmd.has(SampleField::lights));
+  EXPECT_FALSE(pmd.has(SampleField::position));
+  EXPECT_FALSE(pmd.has(SampleField::normal));
+  EXPECT_FALSE(pmd.has(SampleField::object_id));
+  EXPECT_EQ(SampleFields::named("light_cos"), SampleField::lights);
+  EXPECT_EQ(SampleFields::named("light_signal_e"), std::nullopt);  // a stage's value, not gathered
 }

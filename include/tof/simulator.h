@@ -46,6 +46,8 @@ class Simulator {
                        const std::function<void(const Tile&, const SampleBuffer&, int)>& consume,
                        SampleFields fields = SampleFields::all()) const;
   uint64_t seed() const { return seed_; }
+  // The per-sample values render() gathers: those the pipeline's sample stages read.
+  SampleFields sample_fields() const;
 
   // "DN" when the pipeline digitises (an adc stage), else "electrons".
   std::string phase_unit() const;

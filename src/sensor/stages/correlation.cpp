@@ -30,6 +30,33 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void cos_of_paths(
   }
 }
 
+// Each sample's share of taps A and B, weighted (zero for a miss), for a tile at once.
+__attribute__((target_clones("avx512f", "avx2", "default"))) void tap_shares(
+    int n, const uint8_t* __restrict hit, const float* __restrict weight, const float* __restrict ambient,
+    const float* __restrict signal, const float* __restrict cosine, float time_weight, float contrast,
+    float* __restrict share_a, float* __restrict share_b) {
+  for (int i = 0; i < n; ++i) {
+    const float w = weight[i] * time_weight;
+    const float sum = ambient[i] + signal[i], difference = contrast * signal[i] * cosine[i];
+    const bool h = hit[i] != 0;
+    share_a[i] = h ? w * 0.5f * (sum + difference) : 0.0f;
+    share_b[i] = h ? w * 0.5f * (sum - difference) : 0.0f;
+  }
+}
+
+// Adds the shares into the taps. A pixel's samples are consecutive in a tile: sum them in
+// registers first, instead of a chain of loads and stores to the same two addresses.
+void accumulate(int n, const int32_t* __restrict pixel, const float* __restrict share_a,
+                const float* __restrict share_b, float* __restrict a, float* __restrict b) {
+  for (int i = 0; i < n;) {
+    const int32_t p = pixel[i];
+    float sum_a = 0.0f, sum_b = 0.0f;
+    for (; i < n && pixel[i] == p; ++i) sum_a += share_a[i], sum_b += share_b[i];
+    a[p] += sum_a;
+    b[p] += sum_b;
+  }
+}
+
 class Correlation final : public SampleStage {
  public:
   void run(const StageContext& ctx, int exposure, const SampleBuffer& b, SampleValues& values, TapSums& taps,
@@ -46,18 +73,15 @@ class Correlation final : public SampleStage {
     const float half_contrast = float(0.5 * contrast);
     if (sinusoidal && b.lights == 1) {
       // One illuminator (the usual case): the cosines of the whole tile in one vector pass.
-      values.scratch.resize(size_t(b.count));
+      const size_t n = size_t(b.count);
+      values.scratch.resize(3 * n);
       float* c = values.scratch.data();
       const double offset = e.phase_offset_rad / (2 * M_PI);
       cos_of_paths(b.light_distance_m.data(), b.distance_m.data(), float(e.modulation_frequency_hz / kSpeedOfLight_m_s),
                    float(offset - std::floor(offset)), c, b.count);
-      for (int i = 0; i < b.count; ++i) {
-        if (!b.hit[i]) continue;
-        const float w = b.weight[i] * time_weight;
-        const float sum = ambient[i] + signal[i], difference = 2.0f * half_contrast * signal[i] * c[i];
-        a[b.pixel[i]] += w * 0.5f * (sum + difference);
-        bb[b.pixel[i]] += w * 0.5f * (sum - difference);
-      }
+      tap_shares(b.count, b.hit.data(), b.weight.data(), ambient, signal, c, time_weight, 2.0f * half_contrast, c + n,
+                 c + 2 * n);
+      accumulate(b.count, b.pixel.data(), c + n, c + 2 * n, a, bb);
       return;
     }
     for (int i = 0; i < b.count; ++i) {
