@@ -26,6 +26,8 @@ find_package(spdlog REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(muparser REQUIRED)
+find_package(OpenEXR REQUIRED)
+find_package(PNG REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers -Werror=return-type)
 # sqrt without the errno branch, so that the lane loops vectorise; results are unchanged

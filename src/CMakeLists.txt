@@ -27,6 +27,16 @@ add_library(tof
   io/channels.cpp
   io/meta.cpp
   io/output.cpp
+  io/background_writer.cpp
+  io/progress.cpp
+  io/png.cpp
+  io/colour_map.cpp
+  io/formats/registration.cpp
+  io/formats/npy_format.cpp
+  io/formats/exr_format.cpp
+  io/formats/png16_format.cpp
+  io/formats/ply_format.cpp
+  io/formats/preview_format.cpp
   simulator.cpp
   sensor/registry.cpp
   sensor/pipeline.cpp
@@ -48,4 +58,4 @@ target_include_directories(tof PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_compile_definitions(tof PUBLIC TOF_VERSION="${PROJECT_VERSION}")
 target_link_libraries(tof
   PUBLIC Eigen3::Eigen fmt::fmt nlohmann_json::nlohmann_json TBB::tbb TBB::tbbmalloc ${CMAKE_DL_LIBS}
-  PRIVATE embree TBB::tbb Coin::Coin muparser::muparser assimp::assimp tomlplusplus::tomlplusplus ZLIB::ZLIB spdlog::spdlog)
+  PRIVATE embree TBB::tbb OpenEXR::OpenEXR PNG::PNG Coin::Coin muparser::muparser assimp::assimp tomlplusplus::tomlplusplus ZLIB::ZLIB spdlog::spdlog)

@@ -11,13 +11,19 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <tbb/global_control.h>
+#include <signal.h>
 #include <unistd.h>
+
+#include <csignal>
 
 #include "tof/core/error.h"
 #include "tof/core/text.h"
+#include "tof/io/background_writer.h"
 #include "tof/io/channels.h"
+#include "tof/io/format.h"
 #include "tof/io/meta.h"
 #include "tof/io/output.h"
+#include "tof/io/progress.h"
 #include "tof/sensor/registry.h"
 #include "tof/simulator.h"
 
@@ -97,17 +103,6 @@ std::vector<std::string> select_channels(const std::string& list, const tof::Sim
   return out;
 }
 
-void check_formats(const std::string& list) {
-  const std::vector<std::string> known = {"npy", "exr", "png16", "ply"};
-  auto formats = split_list(list);
-  if (formats.empty()) throw tof::InputError("--format: the list is empty");
-  for (const auto& f : formats) {
-    if (std::find(known.begin(), known.end(), f) == known.end())
-      throw tof::InputError(fmt::format("--format: unknown format '{}'{}", f, tof::did_you_mean(f, known)));
-    if (f != "npy") throw tof::InputError(fmt::format("--format: '{}' is not supported by this version yet (npy is)", f));
-  }
-}
-
 // CONTRACT section 3: a frame's buffers must fit in memory, else it is bad input (exit 2),
 // found before any work rather than as an allocation failure halfway through.
 void check_frame_fits_memory(const tof::SceneDesc& scene) {
@@ -134,29 +129,63 @@ int run_validate(const Options& o) {
   return kExitOk;
 }
 
+// Set by SIGINT / SIGTERM: no new frame is started, the one in flight is dropped, frames
+// already handed to the writers are finished; exit status 128 + the signal.
+volatile std::sig_atomic_t g_stop_signal = 0;
+
+extern "C" void on_stop_signal(int signal) { g_stop_signal = signal; }
+
+void install_stop_handlers() {
+  struct sigaction action {};
+  action.sa_handler = on_stop_signal;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+  // A file-size limit (ulimit -f) then fails the write with EFBIG, reported like a full disk,
+  // instead of killing the process.
+  std::signal(SIGXFSZ, SIG_IGN);
+}
+
 int run_render(const Options& o) {
   using clock = std::chrono::steady_clock;
   const auto started = clock::now();
   // Everything that can be wrong with the input is checked before the first file is written.
   tof::SceneDesc desc = tof::parse_scene_file(o.scene, overrides_of(o));
   auto [first, last] = parse_frames(o.frames, desc.sequence.frames);
-  check_formats(o.formats);
   check_frame_fits_memory(desc);
   tof::Simulator sim(std::move(desc), o.seed);
   std::vector<std::string> channels = select_channels(o.channels, sim);
+  const double range_m = 299792458.0 / (2 * sim.desc().sensor.modulation_frequency_hz);
+  tof::OutputDirectory out(tof::ExportContext{o.output, channels, sim.available_channels(), &sim.lens(), range_m},
+                           split_list(o.formats));
 
-  tof::OutputDirectory out(o.output, channels);
   out.prepare();
   tof::RunInfo run{o.seed, channels, sim.phase_unit()};
   out.write_meta(tof::make_meta(sim.desc(), sim.intrinsics(), run));
-  int rendered = 0, skipped = 0;
-  for (int f = first; f < last; ++f) {
-    if (o.resume && out.frame_complete(f)) {
-      ++skipped;
-      continue;
-    }
-    out.write_frame(sim.render(f));
+  std::vector<int> todo;
+  for (int f = first; f < last; ++f)
+    if (!(o.resume && out.frame_complete(f))) todo.push_back(f);
+  const int skipped = (last - first) - int(todo.size());
+
+  std::optional<tof::Progress> progress;
+  if (!o.quiet) progress.emplace(int(todo.size()), ::isatty(STDERR_FILENO) == 1, stderr);
+  // Two writers: encoding (EXR, PNG) and the disk overlap the next frame's rendering.
+  tof::BackgroundWriter writer([&](const tof::Frame& frame) { out.write_frame(frame); }, 2, 2);
+  int rendered = 0;
+  for (int f : todo) {
+    if (g_stop_signal) break;
+    tof::Frame frame = sim.render(f);
+    if (g_stop_signal) break;  // drop the frame in flight
+    writer.push(std::move(frame));
     ++rendered;
+    if (progress) progress->frame_done();
+  }
+  writer.finish();
+  if (progress) progress->finish();
+  if (g_stop_signal) {
+    std::fprintf(stderr, "tofsim: stopped by %s after %d frame(s); every file written is complete\n",
+                 g_stop_signal == SIGINT ? "SIGINT" : "SIGTERM", writer.written());
+    return 128 + g_stop_signal;
   }
   const double seconds = std::chrono::duration<double>(clock::now() - started).count();
   if (!o.quiet)
@@ -192,9 +221,13 @@ int main(int argc, char** argv) {
                      "comma-separated channels to write (default: those of CONTRACT section 4 that the scene's "
                      "pipeline produces: phase_<i>, intensity, amplitude, distance, depth, valid and the ground "
                      "truth; also tap_a_<i>, tap_b_<i>, saturated)");
-  render->add_option("--format", o.formats, "comma-separated output formats (this version: npy)");
+  std::string format_help = "comma-separated output formats (default npy):";
+  for (const auto& f : tof::output_formats()) format_help += "\n  " + f.name + ": " + f.summary;
+  render->add_option("--format", o.formats, format_help);
   render->add_flag("--resume", o.resume, "skip frames whose files are all complete");
-  render->add_flag("-q,--quiet", o.quiet, "print nothing but errors");
+  render->add_flag("-q,--quiet", o.quiet,
+                   "print nothing but errors (else progress on stderr: a live line on a terminal, a line every 5 s "
+                   "elsewhere)");
   CLI::App* validate = app.add_subcommand("validate", "parse, load and check a scene; render nothing");
   add_scene_options(validate);
   bool markdown = false;
@@ -210,7 +243,10 @@ int main(int argc, char** argv) {
   try {
     std::optional<tbb::global_control> threads;
     if (o.threads > 0) threads.emplace(tbb::global_control::max_allowed_parallelism, static_cast<size_t>(o.threads));
-    if (*render) return run_render(o);
+    if (*render) {
+      install_stop_handlers();
+      return run_render(o);
+    }
     if (*validate) return run_validate(o);
     if (*stages) {
       std::fputs(tof::describe_stages(tof::StageRegistry::global(), markdown).c_str(), stdout);

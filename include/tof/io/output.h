@@ -1,33 +1,41 @@
 #pragma once
-// The output directory of CONTRACT.md section 4: OUTDIR/meta.json and
-// OUTDIR/<channel>/<frame:06d>.npy, every file written atomically.
+// The output directory of CONTRACT.md section 4: OUTDIR/meta.json and each format's files
+// (OUTDIR/<channel>/<frame:06d>.npy by default), every file written atomically.
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "tof/core/frame.h"
+#include "tof/io/format.h"
 
 namespace tof {
 
 class OutputDirectory {
  public:
+  // Builds the named formats (--format); throws InputError for an unknown one or one that the
+  // run cannot serve, before anything is written.
+  OutputDirectory(ExportContext context, const std::vector<std::string>& formats);
+  // npy files of `channels` only.
   OutputDirectory(std::string root, std::vector<std::string> channels);
 
   // Creates the folders; throws RuntimeError when it cannot.
   void prepare() const;
   void write_meta(const nlohmann::json& meta) const;
-  // Writes the selected channels of a frame; every one must be present in it.
+  // Writes a frame in every format; every selected channel must be in it. Safe to call
+  // concurrently for different frames.
   void write_frame(const Frame& frame) const;
-  // True when every selected channel of the frame is on disk (what --resume skips).
+  // Every file of the frame, relative to the root.
+  std::vector<std::string> frame_files(int frame_index) const;
+  // True when every file of the frame is on disk (what --resume skips).
   bool frame_complete(int frame_index) const;
 
-  std::string channel_path(const std::string& channel, int frame_index) const;
-  const std::string& root() const { return root_; }
+  const std::string& root() const { return context_.root; }
 
  private:
-  std::string root_;
-  std::vector<std::string> channels_;
+  ExportContext context_;
+  std::vector<std::unique_ptr<OutputFormat>> formats_;
 };
 
 }  // namespace tof

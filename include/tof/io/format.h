@@ -1,0 +1,51 @@
+#pragma once
+// Output formats (CONTRACT.md section 3, --format): each one says which files a frame makes
+// and writes them, every file atomically. Add a format by adding a file under
+// src/io/formats/ and one line to its registration.cpp.
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "tof/core/frame.h"
+#include "tof/render/lens.h"
+
+namespace tof {
+
+// What a format may need to know about the run.
+struct ExportContext {
+  std::string root;                    // the output directory
+  std::vector<std::string> channels;   // the selected channels (--channels)
+  std::vector<std::string> available;  // every channel a rendered frame holds
+  const Lens* lens = nullptr;          // each pixel's ray (point clouds)
+  double unambiguous_range_m = 0;      // c / (2 f): the scale of distance previews
+};
+
+class OutputFormat {
+ public:
+  virtual ~OutputFormat() = default;
+  // Folders under the root the format writes into, created before the first frame.
+  virtual std::vector<std::string> folders() const = 0;
+  // Every file frame `frame_index` produces, relative to the root (--resume skips a frame
+  // whose files all exist).
+  virtual std::vector<std::string> files(int frame_index) const = 0;
+  // Writes them. Called on writer threads; concurrent calls get different frames.
+  virtual void write(const Frame& frame) const = 0;
+};
+
+struct FormatInfo {
+  std::string name;
+  std::string summary;  // for --help and the docs
+  // Builds the format for a run; throws InputError when the run cannot give it what it needs
+  // (e.g. ply without a distance channel).
+  std::function<std::unique_ptr<OutputFormat>(const ExportContext&)> make;
+};
+
+// Every format, in the order --help lists them.
+const std::vector<FormatInfo>& output_formats();
+const FormatInfo* find_format(const std::string& name);
+
+// "<folder>/<frame:06d>.<extension>" relative to the root.
+std::string frame_file(const std::string& folder, int frame_index, const std::string& extension);
+
+}  // namespace tof

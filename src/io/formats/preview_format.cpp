@@ -1,0 +1,98 @@
+// preview: a colour-mapped 8-bit PNG of every selected channel for a quick look,
+// OUTDIR/preview/<channel>/<frame>.png. Turbo over a fixed range where the unit gives one:
+// distances and depths over [0, c / (2 f)), reflectivity over [0, 1]; phase images over
+// [-m, m] with m their largest magnitude; other channels over their own [min, max]. Normals
+// as RGB = (n + 1) / 2, object ids as distinct colours, valid as white, black for nothing.
+#include <algorithm>
+#include <cmath>
+
+#include "tof/io/atomic_file.h"
+#include "tof/io/colour_map.h"
+#include "tof/io/format.h"
+#include "tof/io/png.h"
+
+namespace tof {
+namespace {
+
+bool is_distance(const std::string& name) {
+  return name == "distance" || name == "depth" || name == "gt_distance" || name == "gt_depth";
+}
+
+class Preview final : public OutputFormat {
+ public:
+  explicit Preview(ExportContext context) : c_(std::move(context)) {}
+  std::vector<std::string> folders() const override {
+    std::vector<std::string> out;
+    for (const auto& name : c_.channels) out.push_back("preview/" + name);
+    return out;
+  }
+  std::vector<std::string> files(int frame_index) const override {
+    std::vector<std::string> out;
+    for (const auto& name : c_.channels) out.push_back(frame_file("preview/" + name, frame_index, "png"));
+    return out;
+  }
+  void write(const Frame& frame) const override {
+    for (const auto& name : c_.channels) {
+      const Channel& channel = frame.channels.at(name);
+      write_file_atomically(c_.root + "/" + frame_file("preview/" + name, frame.index, "png"),
+                            encode_png_rgb8(channel.width, channel.height, colours(name, channel)));
+    }
+  }
+
+ private:
+  std::vector<uint8_t> colours(const std::string& name, const Channel& channel) const {
+    const size_t pixels = size_t(channel.width) * channel.height;
+    std::vector<uint8_t> rgb(pixels * 3, 0);
+    auto put = [&](size_t i, const std::array<float, 3>& c) {
+      for (int k = 0; k < 3; ++k) rgb[3 * i + size_t(k)] = uint8_t(std::lround(c[size_t(k)] * 255.0f));
+    };
+    if (channel.components == 3) {
+      const float* n = channel.data<float>();
+      for (size_t i = 0; i < pixels; ++i)
+        if (n[3 * i] != 0 || n[3 * i + 1] != 0 || n[3 * i + 2] != 0)
+          put(i, {(n[3 * i] + 1) / 2, (n[3 * i + 1] + 1) / 2, (n[3 * i + 2] + 1) / 2});
+      return rgb;
+    }
+    if (channel.dtype == DType::i32) {  // object ids: hues far apart, black for none
+      const int32_t* id = channel.data<int32_t>();
+      for (size_t i = 0; i < pixels; ++i)
+        if (id[i] >= 0) put(i, turbo(float(std::fmod(0.15 + 0.618034 * id[i], 1.0))));
+      return rgb;
+    }
+    std::vector<float> v(pixels);
+    for (size_t i = 0; i < pixels; ++i)
+      v[i] = channel.dtype == DType::f32 ? channel.data<float>()[i] : float(channel.data<uint8_t>()[i]);
+    if (name == "valid") {
+      for (size_t i = 0; i < pixels; ++i)
+        if (v[i] != 0) put(i, {1, 1, 1});
+      return rgb;
+    }
+    float lo = 0, hi = 1;
+    if (is_distance(name)) {
+      hi = float(c_.unambiguous_range_m);
+    } else if (name.rfind("phase_", 0) == 0) {
+      float m = 0;
+      for (float x : v) m = std::max(m, std::fabs(x));
+      lo = -m, hi = m;
+    } else if (name != "reflectivity") {
+      lo = *std::min_element(v.begin(), v.end());
+      hi = *std::max_element(v.begin(), v.end());
+    }
+    const float scale = hi > lo ? 1.0f / (hi - lo) : 0.0f;
+    for (size_t i = 0; i < pixels; ++i)
+      if (!(is_distance(name) && v[i] == 0)) put(i, turbo((v[i] - lo) * scale));  // 0 m: nothing measured
+    return rgb;
+  }
+
+  ExportContext c_;
+};
+
+}  // namespace
+
+FormatInfo preview_format() {
+  return {"preview",
+          "OUTDIR/preview/<channel>/<frame>.png: a colour-mapped (turbo) 8-bit picture of every selected channel",
+          [](const ExportContext& c) { return std::make_unique<Preview>(c); }};
+}
+
+}  // namespace tof
