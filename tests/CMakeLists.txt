@@ -10,9 +10,10 @@ add_executable(tof_tests
   sensor_test.cpp
   gather_test.cpp
   io_test.cpp
+  export_test.cpp
   test_util.cpp
 )
-target_link_libraries(tof_tests PRIVATE tof GTest::gtest_main assimp::assimp ZLIB::ZLIB)
+target_link_libraries(tof_tests PRIVATE tof GTest::gtest_main assimp::assimp ZLIB::ZLIB OpenEXR::OpenEXR)
 target_compile_definitions(tof_tests PRIVATE TOF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              TOF_EXAMPLE_PLUGIN="$<TARGET_FILE:tofsim_example_stage>")
 set_target_properties(tof_tests PROPERTIES ENABLE_EXPORTS ON)

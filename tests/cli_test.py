@@ -46,6 +46,63 @@ def tree(folder):
     return out
 
 
+def png_decode(data):
+    """A PNG reader of its own (zlib + the five scanline filters of the PNG specification),
+    independent of the libpng that wrote the file. Returns (bit depth, colour type, array)."""
+    import struct
+    import zlib
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    pos, idat, header = 8, b"", None
+    while pos < len(data):
+        length, kind = struct.unpack(">I4s", data[pos:pos + 8])
+        body = data[pos + 8:pos + 8 + length]
+        if kind == b"IHDR":
+            header = struct.unpack(">IIBBBBB", body)
+        elif kind == b"IDAT":
+            idat += body
+        pos += 12 + length
+    width, height, depth, colour = header[:4]
+    channels = {0: 1, 2: 3}[colour]
+    bpp = channels * depth // 8
+    stride = width * bpp
+    raw = zlib.decompress(idat)
+    rows, previous = [], bytearray(stride)
+    for y in range(height):
+        kind, line = raw[y * (stride + 1)], bytearray(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)])
+        for i in range(stride):
+            left = line[i - bpp] if i >= bpp else 0
+            up = previous[i]
+            corner = previous[i - bpp] if i >= bpp else 0
+            if kind == 1:
+                line[i] = (line[i] + left) & 0xFF
+            elif kind == 2:
+                line[i] = (line[i] + up) & 0xFF
+            elif kind == 3:
+                line[i] = (line[i] + (left + up) // 2) & 0xFF
+            elif kind == 4:
+                p = left + up - corner
+                pa, pb, pc = abs(p - left), abs(p - up), abs(p - corner)
+                predictor = left if pa <= pb and pa <= pc else (up if pb <= pc else corner)
+                line[i] = (line[i] + predictor) & 0xFF
+        rows.append(bytes(line))
+        previous = line
+    dtype = ">u2" if depth == 16 else "u1"
+    image = np.frombuffer(b"".join(rows), dtype=dtype).reshape(height, width, channels)
+    return depth, colour, image.squeeze(-1) if channels == 1 else image
+
+
+def ply_decode(data):
+    end = data.index(b"end_header\n") + len(b"end_header\n")
+    header = data[:end].decode()
+    count = int(re.search(r"element vertex (\d+)", header).group(1))
+    return header, np.frombuffer(data[end:], dtype="<f4").reshape(count, 4)
+
+
+def leftovers(folder):
+    """Temporary files a writer left behind (they are hidden: .NAME.tmpPID.N)."""
+    return [os.path.join(r, f) for r, _, files in os.walk(folder) for f in files if ".tmp" in f]
+
+
 class CommandLine(unittest.TestCase):
     def setUp(self):
         self.tmp = tempfile.TemporaryDirectory()
@@ -174,6 +231,125 @@ class CommandLine(unittest.TestCase):
         self.assertEqual(r.returncode, 0, r.stderr)
         self.assertIn("rendered 1 frame(s), skipped 2 complete", r.stdout)
 
+    def test_every_format_reads_back_with_independent_readers(self):
+        scene = self.write("plane.toml", PLANE)
+        out = os.path.join(self.dir, "out")
+        r = run("render", scene, "-o", out, "--format", "npy,exr,png16,ply,preview", "--frames", "0:2",
+                "--set", "sensor.noise=false")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        with open(os.path.join(out, "meta.json")) as f:
+            meta = json.load(f)
+        w, h = meta["width"], meta["height"]
+        distance = np.load(os.path.join(out, "distance", "000001.npy"))
+        depth = np.load(os.path.join(out, "depth", "000001.npy"))
+        valid = np.load(os.path.join(out, "valid", "000001.npy"))
+        amplitude = np.load(os.path.join(out, "amplitude", "000001.npy"))
+        self.assertGreater(valid.sum(), 0.9 * w * h)
+        # png16: uint16 millimetres, 0 where not valid.
+        for name, metres in (("distance", distance), ("depth", depth)):
+            with open(os.path.join(out, name, "000001.png"), "rb") as f:
+                bits, colour, mm = png_decode(f.read())
+            self.assertEqual((bits, colour, mm.shape), (16, 0, (h, w)))
+            expected = np.where(valid == 1, np.round(metres.astype(np.float64) * 1000), 0)
+            np.testing.assert_array_equal(mm.astype(np.float64), expected)
+            self.assertTrue(np.all(mm[valid == 1] >= 3000))  # the wall is 3 m away, further off-axis
+        # ply: every valid pixel at its measured distance along its own pinhole ray.
+        with open(os.path.join(out, "points", "000001.ply"), "rb") as f:
+            header, points = ply_decode(f.read())
+        self.assertIn("format binary_little_endian 1.0", header)
+        self.assertEqual(len(points), int(valid.sum()))
+        v, u = np.nonzero(valid)
+        ray = np.stack([(u - meta["cx"]) / meta["fx"], (v - meta["cy"]) / meta["fy"], np.ones_like(u, float)], axis=1)
+        ray /= np.linalg.norm(ray, axis=1, keepdims=True)
+        np.testing.assert_allclose(points[:, :3], ray * distance[v, u][:, None], atol=2e-6)
+        np.testing.assert_array_equal(points[:, 3], amplitude[v, u])
+        np.testing.assert_allclose(points[:, 2], depth[v, u], atol=2e-6)  # z is the depth
+        # preview: an RGB picture of the frame's size that is not one flat colour.
+        with open(os.path.join(out, "preview", "distance", "000001.png"), "rb") as f:
+            bits, colour, rgb = png_decode(f.read())
+        self.assertEqual((bits, colour, rgb.shape), (8, 2, (h, w, 3)))
+        self.assertGreater(len(np.unique(rgb.reshape(-1, 3), axis=0)), 3)
+        # exr exists (read back in the C++ tests with OpenEXR's own reader).
+        self.assertTrue(os.path.getsize(os.path.join(out, "exr", "000001.exr")) > 1000)
+        self.assertEqual(leftovers(out), [])
+
+    def test_every_format_is_deterministic_for_any_thread_count(self):
+        a, b = os.path.join(self.dir, "a"), os.path.join(self.dir, "b")
+        args = ["--format", "npy,exr,png16,ply,preview", "--frames", "1:2", "--seed", "5"]
+        self.assertEqual(run("render", EXAMPLE, "-o", a, "--threads", "1", *args).returncode, 0)
+        self.assertEqual(run("render", EXAMPLE, "-o", b, "--threads", "2", *args).returncode, 0)
+        self.assertEqual(tree(a), tree(b))
+
+    def long_render(self, out, frames=400):
+        scene = self.write("long.toml", PLANE.replace("frames = 3", f"frames = {frames}")
+                           .replace("[32, 24]", "[160, 120]") + "[sampling]\nspatial = 3\n")
+        return scene, subprocess.Popen([TOFSIM, "render", scene, "-o", out, "--format", "npy,exr"],
+                                       stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+    def test_a_signal_stops_cleanly_and_resume_completes(self):
+        import signal
+        import time
+        for sig, status in ((signal.SIGINT, 130), (signal.SIGTERM, 143)):
+            out = os.path.join(self.dir, f"out{status}")
+            scene, p = self.long_render(out)
+            deadline = time.time() + 60
+            while time.time() < deadline and len(os.listdir(os.path.join(out, "exr")) if os.path.isdir(
+                    os.path.join(out, "exr")) else []) < 3:
+                time.sleep(0.05)
+            p.send_signal(sig)
+            _, err = p.communicate(timeout=60)
+            self.assertEqual(p.returncode, status, err)
+            self.assertIn("stopped by " + ("SIGINT" if sig == signal.SIGINT else "SIGTERM"), err)
+            self.assertEqual(leftovers(out), [])
+            done = sorted(os.listdir(os.path.join(out, "exr")))
+            self.assertGreaterEqual(len(done), 3)
+            self.assertLess(len(done), 400)  # it really stopped early
+            # Every file there is complete: each npy loads with the frame's shape.
+            for channel in os.listdir(out):
+                if channel in ("meta.json", "exr"):
+                    continue
+                for name in os.listdir(os.path.join(out, channel)):
+                    self.assertEqual(np.load(os.path.join(out, channel, name)).shape[:2], (120, 160))
+        # --resume finishes the interrupted run; its frames equal those of an uninterrupted run.
+        out = os.path.join(self.dir, "out130")
+        r = run("render", scene, "-o", out, "--format", "npy,exr", "--frames", "0:12", "--resume")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("skipped", r.stdout)
+        reference = os.path.join(self.dir, "reference")
+        self.assertEqual(run("render", scene, "-o", reference, "--format", "npy,exr", "--frames", "0:12").returncode, 0)
+        resumed, full = tree(out), tree(reference)
+        for name, data in full.items():
+            if name != "meta.json":
+                self.assertEqual(resumed[name], data, name)
+
+    def test_a_write_error_stops_with_status_1_and_keeps_complete_files(self):
+        out = os.path.join(self.dir, "out")
+        scene = self.write("plane.toml", PLANE.replace("frames = 3", "frames = 50").replace("[32, 24]", "[160, 120]"))
+        # A file-size limit of 100 KiB, as on a disk that fills up: the (120, 160) float images
+        # (77 kB) fit, gt_normal (230 kB) does not.
+        r = subprocess.run(["bash", "-c", 'ulimit -f 100; exec "$0" "$@"', TOFSIM, "render", scene, "-o", out],
+                           capture_output=True, text=True)
+        self.assertEqual(r.returncode, 1, r.stderr)
+        self.assertRegex(r.stderr, r"^error: .*/gt_normal/0000\d\d\.npy: cannot write: File too large\n$")
+        self.assertEqual(leftovers(out), [])
+        kept = 0
+        for channel in os.listdir(out):
+            if channel != "meta.json":
+                for name in os.listdir(os.path.join(out, channel)):
+                    self.assertEqual(np.load(os.path.join(out, channel, name)).shape, (120, 160))
+                    kept += 1
+        self.assertGreater(kept, 0)
+        self.assertEqual(os.listdir(os.path.join(out, "gt_normal")), [])
+        # It stopped: no frame after the failing one was written.
+        self.assertLess(kept, 50 * 13)
+
+    def test_progress_on_a_pipe_and_quiet(self):
+        scene = self.write("plane.toml", PLANE)
+        r = run("render", scene, "-o", os.path.join(self.dir, "a"))
+        self.assertRegex(r.stderr, r"tofsim: 3/3 frames, [\d.e+]+ frames/s, ETA 0 s\n")
+        r = run("render", scene, "-o", os.path.join(self.dir, "b"), "--quiet")
+        self.assertEqual((r.returncode, r.stdout, r.stderr), (0, "", ""))
+
     def test_validate(self):
         r = run("validate", EXAMPLE)
         self.assertEqual(r.returncode, 0, r.stderr)
@@ -203,6 +379,15 @@ class CommandLine(unittest.TestCase):
         self.expect_bad_input(["render", good, "-o", out, "--threads", "0"], r"threads", out)
         self.expect_bad_input(["render", good, "-o", out, "--channels", "gt_dpeth"], r"did you mean 'gt_depth'", out)
         self.expect_bad_input(["render", good, "-o", out, "--format", "tiff"], r"unknown format 'tiff'", out)
+        self.expect_bad_input(["render", good, "-o", out, "--format", "png16", "--channels", "amplitude"],
+                              r"png16 writes the distance and depth channels", out)
+        raw = self.write("raw.toml", PLANE.replace("format = 1\n", "format = 1\ndefault_pipeline = false\n") +
+                         '[[pipeline]]\nstage = "radiometry"\n[[pipeline]]\nstage = "correlation"\n')
+        self.expect_bad_input(["render", raw, "-o", out, "--format", "ply"],
+                              r"--format ply needs the distance channel, which this scene's pipeline does not write", out)
+        stage = self.write("stage.toml", PLANE + '[[pipeline]]\nstage = "radiometri"\n')
+        self.expect_bad_input(["render", stage, "-o", out], r"stage.toml:\d+:1: error: unknown stage 'radiometri' "
+                              r"\(did you mean 'radiometry'\?\)", out)
         self.expect_bad_input(["render", good, "-o", out, "--set", "sensor.phases=2"], r"--set sensor.phases=2: error", out)
         with open("/proc/meminfo") as f:
             total_bytes = int(f.readline().split()[1]) * 1024

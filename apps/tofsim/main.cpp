@@ -160,7 +160,7 @@ int run_render(const Options& o) {
                            split_list(o.formats));
 
   out.prepare();
-  tof::RunInfo run{o.seed, channels, sim.phase_unit()};
+  tof::RunInfo run{o.seed, channels, sim.phase_unit(), split_list(o.formats)};
   out.write_meta(tof::make_meta(sim.desc(), sim.intrinsics(), run));
   std::vector<int> todo;
   for (int f = first; f < last; ++f)

@@ -14,13 +14,37 @@
 
 namespace tof {
 
-void write_file_atomically(const std::string& path, std::string_view bytes) {
+namespace {
+
+// Hidden, and unique per process and call, so that concurrent writers never collide.
+std::string temporary_name(const std::string& path) {
   static std::atomic<unsigned> counter{0};
-  // Hidden, and unique per process and call, so that concurrent writers never collide.
   const auto slash = path.find_last_of('/');
   const std::string dir = slash == std::string::npos ? "" : path.substr(0, slash + 1);
   const std::string base = slash == std::string::npos ? path : path.substr(slash + 1);
-  const std::string temp = fmt::format("{}.{}.tmp{}.{}", dir, base, ::getpid(), counter++);
+  return fmt::format("{}.{}.tmp{}.{}", dir, base, ::getpid(), counter++);
+}
+
+}  // namespace
+
+AtomicFile::AtomicFile(std::string path) : path_(std::move(path)), temporary_(temporary_name(path_)) {}
+
+AtomicFile::~AtomicFile() {
+  if (!committed_) ::unlink(temporary_.c_str());
+}
+
+void AtomicFile::commit() {
+  if (::rename(temporary_.c_str(), path_.c_str()) != 0) {
+    const int e = errno;
+    ::unlink(temporary_.c_str());
+    committed_ = true;  // nothing left to remove
+    throw RuntimeError(fmt::format("{}: cannot rename into place: {}", path_, std::strerror(e)));
+  }
+  committed_ = true;
+}
+
+void write_file_atomically(const std::string& path, std::string_view bytes) {
+  const std::string temp = temporary_name(path);
   auto fail = [&](const char* what) {
     int e = errno;
     ::unlink(temp.c_str());

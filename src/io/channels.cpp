@@ -26,6 +26,25 @@ ChannelInfo phase_channel(int index) {
           fmt::format("raw phase image {}: difference of the pixel's two taps (A - B)", index)};
 }
 
+std::optional<ChannelInfo> describe_channel(const std::string& name) {
+  for (const auto& c : channel_table())
+    if (c.name == name) return c;
+  auto index_after = [&](const std::string& prefix) -> std::optional<int> {
+    if (name.rfind(prefix, 0) != 0 || name.size() == prefix.size() || name.size() > prefix.size() + 4) return std::nullopt;
+    for (size_t i = prefix.size(); i < name.size(); ++i)
+      if (name[i] < '0' || name[i] > '9') return std::nullopt;
+    return std::stoi(name.substr(prefix.size()));
+  };
+  if (auto i = index_after("phase_")) return phase_channel(*i);
+  for (const char* tap : {"a", "b"})
+    if (auto i = index_after(fmt::format("tap_{}_", tap)))
+      return ChannelInfo{name, DType::f32, 1, "electrons",
+                         fmt::format("charge of tap {} in phase image {}", tap[0] == 'a' ? "A" : "B", *i)};
+  if (name == "saturated")
+    return ChannelInfo{name, DType::u8, 1, "", "1 where a tap reached the full well (sensor.full_well_e)"};
+  return std::nullopt;
+}
+
 std::vector<std::string> contract_channels(int phases) {
   std::vector<std::string> out;
   for (int i = 0; i < phases; ++i) out.push_back(phase_channel(i).name);

@@ -158,10 +158,9 @@ json make_meta(const SceneDesc& scene, const Intrinsics& k, const RunInfo& run) 
     channels[c.name] = {{"dtype", dtype}, {"components", c.components}, {"unit", unit}, {"meaning", c.meaning}};
   };
   for (const auto& name : run.channels) {
-    for (const auto& c : channel_table())
-      if (c.name == name) describe(c);
-    for (int i = 0; i < scene.sensor.phases; ++i)
-      if (phase_channel(i).name == name) describe(phase_channel(i));
+    if (auto info = describe_channel(name)) describe(*info);
+    else  // written by a stage of the scene's pipeline whose output tofsim does not know
+      channels[name] = {{"meaning", "written by a [[pipeline]] stage of this scene (its type is in the npy header)"}};
   }
   return {{"tofsim_version", TOF_VERSION},
           {"width", k.width},
@@ -175,6 +174,7 @@ json make_meta(const SceneDesc& scene, const Intrinsics& k, const RunInfo& run) 
           {"phases", scene.sensor.phases},
           {"seed", run.seed},
           {"phase_unit", run.phase_unit},
+          {"formats", run.formats},
           {"channels", channels},
           {"frames", frames},
           {"scene", scene_to_json(scene)}};

@@ -28,6 +28,10 @@ std::string encode(int width, int height, int colour_type, int bit_depth, const 
   png_set_write_fn(png, &out, append, nullptr);
   png_set_IHDR(png, info, png_uint_32(width), png_uint_32(height), bit_depth, colour_type, PNG_INTERLACE_NONE,
                PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  // Fast over small: zlib level 1 and one cheap filter (Sub, which suits smooth images) write
+  // several times faster than the defaults, so that export keeps up with rendering.
+  png_set_compression_level(png, 1);
+  png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_SUB);
   png_write_info(png, info);
   if (bit_depth == 16) png_set_swap(png);  // PNG stores 16-bit samples big-endian
   for (int y = 0; y < height; ++y) png_write_row(png, const_cast<png_bytep>(rows + size_t(y) * row_bytes));

@@ -10,4 +10,21 @@ namespace tof {
 // any failure, leaving no temporary file behind.
 void write_file_atomically(const std::string& path, std::string_view bytes);
 
+// For a writer that needs a file name of its own (a library that opens the file itself):
+// write to temporary_path(), then commit() renames it to the final path. A file never
+// committed is removed.
+class AtomicFile {
+ public:
+  explicit AtomicFile(std::string path);
+  ~AtomicFile();
+  AtomicFile(const AtomicFile&) = delete;
+  AtomicFile& operator=(const AtomicFile&) = delete;
+  const std::string& temporary_path() const { return temporary_; }
+  void commit();  // throws RuntimeError when the rename fails
+
+ private:
+  std::string path_, temporary_;
+  bool committed_ = false;
+};
+
 }  // namespace tof

@@ -1,6 +1,7 @@
 #pragma once
 // The output channels of CONTRACT.md section 4: names, types, units, meanings. One table for
 // the command line (--channels), meta.json and the docs.
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,10 @@ struct ChannelInfo {
 // Every contract channel except the per-phase `phase_<i>`, which phase_channel() describes.
 const std::vector<ChannelInfo>& channel_table();
 ChannelInfo phase_channel(int index);
+
+// Any channel tofsim knows: the table, phase_<i>, the taps tap_a_<i> / tap_b_<i> and
+// saturated; nothing for another stage's output.
+std::optional<ChannelInfo> describe_channel(const std::string& name);
 
 // CONTRACT section 4's channels for `phases` phase images, in output order.
 std::vector<std::string> contract_channels(int phases);

@@ -14,6 +14,7 @@ struct RunInfo {
   uint64_t seed = 0;
   std::vector<std::string> channels;  // the channels written
   std::string phase_unit = "electrons";  // "DN" when an ADC stage ran
+  std::vector<std::string> formats = {"npy"};
 };
 
 // The resolved scene with every default filled in.

@@ -1,11 +1,12 @@
 // exr: one multi-channel OpenEXR file per frame, OUTDIR/exr/<frame:06d>.exr, every selected
 // channel as a 32-bit float channel of the npy name (vectors as name.X, name.Y, name.Z),
-// ZIP-compressed (lossless).
+// ZIP-compressed (lossless, zlib level 1).
 #include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfOutputFile.h>
-#include <OpenEXR/ImfStdIO.h>
+
+#include <fmt/format.h>
 
 #include "tof/core/error.h"
 #include "tof/io/atomic_file.h"
@@ -25,6 +26,9 @@ class Exr final : public OutputFormat {
     const int w = first.width, h = first.height;
     Imf::Header header(w, h);
     header.compression() = Imf::ZIP_COMPRESSION;
+    // zlib's fastest level: the files are ~10% larger than at the default level and written
+    // several times faster, so that export keeps up with rendering (docs/performance.md).
+    header.zipCompressionLevel() = 1;
     Imf::FrameBuffer buffer;
     // Integer channels (object_id, valid) become floats: exact for every value they take.
     std::vector<std::vector<float>> converted;
@@ -49,16 +53,19 @@ class Exr final : public OutputFormat {
                                            x_stride, x_stride * size_t(w)));
       }
     }
-    Imf::StdOSStream stream;
+    const std::string path = c_.root + "/" + frame_file("exr", frame.index, "exr");
+    AtomicFile file(path);
     try {
-      // No OpenEXR threads: frames are already written in parallel.
-      Imf::OutputFile file(stream, header, 0);
-      file.setFrameBuffer(buffer);
-      file.writePixels(h);
+      // Straight into the file (no copy in memory); no OpenEXR threads: frames are already
+      // written in parallel.
+      Imf::OutputFile exr(file.temporary_path().c_str(), header, 0);
+      exr.setFrameBuffer(buffer);
+      exr.writePixels(h);
     } catch (const std::exception& e) {
-      throw RuntimeError(std::string("cannot encode the EXR file: ") + e.what());
+      // OpenEXR's message names the temporary file and the system's reason (e.g. "No space left").
+      throw RuntimeError(fmt::format("{}: cannot write: {}", path, e.what()));
     }
-    write_file_atomically(c_.root + "/" + frame_file("exr", frame.index, "exr"), stream.str());
+    file.commit();
   }
 
  private:

@@ -1,0 +1,190 @@
+// Output formats read back with their own libraries' readers, the background writer, and
+// the progress line.
+#include <gtest/gtest.h>
+
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfInputFile.h>
+
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <thread>
+
+#include "test_util.h"
+#include "tof/core/error.h"
+#include "tof/io/background_writer.h"
+#include "tof/io/colour_map.h"
+#include "tof/io/output.h"
+#include "tof/io/progress.h"
+
+using namespace tof;
+
+namespace {
+
+Frame test_frame(int index) {
+  Frame f;
+  f.index = index;
+  float* distance = f.add("distance", DType::f32, 4, 3).data<float>();
+  int32_t* id = f.add("object_id", DType::i32, 4, 3).data<int32_t>();
+  uint8_t* valid = f.add("valid", DType::u8, 4, 3).data<uint8_t>();
+  float* normal = f.add("gt_normal", DType::f32, 4, 3, 3).data<float>();
+  for (int i = 0; i < 12; ++i) {
+    distance[i] = 1.0f + 0.125f * float(i);
+    id[i] = i % 3 - 1;
+    valid[i] = uint8_t(i % 2);
+    for (int k = 0; k < 3; ++k) normal[3 * i + k] = float(i) + 0.25f * float(k);
+  }
+  return f;
+}
+
+}  // namespace
+
+TEST(Exr, EveryChannelReadsBackWithOpenExrsReader) {
+  test::TempDir dir;
+  const std::vector<std::string> channels = {"distance", "object_id", "valid", "gt_normal"};
+  OutputDirectory out(ExportContext{dir.path(), channels, channels}, {"exr"});
+  out.prepare();
+  out.write_frame(test_frame(7));
+  ASSERT_EQ(out.frame_files(7), std::vector<std::string>{"exr/000007.exr"});
+  EXPECT_TRUE(out.frame_complete(7));
+
+  Imf::InputFile file((dir.path() + "/exr/000007.exr").c_str());
+  const Imath::Box2i window = file.header().dataWindow();
+  ASSERT_EQ(window.max.x - window.min.x + 1, 4);
+  ASSERT_EQ(window.max.y - window.min.y + 1, 3);
+  std::vector<std::string> names;
+  for (auto it = file.header().channels().begin(); it != file.header().channels().end(); ++it) {
+    names.push_back(it.name());
+    EXPECT_EQ(it.channel().type, Imf::FLOAT) << it.name();
+  }
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"distance", "gt_normal.X", "gt_normal.Y", "gt_normal.Z", "object_id",
+                                             "valid"}));
+  std::map<std::string, std::vector<float>> values;
+  Imf::FrameBuffer buffer;
+  for (const auto& n : names) {
+    values[n].resize(12);
+    buffer.insert(n, Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(values[n].data()), sizeof(float), 4 * sizeof(float)));
+  }
+  file.setFrameBuffer(buffer);
+  file.readPixels(window.min.y, window.max.y);
+  for (int i = 0; i < 12; ++i) {
+    EXPECT_EQ(values["distance"][i], 1.0f + 0.125f * float(i));
+    EXPECT_EQ(values["object_id"][i], float(i % 3 - 1));
+    EXPECT_EQ(values["valid"][i], float(i % 2));
+    EXPECT_EQ(values["gt_normal.X"][i], float(i));
+    EXPECT_EQ(values["gt_normal.Y"][i], float(i) + 0.25f);
+    EXPECT_EQ(values["gt_normal.Z"][i], float(i) + 0.5f);
+  }
+}
+
+TEST(OutputDirectory, UnknownOrUnservableFormatsAreBadInput) {
+  test::TempDir dir;
+  const std::vector<std::string> channels = {"amplitude"};
+  EXPECT_THROW(OutputDirectory(ExportContext{dir.path(), channels, channels}, {"tif"}), InputError);
+  EXPECT_THROW(OutputDirectory(ExportContext{dir.path(), channels, channels}, {"png16"}), InputError);
+  EXPECT_THROW(OutputDirectory(ExportContext{dir.path(), channels, channels}, {"ply"}), InputError);
+  EXPECT_THROW(OutputDirectory(ExportContext{dir.path(), channels, channels}, {}), InputError);
+  EXPECT_TRUE(std::filesystem::is_empty(dir.path()));
+}
+
+TEST(BackgroundWriter, WritesEveryFrameWithABoundedQueue) {
+  std::atomic<int> queued{0}, most_waiting{0}, written{0};
+  {
+    BackgroundWriter writer(
+        [&](const Frame&) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(2));
+          --queued;
+          ++written;
+        },
+        2, 3);
+    for (int i = 0; i < 40; ++i) {
+      Frame f;
+      f.index = i;
+      writer.push(std::move(f));
+      const int now = ++queued;
+      if (now > most_waiting) most_waiting = now;
+    }
+    writer.finish();
+    EXPECT_EQ(writer.written(), 40);
+  }
+  EXPECT_EQ(written.load(), 40);
+  // At most `capacity` waiting plus one in the hands of each writer (and the one just pushed).
+  EXPECT_LE(most_waiting.load(), 3 + 2 + 1);
+}
+
+TEST(BackgroundWriter, TheFirstErrorStopsWritingAndIsReported) {
+  std::atomic<int> written{0};
+  BackgroundWriter writer(
+      [&](const Frame& f) {
+        if (f.index == 3) throw RuntimeError("disk full");
+        ++written;
+      },
+      1, 1);
+  bool thrown = false;
+  try {
+    for (int i = 0; i < 100; ++i) {
+      Frame f;
+      f.index = i;
+      writer.push(std::move(f));
+    }
+    writer.finish();
+  } catch (const RuntimeError& e) {
+    thrown = true;
+    EXPECT_STREQ(e.what(), "disk full");
+  }
+  EXPECT_TRUE(thrown);
+  EXPECT_EQ(written.load(), 3);  // frames 0, 1, 2; nothing after the failure
+  EXPECT_THROW(writer.finish(), RuntimeError);
+}
+
+TEST(Progress, OneLineEveryIntervalOffATerminalAndALiveLineOnOne) {
+  double now = 100.0;
+  std::FILE* log = std::tmpfile();
+  {
+    Progress p(10, false, log, [&] { return now; }, 5.0);
+    for (int i = 0; i < 10; ++i) {
+      now += 1.0;  // one frame a second
+      p.frame_done();
+    }
+    p.finish();
+  }
+  std::rewind(log);
+  char text[1024] = {};
+  std::fread(text, 1, sizeof text - 1, log);
+  std::fclose(log);
+  // After 5 s (5 frames) and at the end; not after every frame.
+  EXPECT_STREQ(text, "tofsim: 5/10 frames, 1 frames/s, ETA 5 s\ntofsim: 10/10 frames, 1 frames/s, ETA 0 s\n");
+
+  std::FILE* tty = std::tmpfile();
+  now = 0;
+  {
+    Progress p(200, true, tty, [&] { return now; });
+    now = 50;
+    p.frame_done();
+    EXPECT_EQ(p.status(), "1/200 frames, 0.02 frames/s, ETA 2:45:50");
+    p.finish();
+  }
+  std::rewind(tty);
+  char line[256] = {};
+  std::fread(line, 1, sizeof line - 1, tty);
+  std::fclose(tty);
+  EXPECT_STREQ(line, "\r\033[Ktofsim: 1/200 frames, 0.02 frames/s, ETA 2:45:50\n");
+}
+
+TEST(ColourMap, TurboRunsFromDarkBlueThroughGreenToDarkRed) {
+  // (The polynomial approximation is least accurate at the very ends, so the hues are
+  // checked just inside them.)
+  const auto blue = turbo(0.05f), mid = turbo(0.5f), red = turbo(0.95f);
+  EXPECT_GT(blue[2], blue[0]);
+  EXPECT_GT(blue[2], blue[1]);
+  EXPECT_GT(mid[1], mid[0]);  // green dominates the middle
+  EXPECT_GT(mid[1], mid[2]);
+  EXPECT_GT(red[0], red[1]);
+  EXPECT_GT(red[0], red[2]);
+  for (const auto& c : {turbo(0.0f), turbo(1.0f)}) EXPECT_LT(c[0] + c[1] + c[2], 1.0f);  // both ends dark
+  EXPECT_EQ(turbo(-3.0f), turbo(0.0f));  // clamped
+  EXPECT_EQ(turbo(7.0f), turbo(1.0f));
+}
