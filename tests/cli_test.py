@@ -240,6 +240,11 @@ class CommandLine(unittest.TestCase):
         with open(os.path.join(out, "meta.json")) as f:
             meta = json.load(f)
         w, h = meta["width"], meta["height"]
+        self.assertEqual(meta["formats"], ["npy", "exr", "png16", "ply", "preview"])
+        self.assertEqual(meta["channels"]["distance"]["unit"], "m")
+        self.assertEqual(meta["channels"]["valid"]["dtype"], "uint8")
+        self.assertEqual(len(meta["frames"]), 3)
+        self.assertEqual(meta["scene"]["sensor"]["resolution"], [32, 24])
         distance = np.load(os.path.join(out, "distance", "000001.npy"))
         depth = np.load(os.path.join(out, "depth", "000001.npy"))
         valid = np.load(os.path.join(out, "valid", "000001.npy"))
@@ -411,7 +416,8 @@ class CommandLine(unittest.TestCase):
         for word in ["render", "validate", "stages"]:
             self.assertIn(word, r.stdout)
         r = run("render", "--help")
-        for word in ["--frames", "--threads", "--seed", "--set", "--channels", "--format", "--resume"]:
+        for word in ["--frames", "--threads", "--seed", "--set", "--channels", "--format", "--resume", "--quiet",
+                     "npy", "exr", "png16", "ply", "preview"]:
             self.assertIn(word, r.stdout)
 
 

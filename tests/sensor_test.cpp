@@ -302,9 +302,23 @@ TEST(Stages, AdcFixedPatternCheapModelAndSubframeAverage) {
       "[[pipeline]]\nstage = \"radiometry\"\n[[pipeline]]\nstage = \"correlation\"\n" + prnu +
       "[[pipeline]]\nstage = \"demodulation\"\n"));
   Simulator sim(parse_scene_text(noisy, "p.toml"), 3);
-  Frame f0 = sim.render(0), f1 = sim.render(1);
-  EXPECT_EQ(at(f0, "tap_a_0", 2, 3), at(f1, "tap_a_0", 2, 3));
-  EXPECT_NE(at(f0, "tap_a_0", 2, 3), at(f0, "tap_a_0", 3, 3) * 1.0f);
+  std::string without = noisy;
+  without.replace(without.find("prnu = 0.01"), 11, "prnu = 0.0");
+  Simulator reference(parse_scene_text(without, "p.toml"), 3);
+  Frame f0 = sim.render(0), f1 = sim.render(1), r0 = reference.render(0);
+  // The gain of each pixel: tap with PRNU over tap without (the rest of the pipeline is
+  // noise-free), ~N(1, 0.01^2) over the 81 pixels, and the same gain in the next frame.
+  double gain_sum = 0, gain_sq = 0;
+  for (int v = 0; v < 9; ++v)
+    for (int u = 0; u < 9; ++u) {
+      const double gain = at(f0, "tap_a_0", u, v) / at(r0, "tap_a_0", u, v);
+      EXPECT_EQ(at(f0, "tap_a_0", u, v), at(f1, "tap_a_0", u, v));
+      gain_sum += gain;
+      gain_sq += gain * gain;
+    }
+  const double mean = gain_sum / 81, spread = std::sqrt(gain_sq / 81 - mean * mean);
+  EXPECT_NEAR(mean, 1.0, 0.004);      // 3 standard errors of the mean of 81
+  EXPECT_NEAR(spread, 0.01, 0.0025);  // 3 standard errors of a standard deviation from 81
 
   // The cheap model: sigma(d) = k0 + k2 d^2 on the ideal distance.
   std::string cheap = "default_pipeline = false\n" +
