@@ -12,6 +12,7 @@ packages=(
   libopenexr-dev libpng-dev libmuparser-dev zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   pybind11-dev python3-dev python3-numpy
+  libimgui-dev libglfw3-dev libgl-dev libgl1-mesa-dri xvfb xauth
 )
 
 missing=()
