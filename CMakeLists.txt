@@ -43,6 +43,7 @@ add_compile_options(-fno-trapping-math)
 add_compile_options(-ffp-contract=off)
 
 add_subdirectory(src)
+add_subdirectory(src/viewer)
 add_subdirectory(apps/tofsim)
 add_subdirectory(examples/plugin)
 

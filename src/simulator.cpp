@@ -114,15 +114,19 @@ void Simulator::gather_exposure(const FrameTiming& timing, int exposure,
   }
 }
 
+std::vector<LightPlacement> Simulator::lights_at(double time_s) const {
+  std::vector<Eigen::Vector3d> offsets;
+  for (const PoseTrack& t : light_tracks_) offsets.push_back(t.at(time_s).position);
+  return place_lights(offsets, camera_track_.at(time_s));
+}
+
 View Simulator::view_at(double time_s) const {
   View view;
   view.lens = &lens_;
   view.pattern = &pattern_;
   view.scene = renderer_->pose(time_s);
   view.camera_to_world = camera_track_.at(time_s);
-  std::vector<Eigen::Vector3d> offsets;
-  for (const PoseTrack& t : light_tracks_) offsets.push_back(t.at(time_s).position);
-  view.lights = place_lights(offsets, view.camera_to_world);
+  view.lights = lights_at(time_s);
   view.shadows = scene_.desc.sampling.shadows;
   return view;
 }

@@ -26,6 +26,7 @@
 #include "tof/io/progress.h"
 #include "tof/sensor/registry.h"
 #include "tof/simulator.h"
+#include "tof/viewer/viewer.h"
 
 namespace {
 
@@ -230,6 +231,18 @@ int main(int argc, char** argv) {
                    "elsewhere)");
   CLI::App* validate = app.add_subcommand("validate", "parse, load and check a scene; render nothing");
   add_scene_options(validate);
+  std::string screenshot;
+  int view_frame = 0;
+  std::vector<std::string> edits;
+  CLI::App* view = app.add_subcommand("view", "the interactive viewer: every output, a timeline, editing, a 3D view");
+  add_scene_options(view);
+  view->add_option("--seed", o.seed, "seed of every random process (default 0)");
+  view->add_option("--frame", view_frame, "the frame shown first (default 0)")->check(CLI::NonNegativeNumber);
+  view->add_option("--screenshot", screenshot, "draw the UI for --frame once, save it to this PNG file and exit");
+  view->add_option("--edit", edits,
+                   "apply an edit as the UI does once the scene is shown (a bad one is reported in the UI; for "
+                   "scripted screenshots)")
+      ->type_name("KEY=VALUE");
   bool markdown = false;
   CLI::App* stages = app.add_subcommand("stages", "list every pipeline stage with its parameters, units and defaults");
   stages->add_flag("--markdown", markdown, "print docs/stages.md");
@@ -248,6 +261,20 @@ int main(int argc, char** argv) {
       return run_render(o);
     }
     if (*validate) return run_validate(o);
+    if (*view) {
+      // A bad scene is bad input on the terminal, before any window opens.
+      tof::SceneDesc desc = tof::parse_scene_file(o.scene, overrides_of(o));
+      if (view_frame >= desc.sequence.frames)
+        throw tof::InputError(fmt::format("--frame {}: the sequence has frames 0 .. {}", view_frame, desc.sequence.frames - 1));
+      tof::ViewerOptions v;
+      v.scene = o.scene;
+      v.overrides = overrides_of(o);
+      v.seed = o.seed;
+      v.frame = view_frame;
+      v.screenshot = screenshot;
+      for (const auto& e : edits) v.edits.push_back(tof::parse_override(e));
+      return tof::run_viewer(v);
+    }
     if (*stages) {
       std::fputs(tof::describe_stages(tof::StageRegistry::global(), markdown).c_str(), stdout);
       return kExitOk;

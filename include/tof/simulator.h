@@ -46,6 +46,11 @@ class Simulator {
                        const std::function<void(const Tile&, const SampleBuffer&, int)>& consume,
                        SampleFields fields = SampleFields::all()) const;
   uint64_t seed() const { return seed_; }
+  const Pipeline& pipeline() const { return *pipeline_; }
+  // The camera's pose (rig frame to world) at a time.
+  Pose camera_pose(double time_s) const { return camera_track_.at(time_s); }
+  // The illuminators' placements at a time (cheap: nothing is posed for tracing).
+  std::vector<LightPlacement> lights_at(double time_s) const;
   // The per-sample values render() gathers: those the pipeline's sample stages read.
   SampleFields sample_fields() const;
 

@@ -15,4 +15,19 @@ std::array<float, 3> turbo(float x) {
           poly(0.10667330f, 12.64194608f, -60.58204836f, 110.36276771f, -89.90310912f, 27.34824973f)};
 }
 
+std::array<float, 3> grey(float x) {
+  x = std::clamp(x, 0.0f, 1.0f);
+  return {x, x, x};
+}
+
+std::array<float, 3> diverging(float x) {
+  x = std::clamp(x, 0.0f, 1.0f);
+  // Linear in each half between blue (0.23, 0.30, 0.75), white and red (0.71, 0.02, 0.15).
+  const std::array<float, 3> blue = {0.23f, 0.30f, 0.75f}, red = {0.71f, 0.02f, 0.15f};
+  const bool upper = x > 0.5f;
+  const float t = upper ? (x - 0.5f) * 2 : (0.5f - x) * 2;
+  const auto& end = upper ? red : blue;
+  return {1 + t * (end[0] - 1), 1 + t * (end[1] - 1), 1 + t * (end[2] - 1)};
+}
+
 }  // namespace tof

@@ -166,6 +166,13 @@ struct Override {
 };
 Override parse_override(const std::string& key_equals_value);
 
+// The scene file with `overrides` applied, as TOML text that parse_scene_file reads back to
+// the same scene (comments and layout are not kept). Relative model (`file`) and `plugin`
+// paths are rewritten to stay right from `target_directory`. Throws InputError as
+// parse_scene_file does, so only a valid scene is ever written out.
+std::string edited_scene_text(const std::string& path, const std::vector<Override>& overrides,
+                              const std::string& target_directory);
+
 // Parses and checks a scene file; throws InputError with FILE:LINE:COL on any problem.
 SceneDesc parse_scene_file(const std::string& path, const std::vector<Override>& overrides = {});
 // Same, from text (tests, the Python module); `path` names it in messages and anchors

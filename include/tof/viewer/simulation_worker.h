@@ -1,0 +1,63 @@
+#pragma once
+// Simulates frames off the UI thread: the UI asks for (scene edits, frame) and polls for the
+// result, so that the window stays responsive. Only the newest request matters: older ones
+// still waiting are dropped. A scene the edits break comes back as an error and the last
+// good simulator is kept.
+#include <condition_variable>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "tof/core/frame.h"
+#include "tof/scene/scene_desc.h"
+#include "tof/simulator.h"
+
+namespace tof {
+
+struct SimulationRequest {
+  std::string scene_path;
+  std::vector<Override> overrides;
+  uint64_t seed = 0;
+  int frame = 0;
+  uint64_t id = 0;  // set by request()
+};
+
+struct SimulationResult {
+  uint64_t request_id = 0;
+  int frame = 0;
+  std::shared_ptr<const Frame> image;          // null when the request failed
+  std::shared_ptr<const Simulator> simulator;  // the one that rendered it (or the last good one)
+  std::vector<Override> overrides;             // the edits it was made with
+  std::string error;                           // empty on success; FILE:LINE:COL: error: ... for a bad edit
+};
+
+class SimulationWorker {
+ public:
+  SimulationWorker();
+  ~SimulationWorker();
+  // Returns the request's id.
+  uint64_t request(SimulationRequest r);
+  // The newest finished result not yet taken, if any.
+  std::optional<SimulationResult> poll();
+  // True while a request waits or runs.
+  bool busy() const;
+
+ private:
+  void work();
+
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  std::optional<SimulationRequest> pending_;
+  std::optional<SimulationResult> done_;
+  bool running_ = false, stop_ = false;
+  uint64_t next_id_ = 1;
+  // Worker thread only: the simulator of the current scene edits.
+  std::shared_ptr<const Simulator> simulator_;
+  std::string simulator_key_;
+  std::thread thread_;
+};
+
+}  // namespace tof
