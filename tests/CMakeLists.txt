@@ -11,9 +11,10 @@ add_executable(tof_tests
   gather_test.cpp
   io_test.cpp
   export_test.cpp
+  scene_edits_test.cpp
   test_util.cpp
 )
-target_link_libraries(tof_tests PRIVATE tof GTest::gtest_main assimp::assimp ZLIB::ZLIB OpenEXR::OpenEXR)
+target_link_libraries(tof_tests PRIVATE tof tof_viewer GTest::gtest_main assimp::assimp ZLIB::ZLIB OpenEXR::OpenEXR)
 target_compile_definitions(tof_tests PRIVATE TOF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              TOF_EXAMPLE_PLUGIN="$<TARGET_FILE:tofsim_example_stage>")
 set_target_properties(tof_tests PROPERTIES ENABLE_EXPORTS ON)
@@ -30,3 +31,9 @@ add_test(NAME cli_end_to_end
 add_test(NAME stages_doc_in_sync
   COMMAND ${CMAKE_COMMAND} -DTOFSIM=$<TARGET_FILE:tofsim> -DDOC=${PROJECT_SOURCE_DIR}/docs/stages.md
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_stages_doc.cmake)
+
+# The viewer under Xvfb with Mesa's software OpenGL: screenshots checked by an independent PNG reader.
+find_program(XVFB_RUN xvfb-run REQUIRED)
+add_test(NAME viewer_screenshots
+  COMMAND ${XVFB_RUN} -a -s "-screen 0 1600x1000x24"
+          ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.py $<TARGET_FILE:tofsim> ${PROJECT_SOURCE_DIR})

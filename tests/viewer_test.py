@@ -1,0 +1,107 @@
+#!/usr/bin/env python3
+"""The viewer under Xvfb (Mesa's llvmpipe): its screenshots are checked, not looked at.
+
+Usage: viewer_test.py PATH/TO/tofsim SOURCE_DIR   (run through xvfb-run)
+"""
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from cli_test import png_decode  # noqa: E402  (the independent PNG reader)
+
+TOFSIM = os.path.abspath(sys.argv[1]) if len(sys.argv) > 1 else "tofsim"
+
+# A ball moving across a wall: frames 0 and 5 show it in different places.
+MOVING = """format = 1
+[sensor]
+resolution = [80, 60]
+fov_deg = 60.0
+[sequence]
+frames = 6
+[[object]]
+name = "wall"
+shape = "plane"
+size = [10.0, 10.0]
+position = [0.0, 0.0, -3.0]
+nir_reflectivity = 0.6
+[[object]]
+name = "ball"
+shape = "sphere"
+radius = 0.3
+position = [0.0, 0.0, -2.0]
+keys = [ { time_s = 0.0, position = [-0.8, 0.0, -2.0] }, { time_s = 0.2, position = [0.8, 0.0, -2.0] } ]
+"""
+
+BANNER = np.array([140, 13, 13])  # the error banner's colour, ImVec4(0.55, 0.05, 0.05)
+
+
+def banner_pixels(rgb):
+    return int(np.sum(np.all(np.abs(rgb.astype(int) - BANNER) <= 2, axis=-1)))
+
+
+class Viewer(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory()
+        self.dir = self.tmp.name
+        self.scene = os.path.join(self.dir, "moving.toml")
+        with open(self.scene, "w") as f:
+            f.write(MOVING)
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def screenshot(self, *args, scene=None):
+        path = os.path.join(self.dir, f"shot{len(os.listdir(self.dir))}.png")
+        r = subprocess.run([TOFSIM, "view", scene or self.scene, "--screenshot", path, *args],
+                           capture_output=True, text=True, timeout=300)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        with open(path, "rb") as f:
+            bits, colour, rgb = png_decode(f.read())
+        self.assertEqual((bits, colour), (8, 2))
+        return rgb
+
+    def test_screenshots_show_the_frame_asked_for(self):
+        first = self.screenshot("--frame", "0")
+        last = self.screenshot("--frame", "5")
+        self.assertEqual(first.shape, (950, 1600, 3))
+        # Not blank: the UI, four colour-mapped images and the 3D view have many colours.
+        self.assertGreater(len(np.unique(first.reshape(-1, 3), axis=0)), 500)
+        self.assertEqual(banner_pixels(first), 0)
+        # The ball moved: the images differ, and not just in a few pixels.
+        differing = np.any(first != last, axis=-1)
+        self.assertGreater(differing.sum(), 2000)
+        # The same frame twice gives the same picture (deterministic simulation and drawing).
+        np.testing.assert_array_equal(self.screenshot("--frame", "5"), last)
+
+    def test_an_edit_re_simulates_and_a_bad_edit_is_shown_in_the_ui(self):
+        plain = self.screenshot()
+        darker = self.screenshot("--edit", "object.wall.nir_reflectivity=0.1")
+        self.assertEqual(banner_pixels(darker), 0)
+        self.assertGreater(np.any(plain != darker, axis=-1).sum(), 2000)  # the amplitude image changed
+        refused = self.screenshot("--edit", "sensor.modulation_frequency_hz=-5")
+        self.assertGreater(banner_pixels(refused), 5000)  # the red banner with the message
+        # The last good state is still shown: as many colours as a normal screenshot.
+        self.assertGreater(len(np.unique(refused.reshape(-1, 3), axis=0)), 500)
+
+    def test_a_bad_scene_is_reported_on_the_terminal(self):
+        bad = os.path.join(self.dir, "bad.toml")
+        with open(bad, "w") as f:
+            f.write(MOVING.replace("fov_deg", "fov_dge"))
+        shot = os.path.join(self.dir, "never.png")
+        r = subprocess.run([TOFSIM, "view", bad, "--screenshot", shot], capture_output=True, text=True, timeout=60)
+        self.assertEqual(r.returncode, 2)
+        self.assertRegex(r.stderr, r"bad.toml:4:1: error: unknown key 'sensor.fov_dge'")
+        self.assertFalse(os.path.exists(shot))
+        r = subprocess.run([TOFSIM, "view", self.scene, "--frame", "6", "--screenshot", shot], capture_output=True,
+                           text=True, timeout=60)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("--frame 6", r.stderr)
+
+
+if __name__ == "__main__":
+    unittest.main(argv=[sys.argv[0], "-v"])
