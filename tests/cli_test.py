@@ -413,7 +413,7 @@ class CommandLine(unittest.TestCase):
     def test_help_lists_the_commands(self):
         r = run("--help")
         self.assertEqual(r.returncode, 0)
-        for word in ["render", "validate", "stages"]:
+        for word in ["render", "validate", "stages", "view"]:
             self.assertIn(word, r.stdout)
         r = run("render", "--help")
         for word in ["--frames", "--threads", "--seed", "--set", "--channels", "--format", "--resume", "--quiet",
