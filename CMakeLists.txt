@@ -42,13 +42,16 @@ add_compile_options(-fno-trapping-math)
 # differently from the AVX2 and baseline clones, so a result would depend on the machine.
 add_compile_options(-ffp-contract=off)
 
+if(TOF_BUILD_TESTS)
+  enable_testing()  # before the subdirectories: python/ adds its test too
+endif()
 add_subdirectory(src)
 add_subdirectory(src/viewer)
+add_subdirectory(python)
 add_subdirectory(apps/tofsim)
 add_subdirectory(examples/plugin)
 
 if(TOF_BUILD_TESTS)
-  enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
 endif()

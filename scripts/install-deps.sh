@@ -13,6 +13,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   pybind11-dev python3-dev python3-numpy
   libimgui-dev libglfw3-dev libgl-dev libgl1-mesa-dri xvfb xauth
+  python3-distributed
 )
 
 missing=()

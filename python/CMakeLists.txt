@@ -1,0 +1,30 @@
+# The Python module: tofsim._tofsim (pybind11) plus the pure-Python package, assembled in
+# build/python/tofsim so that PYTHONPATH=build/python imports it. Debian's /usr/bin/python3
+# (-DPython_EXECUTABLE) has numpy.
+set(PYBIND11_FINDPYTHON ON)
+find_package(Python COMPONENTS Interpreter Development.Module REQUIRED)
+find_package(pybind11 CONFIG REQUIRED)
+
+pybind11_add_module(_tofsim module.cpp)
+# Every symbol of tof in the module, so that C++ stage plugins loaded from Python resolve them.
+target_link_libraries(_tofsim PRIVATE tof)
+target_link_options(_tofsim PRIVATE -Wl,--whole-archive $<TARGET_FILE:tof> -Wl,--no-whole-archive)
+set_target_properties(_tofsim PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python/tofsim)
+
+set(TOF_PYTHON_SOURCES __init__.py distributed.py)
+foreach(f ${TOF_PYTHON_SOURCES})
+  add_custom_command(OUTPUT ${PROJECT_BINARY_DIR}/python/tofsim/${f}
+                     COMMAND ${CMAKE_COMMAND} -E copy ${CMAKE_CURRENT_SOURCE_DIR}/tofsim/${f}
+                             ${PROJECT_BINARY_DIR}/python/tofsim/${f}
+                     DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tofsim/${f})
+  list(APPEND TOF_PYTHON_COPIES ${PROJECT_BINARY_DIR}/python/tofsim/${f})
+endforeach()
+add_custom_target(tofsim_python ALL DEPENDS ${TOF_PYTHON_COPIES})
+add_dependencies(_tofsim tofsim_python)
+
+if(TOF_BUILD_TESTS)
+  add_test(NAME python_module
+    COMMAND ${Python_EXECUTABLE} -m unittest discover -s ${CMAKE_CURRENT_SOURCE_DIR}/tests -v)
+  set_tests_properties(python_module PROPERTIES ENVIRONMENT
+    "PYTHONPATH=${PROJECT_BINARY_DIR}/python;TOFSIM=$<TARGET_FILE:tofsim>;TOF_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endif()

@@ -1,0 +1,277 @@
+// The Python module (CONTRACT.md section 5): tofsim.Simulator, register_stage, SceneError.
+// Built as tofsim._tofsim; python/tofsim/__init__.py re-exports it with the Dask helpers.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <algorithm>
+#include <memory>
+#include <set>
+
+#include <fmt/format.h>
+
+#include "tof/core/error.h"
+#include "tof/io/meta.h"
+#include "tof/io/output.h"
+#include "tof/sensor/registry.h"
+#include "tof/simulator.h"
+
+namespace py = pybind11;
+using namespace tof;
+
+namespace {
+
+// A Python value as the TOML text of a --set override.
+std::string toml_value(const py::handle& v) {
+  if (py::isinstance<py::bool_>(v)) return v.cast<bool>() ? "true" : "false";
+  if (py::isinstance<py::int_>(v)) return std::to_string(v.cast<long long>());
+  if (py::isinstance<py::float_>(v)) return fmt::format("{}", v.cast<double>());
+  if (py::isinstance<py::str>(v)) {
+    std::string out = "\"";
+    for (char c : v.cast<std::string>()) {
+      if (c == '"' || c == '\\') out += '\\';
+      out += c;
+    }
+    return out + "\"";
+  }
+  if (py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v)) {
+    std::vector<std::string> items;
+    for (const auto& item : v) items.push_back(toml_value(item));
+    return "[" + fmt::format("{}", fmt::join(items, ", ")) + "]";
+  }
+  if (py::isinstance<py::dict>(v)) {
+    std::vector<std::string> items;
+    for (const auto& [key, value] : v.cast<py::dict>())
+      items.push_back(fmt::format("{} = {}", key.cast<std::string>(), toml_value(value)));
+    return "{ " + fmt::format("{}", fmt::join(items, ", ")) + " }";
+  }
+  throw py::type_error("an override value must be a bool, number, string, list or dict, not " +
+                       std::string(py::str(v.get_type())));
+}
+
+std::vector<Override> overrides_of(const py::object& overrides) {
+  std::vector<Override> out;
+  if (overrides.is_none()) return out;
+  for (const auto& [key, value] : overrides.cast<py::dict>()) out.push_back({key.cast<std::string>(), toml_value(value)});
+  return out;
+}
+
+py::dtype dtype_of(DType t) {
+  return t == DType::f32 ? py::dtype::of<float>() : t == DType::i32 ? py::dtype::of<int32_t>() : py::dtype::of<uint8_t>();
+}
+
+std::vector<py::ssize_t> shape_of(const Channel& c) {
+  if (c.components == 1) return {c.height, c.width};
+  return {c.height, c.width, c.components};
+}
+
+// A numpy array over a channel's memory; `base` keeps that memory alive.
+py::array view_of(Channel& c, const py::object& base) {
+  return py::array(dtype_of(c.dtype), shape_of(c), {}, c.bytes.data(), base);
+}
+
+py::object json_to_python(const nlohmann::json& j) {
+  return py::module_::import("json").attr("loads")(j.dump());
+}
+
+// What `channels` selects (None: the default channels), checked like --channels.
+std::vector<std::string> selected_channels(const Simulator& sim, const py::object& channels) {
+  if (channels.is_none()) return sim.default_channels();
+  const auto available = sim.available_channels();
+  std::vector<std::string> out;
+  for (const auto& c : channels.cast<std::vector<std::string>>()) {
+    if (std::find(available.begin(), available.end(), c) == available.end())
+      throw InputError(fmt::format("channel '{}' is not written by this scene's pipeline; available: {}", c,
+                                   fmt::join(available, ",")));
+    if (std::find(out.begin(), out.end(), c) == out.end()) out.push_back(c);
+  }
+  return out;
+}
+
+OutputDirectory output_of(const Simulator& sim, const std::string& root, const std::vector<std::string>& channels,
+                          const std::vector<std::string>& formats) {
+  const double range_m = 299792458.0 / (2 * sim.desc().sensor.modulation_frequency_hz);
+  return OutputDirectory(ExportContext{root, channels, sim.available_channels(), &sim.lens(), range_m}, formats);
+}
+
+// A stage written in Python: fn(channels, params) on whole frames.
+class PythonStage final : public PixelStage {
+ public:
+  PythonStage(std::shared_ptr<py::object> fn, std::string name, std::map<std::string, double> params)
+      : fn_(std::move(fn)), name_(std::move(name)), params_(std::move(params)) {}
+
+  void run(const StageContext&, Frame& frame) const override {
+    py::gil_scoped_acquire gil;
+    try {
+      // Views of the frame's channels: changed in place, they change the frame.
+      py::capsule no_owner(&frame, [](void*) {});
+      py::dict channels;
+      std::map<std::string, py::object> views;
+      for (auto& [name, channel] : frame.channels) {
+        py::array a = view_of(channel, no_owner);
+        views[name] = a;
+        channels[py::str(name)] = a;
+      }
+      py::dict params;
+      for (const auto& [k, v] : params_) params[py::str(k)] = v;
+      (*fn_)(channels, params);
+      // A channel the stage replaced or added is copied into the frame.
+      for (const auto& [key, value] : channels) {
+        const std::string name = key.cast<std::string>();
+        auto it = views.find(name);
+        if (it != views.end() && it->second.is(value)) continue;
+        store(frame, name, py::array::ensure(value));
+      }
+    } catch (py::error_already_set& e) {
+      throw RuntimeError(fmt::format("Python stage '{}': {}", name_, e.what()));
+    }
+  }
+
+ private:
+  void store(Frame& frame, const std::string& name, py::array a) const {
+    if (!a) throw RuntimeError(fmt::format("Python stage '{}': channels['{}'] is not an array", name_, name));
+    const Channel& any = frame.channels.begin()->second;
+    const int h = any.height, w = any.width;
+    const bool vector = a.ndim() == 3 && a.shape(2) == 3;
+    if (!((a.ndim() == 2 || vector) && a.shape(0) == h && a.shape(1) == w))
+      throw RuntimeError(fmt::format("Python stage '{}': channels['{}'] must have shape ({}, {}) or ({}, {}, 3)", name_,
+                                     name, h, w, h, w));
+    DType type = DType::f32;
+    if (a.dtype().is(py::dtype::of<int32_t>())) type = DType::i32;
+    else if (a.dtype().is(py::dtype::of<uint8_t>()) || a.dtype().is(py::dtype::of<bool>())) type = DType::u8;
+    py::array converted = py::array(dtype_of(type), a.request().shape);
+    converted[py::slice(py::none(), py::none(), py::none())] = a;  // numpy converts and copies
+    Channel& c = frame.add(name, type, w, h, vector ? 3 : 1);
+    std::memcpy(c.bytes.data(), converted.data(), c.bytes.size());
+  }
+
+  std::shared_ptr<py::object> fn_;
+  std::string name_;
+  std::map<std::string, double> params_;
+};
+
+void register_stage(const std::string& name, py::function fn, const std::string& summary) {
+  StageRegistry& registry = StageRegistry::global();
+  static std::set<std::string> python_stages;
+  if (registry.find(name) && !python_stages.count(name))
+    throw py::value_error(fmt::format("'{}' is a built-in stage; choose another name", name));
+  python_stages.insert(name);
+  StageInfo info;
+  info.name = name;
+  info.summary = summary.empty() ? "A stage written in Python." : summary;
+  info.takes_any_number = true;  // its [[pipeline]] table's numbers over [parameters]
+  // The function outlives every pipeline built from it; it is released with the GIL held.
+  auto shared = std::shared_ptr<py::object>(new py::object(std::move(fn)), [](py::object* o) {
+    py::gil_scoped_acquire gil;
+    delete o;
+  });
+  registry.add(std::move(info), StageRegistry::PixelFactory([shared, name](const StageParams& p) {
+                 return std::make_unique<PythonStage>(shared, name, p.values);
+               }));
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_tofsim, m) {
+  m.doc() = "tofsim: a simulator of time-of-flight (PMD / AMCW) cameras (the C++ core).";
+  // InputError -> tofsim.SceneError(ValueError) with the FILE:LINE:COL message.
+  static py::exception<InputError> scene_error(m, "SceneError", PyExc_ValueError);
+  scene_error.doc() = "A scene, override or argument tofsim cannot use; str() is FILE:LINE:COL: error: ...";
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const InputError& e) {
+      scene_error(e.what());
+    }
+  });
+
+  py::class_<Simulator, std::shared_ptr<Simulator>>(m, "Simulator", R"doc(
+A scene ready to simulate: Simulator(path, overrides=None, seed=0).
+
+path       the scene file (TOML, format = 1; see docs/scene-format.md)
+overrides  dict of dotted key -> value, like --set: {"sensor.noise": False,
+           "object.wall.nir_reflectivity": 0.3, "sensor.resolution": [320, 240]}
+seed       seed of every random process; the same seed gives the same bytes
+
+Raises SceneError (a ValueError) with FILE:LINE:COL for anything wrong in the scene.)doc")
+      .def(py::init([](const std::string& path, const py::object& overrides, uint64_t seed) {
+             std::vector<Override> o = overrides_of(overrides);
+             py::gil_scoped_release release;
+             return std::make_shared<Simulator>(parse_scene_file(path, o), seed);
+           }),
+           py::arg("path"), py::arg("overrides") = py::none(), py::arg("seed") = 0)
+      .def_property_readonly("frame_count", &Simulator::frame_count, "Frames of the sequence (sequence.frames).")
+      .def_property_readonly("channels", &Simulator::available_channels,
+                             "Every channel render() returns: the ground truth and what the pipeline writes.")
+      .def_property_readonly(
+          "meta",
+          [](const Simulator& sim) {
+            const RunInfo run{sim.seed(), sim.default_channels(), sim.phase_unit(), {"npy"}};
+            return json_to_python(make_meta(sim.desc(), sim.intrinsics(), run));
+          },
+          "meta.json of a default run as a dict: intrinsics, schedule, channels, the resolved scene.")
+      .def(
+          "render",
+          [](const Simulator& sim, int frame_index) {
+            std::shared_ptr<Frame> frame;
+            {
+              py::gil_scoped_release release;  // other Python threads run while C++ renders
+              frame = std::make_shared<Frame>(sim.render(frame_index));
+            }
+            // The arrays share the frame's memory; the capsule keeps it alive while any array is.
+            auto* holder = new std::shared_ptr<Frame>(frame);
+            py::capsule owner(holder, [](void* p) { delete static_cast<std::shared_ptr<Frame>*>(p); });
+            py::dict out;
+            for (auto& [name, channel] : frame->channels) out[py::str(name)] = view_of(channel, owner);
+            return out;
+          },
+          py::arg("frame"), R"doc(
+Simulates frame `frame` (0 <= frame < frame_count) and returns a dict channel name -> numpy
+array: float32 / int32 / uint8, shape (H, W) or (H, W, 3), the same bytes as the command
+line's npy files. The arrays share one buffer per frame (no copy); it lives while any of
+them does. The GIL is released while the frame renders.)doc")
+      .def(
+          "write_meta",
+          [](const Simulator& sim, const std::string& out_dir, const py::object& channels,
+             const std::vector<std::string>& formats) {
+            const auto selected = selected_channels(sim, channels);
+            OutputDirectory out = output_of(sim, out_dir, selected, formats);
+            out.prepare();
+            out.write_meta(make_meta(sim.desc(), sim.intrinsics(), RunInfo{sim.seed(), selected, sim.phase_unit(), formats}));
+          },
+          py::arg("out_dir"), py::arg("channels") = py::none(), py::arg("formats") = std::vector<std::string>{"npy"},
+          "Creates the output folders and writes meta.json as `tofsim render` does.")
+      .def(
+          "write_frames",
+          [](const Simulator& sim, const std::string& out_dir, const std::vector<int>& frames, const py::object& channels,
+             const std::vector<std::string>& formats, bool resume) {
+            const auto selected = selected_channels(sim, channels);
+            OutputDirectory out = output_of(sim, out_dir, selected, formats);
+            std::vector<int> written;
+            py::gil_scoped_release release;
+            out.prepare();
+            for (int f : frames) {
+              if (resume && out.frame_complete(f)) continue;
+              out.write_frame(sim.render(f));
+              written.push_back(f);
+            }
+            return written;
+          },
+          py::arg("out_dir"), py::arg("frames"), py::arg("channels") = py::none(),
+          py::arg("formats") = std::vector<std::string>{"npy"}, py::arg("resume") = true, R"doc(
+Renders `frames` into out_dir in the command line's layout and formats (the same bytes as
+`tofsim render`), each file atomically; with resume=True frames already complete are
+skipped. Returns the frames it rendered. Safe to run for disjoint frames in several processes
+at once (what tofsim.render_on_dask does).)doc");
+
+  m.def("register_stage", &register_stage, py::arg("name"), py::arg("fn"), py::arg("summary") = "", R"doc(
+Registers a stage written in Python, usable as [[pipeline]] stage = "name".
+
+fn(channels, params) is called for every frame after the stages before it: `channels` is a
+dict of numpy arrays over the frame's channels (change them in place, or assign a new array
+of shape (H, W) / (H, W, 3) to replace or add a channel); `params` holds the numbers of the
+stage's own [[pipeline]] table over the scene's [parameters]. The arrays are valid during the
+call only (copy what you keep). Registering a built-in stage's name raises ValueError; a
+Python stage's name may be registered again (the new function is used by simulators built
+afterwards).)doc");
+}

@@ -1,0 +1,188 @@
+"""The Python module against the command line and closed forms.
+
+Run by ctest with PYTHONPATH=build/python and TOFSIM=build/tofsim (Debian's /usr/bin/python3).
+"""
+import gc
+import os
+import pydoc
+import subprocess
+import tempfile
+import threading
+import time
+import unittest
+
+import numpy as np
+
+import tofsim
+
+TOFSIM = os.environ.get("TOFSIM", "tofsim")
+SOURCE = os.environ.get("TOF_SOURCE_DIR", os.path.join(os.path.dirname(__file__), "..", ".."))
+EXAMPLE = os.path.abspath(os.path.join(SOURCE, "examples", "default", "scene.toml"))
+
+WALL = """format = 1
+{top}
+[sensor]
+resolution = [32, 24]
+fov_deg = 50.0
+noise = false
+[sequence]
+frames = 5
+[[object]]
+name = "wall"
+shape = "plane"
+size = [10.0, 10.0]
+position = [0.0, 0.0, -3.0]
+nir_reflectivity = 0.5
+{tables}
+"""
+
+
+def tree(folder):
+    out = {}
+    for root, _, files in os.walk(folder):
+        for f in files:
+            with open(os.path.join(root, f), "rb") as fh:
+                out[os.path.relpath(os.path.join(root, f), folder)] = fh.read()
+    return out
+
+
+class Module(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory()
+        self.dir = self.tmp.name
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def scene(self, top="", tables="", name="wall.toml"):
+        path = os.path.join(self.dir, name)
+        with open(path, "w") as f:
+            f.write(WALL.format(top=top, tables=tables))
+        return path
+
+    def test_render_gives_the_command_lines_bytes_without_copies(self):
+        out = os.path.join(self.dir, "cli")
+        subprocess.run([TOFSIM, "render", EXAMPLE, "-o", out, "--seed", "7", "-q"], check=True)
+        sim = tofsim.Simulator(EXAMPLE, seed=7)
+        self.assertEqual(sim.frame_count, 2)
+        frame = sim.render(1)
+        for channel in os.listdir(out):
+            if channel == "meta.json":
+                continue
+            expected = np.load(os.path.join(out, channel, "000001.npy"))
+            got = frame[channel]
+            self.assertEqual((got.dtype, got.shape), (expected.dtype, expected.shape), channel)
+            self.assertEqual(got.tobytes(), expected.tobytes(), channel)
+        # One buffer per frame, shared by the arrays and kept alive by any of them.
+        distance = frame["distance"]
+        self.assertFalse(distance.flags.owndata)
+        self.assertIs(distance.base, frame["amplitude"].base)
+        copy = distance.copy()
+        del frame
+        gc.collect()
+        np.testing.assert_array_equal(distance, copy)
+
+    def test_the_gil_is_released_while_cpp_renders(self):
+        sim = tofsim.Simulator(EXAMPLE, overrides={"sensor.resolution": [320, 240], "sampling.spatial": 3})
+        done = threading.Event()
+        count = 0
+
+        def render():
+            sim.render(0)
+            done.set()
+
+        worker = threading.Thread(target=render)
+        started = time.perf_counter()
+        worker.start()
+        while not done.is_set():
+            count += 1  # runs only while the render does not hold the GIL
+        worker.join()
+        elapsed = time.perf_counter() - started
+        self.assertGreater(elapsed, 0.05)
+        self.assertGreater(count / elapsed, 100000)  # increments per second on the main thread
+
+    def test_python_stage_params_come_from_its_table_over_parameters(self):
+        def add_bias(channels, params):
+            channels["distance"] += params["bias_m"]
+            channels["double_distance"] = channels["distance"] * 2
+
+        tofsim.register_stage("add_bias", add_bias, "adds bias_m to the distance")
+        plain = tofsim.Simulator(self.scene()).render(0)
+        own = tofsim.Simulator(self.scene("", '[parameters]\nbias_m = 1.0\n[[pipeline]]\nstage = "add_bias"\n'
+                                          "bias_m = 0.25\n")).render(0)
+        inherited = tofsim.Simulator(self.scene("", '[parameters]\nbias_m = 1.0\n[[pipeline]]\nstage = "add_bias"\n')
+                                     ).render(0)
+        np.testing.assert_allclose(own["distance"] - plain["distance"], 0.25, atol=1e-6)
+        np.testing.assert_allclose(inherited["distance"] - plain["distance"], 1.0, atol=1e-6)
+        np.testing.assert_array_equal(own["double_distance"], own["distance"] * 2)
+        self.assertEqual(own["double_distance"].dtype, np.float32)
+        # The scene's plain truth is untouched by the stage.
+        np.testing.assert_array_equal(own["gt_distance"], plain["gt_distance"])
+
+    def test_python_stage_errors_and_names(self):
+        def broken(channels, params):
+            raise KeyError("no such thing")
+
+        tofsim.register_stage("broken_stage", broken)
+        sim = tofsim.Simulator(self.scene("", '[[pipeline]]\nstage = "broken_stage"\n'))
+        with self.assertRaisesRegex(RuntimeError, "Python stage 'broken_stage'.*no such thing"):
+            sim.render(0)
+        with self.assertRaises(ValueError):
+            tofsim.register_stage("radiometry", broken)
+        with self.assertRaises(tofsim.SceneError):
+            tofsim.Simulator(self.scene("", '[[pipeline]]\nstage = "not_registered"\n'))
+
+    def test_scene_errors_carry_their_location(self):
+        self.assertTrue(issubclass(tofsim.SceneError, ValueError))
+        bad = self.scene(name="bad.toml").replace("bad.toml", "bad.toml")
+        with open(bad) as f:
+            text = f.read()
+        with open(bad, "w") as f:
+            f.write(text.replace("fov_deg", "fov_dge"))
+        with self.assertRaisesRegex(tofsim.SceneError, r"bad.toml:5:1: error: unknown key 'sensor.fov_dge'"):
+            tofsim.Simulator(bad)
+        with self.assertRaisesRegex(tofsim.SceneError, r"--set sensor.phases=2: error"):
+            tofsim.Simulator(self.scene(), overrides={"sensor.phases": 2})
+        with self.assertRaisesRegex(tofsim.SceneError, "frame 9 is outside the sequence"):
+            tofsim.Simulator(self.scene()).render(9)
+
+    def test_meta_and_overrides(self):
+        sim = tofsim.Simulator(self.scene(), overrides={"sensor.resolution": [20, 10], "sensor.fov_deg": 40.0,
+                                                        "object.wall.nir_reflectivity": 0.25, "sensor.noise": False})
+        meta = sim.meta
+        self.assertEqual((meta["width"], meta["height"]), (20, 10))
+        self.assertEqual(len(meta["frames"]), 5)
+        self.assertEqual(meta["scene"]["object"][0]["nir_reflectivity"], 0.25)
+        self.assertEqual(sim.render(0)["distance"].shape, (10, 20))
+
+    def test_help_is_useful(self):
+        text = pydoc.render_doc(tofsim)
+        for word in ["Simulator", "render", "register_stage", "SceneError", "render_on_dask", "frame_count", "meta",
+                     "write_frames"]:
+            self.assertIn(word, text)
+        for thing in [tofsim, tofsim.Simulator, tofsim.Simulator.render, tofsim.register_stage, tofsim.render_on_dask]:
+            self.assertGreater(len(thing.__doc__ or ""), 40, thing)
+
+    def test_dask_local_cluster_writes_the_command_lines_files_and_resumes(self):
+        from distributed import Client, LocalCluster
+
+        scene = self.scene(tables="[[object]]\nname = \"ball\"\nshape = \"sphere\"\nradius = 0.3\n"
+                                  "keys = [ { time_s = 0.0, position = [-0.5, 0.0, -2.0] }, "
+                                  "{ time_s = 0.2, position = [0.5, 0.0, -2.0] } ]\n")
+        cli = os.path.join(self.dir, "cli")
+        subprocess.run([TOFSIM, "render", scene, "-o", cli, "--seed", "3", "-q", "--format", "npy,ply"], check=True)
+        out = os.path.join(self.dir, "dask")
+        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                          local_directory=os.path.join(self.dir, "dask-space")) as cluster, Client(cluster) as client:
+            rendered = tofsim.render_on_dask(client, scene, out, chunk_size=2, seed=3, formats=["npy", "ply"])
+            self.assertEqual(rendered, [0, 1, 2, 3, 4])
+            self.assertEqual(tree(out), tree(cli))
+            # Resumable: nothing to do, then only the frame whose file went missing.
+            self.assertEqual(tofsim.render_on_dask(client, scene, out, chunk_size=2, seed=3, formats=["npy", "ply"]), [])
+            os.remove(os.path.join(out, "distance", "000003.npy"))
+            self.assertEqual(tofsim.render_on_dask(client, scene, out, chunk_size=2, seed=3, formats=["npy", "ply"]), [3])
+            self.assertEqual(tree(out), tree(cli))
+
+
+if __name__ == "__main__":
+    unittest.main()
