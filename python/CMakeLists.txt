@@ -26,5 +26,5 @@ if(TOF_BUILD_TESTS)
   add_test(NAME python_module
     COMMAND ${Python_EXECUTABLE} -m unittest discover -s ${CMAKE_CURRENT_SOURCE_DIR}/tests -v)
   set_tests_properties(python_module PROPERTIES ENVIRONMENT
-    "PYTHONPATH=${PROJECT_BINARY_DIR}/python;TOFSIM=$<TARGET_FILE:tofsim>;TOF_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+    "PYTHONPATH=${PROJECT_BINARY_DIR}/python;TOFSIM=$<TARGET_FILE:tofsim>;TOF_SOURCE_DIR=${PROJECT_SOURCE_DIR};TOF_EXAMPLE_PLUGIN=$<TARGET_FILE:tofsim_example_stage>")
 endif()

@@ -132,6 +132,15 @@ class Module(unittest.TestCase):
         with self.assertRaises(tofsim.SceneError):
             tofsim.Simulator(self.scene("", '[[pipeline]]\nstage = "not_registered"\n'))
 
+    @unittest.skipUnless(os.environ.get("TOF_EXAMPLE_PLUGIN"), "the example plugin's path is not given")
+    def test_cpp_plugins_load_from_python_too(self):
+        plugin = os.environ["TOF_EXAMPLE_PLUGIN"]
+        scene = self.scene("", f'[[pipeline]]\nstage = "example_offset"\nplugin = "{plugin}"\noffset_m = 0.5\n')
+        frame = tofsim.Simulator(scene).render(0)
+        valid = frame["valid"] == 1
+        self.assertGreater(valid.sum(), 100)
+        np.testing.assert_allclose(frame["distance"][valid] - frame["gt_distance"][valid], 0.5, atol=2e-3)
+
     def test_scene_errors_carry_their_location(self):
         self.assertTrue(issubclass(tofsim.SceneError, ValueError))
         bad = self.scene(name="bad.toml").replace("bad.toml", "bad.toml")
