@@ -39,6 +39,16 @@ Frame test_frame(int index) {
   return f;
 }
 
+// Everything written to a temporary file; closes it.
+std::string contents(std::FILE* f) {
+  std::rewind(f);
+  std::string text;
+  char buffer[256];
+  for (size_t n; (n = std::fread(buffer, 1, sizeof buffer, f)) > 0;) text.append(buffer, n);
+  std::fclose(f);
+  return text;
+}
+
 }  // namespace
 
 TEST(Exr, EveryChannelReadsBackWithOpenExrsReader) {
@@ -151,12 +161,8 @@ TEST(Progress, OneLineEveryIntervalOffATerminalAndALiveLineOnOne) {
     }
     p.finish();
   }
-  std::rewind(log);
-  char text[1024] = {};
-  std::fread(text, 1, sizeof text - 1, log);
-  std::fclose(log);
   // After 5 s (5 frames) and at the end; not after every frame.
-  EXPECT_STREQ(text, "tofsim: 5/10 frames, 1 frames/s, ETA 5 s\ntofsim: 10/10 frames, 1 frames/s, ETA 0 s\n");
+  EXPECT_EQ(contents(log), "tofsim: 5/10 frames, 1 frames/s, ETA 5 s\ntofsim: 10/10 frames, 1 frames/s, ETA 0 s\n");
 
   std::FILE* tty = std::tmpfile();
   now = 0;
@@ -167,11 +173,7 @@ TEST(Progress, OneLineEveryIntervalOffATerminalAndALiveLineOnOne) {
     EXPECT_EQ(p.status(), "1/200 frames, 0.02 frames/s, ETA 2:45:50");
     p.finish();
   }
-  std::rewind(tty);
-  char line[256] = {};
-  std::fread(line, 1, sizeof line - 1, tty);
-  std::fclose(tty);
-  EXPECT_STREQ(line, "\r\033[Ktofsim: 1/200 frames, 0.02 frames/s, ETA 2:45:50\n");
+  EXPECT_EQ(contents(tty), "\r\033[Ktofsim: 1/200 frames, 0.02 frames/s, ETA 2:45:50\n");
 }
 
 TEST(ColourMap, TurboRunsFromDarkBlueThroughGreenToDarkRed) {

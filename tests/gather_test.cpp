@@ -68,6 +68,15 @@ size = [20.0, 20.0]
 position = [0.0, 0.0, -2.0]
 )";
 
+// A ball in front of the wall: a second instance, with vertex normals, in the same packets.
+const char* kBall = R"(
+[[object]]
+name = "ball"
+shape = "sphere"
+radius = 0.3
+position = [0.1, 0.0, -1.2]
+)";
+
 }  // namespace
 
 TEST(Gather, PlaneSamplesMatchTheirOwnRays) {
@@ -222,13 +231,7 @@ position = [1.0, 0.0, -2.0]
 }
 
 TEST(Gather, SameSamplesForAnyThreadCountAndTileSize) {
-  const std::string scene = std::string(kWall) + R"(
-[[object]]
-name = "ball"
-shape = "sphere"
-radius = 0.3
-position = [0.1, 0.0, -1.2]
-)";
+  const std::string scene = std::string(kWall) + kBall;
   Gathered reference = gather_all(scene, 16);
   for (int threads : {1, 2})
     for (int tile : {5, 32}) {
@@ -247,13 +250,7 @@ position = [0.1, 0.0, -1.2]
 TEST(Gather, FillsOnlyTheRequestedValuesAndTheSameOnes) {
   // A wall (one instance, constant tables: the vectorised path) and a ball (vertex normals:
   // the per-lane path) in the same packets, an offset light with shadows.
-  const std::string scene = std::string(kWall) + R"(
-[[object]]
-name = "ball"
-shape = "sphere"
-radius = 0.3
-position = [0.1, 0.0, -1.2]
-)";
+  const std::string scene = std::string(kWall) + kBall;
   Gathered reference = gather_all(scene);
   const SampleFields wanted = SampleFields::none().add(SampleField::distance_m).add(SampleField::lights);
   View view = reference.sim->view_at(0.0);
