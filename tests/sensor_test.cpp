@@ -10,6 +10,7 @@
 
 #include "test_util.h"
 #include "tof/simulator.h"
+#include "../src/sensor/stages/noise_util.h"  // the generator itself, for its distribution test
 
 using namespace tof;
 
@@ -340,4 +341,32 @@ TEST(Stages, AdcFixedPatternCheapModelAndSubframeAverage) {
   Frame s = render("default_pipeline = false\n" + wall(2.0, "", "[[pipeline]]\nstage = \"subframe_sum\"\n"
                                                               "[[pipeline]]\nstage = \"subframe_average\"\n"));
   EXPECT_NEAR(at(s, "subframe_distance"), 2.0, 1e-5);
+}
+
+TEST(Noise, PoissonDrawsHaveThePoissonDistribution) {
+  // 200k draws per mean from the counter-based generator: mean, variance and the frequency of
+  // every count against the Poisson pmf, each within 4 standard errors.
+  for (double mean : {0.5, 3.7, 12.0, 29.5, 45.0}) {
+    const NoiseStream stream(11, RandomStream::shot_noise, 0, 0);
+    constexpr int kDraws = 200000;
+    std::vector<int> histogram(200, 0);
+    double sum = 0, sq = 0;
+    for (int i = 0; i < kDraws; ++i) {
+      const double k = poisson(stream, uint64_t(i), mean);
+      ASSERT_EQ(k, std::floor(k));
+      sum += k, sq += k * k;
+      if (k < 200) ++histogram[size_t(k)];
+    }
+    const double m = sum / kDraws, var = sq / kDraws - m * m;
+    EXPECT_NEAR(m, mean, 4 * std::sqrt(mean / kDraws)) << mean;
+    // Var of a sample variance ~ (2 mean^2 + mean) / n for Poisson; + 1/12 above 30 (rounding).
+    EXPECT_NEAR(var, mean + (mean >= 30 ? 1.0 / 12 : 0.0), 4 * std::sqrt((2 * mean * mean + mean) / kDraws)) << mean;
+    if (mean >= 30) continue;  // the normal approximation is not exact in its pmf
+    double pmf = std::exp(-mean);
+    for (int k = 0; k < 60; ++k) {
+      const double expected = kDraws * pmf;
+      if (expected > 20) EXPECT_NEAR(histogram[size_t(k)], expected, 4 * std::sqrt(expected)) << mean << " k=" << k;
+      pmf *= mean / (k + 1);
+    }
+  }
 }

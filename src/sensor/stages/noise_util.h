@@ -27,15 +27,21 @@ inline double standard_normal(const NoiseStream& s, uint64_t pixel, uint64_t k =
   return std::sqrt(-2.0f * std::log(std::max(u1, 1e-38f))) * std::cos(6.28318530717958647692f * u2);
 }
 
-// Exact (Knuth's product of uniforms) below a mean of 30; above, the normal approximation
-// rounded to an integer, whose variance (mean + 1/12) is the Poisson one to 0.3%.
+// Exact (inverting the cumulative distribution) below a mean of 30; above, the normal
+// approximation rounded to an integer, whose variance (mean + 1/12) is the Poisson one to 0.3%.
 inline double poisson(const NoiseStream& s, uint64_t pixel, double mean) {
   if (!(mean > 0)) return 0;
   if (mean < 30) {
-    const double limit = std::exp(-mean);
-    double product = s.uniform(pixel, 2);
+    // Exact, by inversion: the smallest k whose cumulative probability reaches one uniform
+    // (one hash per draw, where multiplying uniforms needed one per count).
+    const double u = s.uniform(pixel, 2);
+    double p = std::exp(-mean), cdf = p;
     int k = 0;
-    while (product > limit && k < 200) product *= s.uniform(pixel, uint64_t(3 + k++));
+    while (u > cdf && k < 200) {
+      ++k;
+      p *= mean / k;
+      cdf += p;
+    }
     return k;
   }
   const double x = mean + std::sqrt(mean) * standard_normal(s, pixel, 0);

@@ -1,6 +1,7 @@
 // Photon shot noise and dark current (Lange 2000; PHYSICS.md): each tap becomes a Poisson count.
 #include <fmt/format.h>
 #include <algorithm>
+#include <cmath>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -36,6 +37,20 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void normals(uint64
   }
 }
 
+// The normal approximation of Poisson(mean) for every pixel of a block at once (variance
+// mean + 1/12, the Poisson one to 0.3% above a mean of 30), rounded to whole electrons;
+// `small` marks the pixels whose mean is below 30, which the exact method redoes.
+__attribute__((target_clones("avx512f", "avx2", "default"))) void large_mean_counts(
+    int n, const float* __restrict tap, double dark_e, const float* __restrict z, float* __restrict count,
+    uint8_t* __restrict small) {
+  for (int i = 0; i < n; ++i) {
+    const double mean = double(tap[i]) + dark_e;
+    const double x = mean + std::sqrt(std::max(mean, 0.0)) * double(z[i]);
+    count[i] = x > 0 ? float(std::floor(x + 0.5)) : 0.0f;
+    small[i] = mean < 30 ? 1 : 0;
+  }
+}
+
 class ShotNoise final : public PixelStage {
  public:
   explicit ShotNoise(double dark_e_s) : dark_e_s_(dark_e_s) {}
@@ -53,22 +68,17 @@ class ShotNoise final : public PixelStage {
     });
     constexpr size_t kBlock = 1024;
     tbb::parallel_for(tbb::blocked_range<size_t>(0, pixels, kBlock), [&](const tbb::blocked_range<size_t>& r) {
-      float z[kBlock];
+      float z[kBlock], count[kBlock];
+      uint8_t small[kBlock];
       for (size_t first = r.begin(); first < r.end(); first += kBlock) {
         const int n = int(std::min(kBlock, r.end() - first));
         for (size_t k = 0; k < taps.size(); ++k) {
           normals(streams[k].prefix, first, n, z);
           float* t = taps[k] + first;
-          for (int i = 0; i < n; ++i) {
-            const double mean = double(t[i]) + dark_e[k];
-            if (mean >= 30) {
-              // The normal approximation (variance mean + 1/12, the Poisson one to 0.3%).
-              const double x = mean + std::sqrt(mean) * z[i];
-              t[i] = x > 0 ? float(int64_t(x + 0.5)) : 0.0f;
-            } else {
-              t[i] = float(poisson(streams[k], first + size_t(i), mean));  // exact below 30
-            }
-          }
+          large_mean_counts(n, t, dark_e[k], z, count, small);
+          for (int i = 0; i < n; ++i)
+            t[i] = small[i] ? float(poisson(streams[k], first + size_t(i), double(t[i]) + dark_e[k]))  // exact below 30
+                            : count[i];
         }
       }
     });
