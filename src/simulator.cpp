@@ -33,7 +33,10 @@ FrameTiming Simulator::timing(int frame_index) const {
   return frame_timing(scene_.desc, frame_index, seed_);
 }
 
-Frame Simulator::render(int frame_index) const {
+Frame Simulator::render(int frame_index, const std::function<bool()>& cancelled) const {
+  auto check = [&] {
+    if (cancelled && cancelled()) throw Cancelled();
+  };
   if (frame_index < 0 || frame_index >= frame_count())
     throw InputError(fmt::format("frame {} is outside the sequence (0 .. {})", frame_index, frame_count() - 1));
   const FrameTiming t = timing(frame_index);
@@ -49,6 +52,7 @@ Frame Simulator::render(int frame_index) const {
   tbb::enumerable_thread_specific<SampleValues> scratch;
   for (size_t i = 0; i < t.exposures.size(); ++i) {
     const float time_weight = 1.0f / float(t.exposures[i].sample_times_s.size());
+    check();
     gather_exposure(
         t, int(i),
         [&](const Tile&, const SampleBuffer& samples, int) {
@@ -64,6 +68,7 @@ Frame Simulator::render(int frame_index) const {
     Channel& b = frame.add(fmt::format("tap_b_{}", i), DType::f32, intrinsics_.width, intrinsics_.height);
     std::copy(taps.b[i].begin(), taps.b[i].end(), b.data<float>());
   }
+  check();
   for (const auto& stage : pipeline_->pixel_stages()) stage->run(context, frame);
   return frame;
 }

@@ -370,3 +370,14 @@ TEST(Noise, PoissonDrawsHaveThePoissonDistribution) {
     }
   }
 }
+
+TEST(Sensor, ARenderStopsWhenCancelled) {
+  Simulator sim(parse_scene_text(wall(2.0), "w.toml"));
+  int asked = 0;
+  // Asked before every phase image and before the pixel stages; true on the third question.
+  EXPECT_THROW(sim.render(0, [&] { return ++asked == 3; }), Cancelled);
+  EXPECT_EQ(asked, 3);
+  asked = 0;
+  EXPECT_NO_THROW(sim.render(0, [&] { return ++asked > 100; }));
+  EXPECT_EQ(asked, 4 + 1);  // four phase images, then the pixel stages
+}

@@ -175,8 +175,13 @@ int run_render(const Options& o) {
   int rendered = 0;
   for (int f : todo) {
     if (g_stop_signal) break;
-    tof::Frame frame = sim.render(f);
-    if (g_stop_signal) break;  // drop the frame in flight
+    tof::Frame frame;
+    try {
+      frame = sim.render(f, [] { return g_stop_signal != 0; });  // stops between exposures
+    } catch (const tof::Cancelled&) {
+      break;  // the frame in flight is dropped
+    }
+    if (g_stop_signal) break;
     writer.push(std::move(frame));
     ++rendered;
     if (progress) progress->frame_done();

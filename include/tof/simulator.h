@@ -1,6 +1,7 @@
 #pragma once
 // Ties the pieces together: scene file -> loaded scene -> committed renderer -> frames.
 // Any frame can be rendered on its own (random access), from any thread.
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -37,7 +38,9 @@ class Simulator {
 
   // Ground truth, then the Sensor Simulation Unit: every exposure's temporal samples gathered
   // at their own times through the sample stages into taps, then the pixel stages.
-  Frame render(int frame_index) const;
+  // `cancelled`, when given, is asked before each exposure and the pixel stages; once it says
+  // true the render throws Cancelled.
+  Frame render(int frame_index, const std::function<bool()>& cancelled = {}) const;
 
   // Gathers every temporal sample of exposure `exposure` of a frame: the scene is posed at
   // each sample's own time. `consume` gets the tile, its samples (with `fields` filled) and
