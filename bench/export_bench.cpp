@@ -45,7 +45,7 @@ void render_and_export(benchmark::State& state, const std::vector<std::string>& 
   const std::string root = std::filesystem::temp_directory_path() / "tofsim_export_bench";
   std::filesystem::remove_all(root);
   const std::vector<std::string> channels = sim.available_channels();
-  const double range_m = 299792458.0 / (2 * sim.desc().sensor.modulation_frequency_hz);
+  const double range_m = tof::unambiguous_range_m(sim.desc());
   tof::OutputDirectory out(tof::ExportContext{root, channels, channels, &sim.lens(), range_m}, formats);
   out.prepare();
   for (auto _ : state) {

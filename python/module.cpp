@@ -90,7 +90,7 @@ std::vector<std::string> selected_channels(const Simulator& sim, const py::objec
 
 OutputDirectory output_of(const Simulator& sim, const std::string& root, const std::vector<std::string>& channels,
                           const std::vector<std::string>& formats) {
-  const double range_m = 299792458.0 / (2 * sim.desc().sensor.modulation_frequency_hz);
+  const double range_m = tof::unambiguous_range_m(sim.desc());
   return OutputDirectory(ExportContext{root, channels, sim.available_channels(), &sim.lens(), range_m}, formats);
 }
 

@@ -1,6 +1,7 @@
 // The Sensor Simulation Unit against closed forms (PHYSICS.md): radiometry worked out here,
 // demodulation, wrap-around, contrast, ambient light, saturation, shot-noise statistics and
 // the wiggling error of square-wave modulation.
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -380,4 +381,68 @@ TEST(Sensor, ARenderStopsWhenCancelled) {
   asked = 0;
   EXPECT_NO_THROW(sim.render(0, [&] { return ++asked > 100; }));
   EXPECT_EQ(asked, 4 + 1);  // four phase images, then the pixel stages
+}
+
+namespace {
+
+// Kinect-v2-like: 80, 16 and 120 MHz, three phase images each; together they repeat only
+// every c / (2 x 8 MHz) = 18.74 m.
+std::string three_frequencies() {
+  std::string text;
+  const double f[3] = {80e6, 16e6, 120e6};
+  for (int k = 0; k < 3; ++k)
+    for (int i = 0; i < 3; ++i)
+      text += fmt::format("[[exposure]]\nmodulation_frequency_hz = {:.1f}\nphase_offset_deg = {:.1f}\nstart_s = {}\n"
+                          "duration_s = 1e-3\n",
+                          f[k], 120.0 * i, (3 * k + i) * 1.5e-3);
+  return text;
+}
+
+}  // namespace
+
+TEST(Sensor, SeveralFrequenciesUnwrapBeyondEachOnesRange) {
+  // Walls beyond the 80 and 120 MHz ranges (1.87 m, 1.25 m), and one beyond 16 MHz's (9.37 m).
+  for (double d : {0.7, 4.3, 9.0, 12.5, 17.9}) {
+    Frame f = render(wall(d, "frame_rate_hz = 30.0\n", three_frequencies()));
+    const Channel& valid = f.channels.at("valid");
+    for (size_t p = 0; p < 81; ++p) {
+      ASSERT_EQ(valid.data<uint8_t>()[p], 1) << d;
+      EXPECT_NEAR(f.channels.at("distance").data<float>()[p], f.channels.at("gt_distance").data<float>()[p], 1e-3) << d;
+    }
+  }
+}
+
+TEST(Sensor, SeveralFrequenciesUnwrapUnderShotNoise) {
+  // With shot noise each frequency's distance scatters by centimetres: the unwrapping must
+  // still pick the right wrap for (nearly) every pixel, and the combined distance is better
+  // than the finest frequency's alone would be.
+  std::string scene = wall(12.5, "frame_rate_hz = 30.0\nresolution = [32, 32]\n", three_frequencies() +
+                                                                              "[[light]]\npower_w = 20.0\n");
+  scene.replace(scene.find("resolution = [9, 9]\n"), 20, "");
+  scene.replace(scene.find("noise = false"), 13, "noise = true");
+  Frame f = render(scene, 9);
+  const float* distance = f.channels.at("distance").data<float>();
+  const float* truth = f.channels.at("gt_distance").data<float>();
+  const uint8_t* valid = f.channels.at("valid").data<uint8_t>();
+  int good = 0, wrong_wrap = 0;
+  for (size_t p = 0; p < 32 * 32; ++p) {
+    if (!valid[p]) continue;
+    const double e = std::fabs(double(distance[p]) - double(truth[p]));
+    (e < 0.1 ? good : wrong_wrap)++;
+  }
+  EXPECT_GT(good, 1000);
+  EXPECT_LE(wrong_wrap, 2);
+}
+
+TEST(Sensor, FrequencyScheduleErrors) {
+  using ::testing::HasSubstr;
+  const std::string two = "[[exposure]]\nmodulation_frequency_hz = 30e6\nstart_s = 0.0135\nduration_s = 1e-3\n"
+                          "[[exposure]]\nmodulation_frequency_hz = 30e6\nstart_s = 0.015\nduration_s = 1e-3\n";
+  EXPECT_THAT(test::input_error_of([&] { render(wall(2.0, "", three_frequencies() + two)); }),
+              HasSubstr("at least 3 phase images per modulation frequency; 3e+07 Hz has 2"));
+  std::string odd = three_frequencies();
+  odd.replace(odd.find("16000000.0"), 10, "16000001.0");
+  odd.replace(odd.find("16000000.0"), 10, "16000001.0");
+  odd.replace(odd.find("16000000.0"), 10, "16000001.0");
+  EXPECT_THAT(test::input_error_of([&] { render(wall(2.0, "", odd)); }), HasSubstr("repeat together only every"));
 }

@@ -156,7 +156,7 @@ int run_render(const Options& o) {
   check_frame_fits_memory(desc);
   tof::Simulator sim(std::move(desc), o.seed);
   std::vector<std::string> channels = select_channels(o.channels, sim);
-  const double range_m = 299792458.0 / (2 * sim.desc().sensor.modulation_frequency_hz);
+  const double range_m = tof::unambiguous_range_m(sim.desc());
   tof::OutputDirectory out(tof::ExportContext{o.output, channels, sim.available_channels(), &sim.lens(), range_m},
                            split_list(o.formats));
 

@@ -8,7 +8,8 @@ const std::vector<ChannelInfo>& channel_table() {
   static const std::vector<ChannelInfo> table = {
       {"intensity", DType::f32, 1, "electrons", "mean over the phase images of the tap sum (A + B)"},
       {"amplitude", DType::f32, 1, "electrons", "demodulated amplitude"},
-      {"distance", DType::f32, 1, "m", "measured radial distance, wrapped into [0, c / (2 f)); 0 where not valid"},
+      {"distance", DType::f32, 1, "m",
+       "measured radial distance, wrapped into [0, c / (2 f)) (several frequencies: [0, c / (2 gcd f))); 0 where not valid"},
       {"depth", DType::f32, 1, "m", "measured z depth; 0 where not valid"},
       {"valid", DType::u8, 1, "", "1 where the measurement is usable (not saturated, amplitude above the demodulation stage's min_amplitude_e)"},
       {"gt_distance", DType::f32, 1, "m",

@@ -1,6 +1,8 @@
 #include "tof/render/schedule.h"
 
+#include <algorithm>
 #include <cmath>
+#include <numeric>
 
 #include "tof/core/random.h"
 
@@ -43,6 +45,23 @@ FrameTiming frame_timing(const SceneDesc& scene, int frame_index, uint64_t seed)
   const Exposure& last = f.exposures.back();
   f.gt_time_s = 0.5 * (f.exposures.front().start_time_s + last.start_time_s + last.duration_s);
   return f;
+}
+
+double unambiguous_range_m(const std::vector<double>& frequencies_hz) {
+  constexpr double kSpeedOfLight_m_s = 299792458.0;
+  if (frequencies_hz.size() == 1) return kSpeedOfLight_m_s / (2 * frequencies_hz[0]);
+  uint64_t g = 0;
+  for (double f : frequencies_hz) g = std::gcd(g, uint64_t(std::llround(f)));
+  return kSpeedOfLight_m_s / (2 * double(g));
+}
+
+double unambiguous_range_m(const SceneDesc& scene) {
+  std::vector<double> frequencies;
+  for (const auto& e : scene.exposures)
+    if (std::find(frequencies.begin(), frequencies.end(), e.modulation_frequency_hz) == frequencies.end())
+      frequencies.push_back(e.modulation_frequency_hz);
+  if (frequencies.empty()) frequencies.push_back(scene.sensor.modulation_frequency_hz);
+  return unambiguous_range_m(frequencies);
 }
 
 }  // namespace tof

@@ -29,4 +29,10 @@ struct FrameTiming {
 // of each exposure, or jittered within their strata from the seed.
 FrameTiming frame_timing(const SceneDesc& scene, int frame_index, uint64_t seed = 0);
 
+// Distances repeat every c / (2 f) for one modulation frequency, and every c / (2 gcd(f)) for
+// several (frequencies rounded to whole hertz).
+double unambiguous_range_m(const std::vector<double>& frequencies_hz);
+// The same for a scene's schedule ([[exposure]] frequencies, or the sensor's one).
+double unambiguous_range_m(const SceneDesc& scene);
+
 }  // namespace tof
