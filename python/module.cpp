@@ -37,13 +37,13 @@ std::string toml_value(const py::handle& v) {
   if (py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v)) {
     std::vector<std::string> items;
     for (const auto& item : v) items.push_back(toml_value(item));
-    return "[" + fmt::format("{}", fmt::join(items, ", ")) + "]";
+    return fmt::format("[{}]", fmt::join(items, ", "));
   }
   if (py::isinstance<py::dict>(v)) {
     std::vector<std::string> items;
     for (const auto& [key, value] : v.cast<py::dict>())
       items.push_back(fmt::format("{} = {}", key.cast<std::string>(), toml_value(value)));
-    return "{ " + fmt::format("{}", fmt::join(items, ", ")) + " }";
+    return fmt::format("{{ {} }}", fmt::join(items, ", "));
   }
   throw py::type_error("an override value must be a bool, number, string, list or dict, not " +
                        std::string(py::str(v.get_type())));

@@ -59,9 +59,10 @@ std::string toml_keys_with(std::vector<PoseKey> keys, const PoseKey& key) {
     if (k.scale) fields.push_back("scale = " + toml_vector(*k.scale));
     if (k.look_at) fields.push_back("look_at = " + toml_vector(*k.look_at));
     if (k.up) fields.push_back("up = " + toml_vector(*k.up));
-    items.push_back("{ " + fmt::format("{}", fmt::join(fields, ", ")) + " }");
+    items.push_back(fmt::format("{{ {} }}", fmt::join(fields, ", ")));
   }
-  return "[" + fmt::format("{}", fmt::join(items, ", ")) + "]";
+  // (fmt rather than "[" + string: GCC 12 warns falsely on that, -Wrestrict, PR 105651)
+  return fmt::format("[{}]", fmt::join(items, ", "));
 }
 
 }  // namespace tof
