@@ -101,6 +101,16 @@ class Viewer(unittest.TestCase):
                            text=True, timeout=60)
         self.assertEqual(r.returncode, 2)
         self.assertIn("--frame 6", r.stderr)
+        # A model file that cannot be read is bad input too, at its `file` key.
+        with open(os.path.join(self.dir, "junk.ply"), "w") as f:
+            f.write("\x00\x01 not a mesh")
+        junk = os.path.join(self.dir, "junk.toml")
+        with open(junk, "w") as f:
+            f.write('format = 1\n[[object]]\nfile = "junk.ply"\n')
+        r = subprocess.run([TOFSIM, "view", junk, "--screenshot", shot], capture_output=True, text=True, timeout=60)
+        self.assertEqual(r.returncode, 2, r.stderr)
+        self.assertRegex(r.stderr, r"junk.toml:3:8: error: .*junk.ply")
+        self.assertFalse(os.path.exists(shot))
 
 
 if __name__ == "__main__":

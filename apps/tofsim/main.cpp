@@ -269,9 +269,14 @@ int main(int argc, char** argv) {
     if (*view) {
       // A bad scene is bad input on the terminal, before any window opens.
       tof::SceneDesc desc = tof::parse_scene_file(o.scene, overrides_of(o));
+      check_frame_fits_memory(desc);
       if (view_frame >= desc.sequence.frames)
         throw tof::InputError(fmt::format("--frame {}: the sequence has frames 0 .. {}", view_frame, desc.sequence.frames - 1));
+      // Models load here too, so that a bad model file is bad input on the terminal as well;
+      // the viewer then starts from this simulator.
+      auto simulator = std::make_shared<const tof::Simulator>(std::move(desc), o.seed);
       tof::ViewerOptions v;
+      v.simulator = simulator;
       v.scene = o.scene;
       v.overrides = overrides_of(o);
       v.seed = o.seed;

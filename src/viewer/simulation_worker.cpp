@@ -15,6 +15,18 @@ SimulationWorker::~SimulationWorker() {
   thread_.join();
 }
 
+std::string SimulationWorker::key_of(const SimulationRequest& r) {
+  std::string key = r.scene_path + '\n' + std::to_string(r.seed);
+  for (const auto& o : r.overrides) key += '\n' + o.key + '=' + o.value;
+  return key;
+}
+
+void SimulationWorker::adopt(std::shared_ptr<const Simulator> simulator, const SimulationRequest& as) {
+  std::lock_guard lock(mutex_);  // the worker reads these only after taking a request
+  simulator_ = std::move(simulator);
+  simulator_key_ = key_of(as);
+}
+
 uint64_t SimulationWorker::request(SimulationRequest r) {
   std::lock_guard lock(mutex_);
   r.id = next_id_++;
@@ -52,8 +64,7 @@ void SimulationWorker::work() {
     result.frame = r.frame;
     result.overrides = r.overrides;
     // The simulator is rebuilt only when the scene or its edits changed.
-    std::string key = r.scene_path + '\n' + std::to_string(r.seed);
-    for (const auto& o : r.overrides) key += '\n' + o.key + '=' + o.value;
+    const std::string key = key_of(r);
     try {
       if (!simulator_ || key != simulator_key_) {
         simulator_ = std::make_shared<const Simulator>(parse_scene_file(r.scene_path, r.overrides), r.seed);

@@ -47,6 +47,7 @@ class ViewerState {
     panels_.push_back(std::make_unique<ImagePanel>("amplitude"));
     panels_.push_back(std::make_unique<ImagePanel>("distance_error"));
     panels_.push_back(std::make_unique<ImagePanel>("gt_distance"));
+    if (o.simulator) worker_.adopt(o.simulator, {o.scene, edits_.overrides(), o.seed, 0});
     request();
   }
 

@@ -38,6 +38,9 @@ class SimulationWorker {
  public:
   SimulationWorker();
   ~SimulationWorker();
+  // Starts from a simulator already built for `as` (so its scene is not loaded twice); call
+  // before the first request.
+  void adopt(std::shared_ptr<const Simulator> simulator, const SimulationRequest& as);
   // Returns the request's id.
   uint64_t request(SimulationRequest r);
   // The newest finished result not yet taken, if any.
@@ -47,6 +50,7 @@ class SimulationWorker {
 
  private:
   void work();
+  static std::string key_of(const SimulationRequest& r);
 
   mutable std::mutex mutex_;
   std::condition_variable wake_;

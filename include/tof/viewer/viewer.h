@@ -1,6 +1,7 @@
 #pragma once
 // `tofsim view`: the interactive viewer (Dear ImGui on GLFW and OpenGL 3).
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -16,10 +17,13 @@ struct ViewerOptions {
   std::string screenshot;            // when set: draw the UI for `frame` once, save it as PNG, exit
   std::vector<Override> edits;       // applied as UI edits once the scene is shown (--edit)
   int width = 1600, height = 950;    // window size
+  // The scene with `overrides`, already built (and so known to load); optional.
+  std::shared_ptr<const class Simulator> simulator;
 };
 
 // Returns the process exit status: 0, or 1 when no window can be opened or the screenshot
-// cannot be written. The scene must already be known to parse (bad input is the caller's exit 2).
+// cannot be written. The scene should already be known to load (bad input is the caller's
+// exit 2: pass the Simulator built to find out).
 int run_viewer(const ViewerOptions& options);
 
 }  // namespace tof
