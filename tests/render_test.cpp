@@ -1,8 +1,12 @@
 // The ground-truth render against closed forms: a plane at a known distance and a sphere.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 
+#include "test_util.h"
 #include "tof/render/embree_renderer.h"
 #include "tof/simulator.h"
 
@@ -174,4 +178,26 @@ position = [0.0, 0.0, -5.0]
   // face the camera sees is the original x-face at 0.5 m.
   EXPECT_NEAR(f.channels.at("gt_depth").data<float>()[4 * 9 + 4], 4.5f, 1e-5);
   EXPECT_NEAR(f.channels.at("gt_normal").data<float>()[3 * (4 * 9 + 4) + 2], -1.0f, 1e-5);
+}
+
+TEST(Scene, AModelFileIsLoadedOncePerProcessUntilItChanges) {
+  test::TempDir dir;
+  const std::string model = dir.path() + "/box.obj";
+  auto write_box = [&](double half) {
+    std::ofstream f(model);
+    f << "v " << -half << " " << -half << " 0\nv " << half << " " << -half << " 0\nv " << half << " " << half
+      << " 0\nf 1 2 3\n";
+  };
+  write_box(1.0);
+  const std::string scene = "format = 1\n[[object]]\nname = \"m\"\nfile = \"box.obj\"\n";
+  std::ofstream(dir.path() + "/s.toml") << scene;
+  Scene a = build_scene(parse_scene_file(dir.path() + "/s.toml"));
+  Scene b = build_scene(parse_scene_file(dir.path() + "/s.toml", {parse_override("sensor.fov_deg=40.0")}));
+  EXPECT_EQ(a.objects[0].model.get(), b.objects[0].model.get());  // shared, not read again
+  // A changed file (another size) is read again.
+  write_box(2.0);
+  std::filesystem::last_write_time(model, std::filesystem::last_write_time(model) + std::chrono::seconds(2));
+  Scene c = build_scene(parse_scene_file(dir.path() + "/s.toml"));
+  EXPECT_NE(c.objects[0].model.get(), a.objects[0].model.get());
+  EXPECT_FLOAT_EQ(c.objects[0].model->static_mesh.positions[1].x, 2.0f);
 }

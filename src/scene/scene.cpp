@@ -1,6 +1,8 @@
 #include "tof/scene/scene.h"
 
+#include <filesystem>
 #include <map>
+#include <mutex>
 
 #include <fmt/format.h>
 
@@ -41,6 +43,36 @@ std::shared_ptr<const Model> load_object_model(const SceneDesc& desc, size_t obj
   }
 }
 
+namespace {
+
+// Model files already loaded by this process, while any scene still holds them: the viewer
+// builds a new Simulator for every edit, and the models it reads are immutable. A file is
+// read again when its size or modification time changed.
+std::shared_ptr<const Model> shared_model_file(const SceneDesc& desc, size_t object_index) {
+  namespace fs = std::filesystem;
+  static std::mutex mutex;
+  static std::map<std::string, std::pair<std::string, std::weak_ptr<const Model>>> loaded;  // path -> (stamp, model)
+  std::error_code ec;
+  const std::string path = fs::weakly_canonical(desc.objects[object_index].resolved_file, ec).string();
+  const auto size = fs::file_size(path, ec);
+  const auto time = fs::last_write_time(path, ec);
+  const std::string stamp = ec ? "" : fmt::format("{}:{}", size, time.time_since_epoch().count());
+  if (!stamp.empty()) {
+    std::lock_guard lock(mutex);
+    auto it = loaded.find(path);
+    if (it != loaded.end() && it->second.first == stamp)
+      if (auto model = it->second.second.lock()) return model;
+  }
+  std::shared_ptr<const Model> model = load_object_model(desc, object_index);
+  if (!stamp.empty()) {
+    std::lock_guard lock(mutex);
+    loaded[path] = {stamp, model};
+  }
+  return model;
+}
+
+}  // namespace
+
 Scene build_scene(SceneDesc desc) {
   Scene scene;
   std::map<std::string, std::shared_ptr<const Model>> by_file;
@@ -50,7 +82,7 @@ Scene build_scene(SceneDesc desc) {
     object.name = o.name;
     if (o.shape == BuiltinShape::none) {
       auto& cached = by_file[o.resolved_file];
-      if (!cached) cached = load_object_model(desc, i);
+      if (!cached) cached = shared_model_file(desc, i);
       object.model = cached;
     } else {
       object.model = load_object_model(desc, i);
