@@ -45,8 +45,7 @@ void render_and_export(benchmark::State& state, const std::vector<std::string>& 
   const std::string root = std::filesystem::temp_directory_path() / "tofsim_export_bench";
   std::filesystem::remove_all(root);
   const std::vector<std::string> channels = sim.available_channels();
-  const double range_m = tof::unambiguous_range_m(sim.desc());
-  tof::OutputDirectory out(tof::ExportContext{root, channels, channels, &sim.lens(), range_m}, formats);
+  tof::OutputDirectory out(sim.export_context(root, channels), formats);
   out.prepare();
   for (auto _ : state) {
     tof::BackgroundWriter writer([&](const tof::Frame& frame) { out.write_frame(frame); }, 2, 2);

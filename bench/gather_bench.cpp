@@ -44,6 +44,18 @@ std::shared_ptr<Mesh> height_field(int quads) {
   return m;
 }
 
+// Lane k of a packet: a ray from the origin along (dx, dy, dz), unbounded, at `time`.
+void set_primary_ray(RTCRayHit16& packet, int k, float dx, float dy, float dz, float time = 0.0f) {
+  packet.ray.org_x[k] = packet.ray.org_y[k] = packet.ray.org_z[k] = 0.0f;
+  packet.ray.dir_x[k] = dx, packet.ray.dir_y[k] = dy, packet.ray.dir_z[k] = dz;
+  packet.ray.tnear[k] = 0.0f;
+  packet.ray.tfar[k] = std::numeric_limits<float>::infinity();
+  packet.ray.mask[k] = 0xFFFFFFFF;
+  packet.ray.time[k] = time;
+  packet.ray.flags[k] = 0;
+  packet.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+}
+
 struct Setup {
   Scene scene;
   std::unique_ptr<EmbreeRenderer> renderer;
@@ -148,16 +160,7 @@ void BM_BareIntersect16(benchmark::State& state) {
             valid[k] = first + k < rays.size() ? -1 : 0;
             if (!valid[k]) continue;
             const Ray& ray = rays[first + k];
-            packet.ray.org_x[k] = packet.ray.org_y[k] = packet.ray.org_z[k] = 0.0f;
-            packet.ray.dir_x[k] = ray.dx;
-            packet.ray.dir_y[k] = ray.dy;
-            packet.ray.dir_z[k] = ray.dz;
-            packet.ray.tnear[k] = 0.0f;
-            packet.ray.tfar[k] = std::numeric_limits<float>::infinity();
-            packet.ray.mask[k] = 0xFFFFFFFF;
-            packet.ray.time[k] = 0.0f;
-            packet.ray.flags[k] = 0;
-            packet.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+            set_primary_ray(packet, k, ray.dx, ray.dy, ray.dz);
           }
           rtcIntersect16(valid, scene, &context, &packet);
           for (int k = 0; k < 16; ++k) n_hits += valid[k] && packet.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
@@ -230,14 +233,7 @@ struct MotionSetup {
         for (int k = 0; k < 16; ++k) {
           valid[k] = first + k < r.end() ? -1 : 0;
           const Eigen::Vector3f& d = dirs[std::min(first + k, dirs.size() - 1)];
-          packet.ray.org_x[k] = packet.ray.org_y[k] = packet.ray.org_z[k] = 0.0f;
-          packet.ray.dir_x[k] = d.x(), packet.ray.dir_y[k] = d.y(), packet.ray.dir_z[k] = d.z();
-          packet.ray.tnear[k] = 0.0f;
-          packet.ray.tfar[k] = std::numeric_limits<float>::infinity();
-          packet.ray.mask[k] = 0xFFFFFFFF;
-          packet.ray.time[k] = time;
-          packet.ray.flags[k] = 0;
-          packet.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+          set_primary_ray(packet, k, d.x(), d.y(), d.z(), time);
         }
         rtcIntersect16(valid, top, &context, &packet);
         for (int k = 0; k < 16; ++k) n += valid[k] && packet.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;

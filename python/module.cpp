@@ -77,21 +77,12 @@ py::object json_to_python(const nlohmann::json& j) {
 // What `channels` selects (None: the default channels), checked like --channels.
 std::vector<std::string> selected_channels(const Simulator& sim, const py::object& channels) {
   if (channels.is_none()) return sim.default_channels();
-  const auto available = sim.available_channels();
-  std::vector<std::string> out;
-  for (const auto& c : channels.cast<std::vector<std::string>>()) {
-    if (std::find(available.begin(), available.end(), c) == available.end())
-      throw InputError(fmt::format("channel '{}' is not written by this scene's pipeline; available: {}", c,
-                                   fmt::join(available, ",")));
-    if (std::find(out.begin(), out.end(), c) == out.end()) out.push_back(c);
-  }
-  return out;
+  return sim.select_channels(channels.cast<std::vector<std::string>>());
 }
 
 OutputDirectory output_of(const Simulator& sim, const std::string& root, const std::vector<std::string>& channels,
                           const std::vector<std::string>& formats) {
-  const double range_m = tof::unambiguous_range_m(sim.desc());
-  return OutputDirectory(ExportContext{root, channels, sim.available_channels(), &sim.lens(), range_m}, formats);
+  return OutputDirectory(sim.export_context(root, channels), formats);
 }
 
 // A stage written in Python: fn(channels, params) on whole frames.

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "tof/core/error.h"
+#include "tof/core/text.h"
 #include "tof/render/embree_renderer.h"
 #include "tof/render/ground_truth.h"
 #include "tof/io/channels.h"
@@ -73,9 +74,33 @@ Frame Simulator::render(int frame_index, const std::function<bool()>& cancelled)
   return frame;
 }
 
+std::vector<std::string> Simulator::select_channels(const std::vector<std::string>& names) const {
+  if (names.empty()) return default_channels();
+  std::vector<std::string> known;
+  for (const auto& c : channel_table()) known.push_back(c.name);
+  for (int i = 0; i < phase_images(); ++i) known.push_back(phase_channel(i).name);
+  const std::vector<std::string> available = available_channels();
+  for (const auto& c : available)
+    if (std::find(known.begin(), known.end(), c) == known.end()) known.push_back(c);
+  std::vector<std::string> out;
+  for (const auto& name : names) {
+    if (std::find(known.begin(), known.end(), name) == known.end())
+      throw InputError(fmt::format("unknown channel '{}'{}", name, did_you_mean(name, known)));
+    if (std::find(available.begin(), available.end(), name) == available.end())
+      throw InputError(fmt::format("no stage of this scene's pipeline writes '{}'; available: {}", name,
+                                   fmt::join(available, ",")));
+    if (std::find(out.begin(), out.end(), name) == out.end()) out.push_back(name);
+  }
+  return out;
+}
+
 const Renderer& Simulator::renderer() const { return *renderer_; }
 
 SampleFields Simulator::sample_fields() const { return pipeline_->sample_fields(); }
+
+ExportContext Simulator::export_context(std::string root, std::vector<std::string> channels) const {
+  return ExportContext{std::move(root), std::move(channels), available_channels(), &lens_, unambiguous_range_m(desc())};
+}
 
 std::string Simulator::phase_unit() const {
   const auto& names = pipeline_->names();

@@ -85,23 +85,13 @@ std::pair<int, int> parse_frames(const std::string& spec, int frames) {
 
 std::vector<std::string> select_channels(const std::string& list, const tof::Simulator& sim) {
   if (list.empty()) return sim.default_channels();
-  std::vector<std::string> known;
-  for (const auto& c : tof::channel_table()) known.push_back(c.name);
-  for (int i = 0; i < sim.phase_images(); ++i) known.push_back(tof::phase_channel(i).name);
-  const std::vector<std::string> available = sim.available_channels();
-  for (const auto& c : available)
-    if (std::find(known.begin(), known.end(), c) == known.end()) known.push_back(c);
-  std::vector<std::string> out;
-  for (const auto& name : split_list(list)) {
-    if (std::find(known.begin(), known.end(), name) == known.end())
-      throw tof::InputError(fmt::format("--channels: unknown channel '{}'{}", name, tof::did_you_mean(name, known)));
-    if (std::find(available.begin(), available.end(), name) == available.end())
-      throw tof::InputError(fmt::format("--channels: no stage of this scene's pipeline writes '{}'; available: {}", name,
-                                        fmt::join(available, ",")));
-    if (std::find(out.begin(), out.end(), name) == out.end()) out.push_back(name);
+  const std::vector<std::string> names = split_list(list);
+  if (names.empty()) throw tof::InputError("--channels: the list is empty");
+  try {
+    return sim.select_channels(names);
+  } catch (const tof::InputError& e) {
+    throw tof::InputError("--channels: " + e.message());
   }
-  if (out.empty()) throw tof::InputError("--channels: the list is empty");
-  return out;
 }
 
 // CONTRACT section 3: a frame's buffers must fit in memory, else it is bad input (exit 2),
@@ -156,9 +146,7 @@ int run_render(const Options& o) {
   check_frame_fits_memory(desc);
   tof::Simulator sim(std::move(desc), o.seed);
   std::vector<std::string> channels = select_channels(o.channels, sim);
-  const double range_m = tof::unambiguous_range_m(sim.desc());
-  tof::OutputDirectory out(tof::ExportContext{o.output, channels, sim.available_channels(), &sim.lens(), range_m},
-                           split_list(o.formats));
+  tof::OutputDirectory out(sim.export_context(o.output, channels), split_list(o.formats));
 
   out.prepare();
   tof::RunInfo run{o.seed, channels, sim.phase_unit(), split_list(o.formats)};

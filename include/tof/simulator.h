@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "tof/core/frame.h"
+#include "tof/io/format.h"
 #include "tof/render/camera.h"
 #include "tof/render/lens.h"
 #include "tof/render/pixel_samples.h"
@@ -54,6 +55,8 @@ class Simulator {
   Pose camera_pose(double time_s) const { return camera_track_.at(time_s); }
   // The illuminators' placements at a time (cheap: nothing is posed for tracing).
   std::vector<LightPlacement> lights_at(double time_s) const;
+  // What the output formats need to write `channels` of this simulator's frames under `root`.
+  ExportContext export_context(std::string root, std::vector<std::string> channels) const;
   // The per-sample values render() gathers: those the pipeline's sample stages read.
   SampleFields sample_fields() const;
 
@@ -65,6 +68,9 @@ class Simulator {
   std::vector<std::string> available_channels() const;
   // The contract's channels (CONTRACT.md section 4) among them: what is written by default.
   std::vector<std::string> default_channels() const;
+  // `names` checked (unknown names with a did-you-mean; names no stage writes) and without
+  // repeats; the default channels when empty. Throws InputError.
+  std::vector<std::string> select_channels(const std::vector<std::string>& names) const;
 
  private:
   uint64_t seed_;

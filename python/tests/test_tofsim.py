@@ -143,7 +143,7 @@ class Module(unittest.TestCase):
 
     def test_scene_errors_carry_their_location(self):
         self.assertTrue(issubclass(tofsim.SceneError, ValueError))
-        bad = self.scene(name="bad.toml").replace("bad.toml", "bad.toml")
+        bad = self.scene(name="bad.toml")
         with open(bad) as f:
             text = f.read()
         with open(bad, "w") as f:

@@ -181,7 +181,6 @@ struct alignas(64) Lanes {
   float sx[kPacket], sy[kPacket], sz[kPacket];  // shading normal, object space -> world
   float px[kPacket], py[kPacket], pz[kPacket];
   float depth[kPacket];
-  float facing[kPacket];  // -1 where the normals were turned towards the ray
   int32_t object_id[kPacket];
   uint32_t material_id[kPacket];
   float reflectivity[kPacket];

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "tof/core/constants.h"
 #include "tof/core/random.h"
 
 namespace tof {
@@ -48,7 +49,6 @@ FrameTiming frame_timing(const SceneDesc& scene, int frame_index, uint64_t seed)
 }
 
 double unambiguous_range_m(const std::vector<double>& frequencies_hz) {
-  constexpr double kSpeedOfLight_m_s = 299792458.0;
   if (frequencies_hz.size() == 1) return kSpeedOfLight_m_s / (2 * frequencies_hz[0]);
   uint64_t g = 0;
   for (double f : frequencies_hz) g = std::gcd(g, uint64_t(std::llround(f)));

@@ -22,10 +22,21 @@ std::vector<std::string> viewable_images(const Frame& frame) {
   return out;
 }
 
+namespace {
+
+bool is_error_image(const std::string& name) { return name == "distance_error" || name == "depth_error"; }
+
+// The frame channel an image is made from: "distance" for "distance_error".
+std::string source_channel(const std::string& name) {
+  return is_error_image(name) ? name.substr(0, name.find('_')) : name;
+}
+
+}  // namespace
+
 ImageValues image_values(const Frame& frame, const std::string& name) {
   ImageValues v;
-  const bool error = name == "distance_error" || name == "depth_error";
-  const std::string base = error ? name.substr(0, name.find('_')) : name;
+  const bool error = is_error_image(name);
+  const std::string base = source_channel(name);
   auto it = frame.channels.find(base);
   if (it == frame.channels.end()) return v;
   const Channel& c = it->second;
@@ -114,9 +125,7 @@ void ImagePanel::draw(const Frame* frame, uint64_t version, int id, float width_
       ImGui::DragFloatRange2("range", &low_, &high_, std::max(1e-4f, (high_ - low_) * 0.005f), 0, 0, "%.4g", "%.4g");
     }
   }
-  if (!frame || !frame->channels.count(image_ == "distance_error" || image_ == "depth_error"
-                                           ? image_.substr(0, image_.find('_'))
-                                           : image_)) {
+  if (!frame || !frame->channels.count(source_channel(image_))) {
     ImGui::TextDisabled("%s: not in this frame", image_.c_str());
     ImGui::PopID();
     return;

@@ -21,11 +21,10 @@ class Ply final : public OutputFormat {
     const Intrinsics& k = c_.lens->intrinsics();
     rays_.resize(size_t(k.width) * k.height);
     for (int v = 0; v < k.height; ++v)
-      for (int u = 0; u < k.width; ++u)
-        rays_[size_t(v) * k.width + u] = Eigen::Vector3d(c_.lens->undistort_pixel(u, v).x(),
-                                                         c_.lens->undistort_pixel(u, v).y(), 1.0)
-                                             .normalized()
-                                             .cast<float>();
+      for (int u = 0; u < k.width; ++u) {
+        const Eigen::Vector2d xy = c_.lens->undistort_pixel(u, v);
+        rays_[size_t(v) * k.width + u] = Eigen::Vector3d(xy.x(), xy.y(), 1.0).normalized().cast<float>();
+      }
   }
   std::vector<std::string> folders() const override { return {"points"}; }
   std::vector<std::string> files(int frame_index) const override { return {frame_file("points", frame_index, "ply")}; }

@@ -4,12 +4,10 @@
 
 #include <fmt/format.h>
 
+#include "tof/core/constants.h"
 #include "tof/sensor/registry.h"
 
 namespace tof {
-
-inline constexpr double kSpeedOfLight_m_s = 299792458.0;
-inline constexpr double kPlanck_J_s = 6.62607015e-34;
 
 // "tap_a_3", "tap_b_3": the channel of phase image `image`'s tap A (0) or B (1).
 inline std::string tap_channel(size_t image, int tap) { return fmt::format("tap_{}_{}", tap == 0 ? "a" : "b", image); }
