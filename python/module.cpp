@@ -227,20 +227,30 @@ them does. The GIL is released while the frame renders.)doc")
              const std::vector<std::string>& formats) {
             const auto selected = selected_channels(sim, channels);
             OutputDirectory out = output_of(sim, out_dir, selected, formats);
-            out.prepare();
-            out.write_meta(make_meta(sim.desc(), sim.intrinsics(), RunInfo{sim.seed(), selected, sim.phase_unit(), formats}));
+            const RunInfo run{sim.seed(), selected, sim.phase_unit(), formats};
+            py::gil_scoped_release release;
+            const FolderLock lock =
+                out.claim(make_meta(sim.desc(), sim.intrinsics(), run, false), FolderLock::Mode::exclusive);
+            out.write_meta(sim.desc(), sim.intrinsics(), run);
           },
           py::arg("out_dir"), py::arg("channels") = py::none(), py::arg("formats") = std::vector<std::string>{"npy"},
-          "Creates the output folders and writes meta.json as `tofsim render` does.")
+          R"doc(
+Creates the output folders and writes meta.json as `tofsim render` does. Raises SceneError
+when out_dir holds another run's output (naming the first difference) or a render is
+writing into it; removes temporary files a killed run left there.)doc")
       .def(
           "write_frames",
           [](const Simulator& sim, const std::string& out_dir, const std::vector<int>& frames, const py::object& channels,
              const std::vector<std::string>& formats, bool resume) {
             const auto selected = selected_channels(sim, channels);
             OutputDirectory out = output_of(sim, out_dir, selected, formats);
+            const RunInfo run{sim.seed(), selected, sim.phase_unit(), formats};
             std::vector<int> written;
             py::gil_scoped_release release;
-            out.prepare();
+            // Shared: the workers of one distributed run write side by side, but never beside a
+            // render or into another run's folder.
+            const FolderLock lock = out.claim(make_meta(sim.desc(), sim.intrinsics(), run, false), FolderLock::Mode::shared);
+            if (!out.has_meta()) out.write_meta(sim.desc(), sim.intrinsics(), run);
             for (int f : frames) {
               if (resume && out.frame_complete(f)) continue;
               out.write_frame(sim.render(f));
@@ -253,7 +263,9 @@ them does. The GIL is released while the frame renders.)doc")
 Renders `frames` into out_dir in the command line's layout and formats (the same bytes as
 `tofsim render`), each file atomically; with resume=True frames already complete are
 skipped. Returns the frames it rendered. Safe to run for disjoint frames in several processes
-at once (what tofsim.render_on_dask does).)doc");
+at once (what tofsim.render_on_dask does). Raises SceneError, writing nothing, when out_dir
+holds another run's output or a render is writing into it; writes meta.json when the folder
+has none.)doc");
 
   m.def("register_stage", &register_stage, py::arg("name"), py::arg("fn"), py::arg("summary") = "", R"doc(
 Registers a stage written in Python, usable as [[pipeline]] stage = "name".

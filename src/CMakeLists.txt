@@ -27,6 +27,8 @@ add_library(tof
   io/channels.cpp
   io/meta.cpp
   io/output.cpp
+  io/folder_lock.cpp
+  io/run_identity.cpp
   io/background_writer.cpp
   io/progress.cpp
   io/png.cpp

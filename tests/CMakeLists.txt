@@ -37,3 +37,7 @@ find_program(XVFB_RUN xvfb-run REQUIRED)
 add_test(NAME viewer_screenshots
   COMMAND ${XVFB_RUN} -a -s "-screen 0 1600x1000x24"
           ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.py $<TARGET_FILE:tofsim> ${PROJECT_SOURCE_DIR})
+
+# Dataset integrity and hostile input, end to end (issue: datasets that cannot be corrupted).
+add_test(NAME integrity_end_to_end
+  COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integrity_test.py $<TARGET_FILE:tofsim> ${PROJECT_SOURCE_DIR})

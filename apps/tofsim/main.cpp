@@ -148,9 +148,11 @@ int run_render(const Options& o) {
   std::vector<std::string> channels = select_channels(o.channels, sim);
   tof::OutputDirectory out(sim.export_context(o.output, channels), split_list(o.formats));
 
-  out.prepare();
   tof::RunInfo run{o.seed, channels, sim.phase_unit(), split_list(o.formats)};
-  out.write_meta(tof::make_meta(sim.desc(), sim.intrinsics(), run));
+  // One writer per folder, and never another run's folder (held until the last file is written).
+  const tof::FolderLock lock =
+      out.claim(tof::make_meta(sim.desc(), sim.intrinsics(), run, false), tof::FolderLock::Mode::exclusive);
+  out.write_meta(sim.desc(), sim.intrinsics(), run);
   std::vector<int> todo;
   for (int f = first; f < last; ++f)
     if (!(o.resume && out.frame_complete(f))) todo.push_back(f);

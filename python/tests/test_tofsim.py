@@ -191,6 +191,44 @@ class Module(unittest.TestCase):
             os.remove(os.path.join(out, "distance", "000003.npy"))
             self.assertEqual(tofsim.render_on_dask(client, scene, out, chunk_size=2, seed=3, formats=["npy", "ply"]), [3])
             self.assertEqual(tree(out), tree(cli))
+            # Another run's settings are refused before any task runs, and change nothing.
+            with self.assertRaisesRegex(tofsim.SceneError, "holds the output of another run \\(seed: 3 in the folder, 4 now"):
+                tofsim.render_on_dask(client, scene, out, chunk_size=2, seed=4, formats=["npy", "ply"])
+            self.assertEqual(tree(out), tree(cli))
+
+    def test_write_frames_refuses_another_runs_folder_and_a_busy_one(self):
+        scene = self.scene()
+        out = os.path.join(self.dir, "out")
+        subprocess.run([TOFSIM, "render", scene, "-o", out, "-q", "--frames", "0:2"], check=True)
+        before = tree(out)
+        other = tofsim.Simulator(scene, overrides={"sensor.modulation_frequency_hz": 80e6})
+        with self.assertRaisesRegex(tofsim.SceneError, "scene.sensor.modulation_frequency_hz: 20000000.0 in the folder"):
+            other.write_frames(out, [2, 3])
+        with self.assertRaisesRegex(tofsim.SceneError, "holds the output of another run"):
+            other.write_meta(out)
+        self.assertEqual(tree(out), before)
+        # The same run continues from Python, to the command line's bytes.
+        self.assertEqual(tofsim.Simulator(scene).write_frames(out, [0, 1, 2, 3, 4]), [2, 3, 4])
+        full = os.path.join(self.dir, "full")
+        subprocess.run([TOFSIM, "render", scene, "-o", full, "-q"], check=True)
+        self.assertEqual(tree(out), tree(full))
+        # While a render writes into a folder, Python's writers are refused at once.
+        slow = self.scene(name="slow.toml").replace("slow.toml", "slow.toml")
+        with open(slow) as f:
+            text = f.read().replace("frames = 5", "frames = 400").replace("[32, 24]", "[160, 120]")
+        with open(slow, "w") as f:
+            f.write(text)
+        busy = os.path.join(self.dir, "busy")
+        render = subprocess.Popen([TOFSIM, "render", slow, "-o", busy, "-q"])
+        try:
+            deadline = time.time() + 60
+            while time.time() < deadline and not os.path.exists(os.path.join(busy, "meta.json")):
+                time.sleep(0.02)
+            with self.assertRaisesRegex(tofsim.SceneError, "another tofsim run is writing into this folder"):
+                tofsim.Simulator(slow).write_frames(busy, [399])
+        finally:
+            render.send_signal(2)
+            render.wait(timeout=60)
 
 
 if __name__ == "__main__":

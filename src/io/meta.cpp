@@ -1,6 +1,17 @@
 #include "tof/io/meta.h"
 
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+
+#include <fmt/format.h>
+
+#include "tof/core/error.h"
+#include "tof/io/atomic_file.h"
 #include "tof/io/channels.h"
+#include "tof/io/run_identity.h"
 #include "tof/render/schedule.h"
 
 namespace tof {
@@ -135,22 +146,26 @@ json scene_to_json(const SceneDesc& d) {
           {"light", lights},
           {"object", objects},
           {"pipeline", pipeline},
+          {"default_pipeline", d.default_pipeline},
           {"parameters", parameters}};
 }
 
-json make_meta(const SceneDesc& scene, const Intrinsics& k, const RunInfo& run) {
+json frame_meta(const SceneDesc& scene, int frame_index, uint64_t seed) {
+  FrameTiming t = frame_timing(scene, frame_index, seed);
+  json exposures = json::array();
+  for (const auto& e : t.exposures)
+    exposures.push_back({{"phase_offset_rad", e.phase_offset_rad},
+                         {"start_time_s", e.start_time_s},
+                         {"duration_s", e.duration_s},
+                         {"modulation_frequency_hz", e.modulation_frequency_hz},
+                         {"sample_times_s", e.sample_times_s}});
+  return {{"index", frame_index}, {"start_time_s", t.start_time_s}, {"gt_time_s", t.gt_time_s}, {"exposures", exposures}};
+}
+
+json make_meta(const SceneDesc& scene, const Intrinsics& k, const RunInfo& run, bool with_frames) {
   json frames = json::array();
-  for (int i = 0; i < scene.sequence.frames; ++i) {
-    FrameTiming t = frame_timing(scene, i, run.seed);
-    json exposures = json::array();
-    for (const auto& e : t.exposures)
-      exposures.push_back({{"phase_offset_rad", e.phase_offset_rad},
-                           {"start_time_s", e.start_time_s},
-                           {"duration_s", e.duration_s},
-                           {"modulation_frequency_hz", e.modulation_frequency_hz},
-                           {"sample_times_s", e.sample_times_s}});
-    frames.push_back({{"index", i}, {"start_time_s", t.start_time_s}, {"gt_time_s", t.gt_time_s}, {"exposures", exposures}});
-  }
+  if (with_frames)
+    for (int i = 0; i < scene.sequence.frames; ++i) frames.push_back(frame_meta(scene, i, run.seed));
   json channels = json::object();
   auto describe = [&](const ChannelInfo& c) {
     const char* dtype = c.dtype == DType::f32 ? "float32" : c.dtype == DType::i32 ? "int32" : "uint8";
@@ -162,22 +177,89 @@ json make_meta(const SceneDesc& scene, const Intrinsics& k, const RunInfo& run) 
     else  // written by a stage of the scene's pipeline whose output tofsim does not know
       channels[name] = {{"meaning", "written by a [[pipeline]] stage of this scene (its type is in the npy header)"}};
   }
-  return {{"tofsim_version", TOF_VERSION},
-          {"width", k.width},
-          {"height", k.height},
-          {"fx", k.fx},
-          {"fy", k.fy},
-          {"cx", k.cx},
-          {"cy", k.cy},
-          {"distortion", k.distortion},
-          {"modulation_frequency_hz", scene.sensor.modulation_frequency_hz},
-          {"phases", scene.sensor.phases},
-          {"seed", run.seed},
-          {"phase_unit", run.phase_unit},
-          {"formats", run.formats},
-          {"channels", channels},
-          {"frames", frames},
-          {"scene", scene_to_json(scene)}};
+  json overrides = json::array();
+  for (const Override& o : scene.overrides) overrides.push_back(o.key + "=" + o.value);
+  // What identifies the run beyond the resolved scene (run_identity.h).
+  std::vector<std::string> channel_set = run.channels;  // their order changes no file
+  std::sort(channel_set.begin(), channel_set.end());
+  std::vector<std::string> format_set = run.formats;
+  std::sort(format_set.begin(), format_set.end());
+  format_set.erase(std::unique(format_set.begin(), format_set.end()), format_set.end());
+  json identity = {{"output_version", kOutputVersion},
+                   {"channels", channel_set},
+                   {"formats", format_set},
+                   {"overrides", overrides},
+                   {"models", model_fingerprints(scene)}};
+  json meta = {{"tofsim_version", TOF_VERSION},
+               {"width", k.width},
+               {"height", k.height},
+               {"fx", k.fx},
+               {"fy", k.fy},
+               {"cx", k.cx},
+               {"cy", k.cy},
+               {"distortion", k.distortion},
+               {"modulation_frequency_hz", scene.sensor.modulation_frequency_hz},
+               {"phases", scene.sensor.phases},
+               {"seed", run.seed},
+               {"phase_unit", run.phase_unit},
+               {"formats", run.formats},
+               {"channels", channels},
+               {"run", identity},
+               {"scene", scene_to_json(scene)}};
+  if (with_frames) meta["frames"] = std::move(frames);
+  return meta;
+}
+
+void write_meta_file(const std::string& path, const SceneDesc& scene, const Intrinsics& k, const RunInfo& run) {
+  // The frame list is spliced in where a marker stands, one entry at a time, with the
+  // indentation dump(2) gives an array element of a top-level key.
+  const std::string marker = "@@tofsim frame list@@";  // no scene value is written in place of it
+  json head = make_meta(scene, k, run, false);
+  head["frames"] = marker;
+  const std::string text = head.dump(2) + "\n";
+  const std::string key = "\n  \"frames\": ";  // a top-level key: the only one indented by two
+  const size_t found = text.find(key + "\"" + marker + "\"");
+  if (found == std::string::npos) throw std::logic_error("meta.json: frame marker lost");
+  const size_t at = found + key.size();
+
+  AtomicFile file(path);
+  std::FILE* out = std::fopen(file.temporary_path().c_str(), "wb");
+  if (!out) throw RuntimeError(fmt::format("{}: cannot create: {}", path, std::strerror(errno)));
+  std::string chunk = text.substr(0, at) + "[";
+  const int frames = scene.sequence.frames;
+  bool written = true;
+  for (int i = 0; i < frames && written; ++i) {
+    const std::string entry = frame_meta(scene, i, run.seed).dump(2);
+    chunk += i == 0 ? "\n    " : ",\n    ";
+    for (char c : entry) {
+      chunk += c;
+      if (c == '\n') chunk += "    ";
+    }
+    if (chunk.size() > (1 << 20) || i + 1 == frames) {
+      written = std::fwrite(chunk.data(), 1, chunk.size(), out) == chunk.size();
+      chunk.clear();
+    }
+  }
+  chunk += frames ? "\n  ]" : "]";
+  chunk += text.substr(at + marker.size() + 2);
+  written = written && std::fwrite(chunk.data(), 1, chunk.size(), out) == chunk.size();
+  const int e = errno;
+  if (std::fclose(out) != 0 || !written)
+    throw RuntimeError(fmt::format("{}: cannot write: {}", path, std::strerror(written ? errno : e)));
+  file.commit();
+}
+
+json read_meta_head(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw RuntimeError(fmt::format("{}: cannot open", path));
+  try {
+    // The frame list is skipped as it is parsed: identity checks need only the head.
+    return json::parse(in, [](int depth, json::parse_event_t event, json& parsed) {
+      return !(depth == 1 && event == json::parse_event_t::key && parsed == "frames");
+    });
+  } catch (const json::exception& e) {
+    throw RuntimeError(fmt::format("{}: not a readable meta.json: {}", path, e.what()));
+  }
 }
 
 }  // namespace tof

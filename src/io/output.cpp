@@ -7,6 +7,7 @@
 #include "tof/core/error.h"
 #include "tof/core/text.h"
 #include "tof/io/atomic_file.h"
+#include "tof/io/run_identity.h"
 
 namespace tof {
 namespace fs = std::filesystem;
@@ -31,19 +32,93 @@ OutputDirectory::OutputDirectory(ExportContext context, const std::vector<std::s
 OutputDirectory::OutputDirectory(std::string root, std::vector<std::string> channels)
     : OutputDirectory(ExportContext{std::move(root), channels, channels}, {"npy"}) {}
 
-void OutputDirectory::prepare() const {
-  std::vector<fs::path> folders = {fs::path(context_.root)};
-  for (const auto& format : formats_)
-    for (const auto& folder : format->folders()) folders.push_back(fs::path(context_.root) / folder);
-  for (const auto& folder : folders) {
-    std::error_code ec;
-    fs::create_directories(folder, ec);
-    if (ec) throw RuntimeError(fmt::format("{}: cannot create the output folder: {}", folder.string(), ec.message()));
-  }
+namespace {
+
+void create_folder(const fs::path& folder) {
+  std::error_code ec;
+  if (fs::is_symlink(folder, ec) && !fs::exists(folder, ec))
+    throw InputError(fmt::format("{}: is a symbolic link to '{}', which does not exist", folder.string(),
+                                 fs::read_symlink(folder, ec).string()));
+  if (fs::exists(folder, ec) && !fs::is_directory(folder, ec))
+    throw InputError(fmt::format("{}: exists and is not a folder", folder.string()));
+  fs::create_directories(folder, ec);
+  if (ec) throw RuntimeError(fmt::format("{}: cannot create the output folder: {}", folder.string(), ec.message()));
 }
 
-void OutputDirectory::write_meta(const nlohmann::json& meta) const {
-  write_file_atomically((fs::path(context_.root) / "meta.json").string(), meta.dump(2) + "\n");
+// AtomicFile's temporary names: ".<name>.tmp<pid>.<counter>".
+bool is_temporary_name(const std::string& name) {
+  if (name.size() < 2 || name[0] != '.') return false;
+  const size_t tmp = name.rfind(".tmp");
+  if (tmp == std::string::npos || tmp == 0) return false;
+  const size_t dot = name.find('.', tmp + 4);
+  auto digits = [](const std::string& s) {
+    return !s.empty() && s.find_first_not_of("0123456789") == std::string::npos;
+  };
+  return dot != std::string::npos && digits(name.substr(tmp + 4, dot - tmp - 4)) && digits(name.substr(dot + 1));
+}
+
+}  // namespace
+
+FolderLock OutputDirectory::claim(const nlohmann::json& meta_head, FolderLock::Mode mode) const {
+  const fs::path root(context_.root);
+  create_folder(root);
+  FolderLock lock(root.string(), mode);
+  std::vector<fs::path> folders;
+  for (const auto& format : formats_)
+    for (const auto& folder : format->folders()) folders.push_back(root / folder);
+
+  const fs::path meta = root / "meta.json";
+  std::error_code ec;
+  if (fs::exists(meta, ec)) {
+    nlohmann::json recorded;
+    try {
+      recorded = read_meta_head(meta.string());
+    } catch (const RuntimeError& e) {
+      throw InputError(fmt::format("{}: holds a meta.json tofsim cannot read ({}); choose another folder", root.string(),
+                                   e.what()));
+    }
+    if (!recorded.contains("run"))
+      throw InputError(fmt::format("{}: holds the output of tofsim {} (output version 1), which does not record its "
+                                   "run; choose another folder",
+                                   root.string(), recorded.value("tofsim_version", "?")));
+    if (auto difference = first_difference(run_identity(recorded), run_identity(meta_head)))
+      throw InputError(fmt::format("{}: holds the output of another run ({}); render it into another folder, or "
+                                   "delete this one",
+                                   root.string(), *difference));
+  } else {
+    // Output files but no meta.json: not a folder of this run (or of any tofsim run).
+    for (const auto& folder : folders)
+      for (const auto& entry : fs::directory_iterator(folder, ec))
+        if (!is_temporary_name(entry.path().filename().string()))
+          throw InputError(fmt::format("{}: holds {} but no meta.json, so it cannot be a folder of this run; choose "
+                                       "another folder",
+                                       root.string(), entry.path().lexically_relative(root).string()));
+  }
+  if (mode == FolderLock::Mode::exclusive) {
+    // Nobody else writes here (the lock): every temporary file was left by a killed run.
+    std::vector<fs::path> scanned = folders;
+    scanned.push_back(root);
+    for (const auto& folder : scanned)
+      for (const auto& entry : fs::directory_iterator(folder, ec))
+        if (is_temporary_name(entry.path().filename().string())) fs::remove(entry.path(), ec);
+  }
+  for (const auto& folder : folders) create_folder(folder);
+  return lock;
+}
+
+void OutputDirectory::prepare() const {
+  create_folder(fs::path(context_.root));
+  for (const auto& format : formats_)
+    for (const auto& folder : format->folders()) create_folder(fs::path(context_.root) / folder);
+}
+
+void OutputDirectory::write_meta(const SceneDesc& scene, const Intrinsics& intrinsics, const RunInfo& run) const {
+  write_meta_file((fs::path(context_.root) / "meta.json").string(), scene, intrinsics, run);
+}
+
+bool OutputDirectory::has_meta() const {
+  std::error_code ec;
+  return fs::is_regular_file(fs::path(context_.root) / "meta.json", ec);
 }
 
 void OutputDirectory::write_frame(const Frame& frame) const {

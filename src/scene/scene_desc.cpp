@@ -32,6 +32,10 @@ Override parse_override(const std::string& key_equals_value) {
 
 namespace {
 
+// The longest sequence: meta.json lists every frame (about 1 kB each with four phase images).
+// Longer recordings are split into scenes with consecutive sequence.start_time_s.
+constexpr long long kMaxFrames = 100000;
+
 std::vector<std::string> split(const std::string& s, char sep) {
   std::vector<std::string> parts;
   std::stringstream ss(s);
@@ -416,6 +420,7 @@ SceneDesc read_scene(toml::table& root, const std::string& path, const std::vect
   scene.directory = fs::path(path).parent_path().string();
   if (scene.directory.empty()) scene.directory = ".";
   for (const auto& o : overrides) apply_override(root, o);
+  scene.overrides = overrides;
 
   SourceLoc file_loc{path, 1, 1};
   TableReader r(root, "", file_loc, scene.locations);
@@ -443,7 +448,7 @@ SceneDesc read_scene(toml::table& root, const std::string& path, const std::vect
                      "depth_of_field needs several rays per pixel: set sampling.lens (aperture samples per "
                      "spatial sample) or sampling.spatial above 1");
   if (auto s = section("sequence")) {
-    scene.sequence.frames = static_cast<int>(s->integer("frames", 1, 1, 100000000));
+    scene.sequence.frames = static_cast<int>(s->integer("frames", 1, 1, kMaxFrames));
     scene.sequence.start_time_s = s->number("start_time_s", 0.0);
     s->finish();
   }

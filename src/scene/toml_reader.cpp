@@ -119,7 +119,10 @@ long long TableReader::integer(const std::string& key, long long fallback, long 
   if (auto i = n->as_integer()) {
     v = i->get();
   } else if (auto f = n->as_floating_point(); f && std::isfinite(f->get()) && std::floor(f->get()) == f->get()) {
-    v = static_cast<long long>(f->get());  // 2.0 is a fine way to write 2
+    // 2.0 is a fine way to write 2; a value beyond the range is refused before it is converted.
+    if (f->get() < double(min) || f->get() > double(max))
+      throw InputError(loc_of(*n), fmt::format("{} must be in [{}, {}], got {:g}", path(key), min, max, f->get()));
+    v = static_cast<long long>(f->get());
   } else {
     throw InputError(loc_of(*n), fmt::format("{} must be an integer, got {}", path(key), describe_type(*n)));
   }

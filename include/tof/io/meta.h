@@ -20,6 +20,21 @@ struct RunInfo {
 // The resolved scene with every default filled in.
 nlohmann::json scene_to_json(const SceneDesc& scene);
 
-nlohmann::json make_meta(const SceneDesc& scene, const Intrinsics& intrinsics, const RunInfo& run);
+// meta.json; without its `frames` list when `with_frames` is false (a long sequence's list is
+// written by write_meta_file, frame by frame).
+nlohmann::json make_meta(const SceneDesc& scene, const Intrinsics& intrinsics, const RunInfo& run,
+                         bool with_frames = true);
+
+// One entry of meta.json's `frames`.
+nlohmann::json frame_meta(const SceneDesc& scene, int frame_index, uint64_t seed);
+
+// Writes meta.json to `path` atomically, streaming the frame list so that memory stays
+// bounded for any sequence length; the bytes are those of make_meta(...).dump(2) + "\n".
+void write_meta_file(const std::string& path, const SceneDesc& scene, const Intrinsics& intrinsics,
+                     const RunInfo& run);
+
+// Reads a meta.json without its frame list (which may be long); throws RuntimeError when the
+// file cannot be read or parsed.
+nlohmann::json read_meta_head(const std::string& path);
 
 }  // namespace tof

@@ -8,7 +8,9 @@
 #include <nlohmann/json.hpp>
 
 #include "tof/core/frame.h"
+#include "tof/io/folder_lock.h"
 #include "tof/io/format.h"
+#include "tof/io/meta.h"
 
 namespace tof {
 
@@ -20,9 +22,19 @@ class OutputDirectory {
   // npy files of `channels` only.
   OutputDirectory(std::string root, std::vector<std::string> channels);
 
-  // Creates the folders; throws RuntimeError when it cannot.
+  // Takes the folder for one run (CONTRACT 6.4) and returns its lock, to be held while the run
+  // writes: creates the folder, locks it in `mode`, refuses (InputError, nothing changed) a
+  // folder that holds another run's output, naming the first difference between its
+  // meta.json and `meta_head` (make_meta without frames), or output files without any
+  // meta.json; with an exclusive lock removes the temporary files a killed run left; creates
+  // the format folders.
+  FolderLock claim(const nlohmann::json& meta_head, FolderLock::Mode mode) const;
+  // Creates the folders only, claiming nothing (benchmarks and tests that own their folder).
   void prepare() const;
-  void write_meta(const nlohmann::json& meta) const;
+  // Writes meta.json (atomically, streaming the frame list).
+  void write_meta(const SceneDesc& scene, const Intrinsics& intrinsics, const RunInfo& run) const;
+  // Whether the folder has a meta.json.
+  bool has_meta() const;
   // Writes a frame in every format; every selected channel must be in it. Safe to call
   // concurrently for different frames.
   void write_frame(const Frame& frame) const;

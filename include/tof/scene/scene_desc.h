@@ -138,6 +138,13 @@ struct StageDesc {
   SourceLoc loc;
 };
 
+// One `--set KEY=VALUE` override. VALUE is TOML (30e6, true, [1, 2], "text"); a bare word
+// that is not TOML is taken as a string.
+struct Override {
+  std::string key;
+  std::string value;
+};
+
 struct SceneDesc {
   std::string path;       // the scene file as given
   std::string directory;  // folder that relative paths are resolved against
@@ -153,17 +160,12 @@ struct SceneDesc {
   bool default_pipeline = true;  // false: only the [[pipeline]] tables run
   std::map<std::string, ParameterValue> parameters;
   std::map<std::string, SourceLoc> locations;
+  std::vector<Override> overrides;  // the --set overrides applied, in order (recorded in meta.json)
 
   // Location of a dotted key, or the scene file itself when the key was defaulted.
   SourceLoc loc(const std::string& dotted_key) const;
 };
 
-// One `--set KEY=VALUE` override. VALUE is TOML (30e6, true, [1, 2], "text"); a bare word
-// that is not TOML is taken as a string.
-struct Override {
-  std::string key;
-  std::string value;
-};
 Override parse_override(const std::string& key_equals_value);
 
 // The scene file with `overrides` applied, as TOML text that parse_scene_file reads back to

@@ -1,0 +1,122 @@
+#include "tof/io/run_identity.h"
+
+#include <algorithm>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include <fmt/format.h>
+
+namespace tof {
+namespace {
+
+using nlohmann::json;
+
+// A fast non-cryptographic 64-bit hash of a file's bytes (8 bytes per step): it only has to
+// tell a replaced model from the one a folder was rendered with.
+std::optional<uint64_t> hash_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  uint64_t h = 0x9E3779B97F4A7C15ull;
+  std::vector<char> buffer(1 << 20);
+  while (in) {
+    in.read(buffer.data(), std::streamsize(buffer.size()));
+    const size_t n = size_t(in.gcount());
+    size_t i = 0;
+    for (; i + 8 <= n; i += 8) {
+      uint64_t w;
+      std::memcpy(&w, buffer.data() + i, 8);
+      h = (h ^ w) * 0xFF51AFD7ED558CCDull;
+      h ^= h >> 29;
+    }
+    for (; i < n; ++i) h = (h ^ uint8_t(buffer[i])) * 0x100000001B3ull;
+  }
+  return h;
+}
+
+std::string show(const json& value) {
+  std::string text = value.dump();
+  return text.size() > 80 ? text.substr(0, 77) + "..." : text;
+}
+
+void walk(const json& a, const json& b, const std::string& path, std::optional<std::string>& found) {
+  if (found) return;
+  const std::string here = path.empty() ? "meta.json" : path;
+  if (a.type() != b.type() && !(a.is_number() && b.is_number())) {
+    found = fmt::format("{}: {} in the folder, {} now", here, show(a), show(b));
+    return;
+  }
+  if (a.is_object()) {
+    // At the top, what the user changed comes first: the scene's keys, then the seed, the
+    // run's files; derived values (intrinsics, units) last.
+    std::vector<std::string> keys;
+    if (path.empty())
+      for (const char* first : {"scene", "seed", "run"})
+        if (a.contains(first)) keys.push_back(first);
+    for (const auto& [key, value] : a.items())
+      if (std::find(keys.begin(), keys.end(), key) == keys.end()) keys.push_back(key);
+    for (const auto& key : keys) {
+      const std::string child = path.empty() ? key : path + "." + key;
+      if (!b.contains(key)) found = fmt::format("{}: {} in the folder, absent now", child, show(a.at(key)));
+      else walk(a.at(key), b.at(key), child, found);
+      if (found) return;
+    }
+    for (const auto& [key, value] : b.items())
+      if (!a.contains(key)) {
+        found = fmt::format("{}: absent in the folder, {} now", path.empty() ? key : path + "." + key, show(value));
+        return;
+      }
+    return;
+  }
+  if (a.is_array()) {
+    auto scalars = [](const json& list) {
+      return std::all_of(list.begin(), list.end(), [](const json& v) { return v.is_primitive(); });
+    };
+    if (scalars(a) && scalars(b)) {  // lists of names or numbers read best whole
+      if (a != b) found = fmt::format("{}: {} in the folder, {} now", here, show(a), show(b));
+      return;
+    }
+    for (size_t i = 0; i < std::min(a.size(), b.size()); ++i) {
+      walk(a[i], b[i], fmt::format("{}.{}", path, i), found);
+      if (found) return;
+    }
+    if (a.size() != b.size()) found = fmt::format("{}: {} in the folder, {} now", here, show(a), show(b));
+    return;
+  }
+  if (a != b) found = fmt::format("{}: {} in the folder, {} now", here, show(a), show(b));
+}
+
+}  // namespace
+
+json model_fingerprints(const SceneDesc& scene) {
+  json out = json::array();
+  for (const ObjectDesc& o : scene.objects) {
+    if (o.shape != BuiltinShape::none) continue;
+    std::error_code ec;
+    const auto bytes = std::filesystem::file_size(o.resolved_file, ec);
+    const auto hash = hash_file(o.resolved_file);
+    out.push_back({{"object", o.name},
+                   {"file", o.file},
+                   {"bytes", ec ? 0 : uint64_t(bytes)},
+                   {"content_hash", hash ? fmt::format("{:016x}", *hash) : "unreadable"}});
+  }
+  return out;
+}
+
+json run_identity(const json& meta) {
+  json identity = meta;
+  identity.erase("tofsim_version");  // a release that renders the same bytes continues a run
+  identity.erase("frames");          // derived from the scene and the seed
+  identity.erase("formats");         // as given; "run" holds them as a set
+  identity.erase("channels");        // described for readers; "run" holds them as a set
+  if (identity.contains("run") && identity["run"].is_object()) identity["run"].erase("overrides");  // their effect is in "scene"
+  return identity;
+}
+
+std::optional<std::string> first_difference(const json& recorded, const json& now) {
+  std::optional<std::string> found;
+  walk(recorded, now, "", found);
+  return found;
+}
+
+}  // namespace tof
