@@ -105,6 +105,21 @@ void BM_LoadOnly_Vrml(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(tof::load_model(files().wrl));
 }
 
+// The same in this process, without the importer's child process (TOFSIM_IMPORT_ISOLATION=0):
+// what isolation costs.
+template <class Fn>
+void not_isolated(benchmark::State& state, Fn&& load) {
+  ::setenv("TOFSIM_IMPORT_ISOLATION", "0", 1);
+  for (auto _ : state) benchmark::DoNotOptimize(load());
+  ::unsetenv("TOFSIM_IMPORT_ISOLATION");
+}
+void BM_LoadOnly_BinaryPly_NotIsolated(benchmark::State& state) {
+  not_isolated(state, [] { return tof::load_model(files().ply); });
+}
+void BM_LoadOnly_Vrml_NotIsolated(benchmark::State& state) {
+  not_isolated(state, [] { return tof::load_model(files().wrl); });
+}
+
 // The bare readers, for the ratio: Assimp's import alone, Coin's parse alone.
 void BM_AssimpImportOnly_BinaryPly(benchmark::State& state) {
   for (auto _ : state) {
@@ -129,8 +144,10 @@ void BM_CoinParseOnly_Vrml(benchmark::State& state) {
 
 BENCHMARK(BM_AssimpImportOnly_BinaryPly)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_LoadOnly_BinaryPly)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_LoadOnly_BinaryPly_NotIsolated)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_ReadyToTrace_BinaryPly)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_CoinParseOnly_Vrml)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_LoadOnly_Vrml)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_LoadOnly_Vrml_NotIsolated)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_ReadyToTrace_Vrml)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK_MAIN();

@@ -1,6 +1,7 @@
 add_library(tof
   core/error.cpp
   core/text.cpp
+  core/stop.cpp
   scene/scene_desc.cpp
   scene/toml_reader.cpp
   scene/mesh.cpp
@@ -10,6 +11,9 @@ add_library(tof
   scene/vrml_animation.cpp
   scene/assimp_loader.cpp
   scene/model_loader.cpp
+  scene/model_screen.cpp
+  scene/model_serialization.cpp
+  scene/isolated_import.cpp
   scene/pose.cpp
   scene/scene.cpp
   anim/track.cpp

@@ -208,6 +208,97 @@ class Integrity(unittest.TestCase):
         self.expect_bad_input(["validate", scene, "--set", "sequence.frames=10000000"],
                               r"sequence\.frames=10000000: error: sequence\.frames must be in \[1, 100000\]")
 
+    # --- models that crash or hang importers ---------------------------------------------
+
+    def expect_model_error(self, name, data, pattern, env=None, timeout=60):
+        if data is not None:
+            self.write(name, data, "wb" if isinstance(data, bytes) else "w")
+        scene = self.write("mesh.toml", MESH.format(file=name))
+        out = self.out()
+        started = time.time()
+        for command in (["validate", scene], ["render", scene, "-o", out]):
+            r = self.expect_bad_input(command, re.escape(scene) + r":6:8: error: object 'm': cannot load '" +
+                                      re.escape(name) + r"': .*" + pattern, unchanged=out, env=env, timeout=timeout)
+        return r, time.time() - started
+
+    def test_malformed_ply_and_off_files_are_located_errors(self):
+        header = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n" \
+                 "element face 1\nproperty list uchar int vertex_indices\n"
+        body = "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"
+        # The 21-byte header cut off before end_header (Assimp spins on it forever).
+        _, seconds = self.expect_model_error("cut.ply", "ply\nformat ascii 1.0\n",
+                                             r"cut\.ply:3:1: the PLY header ends without end_header")
+        self.assertLess(seconds, 30)
+        self.expect_model_error("flot.ply", header.replace("property float y", "property flot y") + "end_header\n" + body,
+                                r"flot\.ply:5:10: unknown PLY property type 'flot'")
+        self.expect_model_error("damaged.ply", header + "end_heaxer\n" + body,
+                                r"damaged\.ply:9:1: unexpected 'end_heaxer' in the PLY header")
+        self.expect_model_error("huge.ply", header.replace("vertex 3", "vertex 4000000000") + "end_header\n" + body,
+                                r"huge\.ply:3:1: element vertex 4000000000 needs at least")
+        self.expect_model_error("counts.off", "OFF\n4 2000000000 0\n0 0 0\n", r"counts\.off:2:1: 4 vertices and "
+                                r"2000000000 faces need more bytes")
+        # Found by mutation: a face list cut short makes Assimp's OFF reader abort (ai_assert).
+        self.expect_model_error("short.off", "OFF\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n3 0",
+                                r"short\.off: the Assimp reader crashed on this file \(SIGABRT")
+
+    def test_a_hanging_importer_is_stopped_by_its_time_limit_and_by_signals(self):
+        # Coin blocks for ever on an Inline of a FIFO that nobody writes.
+        os.mkfifo(os.path.join(self.dir, "never.wrl"))
+        self.write("hang.wrl", '#VRML V2.0 utf8\nInline { url "never.wrl" }\nShape { geometry Box { } }\n')
+        env = dict(os.environ, TOFSIM_IMPORT_TIMEOUT_S="1")
+        _, seconds = self.expect_model_error("hang.wrl", None, r"hang\.wrl: reading the file took longer than 1 s "
+                                             r"\(TOFSIM_IMPORT_TIMEOUT_S\)", env=env)
+        self.assertLess(seconds, 20)
+        # SIGINT and SIGTERM stop a render while it loads, with nothing written.
+        scene = self.write("mesh.toml", MESH.format(file="hang.wrl"))
+        for sig, status in ((signal.SIGINT, 130), (signal.SIGTERM, 143)):
+            out = self.out(f"out{status}")
+            p = subprocess.Popen([TOFSIM, "render", scene, "-o", out], stderr=subprocess.PIPE, text=True)
+            time.sleep(1.0)
+            p.send_signal(sig)
+            _, err = p.communicate(timeout=30)
+            self.assertEqual(p.returncode, status, err)
+            self.assertIn("while loading; nothing was written", err)
+            self.assertFalse(os.path.exists(out))
+        self.expect_model_error("never.wrl", None, r"never\.wrl: is not a regular file")
+
+    def test_vrml_that_crashes_coin_is_screened(self):
+        vrml = "#VRML V2.0 utf8\n"
+        box = "Shape { geometry Box { } }\n"
+        self.expect_model_error("self.wrl", vrml + 'Inline { url "self.wrl" }\n' + box,
+                                r"self\.wrl:2:14: Inline cycle: self\.wrl -> self\.wrl")
+        self.write("b.wrl", vrml + 'Inline { url [ "a.wrl" ] }\n' + box)
+        self.expect_model_error("a.wrl", vrml + 'Group { children [ Inline { url "b.wrl" } ] }\n',
+                                r"b\.wrl:2:16: Inline cycle: a\.wrl -> b\.wrl -> a\.wrl")
+        self.expect_model_error("proto.wrl", vrml + "PROTO R [ ] { Group { children [ R { } ] } }\nR { }\n",
+                                r"proto\.wrl:2:34: recursive PROTO: R -> R")
+        self.expect_model_error("protos.wrl", vrml + "PROTO A [ ] { Group { children [ B { } ] } }\n"
+                                "PROTO B [ field SFNode n A { } ] { Group { } }\nA { }\n",
+                                r"protos\.wrl:3:26: recursive PROTO: A -> B -> A")
+        self.expect_model_error("cycle.wrl", vrml + "DEF G Group { children [ " + box.strip() + " USE G ] }\n",
+                                r"cycle\.wrl:2:57: USE G inside the node that DEF G names")
+        self.expect_model_error("deep.wrl", vrml + "Group { children [ " * 20000 + box + " ] }" * 20000,
+                                r"deep\.wrl:2:\d+: nested more than 512 levels deep")
+        self.expect_model_error("long.wrl", vrml + "DEF " + "x" * 65000 + " " + box,
+                                r"long\.wrl:2:5: a name of 65000 characters \(at most 1000\)")
+        # A gzip bomb: 160 MB of spaces in 160 kB, against a limit of 64 MB.
+        import gzip
+        with gzip.open(os.path.join(self.dir, "bomb.wrz"), "wb", compresslevel=9) as f:
+            f.write(vrml.encode())
+            for _ in range(10):
+                f.write(b" " * (16 << 20))
+        self.expect_model_error("bomb.wrz", None, r"bomb\.wrz: inflates to more than 64 MB \(TOFSIM_MAX_DECOMPRESSED_MB\)",
+                                env=dict(os.environ, TOFSIM_MAX_DECOMPRESSED_MB="64"))
+        # A good VRML file with PROTOs, DEF/USE and an Inline still loads.
+        self.write("part.wrl", vrml + box)
+        good = vrml + "PROTO Thing [ field SFVec3f size 1 1 1 ] { Shape { geometry Box { size IS size } } }\n" \
+            "DEF T Transform { children [ Thing { size 2 2 2 } ] }\nTransform { translation 3 0 0 children [ USE T ] }\n" \
+            'Inline { url "part.wrl" }\n'
+        self.write("good.wrl", good)
+        r = run("validate", self.write("mesh.toml", MESH.format(file="good.wrl")))
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("36 triangles", r.stdout)
+
 
 import re  # noqa: E402  (used by the patterns above)
 

@@ -17,6 +17,7 @@
 #include <csignal>
 
 #include "tof/core/error.h"
+#include "tof/core/stop.h"
 #include "tof/core/text.h"
 #include "tof/io/background_writer.h"
 #include "tof/io/channels.h"
@@ -124,7 +125,10 @@ int run_validate(const Options& o) {
 // already handed to the writers are finished; exit status 128 + the signal.
 volatile std::sig_atomic_t g_stop_signal = 0;
 
-extern "C" void on_stop_signal(int signal) { g_stop_signal = signal; }
+extern "C" void on_stop_signal(int signal) {
+  g_stop_signal = signal;
+  tof::request_stop(signal);  // model import waits on it too
+}
 
 void install_stop_handlers() {
   struct sigaction action {};
@@ -251,10 +255,8 @@ int main(int argc, char** argv) {
   try {
     std::optional<tbb::global_control> threads;
     if (o.threads > 0) threads.emplace(tbb::global_control::max_allowed_parallelism, static_cast<size_t>(o.threads));
-    if (*render) {
-      install_stop_handlers();
-      return run_render(o);
-    }
+    if (*render || *validate) install_stop_handlers();  // loading large models stops on request too
+    if (*render) return run_render(o);
     if (*validate) return run_validate(o);
     if (*view) {
       // A bad scene is bad input on the terminal, before any window opens.
@@ -282,6 +284,10 @@ int main(int argc, char** argv) {
   } catch (const tof::InputError& e) {
     std::fprintf(stderr, "%s\n", e.what());
     return kExitBadInput;
+  } catch (const tof::Cancelled&) {  // before the first frame: nothing was written
+    const int signal = tof::stop_requested();
+    std::fprintf(stderr, "tofsim: stopped by %s while loading; nothing was written\n", signal == SIGINT ? "SIGINT" : "SIGTERM");
+    return 128 + signal;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return kExitFailure;

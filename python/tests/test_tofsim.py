@@ -155,6 +155,15 @@ class Module(unittest.TestCase):
         with self.assertRaisesRegex(tofsim.SceneError, "frame 9 is outside the sequence"):
             tofsim.Simulator(self.scene()).render(9)
 
+    def test_a_model_that_crashes_its_importer_is_a_scene_error(self):
+        # Assimp's OFF reader aborts on a face list cut short; the Python session lives on.
+        with open(os.path.join(self.dir, "short.off"), "w") as f:
+            f.write("OFF\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n3 0")
+        scene = self.scene(tables='[[object]]\nname = "m"\nfile = "short.off"\n')
+        with self.assertRaisesRegex(tofsim.SceneError, r"short\.off: the Assimp reader crashed on this file \(SIGABRT"):
+            tofsim.Simulator(scene)
+        self.assertEqual(tofsim.Simulator(self.scene()).frame_count, 5)
+
     def test_meta_and_overrides(self):
         sim = tofsim.Simulator(self.scene(), overrides={"sensor.resolution": [20, 10], "sensor.fov_deg": 40.0,
                                                         "object.wall.nir_reflectivity": 0.25, "sensor.noise": False})

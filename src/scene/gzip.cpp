@@ -3,6 +3,9 @@
 #include <filesystem>
 
 #include "tof/core/error.h"
+#include <fmt/format.h>
+
+#include "model_screen.h"
 #include "tof/scene/model_loader.h"
 
 namespace tof {
@@ -14,6 +17,7 @@ std::string read_maybe_gzipped(const std::string& path) {
   // gzread passes plain files through unchanged, so one path reads both.
   gzFile file = gzopen(path.c_str(), "rb");
   if (!file) throw InputError(SourceLoc{path}, "cannot open the file");
+  const size_t limit = max_decompressed_bytes();
   std::string data;
   char buffer[1 << 16];
   for (;;) {
@@ -26,6 +30,12 @@ std::string read_maybe_gzipped(const std::string& path) {
     }
     if (n == 0) break;
     data.append(buffer, static_cast<size_t>(n));
+    if (data.size() > limit) {
+      gzclose(file);
+      throw InputError(SourceLoc{path}, fmt::format("inflates to more than {} MB (TOFSIM_MAX_DECOMPRESSED_MB); a "
+                                                    "damaged or hostile file, or raise the limit",
+                                                    limit >> 20));
+    }
   }
   gzclose(file);
   return data;

@@ -5,6 +5,8 @@
 #include "tof/core/error.h"
 #include "tof/core/text.h"
 #include "tof/scene/model_loader.h"
+#include "isolated_import.h"
+#include "model_screen.h"
 
 namespace tof {
 
@@ -31,10 +33,23 @@ bool is_vrml(const std::string& path) {
 Model load_model(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw InputError(SourceLoc{path}, "no such file");
-  if (is_vrml(path)) return load_vrml_model(path);
-  Model m;
-  m.static_mesh = load_with_assimp(path);
-  return m;
+  if (std::filesystem::is_directory(path, ec)) throw InputError(SourceLoc{path}, "is a directory, not a model file");
+  if (!std::filesystem::is_regular_file(path, ec))  // a FIFO or a device would block the reader
+    throw InputError(SourceLoc{path}, "is not a regular file");
+  const ImportLimits limits = import_limits();
+  if (is_vrml(path))
+    return import_isolated(path, "Coin3D VRML", [&] { return load_vrml_model(path); }, [&] { screen_model_file(path); },
+                           limits);
+  // Header screens are cheap and come first: a cut-off header makes some readers spin.
+  screen_model_file(path);
+  return import_isolated(
+      path, "Assimp",
+      [&] {
+        Model m;
+        m.static_mesh = load_with_assimp(path);
+        return m;
+      },
+      [] {}, limits);
 }
 
 Mesh load_mesh(const std::string& path) {

@@ -33,6 +33,8 @@ std::shared_ptr<const Model> load_object_model(const SceneDesc& desc, size_t obj
   }
   try {
     return std::make_shared<Model>(load_model(o.resolved_file));
+  } catch (const Cancelled&) {
+    throw;  // a stop request, not a problem of the file
   } catch (const InputError& e) {
     std::string detail = e.loc().empty() ? e.message() : e.loc().str() + ": " + e.message();
     throw InputError(desc.loc(fmt::format("object.{}.file", object_index)),

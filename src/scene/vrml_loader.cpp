@@ -43,7 +43,10 @@
 #include "tof/core/error.h"
 #include "tof/scene/model_loader.h"
 #include "tof/scene/shapes.h"
+#include "isolated_import.h"
 #include "vrml_animation.h"
+
+#include <pthread.h>
 
 #include <set>
 
@@ -59,6 +62,29 @@ std::recursive_mutex& coin_mutex() {
   static std::recursive_mutex m;
   return m;
 }
+
+// Holds the Coin lock; in the importer's child process (single-threaded, and the lock may
+// have been held by a parent thread at fork time) it takes nothing. A fork waits until no
+// thread is inside Coin, so the child's copy of Coin's state is whole.
+class CoinLock {
+ public:
+  CoinLock() : held_(!in_import_child()) {
+    if (held_) coin_mutex().lock();
+  }
+  ~CoinLock() {
+    if (held_) coin_mutex().unlock();
+  }
+  CoinLock(const CoinLock&) = delete;
+  CoinLock& operator=(const CoinLock&) = delete;
+
+ private:
+  bool held_;
+};
+
+[[maybe_unused]] const int g_coin_fork_guard = [] {
+  ::pthread_atfork([] { coin_mutex().lock(); }, [] { coin_mutex().unlock(); }, nullptr);
+  return 0;
+}();
 
 void init_coin() {
   static std::once_flag once;
@@ -482,13 +508,13 @@ InputError read_error(const std::string& path, const std::vector<std::string>& e
 
 
 CoinGraph::~CoinGraph() {
-  std::lock_guard lock(coin_mutex());
+  const CoinLock lock;
   for (SoPath* p : prefixes) p->unref();
   if (root) root->unref();
 }
 
 std::vector<Eigen::Affine3d> VrmlAnimation::part_frames(double time_s) const {
-  std::lock_guard lock(coin_mutex());
+  const CoinLock lock;
   apply_animation(drivers_, time_s);
   std::vector<Eigen::Affine3d> frames;
   for (SoPath* prefix : graph_->prefixes) frames.push_back(matrix_of_path(prefix));
@@ -518,7 +544,7 @@ Model load_vrml_model(const std::string& path) {
   if (head.rfind("#VRML V2.0", 0) != 0 && head.rfind("#VRML V1.0", 0) != 0 && head.rfind("#Inventor", 0) != 0)
     throw InputError(SourceLoc{path, 1, 1}, "not a VRML97 file: it must start with '#VRML V2.0 utf8'");
 
-  std::lock_guard lock(coin_mutex());
+  const CoinLock lock;
   init_coin();
   Collected collected;
   SoReadError::setHandlerCallback(on_error, &collected);

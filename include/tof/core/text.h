@@ -17,4 +17,7 @@ std::string did_you_mean(std::string_view word, const std::vector<std::string>& 
 
 std::string to_lower(std::string_view s);
 
+// The words of `s`, split at spaces and tabs.
+std::vector<std::string> split_words(std::string_view s);
+
 }  // namespace tof

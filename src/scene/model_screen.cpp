@@ -1,0 +1,457 @@
+#include "model_screen.h"
+
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <functional>
+#include <fstream>
+#include <map>
+#include <set>
+#include <string_view>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "tof/core/error.h"
+#include "tof/core/stop.h"
+#include "tof/core/text.h"
+#include "tof/scene/model_loader.h"
+
+namespace tof {
+namespace fs = std::filesystem;
+namespace {
+
+std::string extension_of(const std::string& path) { return to_lower(fs::path(path).extension().string()); }
+
+uint64_t file_size_of(const std::string& path) {
+  std::error_code ec;
+  const auto n = fs::file_size(path, ec);
+  return ec ? 0 : uint64_t(n);
+}
+
+std::string head_of(const std::string& path, size_t bytes) {
+  std::ifstream in(path, std::ios::binary);
+  std::string head(bytes, '\0');
+  in.read(head.data(), std::streamsize(bytes));
+  head.resize(size_t(in.gcount()));
+  return head;
+}
+
+// --- PLY -----------------------------------------------------------------------------------
+
+size_t ply_type_size(std::string_view type) {
+  static const std::map<std::string_view, size_t> sizes = {
+      {"char", 1},  {"uchar", 1},  {"int8", 1},   {"uint8", 1},   {"short", 2},   {"ushort", 2},
+      {"int16", 2}, {"uint16", 2}, {"int", 4},    {"uint", 4},    {"int32", 4},   {"uint32", 4},
+      {"float", 4}, {"float32", 4}, {"double", 8}, {"float64", 8}};
+  auto it = sizes.find(type);
+  return it == sizes.end() ? 0 : it->second;
+}
+
+void screen_ply(const std::string& path) {
+  // A PLY header is a few hundred bytes; one that does not end within 64 KiB is not one.
+  const std::string head = head_of(path, 1 << 16);
+  const uint64_t size = file_size_of(path);
+  std::vector<std::string> words;
+  struct Element {
+    std::string name;
+    uint64_t count = 0;
+    uint64_t min_row_bytes = 0;  // binary: fixed properties plus list counts
+    int properties = 0;
+    int line = 0;
+  };
+  std::vector<Element> elements;
+  bool binary = false;
+  size_t at = 0;
+  int line = 0;
+  auto fail = [&](int column, const std::string& message) -> InputError {
+    return InputError(SourceLoc{path, line, column}, message);
+  };
+  while (true) {
+    const size_t end = head.find('\n', at);
+    ++line;
+    if (end == std::string::npos)
+      throw fail(1, head.size() >= (1 << 16) ? "the PLY header does not end (no end_header in its first 64 KiB)"
+                                             : "the PLY header ends without end_header: the file is cut off");
+    std::string text = head.substr(at, end - at);
+    at = end + 1;
+    if (!text.empty() && text.back() == '\r') text.pop_back();
+    words = split_words(text);
+    if (line == 1) {
+      if (text != "ply") throw fail(1, "not a PLY file: it must start with the line 'ply'");
+      continue;
+    }
+    if (words.empty() || words[0] == "comment" || words[0] == "obj_info") continue;
+    if (line == 2 || words[0] == "format") {
+      if (words[0] != "format" || words.size() != 3 ||
+          (words[1] != "ascii" && words[1] != "binary_little_endian" && words[1] != "binary_big_endian"))
+        throw fail(1, "expected 'format ascii 1.0' (or binary_little_endian / binary_big_endian)");
+      binary = words[1] != "ascii";
+      continue;
+    }
+    if (words[0] == "end_header") break;
+    if (words[0] == "element") {
+      if (words.size() != 3 || words[2].find_first_not_of("0123456789") != std::string::npos || words[2].size() > 18)
+        throw fail(1, "expected 'element NAME COUNT'");
+      elements.push_back({words[1], std::stoull(words[2]), 0, 0, line});
+      continue;
+    }
+    if (words[0] == "property") {
+      if (elements.empty()) throw fail(1, "a property before any element");
+      const bool list = words.size() >= 2 && words[1] == "list";
+      const size_t expected = list ? 5 : 3;
+      if (words.size() != expected)
+        throw fail(1, list ? "expected 'property list COUNT_TYPE ITEM_TYPE NAME'" : "expected 'property TYPE NAME'");
+      for (size_t i = list ? 2 : 1; i + 1 < expected; ++i)
+        if (!ply_type_size(words[i]))
+          throw fail(int(text.find(words[i], text.find(' ')) + 1),
+                     fmt::format("unknown PLY property type '{}' (char, uchar, short, ushort, int, uint, float, double, "
+                                 "int8 ... float64)",
+                                 words[i]));
+      elements.back().min_row_bytes += ply_type_size(words[list ? 2 : 1]);
+      elements.back().properties += 1;
+      continue;
+    }
+    throw fail(1, fmt::format("unexpected '{}' in the PLY header", words[0]));
+  }
+  // Each row needs at least its binary size, or in ASCII a character per property.
+  const uint64_t body = size > at ? size - at : 0;
+  uint64_t needed = 0;
+  for (const Element& e : elements) {
+    const uint64_t row = binary ? e.min_row_bytes : uint64_t(std::max(e.properties, 1));
+    if (row && e.count > body / row + 1)
+      throw InputError(SourceLoc{path, e.line, 1},
+                       fmt::format("element {} {} needs at least {} bytes, but the file holds {} after its header",
+                                   e.name, e.count, e.count * row, body));
+    needed += e.count * row;
+  }
+  if (needed > body + 1)
+    throw InputError(SourceLoc{path, line, 1},
+                     fmt::format("the elements need at least {} bytes, but the file holds {} after its header", needed,
+                                 body));
+}
+
+// --- OFF -----------------------------------------------------------------------------------
+
+void screen_off(const std::string& path) {
+  const std::string head = head_of(path, 1 << 16);
+  const uint64_t size = file_size_of(path);
+  size_t at = 0;
+  int line = 0;
+  bool header_seen = false;
+  while (at < head.size()) {
+    const size_t end = std::min(head.find('\n', at), head.size());
+    ++line;
+    std::string text = head.substr(at, end - at);
+    at = end + 1;
+    if (const size_t hash = text.find('#'); hash != std::string::npos) text.resize(hash);
+    std::vector<std::string> words = split_words(text);
+    if (words.empty()) continue;
+    const std::string& first = words[0];
+    if (!header_seen && first.size() >= 3 && first.compare(first.size() - 3, 3, "OFF") == 0) {
+      header_seen = true;  // OFF, COFF, NOFF, STOFF, 4OFF ...; the counts may follow on its line
+      if (words.size() > 1 && words[1] == "BINARY") return;
+      words.erase(words.begin());
+      if (words.empty()) continue;
+    }
+    auto bad = [&] {
+      return InputError(SourceLoc{path, line, 1},
+                        fmt::format("expected the counts line 'VERTICES FACES EDGES', got '{}'", text));
+    };
+    if (words.size() < 2 || words.size() > 3) throw bad();
+    uint64_t counts[2];
+    for (int i = 0; i < 2; ++i) {
+      const std::string& w = words[size_t(i)];
+      if (w.find_first_not_of("0123456789") != std::string::npos || w.size() > 18) throw bad();
+      counts[i] = std::stoull(w);
+    }
+    // A vertex takes at least "0 0 0\n" (6 bytes), a face "3 0 1 2\n" (8).
+    if (counts[0] * 6 + counts[1] * 8 > size + 16)
+      throw InputError(SourceLoc{path, line, 1},
+                       fmt::format("{} vertices and {} faces need more bytes than the file's {}", counts[0], counts[1],
+                                   size));
+    return;
+  }
+  throw InputError(SourceLoc{path, std::max(line, 1), 1}, "the OFF file has no counts line");
+}
+
+// --- VRML97 --------------------------------------------------------------------------------
+
+// One pass over VRML97 text: names, nesting, DEF/USE, PROTO and Inline, nothing else.
+class VrmlScreen {
+ public:
+  VrmlScreen(std::vector<std::string>& inline_stack, size_t& budget) : stack_(inline_stack), budget_(budget) {}
+
+  void screen(const std::string& path) {
+    const std::string text = read_maybe_gzipped(path);  // capped inflation
+    if (text.size() > budget_)
+      throw InputError(SourceLoc{path}, fmt::format("the file and the files it inlines exceed {} MB "
+                                                    "(TOFSIM_MAX_DECOMPRESSED_MB)",
+                                                    max_decompressed_bytes() >> 20));
+    budget_ -= text.size();
+    path_ = path;
+    directory_ = fs::absolute(path).parent_path();
+    scan(text);
+    check_proto_recursion();
+  }
+
+ private:
+  enum class Kind { word, string, open_brace, close_brace, open_bracket, close_bracket, end };
+  struct Token {
+    Kind kind = Kind::end;
+    std::string_view text;
+    int line = 0, column = 0;
+  };
+  enum class Role { other, node, proto_interface, proto_body, url_list };
+  // One open { or [.
+  struct Frame {
+    Role role = Role::other;
+    std::string node_type;  // Role::node
+    std::string def_name;   // Role::node after DEF NAME
+    std::string proto;      // Role::proto_interface, Role::proto_body
+  };
+
+  InputError error(const Token& t, const std::string& message) const {
+    return InputError(SourceLoc{path_, t.line, t.column}, message);
+  }
+
+  // Character classes: 0 other (a name's or number's character), 1 space (VRML counts ','),
+  // 2 { } [ ], 3 '"', 4 '#'.
+  static const std::array<uint8_t, 256>& classes() {
+    static const std::array<uint8_t, 256> table = [] {
+      std::array<uint8_t, 256> t{};
+      for (char c : std::string(" \t\r\n,\f\v")) t[uint8_t(c)] = 1;
+      for (char c : std::string("{}[]")) t[uint8_t(c)] = 2;
+      t[uint8_t('"')] = 3;
+      t[uint8_t('#')] = 4;
+      return t;
+    }();
+    return table;
+  }
+
+  Token next() {
+    const auto& cls = classes();
+    while (pos_ < text_.size()) {
+      const char c = text_[pos_];
+      const uint8_t k = cls[uint8_t(c)];
+      if (k == 1) {
+        if (c == '\n') {
+          ++line_;
+          line_start_ = pos_ + 1;
+        }
+        ++pos_;
+        continue;
+      }
+      if (k == 4) {  // a comment to the end of the line
+        const size_t end = text_.find('\n', pos_);
+        pos_ = end == std::string_view::npos ? text_.size() : end;
+        continue;
+      }
+      Token t;
+      t.line = line_;
+      t.column = int(pos_ - line_start_) + 1;
+      if (k == 2) {
+        t.kind = c == '{' ? Kind::open_brace : c == '}' ? Kind::close_brace : c == '[' ? Kind::open_bracket
+                                                                                   : Kind::close_bracket;
+        t.text = text_.substr(pos_, 1);
+        ++pos_;
+        return t;
+      }
+      if (k == 3) {
+        const size_t start = ++pos_;
+        while (pos_ < text_.size() && text_[pos_] != '"') {
+          if (text_[pos_] == '\\') ++pos_;
+          else if (text_[pos_] == '\n') {
+            ++line_;
+            line_start_ = pos_ + 1;
+          }
+          ++pos_;
+        }
+        t.kind = Kind::string;
+        t.text = text_.substr(start, std::min(pos_, text_.size()) - start);
+        ++pos_;
+        return t;
+      }
+      const size_t start = pos_;
+      while (pos_ < text_.size() && cls[uint8_t(text_[pos_])] == 0) ++pos_;
+      t.kind = Kind::word;
+      t.text = text_.substr(start, pos_ - start);
+      return t;
+    }
+    return Token{};
+  }
+
+  static bool is_number(std::string_view w) {
+    const char c = w[0];
+    return (c >= '0' && c <= '9') || c == '-' || c == '+' || c == '.';
+  }
+  static bool is_word(const Token& t, std::string_view text = {}) {
+    return t.kind == Kind::word && !is_number(t.text) && (text.empty() || t.text == text);
+  }
+
+  // The innermost PROTO whose interface or body is open.
+  const std::string* enclosing_proto() const {
+    for (auto it = open_.rbegin(); it != open_.rend(); ++it)
+      if (it->role == Role::proto_body || it->role == Role::proto_interface) return &it->proto;
+    return nullptr;
+  }
+
+  void scan(const std::string& text) {
+    text_ = text;
+    pos_ = 0;
+    line_ = 1;
+    line_start_ = 0;
+    Token prev, prev2, prev3;  // the tokens before this one
+    std::string body_of;       // a PROTO whose interface just closed: its body comes next
+    bool url_pending = false;  // `url` seen in an Inline: a string or a list of strings follows
+    size_t tokens = 0;
+    for (Token t = next(); t.kind != Kind::end; prev3 = prev2, prev2 = prev, prev = t, t = next()) {
+      if ((++tokens & 0xFFFFF) == 0 && stop_requested()) return;  // the importer's wait stops
+      switch (t.kind) {
+        case Kind::word:
+          if (is_number(t.text)) break;
+          if (t.text.size() > kMaxVrmlNameLength)
+            throw error(t, fmt::format("a name of {} characters (at most {})", t.text.size(), kMaxVrmlNameLength));
+          if (is_word(prev, "USE"))
+            for (const Frame& f : open_)
+              if (f.def_name == t.text)
+                throw error(t, fmt::format("USE {} inside the node that DEF {} names: the node would contain itself",
+                                           t.text, t.text));
+          url_pending = t.text == "url" && !open_.empty() && open_.back().role == Role::node &&
+                        open_.back().node_type == "Inline";
+          break;
+        case Kind::string:
+          if (url_pending || (!open_.empty() && open_.back().role == Role::url_list)) follow_inline(t);
+          url_pending = false;
+          break;
+        case Kind::open_brace:
+        case Kind::open_bracket: {
+          if (int(open_.size()) >= kMaxVrmlNesting)
+            throw error(t, fmt::format("nested more than {} levels deep", kMaxVrmlNesting));
+          Frame f;
+          if (t.kind == Kind::open_bracket) {
+            if (url_pending) f.role = Role::url_list;
+            else if (is_word(prev) && is_word(prev2, "PROTO")) {
+              f.role = Role::proto_interface;
+              f.proto = std::string(prev.text);
+              proto_names_.insert(f.proto);
+            }
+          } else if (!body_of.empty() && prev.kind == Kind::close_bracket) {
+            f.role = Role::proto_body;
+            f.proto = body_of;
+          } else if (is_word(prev)) {
+            f.role = Role::node;
+            f.node_type = std::string(prev.text);
+            if (is_word(prev2) && is_word(prev3, "DEF")) f.def_name = std::string(prev2.text);
+            if (const std::string* proto = enclosing_proto()) uses_[*proto].push_back({f.node_type, prev});
+          }
+          body_of.clear();
+          url_pending = false;
+          open_.push_back(std::move(f));
+          break;
+        }
+        case Kind::close_brace:
+        case Kind::close_bracket:
+          body_of.clear();
+          url_pending = false;
+          if (open_.empty()) break;  // Coin reports unbalanced brackets with its own message
+          if (open_.back().role == Role::proto_interface) body_of = open_.back().proto;
+          open_.pop_back();
+          break;
+        case Kind::end: break;
+      }
+    }
+  }
+
+  void follow_inline(const Token& t) {
+    std::string url(t.text);
+    if (url.rfind("file://", 0) == 0) url = url.substr(7);
+    if (url.empty() || url.find("://") != std::string::npos) return;
+    const fs::path target = fs::path(url).is_absolute() ? fs::path(url) : directory_ / url;
+    std::error_code ec;
+    if (!fs::is_regular_file(target, ec)) return;  // the loader reports an Inline it cannot read
+    const std::string canonical = fs::weakly_canonical(target, ec).string();
+    for (size_t i = 0; i < stack_.size(); ++i)
+      if (stack_[i] == canonical) {
+        std::string chain;
+        for (size_t j = i; j < stack_.size(); ++j) chain += fs::path(stack_[j]).filename().string() + " -> ";
+        throw error(t, fmt::format("Inline cycle: {}{}", chain, fs::path(canonical).filename().string()));
+      }
+    if (int(stack_.size()) >= kMaxInlineDepth)
+      throw error(t, fmt::format("Inline nested more than {} files deep", kMaxInlineDepth));
+    stack_.push_back(canonical);
+    VrmlScreen inner(stack_, budget_);
+    inner.screen(target.string());
+    stack_.pop_back();
+  }
+
+  // A PROTO whose body instantiates itself, directly or through other PROTOs, never ends.
+  void check_proto_recursion() const {
+    std::map<std::string, int> state;  // 1 visiting, 2 done
+    std::vector<std::string> chain;
+    std::function<void(const std::string&)> visit = [&](const std::string& name) {
+      state[name] = 1;
+      chain.push_back(name);
+      auto it = uses_.find(name);
+      if (it != uses_.end())
+        for (const auto& [used, where] : it->second) {
+          if (!proto_names_.count(used)) continue;
+          if (state[used] == 1) {
+            std::string through;
+            for (const auto& c : chain) through += c + " -> ";
+            throw error(where, fmt::format("recursive PROTO: {}{} (a PROTO's body must not instantiate it)", through,
+                                           used));
+          }
+          if (state[used] == 0) visit(used);
+        }
+      chain.pop_back();
+      state[name] = 2;
+    };
+    for (const auto& name : proto_names_)
+      if (state[name] == 0) visit(name);
+  }
+
+  std::vector<std::string>& stack_;
+  size_t& budget_;
+  std::string path_;
+  fs::path directory_;
+  std::string_view text_;
+  size_t pos_ = 0, line_start_ = 0;
+  int line_ = 1;
+  std::vector<Frame> open_;
+  std::set<std::string> proto_names_;
+  std::map<std::string, std::vector<std::pair<std::string, Token>>> uses_;
+};
+
+}  // namespace
+size_t max_decompressed_bytes() {
+  const char* text = std::getenv("TOFSIM_MAX_DECOMPRESSED_MB");
+  double mb = 1024;
+  if (text && *text) {
+    char* end = nullptr;
+    mb = std::strtod(text, &end);
+    if (end == text || *end || !(mb >= 1))
+      throw InputError(fmt::format("TOFSIM_MAX_DECOMPRESSED_MB={}: expected a number of at least 1", text));
+  }
+  return size_t(mb * (1 << 20));
+}
+
+void screen_model_file(const std::string& path) {
+  const std::string ext = extension_of(path);
+  if (is_vrml(path)) {
+    std::error_code ec;
+    std::vector<std::string> stack = {fs::weakly_canonical(path, ec).string()};
+    size_t budget = max_decompressed_bytes();
+    VrmlScreen(stack, budget).screen(path);
+  } else if (ext == ".ply") {
+    screen_ply(path);
+  } else if (ext == ".off") {
+    screen_off(path);
+  }
+}
+
+}  // namespace tof

@@ -1,0 +1,177 @@
+#include "model_serialization.h"
+
+#include <sys/mman.h>
+#include <sys/uio.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdint>
+#include <cstring>
+#include <type_traits>
+
+#include "tof/core/error.h"
+
+namespace tof {
+namespace {
+
+// A member added to Mesh or Material must be added here too (the sizes below catch it).
+static_assert(sizeof(Mesh) == 6 * sizeof(std::vector<int>), "serialize every Mesh member");
+static_assert(sizeof(Material) == sizeof(std::string) + 4 * sizeof(float), "serialize every Material member");
+constexpr uint32_t kMagic = 0x544F464D;  // "TOFM"
+
+class Writer {
+ public:
+  explicit Writer(int fd) : fd_(fd) {}
+  template <class T>
+  void value(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    small_.append(reinterpret_cast<const char*>(&v), sizeof v);
+  }
+  template <class T>
+  void array(const std::vector<T>& v) {
+    value(uint64_t(v.size()));
+    if (v.size() * sizeof(T) < (1 << 16)) {
+      small_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+      return;
+    }
+    flush();
+    put(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+  }
+  void text(const std::string& s) {
+    value(uint64_t(s.size()));
+    small_ += s;
+  }
+  bool finish() {
+    flush();
+    return ok_;
+  }
+
+ private:
+  void flush() {
+    put(small_.data(), small_.size());
+    small_.clear();
+  }
+  void put(const char* data, size_t n) {
+    while (ok_ && n) {
+      const ssize_t w = ::write(fd_, data, n);
+      if (w < 0 && errno == EINTR) continue;
+      if (w <= 0) ok_ = false;
+      else {
+        data += w;
+        n -= size_t(w);
+      }
+    }
+  }
+  int fd_;
+  std::string small_;
+  bool ok_ = true;
+};
+
+// Large arrays get transparent huge pages where the kernel offers them on request: a
+// million-triangle mesh is then faulted in a few hundred times instead of some ten thousand.
+template <class T>
+void reserve_huge(std::vector<T>& v, size_t n) {
+  v.reserve(n);
+  const size_t bytes = n * sizeof(T);
+  constexpr size_t kHuge = 2u << 20;
+  if (bytes < 2 * kHuge) return;
+  const uintptr_t start = (reinterpret_cast<uintptr_t>(v.data()) + kHuge - 1) & ~(kHuge - 1);
+  const uintptr_t end = (reinterpret_cast<uintptr_t>(v.data()) + bytes) & ~(kHuge - 1);
+  if (end > start) ::madvise(reinterpret_cast<void*>(start), end - start, MADV_HUGEPAGE);
+}
+
+class Reader {
+ public:
+  explicit Reader(std::string_view bytes) : bytes_(bytes) {}
+  template <class T>
+  T value() {
+    T v;
+    take(&v, sizeof v);
+    return v;
+  }
+  template <class T>
+  std::vector<T> array() {
+    const uint64_t n = value<uint64_t>();
+    if (n > (bytes_.size() - at_) / sizeof(T)) fail();
+    std::vector<T> v;
+    reserve_huge(v, n);
+    v.resize(n);
+    take(v.data(), n * sizeof(T));
+    return v;
+  }
+  std::string text() {
+    const uint64_t n = value<uint64_t>();
+    if (n > bytes_.size() - at_) fail();
+    std::string s(bytes_.data() + at_, n);
+    at_ += n;
+    return s;
+  }
+  bool done() const { return at_ == bytes_.size(); }
+  [[noreturn]] static void fail() { throw RuntimeError("the model importer's result is damaged"); }
+
+ private:
+  void take(void* to, size_t n) {
+    if (n > bytes_.size() - at_) fail();
+    std::memcpy(to, bytes_.data() + at_, n);
+    at_ += n;
+  }
+  std::string_view bytes_;
+  size_t at_ = 0;
+};
+
+void write_mesh(Writer& w, const Mesh& m) {
+  w.array(m.positions);
+  w.array(m.triangles);
+  w.array(m.normals);
+  w.array(m.triangle_material);
+  w.array(m.triangle_reflectivity);
+  w.value(uint64_t(m.materials.size()));
+  for (const Material& material : m.materials) {
+    w.text(material.name);
+    w.value(material.diffuse_rgb);
+    w.value(material.nir_reflectivity);
+  }
+}
+
+Mesh read_mesh(Reader& r) {
+  Mesh m;
+  m.positions = r.array<Vec3f>();
+  m.triangles = r.array<std::array<uint32_t, 3>>();
+  m.normals = r.array<Vec3f>();
+  m.triangle_material = r.array<uint32_t>();
+  m.triangle_reflectivity = r.array<float>();
+  const uint64_t materials = r.value<uint64_t>();
+  for (uint64_t i = 0; i < materials; ++i) {
+    Material material;
+    material.name = r.text();
+    material.diffuse_rgb = r.value<std::array<float, 3>>();
+    material.nir_reflectivity = r.value<float>();
+    m.materials.push_back(std::move(material));
+  }
+  return m;
+}
+
+}  // namespace
+
+bool write_meshes(int fd, const Model& model) {
+  Writer w(fd);
+  w.value(kMagic);
+  write_mesh(w, model.static_mesh);
+  w.value(uint64_t(model.parts.size()));
+  for (const Mesh& part : model.parts) write_mesh(w, part);
+  return w.finish();
+}
+
+Model read_meshes(std::string_view bytes) {
+  Reader r(bytes);
+  if (r.value<uint32_t>() != kMagic) Reader::fail();
+  Model model;
+  model.static_mesh = read_mesh(r);
+  const uint64_t parts = r.value<uint64_t>();
+  if (parts > bytes.size()) Reader::fail();
+  for (uint64_t i = 0; i < parts; ++i) model.parts.push_back(read_mesh(r));
+  if (!r.done()) Reader::fail();
+  return model;
+}
+
+}  // namespace tof
