@@ -151,6 +151,7 @@ void register_stage(const std::string& name, py::function fn, const std::string&
   info.name = name;
   info.summary = summary.empty() ? "A stage written in Python." : summary;
   info.takes_any_number = true;  // its [[pipeline]] table's numbers over [parameters]
+  info.adds_undeclared_channels = true;  // whatever the function puts into the dict
   // The function outlives every pipeline built from it; it is released with the GIL held.
   auto shared = std::shared_ptr<py::object>(new py::object(std::move(fn)), [](py::object* o) {
     py::gil_scoped_acquire gil;

@@ -14,13 +14,25 @@
 #include <tbb/enumerable_thread_specific.h>
 
 namespace tof {
+namespace {
+
+// The lens of the sensor; a distortion it cannot invert is reported at sensor.distortion.
+Lens make_lens(const SceneDesc& desc, const Intrinsics& intrinsics) {
+  try {
+    return Lens(intrinsics, desc.sensor.depth_of_field, desc.sensor.aperture_mm * 1e-3, desc.sensor.focus_distance_m);
+  } catch (const InputError& e) {
+    if (!e.loc().empty()) throw;
+    throw InputError(desc.loc("sensor.distortion"), e.message());
+  }
+}
+
+}  // namespace
 
 Simulator::Simulator(SceneDesc desc, uint64_t seed)
     : seed_(seed),
       scene_(build_scene(std::move(desc))),
       intrinsics_(Intrinsics::from_sensor(scene_.desc.sensor)),
-      lens_(intrinsics_, scene_.desc.sensor.depth_of_field, scene_.desc.sensor.aperture_mm * 1e-3,
-            scene_.desc.sensor.focus_distance_m),
+      lens_(make_lens(scene_.desc, intrinsics_)),
       pattern_(SamplePattern::from_scene(scene_.desc.sampling, scene_.desc.sensor)),
       camera_track_(camera_track(scene_.desc.camera)),
       renderer_(std::make_unique<EmbreeRenderer>(scene_)),

@@ -299,6 +299,79 @@ class Integrity(unittest.TestCase):
         self.assertEqual(r.returncode, 0, r.stderr)
         self.assertIn("36 triangles", r.stdout)
 
+    # --- finite geometry, validate = render without rays, messages -------------------------
+
+    def test_geometry_beyond_what_can_be_traced_is_refused_where_it_is_written(self):
+        scene = self.write("plane.toml", PLANE)
+        out = self.out()
+        for override, pattern in [
+            ("object.0.scale=1e-30", r"object\.0\.scale must be in \[1e-06, 1e\+06\], got 1e-30"),
+            ("camera.position=[1e38,0,0]", r"camera\.position\[0\] must be in \[-1e\+06, 1e\+06\], got 1e\+38"),
+            ("object.0.size=[1e300,1e300]", r"object\.0\.size\[0\] must be in \[1e-06, 1e\+06\]"),
+            ("object.0.keys=[{time_s=0.0,position=[0.0,0.0,-1e9]}]", r"object\.0\.keys\.0\.position\[2\] must be in"),
+            ("object.0.scale=1e6", r"object 'wall' reaches 2e\+06 m from its origin \(its shape times scale 1e\+06\)"),
+            ("sequence.frames=1e300", r"sequence\.frames must be in \[1, 100000\], got 1e\+300"),
+        ]:
+            for command in (["validate", scene], ["render", scene, "-o", out]):
+                self.expect_bad_input(command + ["--set", override], re.escape(f"--set {override}: error: ") + pattern,
+                                      unchanged=out)
+        self.write("far.obj", "v 0 0 0\nv 1e7 0 0\nv 0 1 0\nf 1 2 3\n")
+        far = self.write("far.toml", MESH.format(file="far.obj"))
+        self.expect_bad_input(["render", far, "-o", out], re.escape(far) + r":6:8: error: object 'm' reaches 1e\+07 m",
+                              unchanged=out)
+
+    def test_validate_finds_what_render_finds_and_render_creates_nothing(self):
+        out = self.out()
+        unknown = self.write("unknown.toml", PLANE + '[[pipeline]]\nstage = "expression"\noutput = "distance"\n'
+                             'expression = "distance + nosuchvar"\n')
+        vector = self.write("vector.toml", PLANE + '[[pipeline]]\nstage = "expression"\noutput = "x"\n'
+                            'expression = "gt_normal * 2"\n')
+        lights = self.write("lights.toml", PLANE + "[[light]]\noffset = [0.0, 0.0, 0.0]\n" * 17)
+        for scene, pattern in [
+            (unknown, r"unknown\.toml:\d+:1: error: expression \"distance \+ nosuchvar\": 'nosuchvar' is neither"),
+            (vector, r"'gt_normal' is neither a parameter nor a one-component channel"),
+            (lights, r"lights\.toml:\d+:1: error: at most 16 \[\[light\]\] tables"),
+        ]:
+            self.expect_bad_input(["validate", scene], pattern)
+            self.expect_bad_input(["render", scene, "-o", out], pattern, unchanged=out)
+        # Channels written by earlier stages, phase images included, are fine.
+        fine = self.write("fine.toml", PLANE + '[[pipeline]]\nstage = "expression"\noutput = "sum"\n'
+                          'expression = "phase_3 + amplitude + gt_depth"\n')
+        self.assertEqual(run("validate", fine).returncode, 0)
+
+    def test_messages_name_the_override_they_came_from(self):
+        scene = self.write("plane.toml", PLANE)
+        self.expect_bad_input(["validate", scene, "--set", "camera.up=[0,0,-1]"],
+                              r"^--set camera\.up=\[0,0,-1\]: error: camera: up must not be parallel")
+        self.expect_bad_input(["validate", scene, "--set", "sensor.distortion=[-1,0,0,0,0]", "--set", "sensor.fov_deg=100"],
+                              r"^--set sensor\.distortion=\[-1,0,0,0,0\]: error: sensor\.distortion cannot be inverted")
+        # A scene without [[light]] has its default light as light.0.
+        r = run("validate", scene, "--set", "light.0.power_w=2")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.expect_bad_input(["validate", scene, "--set", "light.1.power_w=2"],
+                              r"^--set light\.1\.power_w=2: error: the scene has no \[\[light\]\] tables, so light\.1 "
+                              r"matches nothing \(its one default light is light\.0\)")
+        self.expect_bad_input(["validate", scene, "--set", "exposure.0.start_s=0"],
+                              r"the scene has no \[\[exposure\]\] tables, so exposure\.0 matches nothing")
+
+    def test_an_expression_giving_inf_or_nan_marks_pixels_not_valid_and_says_so_once(self):
+        import numpy as np
+        scene = self.write("inf.toml", PLANE + '[[pipeline]]\nstage = "expression"\noutput = "distance"\n'
+                           'expression = "gt_distance > 2.1 ? distance / 0 : distance"\n')
+        out = self.out()
+        r = run("render", scene, "-o", out, "--frames", "0:3", "-q")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(len(re.findall(r"warning: .*inf\.toml:\d+:1: expression .* gave inf or NaN at \d+ pixel\(s\) "
+                                        r"of frame \d; they are stored as 0 and marked not valid", r.stderr)), 1, r.stderr)
+        distance = np.load(os.path.join(out, "distance", "000000.npy"))
+        valid = np.load(os.path.join(out, "valid", "000000.npy"))
+        truth = np.load(os.path.join(out, "gt_distance", "000000.npy"))
+        self.assertTrue(np.isfinite(distance).all())
+        far = truth > 2.1
+        self.assertTrue(far.any() and (~far).any())
+        self.assertTrue((distance[far] == 0).all() and (valid[far] == 0).all())
+        self.assertTrue((valid[~far] == 1).all())
+
 
 import re  # noqa: E402  (used by the patterns above)
 

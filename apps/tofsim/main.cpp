@@ -10,6 +10,8 @@
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <spdlog/sinks/stdout_sinks.h>
+#include <spdlog/spdlog.h>
 #include <tbb/global_control.h>
 #include <signal.h>
 #include <unistd.h>
@@ -199,6 +201,9 @@ int run_render(const Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Warnings go to stderr with the other messages, and read like them.
+  spdlog::set_default_logger(spdlog::stderr_logger_mt("tofsim"));
+  spdlog::set_pattern("tofsim: %l: %v");
   CLI::App app{"tofsim " TOF_VERSION
                ": a simulator of time-of-flight (PMD / AMCW) cameras.\n"
                "Scene files and outputs: see README.md and docs/scene-format.md."};
@@ -226,7 +231,7 @@ int main(int argc, char** argv) {
   render->add_option("--format", o.formats, format_help);
   render->add_flag("--resume", o.resume, "skip frames whose files are all complete");
   render->add_flag("-q,--quiet", o.quiet,
-                   "print nothing but errors (else progress on stderr: a live line on a terminal, a line every 5 s "
+                   "print nothing but errors and warnings (else progress on stderr: a live line on a terminal, a line every 5 s "
                    "elsewhere)");
   CLI::App* validate = app.add_subcommand("validate", "parse, load and check a scene; render nothing");
   add_scene_options(validate);

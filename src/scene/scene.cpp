@@ -1,5 +1,6 @@
 #include "tof/scene/scene.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <map>
 #include <mutex>
@@ -73,6 +74,39 @@ std::shared_ptr<const Model> shared_model_file(const SceneDesc& desc, size_t obj
   return model;
 }
 
+// The model's farthest vertex from its origin, over its static mesh and parts (parts in
+// their own frames: an animation moves them within the same scene limits).
+double model_reach_m(const Model& model) {
+  double reach = 0;
+  auto add = [&](const Mesh& mesh) {
+    if (mesh.empty()) return;
+    const auto [lo, hi] = mesh.bounds();
+    reach = std::max({reach, double(lo.cwiseAbs().maxCoeff()), double(hi.cwiseAbs().maxCoeff())});
+  };
+  add(model.static_mesh);
+  for (const Mesh& part : model.parts) add(part);
+  return reach;
+}
+
+// Geometry beyond what single-precision tracing resolves is refused where it was written
+// (the scene keys themselves are range-checked when read).
+void check_reach(const SceneDesc& desc, size_t object_index, const Model& model) {
+  const ObjectDesc& o = desc.objects[object_index];
+  double scale = std::max({o.scale[0], o.scale[1], o.scale[2]});
+  for (const PoseKey& k : o.keys)
+    if (k.scale) scale = std::max({scale, (*k.scale)[0], (*k.scale)[1], (*k.scale)[2]});
+  const double reach = model_reach_m(model) * scale;
+  constexpr double kMaxReach_m = 1e6;
+  if (!(reach <= kMaxReach_m)) {
+    const bool from_file = o.shape == BuiltinShape::none;
+    const std::string key = fmt::format("object.{}.{}", object_index, desc.locations.count(
+                                            fmt::format("object.{}.scale", object_index)) ? "scale" : (from_file ? "file" : "size"));
+    throw InputError(desc.loc(key), fmt::format("object '{}' reaches {:g} m from its origin (its {} times scale {:g}); "
+                                                "at most {:g} m can be traced",
+                                                o.name, reach, from_file ? "model" : "shape", scale, kMaxReach_m));
+  }
+}
+
 }  // namespace
 
 Scene build_scene(SceneDesc desc) {
@@ -89,6 +123,7 @@ Scene build_scene(SceneDesc desc) {
     } else {
       object.model = load_object_model(desc, i);
     }
+    check_reach(desc, i, *object.model);
     object.track = object_track(o);
     if (o.nir_reflectivity) object.nir_reflectivity = static_cast<float>(*o.nir_reflectivity);
     scene.objects.push_back(std::move(object));

@@ -32,6 +32,9 @@ Override parse_override(const std::string& key_equals_value) {
 
 namespace {
 
+// Illuminators per scene: the renderer's per-sample light arrays are that wide.
+constexpr size_t kMaxLights = 16;
+
 // The longest sequence: meta.json lists every frame (about 1 kB each with four phase images).
 // Longer recordings are split into scenes with consecutive sequence.start_time_s.
 constexpr long long kMaxFrames = 100000;
@@ -42,6 +45,11 @@ std::vector<std::string> split(const std::string& s, char sep) {
   std::string item;
   while (std::getline(ss, item, sep)) parts.push_back(item);
   return parts;
+}
+
+// The scene's arrays of tables ([[light]], [[object]], ...), addressed by index or name.
+bool is_table_array(const std::string& key) {
+  return key == "light" || key == "object" || key == "exposure" || key == "pipeline";
 }
 
 // Puts an override into the parsed document before it is read, so that it is checked exactly
@@ -64,6 +72,19 @@ void apply_override(toml::table& root, const Override& o) {
   toml::table* table = &root;
   for (size_t i = 0; i + 1 < parts.size(); ++i) {
     toml::node* child = table->get(parts[i]);
+    if (!child && table == &root && is_table_array(parts[i]) && i + 2 < parts.size()) {
+      // A scene without [[light]] has one default light at the camera: light.0 addresses it.
+      if (parts[i] == "light" && parts[i + 1] == "0") {
+        toml::array lights;
+        lights.push_back(toml::table{});
+        table->insert(parts[i], std::move(lights));
+        child = table->get(parts[i]);
+      } else {
+        throw InputError(SourceLoc{origin}, fmt::format("the scene has no [[{}]] tables, so {}.{} matches nothing{}",
+                                                        parts[i], parts[i], parts[i + 1],
+                                                        parts[i] == "light" ? " (its one default light is light.0)" : ""));
+      }
+    }
     if (!child) {
       table->insert(parts[i], toml::table{});
       child = table->get(parts[i]);
@@ -117,10 +138,11 @@ std::optional<Vec3d> read_scale(TableReader& r) {
   if (!n) return std::nullopt;
   if (auto s = number_of(*n)) {
     require_finite(*s, loc_of(*n), r.path("scale"));
-    if (!(*s > 0)) throw InputError(loc_of(*n), fmt::format("{} must be > 0, got {:g}", r.path("scale"), *s));
+    if (!Range::extent().contains(*s))
+      throw InputError(loc_of(*n), fmt::format("{} must be {}, got {:g}", r.path("scale"), Range::extent().describe(), *s));
     return Vec3d{*s, *s, *s};
   }
-  return to_vec3(r.numbers("scale", 3, Range::positive()));
+  return to_vec3(r.numbers("scale", 3, Range::extent()));
 }
 
 Interpolation read_interpolation(TableReader& r) {
@@ -149,7 +171,7 @@ std::vector<PoseKey> read_keys(TableReader& owner, KeyOwner who, std::map<std::s
     if (!r.has("time_s")) throw InputError(loc_of(n), fmt::format("{} needs time_s", path));
     key.time_s = r.number("time_s", 0.0);
     if (who == KeyOwner::light) {
-      if (auto p = r.optional_numbers("offset", 3)) key.position = to_vec3(*p);
+      if (auto p = r.optional_numbers("offset", 3, Range::coordinate())) key.position = to_vec3(*p);
       r.finish();
       if (!keys.empty() && !(key.time_s > keys.back().time_s))
         throw InputError(r.loc("time_s"), fmt::format("{}.time_s must be greater than the previous key's ({:g})", path,
@@ -157,10 +179,10 @@ std::vector<PoseKey> read_keys(TableReader& owner, KeyOwner who, std::map<std::s
       keys.push_back(key);
       continue;
     }
-    if (auto p = r.optional_numbers("position", 3)) key.position = to_vec3(*p);
+    if (auto p = r.optional_numbers("position", 3, Range::coordinate())) key.position = to_vec3(*p);
     if (auto o = r.node("orientation")) key.orientation = read_axis_angle(*o, r.path("orientation"), locs);
     if (who == KeyOwner::camera) {
-      if (auto p = r.optional_numbers("look_at", 3)) key.look_at = to_vec3(*p);
+      if (auto p = r.optional_numbers("look_at", 3, Range::coordinate())) key.look_at = to_vec3(*p);
       if (auto p = r.optional_numbers("up", 3)) key.up = to_vec3(*p);
       if (key.look_at && key.orientation)
         throw InputError(r.loc("orientation"), fmt::format("{}: give look_at or orientation, not both", path));
@@ -263,8 +285,8 @@ void read_sampling(TableReader& r, SamplingDesc& s) {
 }
 
 void read_camera(TableReader& r, CameraDesc& c, std::map<std::string, SourceLoc>& locs) {
-  if (auto p = r.optional_numbers("position", 3)) c.position = to_vec3(*p);
-  if (auto p = r.optional_numbers("look_at", 3)) c.look_at = to_vec3(*p);
+  if (auto p = r.optional_numbers("position", 3, Range::coordinate())) c.position = to_vec3(*p);
+  if (auto p = r.optional_numbers("look_at", 3, Range::coordinate())) c.look_at = to_vec3(*p);
   if (auto p = r.optional_numbers("up", 3)) c.up = to_vec3(*p);
   if (auto o = r.node("orientation")) {
     if (r.has("look_at")) throw InputError(r.loc("orientation"), "camera: give look_at or orientation, not both");
@@ -285,7 +307,11 @@ void read_camera(TableReader& r, CameraDesc& c, std::map<std::string, SourceLoc>
     if (std::sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]) < 1e-9 * fl)
       throw InputError(where, what + ": up must not be parallel to the viewing direction");
   };
-  if (!c.orientation) check_view(c.position, c.look_at, c.up, r.loc("look_at"), "camera");
+  // The error points at whichever of the three keys came from --set, as that is the one to mend.
+  SourceLoc view_loc = r.loc("look_at");
+  for (const char* key : {"position", "look_at", "up"})
+    if (r.has(key) && r.loc(key).file.rfind("--set ", 0) == 0) view_loc = r.loc(key);
+  if (!c.orientation) check_view(c.position, c.look_at, c.up, view_loc, "camera");
   for (size_t i = 0; i < c.keys.size(); ++i) {
     const PoseKey& k = c.keys[i];
     if (k.orientation || (c.orientation && !k.look_at)) continue;
@@ -296,7 +322,7 @@ void read_camera(TableReader& r, CameraDesc& c, std::map<std::string, SourceLoc>
 
 LightDesc read_light(TableReader& r, std::map<std::string, SourceLoc>& locs) {
   LightDesc l;
-  if (auto p = r.optional_numbers("offset", 3)) l.offset = to_vec3(*p);
+  if (auto p = r.optional_numbers("offset", 3, Range::coordinate())) l.offset = to_vec3(*p);
   l.power_w = r.number("power_w", l.power_w, Range::non_negative());
   l.cone_deg = r.optional_number("cone_deg", {0.0, 360.0, true, false});
   l.interpolation = read_interpolation(r);
@@ -333,13 +359,13 @@ ObjectDesc read_object(TableReader& r, size_t index, const std::string& director
     throw InputError(r.loc("radius"), fmt::format("object '{}': radius applies to a sphere only", o.name));
   if (o.shape == BuiltinShape::plane) {
     o.size = {4.0, 4.0, 0.0};
-    if (auto sz = r.optional_numbers("size", 2, Range::positive())) o.size = {(*sz)[0], (*sz)[1], 0.0};
+    if (auto sz = r.optional_numbers("size", 2, Range::extent())) o.size = {(*sz)[0], (*sz)[1], 0.0};
   } else if (o.shape == BuiltinShape::box) {
-    if (auto sz = r.optional_numbers("size", 3, Range::positive())) o.size = to_vec3(*sz);
+    if (auto sz = r.optional_numbers("size", 3, Range::extent())) o.size = to_vec3(*sz);
   } else if (o.shape == BuiltinShape::sphere) {
-    o.radius = r.number("radius", o.radius, Range::positive());
+    o.radius = r.number("radius", o.radius, Range::extent());
   }
-  if (auto p = r.optional_numbers("position", 3)) o.position = to_vec3(*p);
+  if (auto p = r.optional_numbers("position", 3, Range::coordinate())) o.position = to_vec3(*p);
   if (auto n = r.node("orientation")) o.orientation = read_axis_angle(*n, r.path("orientation"), locs);
   if (auto s = read_scale(r)) o.scale = *s;
   o.nir_reflectivity = r.optional_number("nir_reflectivity", Range::unit());
@@ -455,6 +481,9 @@ SceneDesc read_scene(toml::table& root, const std::string& path, const std::vect
   if (auto s = section("camera")) read_camera(*s, scene.camera, scene.locations);
   for_each_table(r, "light", [&](const toml::table& t, size_t i) {
     TableReader lr(t, fmt::format("light.{}", i), loc_of(t), scene.locations);
+    if (i >= kMaxLights)
+      throw InputError(loc_of(t), fmt::format("at most {} [[light]] tables: the renderer traces up to {} illuminators",
+                                              kMaxLights, kMaxLights));
     scene.lights.push_back(read_light(lr, scene.locations));
   });
   if (scene.lights.empty()) scene.lights.push_back(LightDesc{});

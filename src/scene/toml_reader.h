@@ -25,6 +25,10 @@ struct Range {
   static Range positive() { return {0.0, 1e300, true, false}; }
   static Range non_negative() { return {0.0, 1e300, false, false}; }
   static Range unit() { return {0.0, 1.0, false, false}; }
+  // Geometry that single-precision ray tracing resolves (docs/scene-format.md, "Limits"):
+  // coordinates within a cube of 2 x 10^6 m, lengths and scale factors in [1e-6, 1e6].
+  static Range coordinate() { return {-1e6, 1e6, false, false}; }
+  static Range extent() { return {1e-6, 1e6, false, false}; }
   bool contains(double v) const;
   std::string describe() const;
 };

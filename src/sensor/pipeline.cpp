@@ -7,6 +7,7 @@
 
 #include "tof/core/error.h"
 #include "tof/core/text.h"
+#include "tof/io/channels.h"
 #include "tof/sensor/plugin.h"
 
 #include <filesystem>
@@ -73,6 +74,22 @@ StageParams resolve(const StageInfo& info, const SceneDesc& scene, const StageDe
   return params;
 }
 
+// Components of `name` among the wired channels (0 when absent); patterns such as
+// "phase_<i>" stand for every phase image.
+int channel_components(const std::set<std::string>& channels, const std::string& name, const SceneDesc& scene) {
+  bool present = channels.count(name) > 0;
+  const int images = scene.exposures.empty() ? scene.sensor.phases : int(scene.exposures.size());
+  for (const auto& c : channels) {
+    const size_t at = c.find("<i>");
+    if (present || at == std::string::npos) continue;
+    for (int i = 0; i < images && !present; ++i)
+      present = name == c.substr(0, at) + std::to_string(i) + c.substr(at + 3);
+  }
+  if (!present) return 0;
+  const auto info = describe_channel(name);
+  return info ? info->components : 1;
+}
+
 }  // namespace
 
 Pipeline::Pipeline(const SceneDesc& scene, StageRegistry& registry) {
@@ -116,6 +133,7 @@ Pipeline::Pipeline(const SceneDesc& scene, StageRegistry& registry) {
     if (std::find(written_channels_.begin(), written_channels_.end(), c) == written_channels_.end())
       written_channels_.push_back(c);
   };
+  bool undeclared_channels = false;  // a stage before may have added any channel
   for (const auto& [name, desc] : order) {
     const size_t index = desc ? size_t(desc - scene.pipeline.data()) : 0;
     const StageInfo* info = registry.find(name);
@@ -145,6 +163,9 @@ Pipeline::Pipeline(const SceneDesc& scene, StageRegistry& registry) {
       }
     } else {
       pixel_.push_back(registry.make_pixel(name, params));
+      if (!undeclared_channels)
+        pixel_.back()->check_inputs([&](const std::string& c) { return channel_components(channels, c, scene); });
+      undeclared_channels |= info->adds_undeclared_channels;
       for (const auto& w : info->writes_of ? info->writes_of(params) : info->writes) {
         channels.insert(w);
         record_channel(w);

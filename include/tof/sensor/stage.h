@@ -39,6 +39,9 @@ struct StageInfo {
   // stage's table or in [parameters] is passed on (as the expression stage's constants).
   std::map<std::string, std::string> text_parameters;
   bool takes_any_number = false;
+  // Whether the stage may add channels it does not declare (Python stages): later stages'
+  // inputs are then checked when they run instead of when the pipeline is built.
+  bool adds_undeclared_channels = false;
   // Optional: the channels a configured instance writes, when they depend on its parameters.
   std::function<std::vector<std::string>(const class StageParams&)> writes_of;
   // Optional: refuses scenes the stage cannot serve (throws InputError at `where`).
@@ -87,10 +90,17 @@ class SampleStage {
                    TapSums& taps, float time_weight) const = 0;
 };
 
+// Which channels exist before a stage runs, and with how many components (0: none), as the
+// pipeline's wiring knows them when it is built.
+using ChannelLookup = std::function<int(const std::string& name)>;
+
 class PixelStage {
  public:
   virtual ~PixelStage() = default;
   virtual void run(const StageContext& context, Frame& frame) const = 0;
+  // Refuses (InputError) inputs the stage would fail on when it runs, so that `validate` and
+  // render find them before any ray. Stages that read what their parameters name override it.
+  virtual void check_inputs(const ChannelLookup& channels) const {}
 };
 
 }  // namespace tof

@@ -2,7 +2,11 @@
 // scene file (muParser, evaluated in bulk over the whole frame).
 #include <muParser.h>
 
+#include <atomic>
+#include <cmath>
+
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include "stages.h"
 #include "tof/core/error.h"
@@ -31,6 +35,11 @@ class Expression final : public PixelStage {
     }
   }
 
+  void check_inputs(const ChannelLookup& channels) const override {
+    for (const std::string& name : variables_)
+      if (channels(name) != 1) throw unknown(name);
+  }
+
   void run(const StageContext& ctx, Frame& frame) const override {
     const size_t n = size_t(ctx.width) * ctx.height;
     std::vector<std::vector<double>> inputs;
@@ -38,10 +47,7 @@ class Expression final : public PixelStage {
     define_constants(parser);
     for (const std::string& name : variables_) {
       auto it = frame.channels.find(name);
-      if (it == frame.channels.end() || it->second.components != 1)
-        throw InputError(params_.loc, fmt::format("expression \"{}\": '{}' is neither a parameter nor a one-component "
-                                                  "channel of this frame",
-                                                  params_.text("expression"), name));
+      if (it == frame.channels.end() || it->second.components != 1) throw unknown(name);
       const Channel& c = it->second;
       std::vector<double> values(n);
       for (size_t p = 0; p < n; ++p)
@@ -57,6 +63,23 @@ class Expression final : public PixelStage {
     } catch (const mu::Parser::exception_type& e) {
       throw InputError(params_.loc, fmt::format("expression \"{}\": {}", params_.text("expression"), e.GetMsg()));
     }
+    // inf and NaN (a division by zero, a log of 0) are no measurement: 0, and not valid.
+    uint8_t* valid = nullptr;
+    if (auto v = frame.channels.find("valid"); v != frame.channels.end() && v->second.dtype == DType::u8)
+      valid = v->second.data<uint8_t>();
+    size_t not_finite = 0;
+    for (size_t p = 0; p < n; ++p)
+      if (!std::isfinite(result[p])) {
+        result[p] = 0;
+        if (valid) valid[p] = 0;
+        ++not_finite;
+      }
+    if (not_finite) {
+      if (!warned_.exchange(true))
+        spdlog::warn("{}: expression \"{}\" gave inf or NaN at {} pixel(s) of frame {}; they are stored as 0 and marked "
+                     "not valid (said once)",
+                     params_.loc.str(), params_.text("expression"), not_finite, frame.index);
+    }
     const std::string& output = params_.text("output");
     auto existing = frame.channels.find(output);
     if (existing != frame.channels.end() && existing->second.dtype == DType::u8) {
@@ -69,11 +92,17 @@ class Expression final : public PixelStage {
   }
 
  private:
+  InputError unknown(const std::string& name) const {
+    return InputError(params_.loc, fmt::format("expression \"{}\": '{}' is neither a parameter nor a one-component "
+                                               "channel of this frame",
+                                               params_.text("expression"), name));
+  }
   void define_constants(mu::Parser& parser) const {
     for (const auto& [name, value] : params_.values) parser.DefineConst(name, value);
   }
   StageParams params_;
   std::vector<std::string> variables_;
+  mutable std::atomic<bool> warned_{false};
 };
 
 }  // namespace
