@@ -12,6 +12,10 @@ endif()
 
 option(TOF_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(TOF_BUILD_BENCH "Build the Google Benchmark programs" ON)
+# Checking builds (scripts/sanitize.sh): "address,undefined" or "thread".
+set(TOF_SANITIZE "" CACHE STRING "sanitizers to build with, e.g. address,undefined or thread (empty: none)")
+# libFuzzer targets under fuzz/ (clang; scripts/fuzz-smoke.sh and fuzz/README.md).
+option(TOF_FUZZ "Build the libFuzzer targets (clang)" OFF)
 
 # Every dependency comes from Debian 12's archive (scripts/install-deps.sh).
 find_package(embree 3 REQUIRED)
@@ -42,6 +46,19 @@ add_compile_options(-fno-trapping-math)
 # differently from the AVX2 and baseline clones, so a result would depend on the machine.
 add_compile_options(-ffp-contract=off)
 
+if(TOF_SANITIZE)
+  add_compile_options(-fsanitize=${TOF_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${TOF_SANITIZE})
+endif()
+if(TOF_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "TOF_FUZZ needs clang: CC=clang CXX=clang++ cmake -DTOF_FUZZ=ON ...")
+  endif()
+  # Coverage for tofsim's own code; the fuzz programs add libFuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 if(TOF_BUILD_TESTS)
   enable_testing()  # before the subdirectories: python/ adds its test too
 endif()
@@ -58,4 +75,7 @@ endif()
 if(TOF_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
+endif()
+if(TOF_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -81,12 +81,16 @@ TEST(ImportIsolation, DamagedResultsAreRefused) {
 }
 
 TEST(ImportIsolation, ACrashOrAnAbortIsALocatedError) {
-  EXPECT_EQ(failure_of([]() -> Model {
-              std::raise(SIGSEGV);
-              return {};
-            }),
-            "thing.ply: error: the Test reader crashed on this file (SIGSEGV: Segmentation fault); it is malformed or "
-            "uses something the reader cannot handle");
+  const std::string crash = failure_of([]() -> Model {
+    std::raise(SIGSEGV);
+    return {};
+  });
+  if (sanitized_build())  // the sanitizer reports the crash and exits with status 1
+    EXPECT_EQ(crash, "thing.ply: error: the Test reader stopped without a result (exit status 1); the file is probably "
+                     "malformed");
+  else
+    EXPECT_EQ(crash, "thing.ply: error: the Test reader crashed on this file (SIGSEGV: Segmentation fault); it is "
+                     "malformed or uses something the reader cannot handle");
   EXPECT_NE(failure_of([]() -> Model { std::abort(); }).find("(SIGABRT: Aborted)"), std::string::npos);
 }
 
@@ -101,9 +105,7 @@ TEST(ImportIsolation, AHangStopsAtTheTimeLimit) {
 }
 
 TEST(ImportIsolation, MemoryBeyondTheLimitIsALocatedError) {
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-  GTEST_SKIP() << "sanitizers reserve the address space the limit would count";
-#endif
+  if (sanitized_build()) GTEST_SKIP() << "sanitizers reserve the address space the limit would count";
   ImportLimits limits = quick();
   limits.timeout_s = 60;  // first touches of memory are slow on some virtual machines
   limits.memory_mb = 256;

@@ -15,6 +15,8 @@ import tempfile
 import time
 import unittest
 
+from cli_test import leftovers, tree  # noqa: E402  (the command-line test's readers)
+
 TOFSIM = os.path.abspath(sys.argv[1]) if len(sys.argv) > 1 else "tofsim"
 
 PLANE = """format = 1
@@ -43,22 +45,9 @@ def run(*args, env=None, timeout=120):
     return subprocess.run([TOFSIM, *args], capture_output=True, text=True, env=env, timeout=timeout)
 
 
-def tree(folder):
-    out = {}
-    for root, _, files in os.walk(folder):
-        for f in files:
-            with open(os.path.join(root, f), "rb") as fh:
-                out[os.path.relpath(os.path.join(root, f), folder)] = fh.read()
-    return out
-
-
 def load_json(path):
     with open(path) as f:
         return json.load(f)
-
-
-def leftovers(folder):
-    return [os.path.join(r, f) for r, _, files in os.walk(folder) for f in files if ".tmp" in f]
 
 
 class Integrity(unittest.TestCase):
@@ -199,7 +188,8 @@ class Integrity(unittest.TestCase):
         # frame, in bounded memory and time, and reads back as JSON.
         scene = self.write("plane.toml", PLANE.replace("frames = 5", "frames = 100000"))
         out = self.out()
-        r = subprocess.run(["bash", "-c", 'ulimit -v 4000000; exec "$0" "$@"', TOFSIM, "render", scene, "-o", out,
+        limit = "" if "ASAN_OPTIONS" in os.environ else "ulimit -v 4000000; "  # AddressSanitizer reserves terabytes
+        r = subprocess.run(["bash", "-c", limit + 'exec "$0" "$@"', TOFSIM, "render", scene, "-o", out,
                             "--frames", "0:1", "-q"], capture_output=True, text=True, timeout=300)
         self.assertEqual(r.returncode, 0, r.stderr)
         meta = load_json(os.path.join(out, "meta.json"))
@@ -376,4 +366,4 @@ class Integrity(unittest.TestCase):
 import re  # noqa: E402  (used by the patterns above)
 
 if __name__ == "__main__":
-    unittest.main(argv=[sys.argv[0], "-v"])
+    unittest.main(argv=[sys.argv[0], "-v", *sys.argv[3:]])  # optional: names of tests to run

@@ -162,6 +162,14 @@ struct Fd {
 
 bool in_import_child() { return g_in_child; }
 
+bool sanitized_build() {
+#ifdef TOF_SANITIZED
+  return true;
+#else
+  return false;
+#endif
+}
+
 ImportLimits import_limits() {
   ImportLimits limits;
   limits.timeout_s = env_number("TOFSIM_IMPORT_TIMEOUT_S", 600, 0.001);
@@ -239,7 +247,8 @@ Model import_isolated(const std::string& path, const std::string& importer_name,
   const MappedResult mapped(result.fd);
   const std::string_view bytes = mapped.bytes();
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || bytes.empty())
-    throw InputError(SourceLoc{path}, fmt::format("the {} reader stopped without a result (exit status {})",
+    throw InputError(SourceLoc{path}, fmt::format("the {} reader stopped without a result (exit status {}); the file "
+                                                  "is probably malformed",
                                                   importer_name, WIFEXITED(status) ? WEXITSTATUS(status) : -1));
   const std::string_view body = bytes.substr(1);
   switch (Outcome(bytes[0])) {

@@ -33,6 +33,10 @@ ImportLimits import_limits();
 Model import_isolated(const std::string& path, const std::string& importer_name, const std::function<Model()>& import,
                       const std::function<void()>& screen, const ImportLimits& limits);
 
+// True in a sanitizer build: the memory limit is not set there (sanitizers reserve terabytes
+// of address space), and a crash in the child is the sanitizer's report and exit status 1.
+bool sanitized_build();
+
 // True in the importer's child process (which is single-threaded: locks of the parent's
 // threads are not taken there).
 bool in_import_child();

@@ -112,6 +112,7 @@ class Reader {
  private:
   void take(void* to, size_t n) {
     if (n > bytes_.size() - at_) fail();
+    if (n == 0) return;  // an empty array has no storage to copy into
     std::memcpy(to, bytes_.data() + at_, n);
     at_ += n;
   }

@@ -1,0 +1,7 @@
+# libFuzzer targets (configure with clang and -DTOF_FUZZ=ON; see README.md here).
+foreach(target scene_fuzz vrml_fuzz mesh_fuzz)
+  add_executable(${target} ${target}.cpp)
+  target_link_libraries(${target} PRIVATE tof)
+  target_link_options(${target} PRIVATE -fsanitize=fuzzer)
+  set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/fuzz)
+endforeach()

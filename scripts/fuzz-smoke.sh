@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets with clang (in build-check/, the AddressSanitizer build of
+# scripts/sanitize.sh) and runs each for a while from the seed corpora under fuzz/corpus
+# (copied, so the repository's corpora stay as they are).
+#   ./scripts/fuzz-smoke.sh [SECONDS_PER_TARGET]   (default 60; CI runs it as it is)
+# A finding stops with the crashing input saved as build-check/findings/<target>/crash-*.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds=${1:-60}
+generator=()
+command -v ninja >/dev/null && generator=(-G Ninja)
+if [[ ! -f build-check/CMakeCache.txt ]]; then
+  CC=clang CXX=clang++ cmake -S . -B build-check "${generator[@]}" -DCMAKE_BUILD_TYPE= \
+    -DCMAKE_C_FLAGS="-O1 -gline-tables-only" -DCMAKE_CXX_FLAGS="-O1 -gline-tables-only" -DTOF_FUZZ=ON \
+    -DTOF_BUILD_BENCH=OFF -DPython_EXECUTABLE=/usr/bin/python3
+fi
+cmake --build build-check --parallel "$(nproc)" --target scene_fuzz vrml_fuzz mesh_fuzz
+export ASAN_OPTIONS=detect_leaks=0  # leaks are the LeakSanitizer run's business (sanitize.sh)
+export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
+for target in scene vrml mesh; do
+  work=build-check/corpus/$target findings=build-check/findings/$target
+  rm -rf "$work" && mkdir -p "$work" "$findings" && cp fuzz/corpus/$target/* "$work"/
+  echo "fuzz-smoke: ${target}_fuzz for ${seconds} s"
+  ./build-check/fuzz/${target}_fuzz "$work" -max_total_time="$seconds" -timeout=30 -rss_limit_mb=4096 \
+    -artifact_prefix="$findings/" -print_final_stats=1 2>&1 | tail -n 12
+  [[ ${PIPESTATUS[0]} -eq 0 ]] || { echo "fuzz-smoke: ${target}_fuzz found a failure (input in $findings)" >&2; exit 1; }
+done
