@@ -49,6 +49,10 @@ add_compile_options(-ffp-contract=off)
 if(TOF_SANITIZE)
   add_compile_options(-fsanitize=${TOF_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${TOF_SANITIZE})
+  if(TOF_SANITIZE MATCHES "thread")
+    add_compile_definitions(TOF_NO_TARGET_CLONES)  # see include/tof/core/target_clones.h
+    add_compile_definitions(TOF_SYSTEM_ALLOCATOR)  # see include/tof/core/frame.h
+  endif()
 endif()
 if(TOF_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")

@@ -83,19 +83,37 @@ tof::Scene scene_of(const std::string& path) {
   return tof::build_scene(std::move(desc));
 }
 
+size_t ready_to_trace(const std::string& path) {
+  tof::Scene scene = scene_of(path);
+  tof::EmbreeRenderer renderer(scene);
+  benchmark::DoNotOptimize(&renderer);
+  return scene.triangle_count();
+}
+
 void ReadyToTrace(benchmark::State& state, const std::string& path) {
   size_t triangles = 0;
-  for (auto _ : state) {
-    tof::Scene scene = scene_of(path);
-    tof::EmbreeRenderer renderer(scene);
-    triangles = scene.triangle_count();
-    benchmark::DoNotOptimize(&renderer);
-  }
+  for (auto _ : state) triangles = ready_to_trace(path);
   state.counters["triangles"] = double(triangles);
 }
 
 void BM_ReadyToTrace_BinaryPly(benchmark::State& state) { ReadyToTrace(state, files().ply); }
 void BM_ReadyToTrace_Vrml(benchmark::State& state) { ReadyToTrace(state, files().wrl); }
+
+// The same in this process, without the importer's child process (TOFSIM_IMPORT_ISOLATION=0):
+// what isolation costs. (A warm heap favours these rows a little: the process reuses the
+// previous iteration's freed memory, which a fresh child cannot.)
+template <class Fn>
+void not_isolated(benchmark::State& state, Fn&& load) {
+  ::setenv("TOFSIM_IMPORT_ISOLATION", "0", 1);
+  for (auto _ : state) load();
+  ::unsetenv("TOFSIM_IMPORT_ISOLATION");
+}
+void BM_ReadyToTrace_BinaryPly_NotIsolated(benchmark::State& state) {
+  not_isolated(state, [] { benchmark::DoNotOptimize(ready_to_trace(files().ply)); });
+}
+void BM_ReadyToTrace_Vrml_NotIsolated(benchmark::State& state) {
+  not_isolated(state, [] { benchmark::DoNotOptimize(ready_to_trace(files().wrl)); });
+}
 
 // Loading alone (reader + conversion to tof::Mesh), without the Embree build.
 void BM_LoadOnly_BinaryPly(benchmark::State& state) {
@@ -105,19 +123,11 @@ void BM_LoadOnly_Vrml(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(tof::load_model(files().wrl));
 }
 
-// The same in this process, without the importer's child process (TOFSIM_IMPORT_ISOLATION=0):
-// what isolation costs.
-template <class Fn>
-void not_isolated(benchmark::State& state, Fn&& load) {
-  ::setenv("TOFSIM_IMPORT_ISOLATION", "0", 1);
-  for (auto _ : state) benchmark::DoNotOptimize(load());
-  ::unsetenv("TOFSIM_IMPORT_ISOLATION");
-}
 void BM_LoadOnly_BinaryPly_NotIsolated(benchmark::State& state) {
-  not_isolated(state, [] { return tof::load_model(files().ply); });
+  not_isolated(state, [] { benchmark::DoNotOptimize(tof::load_model(files().ply)); });
 }
 void BM_LoadOnly_Vrml_NotIsolated(benchmark::State& state) {
-  not_isolated(state, [] { return tof::load_model(files().wrl); });
+  not_isolated(state, [] { benchmark::DoNotOptimize(tof::load_model(files().wrl)); });
 }
 
 // The bare readers, for the ratio: Assimp's import alone, Coin's parse alone.
@@ -146,8 +156,10 @@ BENCHMARK(BM_AssimpImportOnly_BinaryPly)->Unit(benchmark::kMillisecond)->Iterati
 BENCHMARK(BM_LoadOnly_BinaryPly)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_LoadOnly_BinaryPly_NotIsolated)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_ReadyToTrace_BinaryPly)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_ReadyToTrace_BinaryPly_NotIsolated)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_CoinParseOnly_Vrml)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_LoadOnly_Vrml)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_LoadOnly_Vrml_NotIsolated)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_ReadyToTrace_Vrml)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_ReadyToTrace_Vrml_NotIsolated)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK_MAIN();

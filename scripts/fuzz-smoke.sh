@@ -10,8 +10,8 @@ seconds=${1:-60}
 generator=()
 command -v ninja >/dev/null && generator=(-G Ninja)
 if [[ ! -f build-check/CMakeCache.txt ]]; then
-  CC=clang CXX=clang++ cmake -S . -B build-check "${generator[@]}" -DCMAKE_BUILD_TYPE= \
-    -DCMAKE_C_FLAGS="-O1 -gline-tables-only" -DCMAKE_CXX_FLAGS="-O1 -gline-tables-only" -DTOF_FUZZ=ON \
+  CC=clang CXX=clang++ cmake -S . -B build-check "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" -DTOF_FUZZ=ON \
     -DTOF_BUILD_BENCH=OFF -DPython_EXECUTABLE=/usr/bin/python3
 fi
 cmake --build build-check --parallel "$(nproc)" --target scene_fuzz vrml_fuzz mesh_fuzz

@@ -17,8 +17,9 @@ supp="$PWD/tests/sanitizers"
 configure() {  # DIR CMAKE-OPTIONS...
   local dir=$1
   shift
-  [[ -f $dir/CMakeCache.txt ]] || CC=clang CXX=clang++ cmake -S . -B "$dir" "${generator[@]}" -DCMAKE_BUILD_TYPE= \
-    -DCMAKE_C_FLAGS="-O1 -gline-tables-only" -DCMAKE_CXX_FLAGS="-O1 -gline-tables-only" -DTOF_BUILD_BENCH=OFF \
+  [[ -f $dir/CMakeCache.txt ]] || CC=clang CXX=clang++ cmake -S . -B "$dir" "${generator[@]}" \
+    -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" -DTOF_BUILD_BENCH=OFF \
     -DPython_EXECUTABLE=/usr/bin/python3 "$@"
 }
 
@@ -40,8 +41,18 @@ case $kind in
     cmake --build build-tsan --parallel "$(nproc)" --target tof_tests tofsim
     export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$supp/tsan.supp"
     ./build-tsan/tests/tof_tests --gtest_filter='BackgroundWriter.*:SimulationWorker.*:ImportIsolation.AStopRequest*'
-    /usr/bin/python3 tests/cli_test.py build-tsan/tofsim . \
-      CommandLine.test_a_signal_stops_cleanly_and_resume_completes CommandLine.test_progress_on_a_pipe_and_quiet
+    # Renders with one TBB thread (ThreadSanitizer cannot see TBB's own synchronisation, which
+    # would flood it with false reports); the background writers, progress and signal handling
+    # keep their threads.
+    wrapper=build-tsan/tofsim-one-tbb-thread
+    printf '#!/usr/bin/env bash\nif [[ $1 == render ]]; then exec "%s" render --threads 1 "${@:2}"; fi\nexec "%s" "$@"\n' \
+      "$PWD/build-tsan/tofsim" "$PWD/build-tsan/tofsim" > "$wrapper"
+    chmod +x "$wrapper"
+    /usr/bin/python3 tests/cli_test.py "$wrapper" . CommandLine.test_a_signal_stops_cleanly_and_resume_completes \
+      CommandLine.test_progress_on_a_pipe_and_quiet CommandLine.test_every_format_reads_back_with_independent_readers
+    /usr/bin/python3 tests/integrity_test.py "$wrapper" . \
+      Integrity.test_a_second_render_into_a_busy_folder_exits_2_at_once \
+      Integrity.test_a_hanging_importer_is_stopped_by_its_time_limit_and_by_signals
     ;;
   *) echo "usage: sanitize.sh asan|tsan" >&2; exit 2 ;;
 esac

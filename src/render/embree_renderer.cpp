@@ -1,3 +1,4 @@
+#include "tof/core/target_clones.h"
 #include "tof/render/embree_renderer.h"
 
 #include <algorithm>
@@ -161,7 +162,7 @@ namespace {
 constexpr int kPacket = 16;
 static_assert(SampleBuffer::kPadding == kPacket, "the store loops write whole packets");
 
-#define TOF_LANE_LOOP __attribute__((target_clones("avx512f", "avx2", "default")))
+#define TOF_LANE_LOOP TOF_TARGET_CLONES
 
 // One packet's values per lane, structure of arrays, so that the arithmetic below runs as
 // plain loops over 16 lanes that the compiler turns into SIMD (target_clones picks AVX-512 or

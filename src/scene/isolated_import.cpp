@@ -19,6 +19,7 @@
 #include <cstring>
 #include <fstream>
 #include <new>
+#include <thread>
 
 #include <fmt/format.h>
 
@@ -56,6 +57,7 @@ double physical_memory_mb() {
   return double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE)) / (1 << 20);
 }
 
+#ifndef TOF_SANITIZED
 // The process's current address-space size, from /proc/self/statm (pages).
 double address_space_mb() {
   std::ifstream statm("/proc/self/statm");
@@ -63,6 +65,7 @@ double address_space_mb() {
   statm >> pages;
   return pages * double(sysconf(_SC_PAGE_SIZE)) / (1 << 20);
 }
+#endif
 
 void write_all(int fd, const char* data, size_t n) {
   while (n) {
@@ -95,7 +98,8 @@ InputError decode_error(const std::string& text) {
   return InputError(loc, text.substr(c + 1));
 }
 
-[[noreturn]] void run_child(int result_fd, const std::function<Model()>& import, const ImportLimits& limits) {
+[[noreturn]] void run_child(int result_fd, int done_fd, const std::function<Model()>& import,
+                            const ImportLimits& limits) {
   g_in_child = true;
   ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive tofsim
   std::signal(SIGINT, SIG_DFL);
@@ -122,6 +126,8 @@ InputError decode_error(const std::string& text) {
   } catch (...) {
     report(result_fd, kFailure, "an unknown exception");
   }
+  // The result is whole: the parent may go on while this process's memory is torn down.
+  write_all(done_fd, "R", 1);
   ::_exit(0);  // no atexit handlers, no destructors of the parent's objects, no stdio flush
 }
 
@@ -187,7 +193,7 @@ Model import_isolated(const std::string& path, const std::string& importer_name,
   }
   Fd result{::memfd_create("tofsim-import", MFD_CLOEXEC)};
   if (result.fd < 0) throw RuntimeError(fmt::format("model import: memfd_create: {}", std::strerror(errno)));
-  int alive[2];  // the child holds the write end: its exit closes it
+  int alive[2];  // the child holds the write end: one byte when its result is whole, EOF when it dies
   if (::pipe2(alive, O_CLOEXEC) != 0) throw RuntimeError(fmt::format("model import: pipe: {}", std::strerror(errno)));
   Fd alive_read{alive[0]};
   std::fflush(nullptr);  // nothing buffered is written twice
@@ -198,7 +204,7 @@ Model import_isolated(const std::string& path, const std::string& importer_name,
   }
   if (pid == 0) {
     ::close(alive[0]);
-    run_child(result.fd, import, limits);
+    run_child(result.fd, alive[1], import, limits);
   }
   ::close(alive[1]);
   bool reaped = false;
@@ -228,28 +234,40 @@ Model import_isolated(const std::string& path, const std::string& importer_name,
                                                     "it may be malformed (the {} reader hangs on some damaged files)",
                                                     limits.timeout_s, importer_name));
     pollfd p{alive_read.fd, POLLIN, 0};
-    const int ready = ::poll(&p, 1, 50);
-    if (ready > 0) break;  // the child exited (end of file on the pipe)
+    if (::poll(&p, 1, 50) > 0) break;  // the child's result is whole, or it died
   }
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  reaped = true;
-  if (stop_requested()) throw Cancelled();
-  if (WIFSIGNALED(status)) {
-    const int signal = WTERMSIG(status);
-    throw InputError(SourceLoc{path},
-                     fmt::format("the {} reader crashed on this file ({}: {}); it is malformed or uses something the "
-                                 "reader cannot handle",
-                                 importer_name, sigabbrev_np(signal) ? fmt::format("SIG{}", sigabbrev_np(signal)) : "signal",
-                                 strsignal(signal)));
-  }
-  const MappedResult mapped(result.fd);
-  const std::string_view bytes = mapped.bytes();
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || bytes.empty())
+  char done = 0;
+  ssize_t got;
+  do got = ::read(alive_read.fd, &done, 1);
+  while (got < 0 && errno == EINTR);
+  if (got == 1 && done == 'R') {
+    // The child tears its memory down while this process reads the result; reaped later.
+    reaped = true;
+    std::thread([pid] {
+      while (::waitpid(pid, nullptr, 0) < 0 && errno == EINTR) {
+      }
+    }).detach();
+  } else {
+    int status = 0;
+    while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    }
+    reaped = true;
+    if (stop_requested()) throw Cancelled();
+    if (WIFSIGNALED(status)) {
+      const int signal = WTERMSIG(status);
+      throw InputError(SourceLoc{path},
+                       fmt::format("the {} reader crashed on this file ({}: {}); it is malformed or uses something "
+                                   "the reader cannot handle",
+                                   importer_name, sigabbrev_np(signal) ? fmt::format("SIG{}", sigabbrev_np(signal)) : "signal",
+                                   strsignal(signal)));
+    }
     throw InputError(SourceLoc{path}, fmt::format("the {} reader stopped without a result (exit status {}); the file "
                                                   "is probably malformed",
                                                   importer_name, WIFEXITED(status) ? WEXITSTATUS(status) : -1));
+  }
+  const MappedResult mapped(result.fd);
+  const std::string_view bytes = mapped.bytes();
+  if (bytes.empty()) throw InputError(SourceLoc{path}, "the model importer's result is damaged");
   const std::string_view body = bytes.substr(1);
   switch (Outcome(bytes[0])) {
     case kModel: return read_meshes(body);

@@ -15,7 +15,13 @@ namespace tof {
 // Frame buffers come from TBB's scalable allocator, which keeps freed memory for the next
 // frame: with the system allocator every frame's megabytes were handed back to the kernel
 // and faulted in again (a third of the sensor stages' time on this VM).
+#ifdef TOF_SYSTEM_ALLOCATOR
+// ThreadSanitizer builds: memory that tbbmalloc recycles between threads looks like a race to
+// a sanitizer that cannot see inside it.
+template <class T> using FrameVector = std::vector<T>;
+#else
 template <class T> using FrameVector = std::vector<T, tbb::scalable_allocator<T>>;
+#endif
 
 enum class DType : uint8_t { f32, i32, u8 };
 

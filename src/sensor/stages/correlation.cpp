@@ -2,6 +2,7 @@
 // and B by the correlation function at the light path's phase plus the exposure's offset.
 #include <cmath>
 
+#include "tof/core/target_clones.h"
 #include "fast_math.h"
 #include "stages.h"
 
@@ -21,7 +22,7 @@ double triangle(double x) {
 // the compiler vectorises. The path in cycles stays below a few cycles, where float resolves
 // 1e-6 m; it is reduced to [-1/2, 1/2] and the cosine is its Taylor series to degree 16
 // (error below 1.5e-7 over the range).
-__attribute__((target_clones("avx512f", "avx2", "default"))) void cos_of_paths(
+TOF_TARGET_CLONES void cos_of_paths(
     const float* __restrict light_distance, const float* __restrict distance, float cycles_per_metre,
     float offset_cycles, float* __restrict out, int n) {
   for (int i = 0; i < n; ++i) {
@@ -31,7 +32,7 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void cos_of_paths(
 }
 
 // Each sample's share of taps A and B, weighted (zero for a miss), for a tile at once.
-__attribute__((target_clones("avx512f", "avx2", "default"))) void tap_shares(
+TOF_TARGET_CLONES void tap_shares(
     int n, const uint8_t* __restrict hit, const float* __restrict weight, const float* __restrict ambient,
     const float* __restrict signal, const float* __restrict cosine, float time_weight, float contrast,
     float* __restrict share_a, float* __restrict share_b) {

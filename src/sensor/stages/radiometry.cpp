@@ -2,13 +2,14 @@
 // illuminator, and from ambient light.
 #include <cmath>
 
+#include "tof/core/target_clones.h"
 #include "stages.h"
 
 namespace tof {
 namespace {
 
 // The one-light case as a loop the compiler vectorises (selects instead of branches).
-__attribute__((target_clones("avx512f", "avx2", "default"))) void one_light(
+TOF_TARGET_CLONES void one_light(
     int n, const uint8_t* __restrict hit, const float* __restrict cos_axis, const float* __restrict reflectivity,
     const float* __restrict distance, const float* __restrict light_cos, const uint8_t* __restrict visible,
     float intensity, float cone_cos, float scale, float ambient, float* __restrict signal, float* __restrict ambient_e) {

@@ -6,6 +6,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "tof/core/target_clones.h"
 #include "fast_math.h"
 #include "noise_util.h"
 #include "stages.h"
@@ -17,7 +18,7 @@ namespace {
 // compiler vectorises: two 24-bit uniforms from the counter hash, Box-Muller with a
 // polynomial log (atanh series on the mantissa, 1e-7 relative) and cosine (Taylor to degree
 // 16). Used by the normal approximation of large Poisson means, where 24 bits are plenty.
-__attribute__((target_clones("avx512f", "avx2", "default"))) void normals(uint64_t prefix, size_t first, int n,
+TOF_TARGET_CLONES void normals(uint64_t prefix, size_t first, int n,
                                                                           float* __restrict z) {
   for (int i = 0; i < n; ++i) {
     const uint64_t p = first + uint64_t(i);
@@ -40,7 +41,7 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void normals(uint64
 // The normal approximation of Poisson(mean) for every pixel of a block at once (variance
 // mean + 1/12, the Poisson one to 0.3% above a mean of 30), rounded to whole electrons;
 // `small` marks the pixels whose mean is below 30, which the exact method redoes.
-__attribute__((target_clones("avx512f", "avx2", "default"))) void large_mean_counts(
+TOF_TARGET_CLONES void large_mean_counts(
     int n, const float* __restrict tap, double dark_e, const float* __restrict z, float* __restrict count,
     uint8_t* __restrict small) {
   for (int i = 0; i < n; ++i) {
