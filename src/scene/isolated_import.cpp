@@ -3,10 +3,8 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
-#include <sys/mman.h>
 #include <sys/prctl.h>
 #include <sys/resource.h>
-#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -40,7 +38,7 @@ namespace {
 
 bool g_in_child = false;
 
-// What the child reports, first byte of the memory file.
+// What the child reports: the first byte it writes; then the result, and 'R' when it is whole.
 enum Outcome : char { kModel = 'M', kAnimatedModel = 'A', kInputError = 'E', kOutOfMemory = 'O', kFailure = 'F' };
 
 double env_number(const char* name, double fallback, double min) {
@@ -98,8 +96,7 @@ InputError decode_error(const std::string& text) {
   return InputError(loc, text.substr(c + 1));
 }
 
-[[noreturn]] void run_child(int result_fd, int done_fd, const std::function<Model()>& import,
-                            const ImportLimits& limits) {
+[[noreturn]] void run_child(int result_fd, const std::function<Model()>& import, const ImportLimits& limits) {
   g_in_child = true;
   ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive tofsim
   std::signal(SIGINT, SIG_DFL);
@@ -115,8 +112,12 @@ InputError decode_error(const std::string& text) {
 #endif
   try {
     Model model = import();
-    report(result_fd, model.animation ? kAnimatedModel : kModel, "");
-    if (!write_meshes(result_fd, model)) ::_exit(3);
+    if (model.animation) {
+      report(result_fd, kAnimatedModel, "");
+    } else {
+      report(result_fd, kModel, "");
+      if (!write_meshes(result_fd, model)) ::_exit(3);  // the parent went away
+    }
   } catch (const InputError& e) {
     report(result_fd, kInputError, encode_error(e));
   } catch (const std::bad_alloc&) {
@@ -126,35 +127,56 @@ InputError decode_error(const std::string& text) {
   } catch (...) {
     report(result_fd, kFailure, "an unknown exception");
   }
-  // The result is whole: the parent may go on while this process's memory is torn down.
-  write_all(done_fd, "R", 1);
+  // The result is whole: the parent goes on while this process's memory is torn down.
+  write_all(result_fd, "R", 1);
   ::_exit(0);  // no atexit handlers, no destructors of the parent's objects, no stdio flush
 }
 
-// The child's result, mapped (no copy: the meshes are copied once, into their arrays).
-class MappedResult {
+// Reads what the child writes as it writes it (the copies overlap on two cores, and a pipe's
+// buffer is reused where a memory file would take fresh pages), while watching the time
+// limit and the stop request. `take` throws Ended when the child closed the pipe early.
+class ChildStream {
  public:
-  explicit MappedResult(int fd) {
-    struct stat st {};
-    if (::fstat(fd, &st) != 0) throw RuntimeError(fmt::format("model import: {}", std::strerror(errno)));
-    size_ = size_t(st.st_size);
-    if (size_ == 0) return;
-    data_ = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
-    if (data_ == MAP_FAILED) {
-      data_ = nullptr;
-      throw RuntimeError(fmt::format("model import: cannot map the result: {}", std::strerror(errno)));
+  struct Ended {};
+  ChildStream(int fd, std::chrono::steady_clock::time_point deadline, std::function<void()> on_late)
+      : fd_(fd), deadline_(deadline), on_late_(std::move(on_late)) {}
+
+  void take(void* to, size_t n) {
+    auto* out = static_cast<char*>(to);
+    while (n) {
+      wait_readable();
+      const ssize_t got = ::read(fd_, out, n);
+      if (got < 0 && errno == EINTR) continue;
+      if (got < 0) throw RuntimeError(fmt::format("model import: {}", std::strerror(errno)));
+      if (got == 0) throw Ended{};
+      out += got;
+      n -= size_t(got);
     }
   }
-  ~MappedResult() {
-    if (data_) ::munmap(data_, size_);
+  // Everything up to the end of the stream.
+  std::string rest() {
+    std::string text;
+    char buffer[4096];
+    for (;;) {
+      wait_readable();
+      const ssize_t got = ::read(fd_, buffer, sizeof buffer);
+      if (got < 0 && errno == EINTR) continue;
+      if (got <= 0) return text;
+      text.append(buffer, size_t(got));
+    }
   }
-  MappedResult(const MappedResult&) = delete;
-  MappedResult& operator=(const MappedResult&) = delete;
-  std::string_view bytes() const { return {static_cast<const char*>(data_), data_ ? size_ : 0}; }
 
  private:
-  void* data_ = nullptr;
-  size_t size_ = 0;
+  void wait_readable() {
+    for (;;) {
+      if (stop_requested() || std::chrono::steady_clock::now() > deadline_) on_late_();
+      pollfd p{fd_, POLLIN, 0};
+      if (::poll(&p, 1, 50) > 0) return;
+    }
+  }
+  int fd_;
+  std::chrono::steady_clock::time_point deadline_;
+  std::function<void()> on_late_;
 };
 
 struct Fd {
@@ -191,22 +213,21 @@ Model import_isolated(const std::string& path, const std::string& importer_name,
     screen();
     return import();
   }
-  Fd result{::memfd_create("tofsim-import", MFD_CLOEXEC)};
-  if (result.fd < 0) throw RuntimeError(fmt::format("model import: memfd_create: {}", std::strerror(errno)));
-  int alive[2];  // the child holds the write end: one byte when its result is whole, EOF when it dies
-  if (::pipe2(alive, O_CLOEXEC) != 0) throw RuntimeError(fmt::format("model import: pipe: {}", std::strerror(errno)));
-  Fd alive_read{alive[0]};
+  int channel[2];  // the child writes its outcome and result; end of file when it is gone
+  if (::pipe2(channel, O_CLOEXEC) != 0) throw RuntimeError(fmt::format("model import: pipe: {}", std::strerror(errno)));
+  Fd from_child{channel[0]};
+  ::fcntl(channel[1], F_SETPIPE_SZ, 1 << 20);  // fewer wake-ups for a large mesh
   std::fflush(nullptr);  // nothing buffered is written twice
   const pid_t pid = ::fork();
   if (pid < 0) {
-    ::close(alive[1]);
+    ::close(channel[1]);
     throw RuntimeError(fmt::format("model import: fork: {}", std::strerror(errno)));
   }
   if (pid == 0) {
-    ::close(alive[0]);
-    run_child(result.fd, alive[1], import, limits);
+    ::close(channel[0]);
+    run_child(channel[1], import, limits);
   }
-  ::close(alive[1]);
+  ::close(channel[1]);
   bool reaped = false;
   auto stop_child = [&] {
     if (reaped) return;
@@ -222,32 +243,17 @@ Model import_isolated(const std::string& path, const std::string& importer_name,
 
   screen();  // on the other core while the child reads; throws (and reaps) on a finding
 
-  using clock = std::chrono::steady_clock;
-  const auto deadline = clock::now() + std::chrono::duration<double>(limits.timeout_s);
-  for (;;) {
-    if (stop_requested()) {
-      stop_child();
-      throw Cancelled();
-    }
-    if (clock::now() > deadline)
-      throw InputError(SourceLoc{path}, fmt::format("reading the file took longer than {:g} s (TOFSIM_IMPORT_TIMEOUT_S); "
-                                                    "it may be malformed (the {} reader hangs on some damaged files)",
-                                                    limits.timeout_s, importer_name));
-    pollfd p{alive_read.fd, POLLIN, 0};
-    if (::poll(&p, 1, 50) > 0) break;  // the child's result is whole, or it died
-  }
-  char done = 0;
-  ssize_t got;
-  do got = ::read(alive_read.fd, &done, 1);
-  while (got < 0 && errno == EINTR);
-  if (got == 1 && done == 'R') {
-    // The child tears its memory down while this process reads the result; reaped later.
-    reaped = true;
-    std::thread([pid] {
-      while (::waitpid(pid, nullptr, 0) < 0 && errno == EINTR) {
-      }
-    }).detach();
-  } else {
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(limits.timeout_s));
+  ChildStream stream(from_child.fd, deadline, [&] {
+    stop_child();
+    if (stop_requested()) throw Cancelled();
+    throw InputError(SourceLoc{path}, fmt::format("reading the file took longer than {:g} s (TOFSIM_IMPORT_TIMEOUT_S); "
+                                                  "it may be malformed (the {} reader hangs on some damaged files)",
+                                                  limits.timeout_s, importer_name));
+  });
+  // The child's exit status, once the stream ended before its result was whole.
+  auto failure = [&]() -> InputError {
     int status = 0;
     while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
     }
@@ -255,29 +261,58 @@ Model import_isolated(const std::string& path, const std::string& importer_name,
     if (stop_requested()) throw Cancelled();
     if (WIFSIGNALED(status)) {
       const int signal = WTERMSIG(status);
-      throw InputError(SourceLoc{path},
-                       fmt::format("the {} reader crashed on this file ({}: {}); it is malformed or uses something "
-                                   "the reader cannot handle",
-                                   importer_name, sigabbrev_np(signal) ? fmt::format("SIG{}", sigabbrev_np(signal)) : "signal",
-                                   strsignal(signal)));
+      return InputError(SourceLoc{path},
+                        fmt::format("the {} reader crashed on this file ({}: {}); it is malformed or uses something "
+                                    "the reader cannot handle",
+                                    importer_name, sigabbrev_np(signal) ? fmt::format("SIG{}", sigabbrev_np(signal)) : "signal",
+                                    strsignal(signal)));
     }
-    throw InputError(SourceLoc{path}, fmt::format("the {} reader stopped without a result (exit status {}); the file "
-                                                  "is probably malformed",
-                                                  importer_name, WIFEXITED(status) ? WEXITSTATUS(status) : -1));
+    return InputError(SourceLoc{path}, fmt::format("the {} reader stopped without a result (exit status {}); the file "
+                                                   "is probably malformed",
+                                                   importer_name, WIFEXITED(status) ? WEXITSTATUS(status) : -1));
+  };
+  auto finished = [&] {  // the child tears its memory down while this process goes on
+    reaped = true;
+    std::thread([pid] {
+      while (::waitpid(pid, nullptr, 0) < 0 && errno == EINTR) {
+      }
+    }).detach();
+  };
+  char outcome = 0;
+  try {
+    stream.take(&outcome, 1);
+    switch (Outcome(outcome)) {
+      case kModel: {
+        Model model = read_meshes([&](void* to, size_t n) { stream.take(to, n); });
+        char trailer = 0;
+        stream.take(&trailer, 1);
+        if (trailer != 'R') throw failure();
+        finished();
+        return model;
+      }
+      case kAnimatedModel: {
+        char trailer = 0;
+        stream.take(&trailer, 1);
+        finished();
+        return import();  // the child read it through: safe here
+      }
+      default: break;
+    }
+  } catch (const ChildStream::Ended&) {
+    throw failure();
   }
-  const MappedResult mapped(result.fd);
-  const std::string_view bytes = mapped.bytes();
-  if (bytes.empty()) throw InputError(SourceLoc{path}, "the model importer's result is damaged");
-  const std::string_view body = bytes.substr(1);
-  switch (Outcome(bytes[0])) {
-    case kModel: return read_meshes(body);
-    case kAnimatedModel: return import();  // the child read it through: safe here
-    case kInputError: throw decode_error(std::string(body));
+  std::string body = stream.rest();
+  if (body.empty() || body.back() != 'R') throw failure();
+  body.pop_back();
+  finished();
+  switch (Outcome(outcome)) {
+    case kInputError: throw decode_error(body);
     case kOutOfMemory:
       throw InputError(SourceLoc{path}, fmt::format("reading the file needs more than {:.0f} MB of memory "
                                                     "(TOFSIM_IMPORT_MEMORY_MB)",
                                                     limits.memory_mb));
-    case kFailure: throw RuntimeError(fmt::format("{}: {}", path, std::string(body)));
+    case kFailure: throw RuntimeError(fmt::format("{}: {}", path, body));
+    default: break;
   }
   throw InputError(SourceLoc{path}, "the model importer's result is damaged");
 }

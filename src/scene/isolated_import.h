@@ -2,7 +2,8 @@
 // Third-party importers (Assimp, Coin3D) read files in a child process, so that a crash,
 // an abort or a hang on a malformed file becomes an InputError naming the file, and never
 // takes tofsim (or a Python session, or a Dask worker) down. The child has a time and a
-// memory limit and hands the meshes back through a memory file (model_serialization.h).
+// memory limit and streams the meshes back through a pipe (model_serialization.h), read
+// straight into their arrays while it writes.
 //
 // Limits, from the environment (documented in docs/scene-format.md):
 //   TOFSIM_IMPORT_TIMEOUT_S    wall-clock seconds one model file may take (default 600)

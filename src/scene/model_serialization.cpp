@@ -82,42 +82,35 @@ void reserve_huge(std::vector<T>& v, size_t n) {
 
 class Reader {
  public:
-  explicit Reader(std::string_view bytes) : bytes_(bytes) {}
+  explicit Reader(const std::function<void(void*, size_t)>& take) : take_(take) {}
   template <class T>
   T value() {
     T v;
-    take(&v, sizeof v);
+    take_(&v, sizeof v);
     return v;
   }
   template <class T>
   std::vector<T> array() {
     const uint64_t n = value<uint64_t>();
-    if (n > (bytes_.size() - at_) / sizeof(T)) fail();
+    if (n > kMaxElements) fail();
     std::vector<T> v;
     reserve_huge(v, n);
     v.resize(n);
-    take(v.data(), n * sizeof(T));
+    if (n) take_(v.data(), n * sizeof(T));
     return v;
   }
   std::string text() {
     const uint64_t n = value<uint64_t>();
-    if (n > bytes_.size() - at_) fail();
-    std::string s(bytes_.data() + at_, n);
-    at_ += n;
+    if (n > kMaxElements) fail();
+    std::string s(n, '\0');
+    if (n) take_(s.data(), n);
     return s;
   }
-  bool done() const { return at_ == bytes_.size(); }
   [[noreturn]] static void fail() { throw RuntimeError("the model importer's result is damaged"); }
 
  private:
-  void take(void* to, size_t n) {
-    if (n > bytes_.size() - at_) fail();
-    if (n == 0) return;  // an empty array has no storage to copy into
-    std::memcpy(to, bytes_.data() + at_, n);
-    at_ += n;
-  }
-  std::string_view bytes_;
-  size_t at_ = 0;
+  static constexpr uint64_t kMaxElements = uint64_t(1) << 34;  // far beyond any mesh, far below damage
+  const std::function<void(void*, size_t)>& take_;
 };
 
 void write_mesh(Writer& w, const Mesh& m) {
@@ -163,15 +156,25 @@ bool write_meshes(int fd, const Model& model) {
   return w.finish();
 }
 
-Model read_meshes(std::string_view bytes) {
-  Reader r(bytes);
+Model read_meshes(const std::function<void(void*, size_t)>& take) {
+  Reader r(take);
   if (r.value<uint32_t>() != kMagic) Reader::fail();
   Model model;
   model.static_mesh = read_mesh(r);
   const uint64_t parts = r.value<uint64_t>();
-  if (parts > bytes.size()) Reader::fail();
+  if (parts > (1u << 20)) Reader::fail();
   for (uint64_t i = 0; i < parts; ++i) model.parts.push_back(read_mesh(r));
-  if (!r.done()) Reader::fail();
+  return model;
+}
+
+Model read_meshes(std::string_view bytes) {
+  size_t at = 0;
+  Model model = read_meshes([&](void* to, size_t n) {
+    if (n > bytes.size() - at) Reader::fail();
+    std::memcpy(to, bytes.data() + at, n);
+    at += n;
+  });
+  if (at != bytes.size()) Reader::fail();
   return model;
 }
 

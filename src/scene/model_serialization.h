@@ -4,6 +4,7 @@
 // lie in memory, straight from and into the meshes' arrays (no intermediate copy: at a
 // million triangles every extra page touched shows); the reader still checks every count
 // against the bytes it has.
+#include <functional>
 #include <string_view>
 
 #include "tof/scene/model_loader.h"
@@ -13,7 +14,11 @@ namespace tof {
 // Writes the meshes of `model` (static mesh and parts) to file descriptor `fd`; its
 // animation is not data and stays behind. Returns false when a write fails.
 bool write_meshes(int fd, const Model& model);
-// The inverse, from the bytes write_meshes wrote; throws RuntimeError on anything else.
+// The inverse, pulling the bytes write_meshes wrote from `take(to, n)`, which fills `to` with
+// the next n bytes or throws; arrays are read straight into the meshes. Throws RuntimeError
+// on bytes write_meshes did not write.
+Model read_meshes(const std::function<void(void* to, size_t n)>& take);
+// The same from bytes in memory.
 Model read_meshes(std::string_view bytes);
 
 }  // namespace tof
