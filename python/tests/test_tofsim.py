@@ -184,9 +184,13 @@ class Module(unittest.TestCase):
     def test_dask_local_cluster_writes_the_command_lines_files_and_resumes(self):
         from distributed import Client, LocalCluster
 
+        # With a model file too: each worker reads it in an importer child process of its own.
+        with open(os.path.join(self.dir, "tri.obj"), "w") as f:
+            f.write("v -0.3 -0.3 -1.5\nv 0.3 -0.3 -1.5\nv 0 0.3 -1.5\nf 1 2 3\n")
         scene = self.scene(tables="[[object]]\nname = \"ball\"\nshape = \"sphere\"\nradius = 0.3\n"
                                   "keys = [ { time_s = 0.0, position = [-0.5, 0.0, -2.0] }, "
-                                  "{ time_s = 0.2, position = [0.5, 0.0, -2.0] } ]\n")
+                                  "{ time_s = 0.2, position = [0.5, 0.0, -2.0] } ]\n"
+                                  "[[object]]\nname = \"tri\"\nfile = \"tri.obj\"\n")
         cli = os.path.join(self.dir, "cli")
         subprocess.run([TOFSIM, "render", scene, "-o", cli, "--seed", "3", "-q", "--format", "npy,ply"], check=True)
         out = os.path.join(self.dir, "dask")
