@@ -227,9 +227,16 @@ class Integrity(unittest.TestCase):
                                 r"huge\.ply:3:1: element vertex 4000000000 needs at least")
         self.expect_model_error("counts.off", "OFF\n4 2000000000 0\n0 0 0\n", r"counts\.off:2:1: 4 vertices and "
                                 r"2000000000 faces need more bytes")
-        # Found by mutation: a face list cut short makes Assimp's OFF reader abort (ai_assert).
+        # Found by mutation: a face list cut short, or garbage in a face line, makes Assimp's OFF
+        # reader abort (ai_assert); tofsim's screen finds them first.
         self.expect_model_error("short.off", "OFF\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n3 0",
-                                r"short\.off: the Assimp reader crashed on this file \(SIGABRT")
+                                r"short\.off:7:1: face 0: expected 'N i_1 \.\.\. i_N', got '3 0'")
+        self.expect_model_error("cut.off", "OFF\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n3 0 1 2\n",
+                                r"cut\.off:7:1: the file ends after 1 of its 2 faces")
+        self.expect_model_error("junk.off", "OFF\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n3 0 1 2\n3 0 x@ 3\n",
+                                r"junk\.off:8:1: face 1: 'x@' is not a vertex index \(0 \.\. 3\)")
+        self.expect_model_error("nan.off", "OFF\n3 1 0\n0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n",
+                                r"nan\.off:4:1: vertex 1: expected three finite numbers")
 
     def test_a_hanging_importer_is_stopped_by_its_time_limit_and_by_signals(self):
         # Coin blocks for ever on an Inline of a FIFO that nobody writes.

@@ -155,14 +155,26 @@ class Module(unittest.TestCase):
         with self.assertRaisesRegex(tofsim.SceneError, "frame 9 is outside the sequence"):
             tofsim.Simulator(self.scene()).render(9)
 
-    def test_a_model_that_crashes_its_importer_is_a_scene_error(self):
-        # Assimp's OFF reader aborts on a face list cut short; the Python session lives on.
+    def test_a_model_that_hangs_or_breaks_its_importer_is_a_scene_error(self):
+        # Coin blocks for ever on an Inline of a FIFO nobody writes; the time limit stops the
+        # importer's child process and the Python session lives on.
+        os.mkfifo(os.path.join(self.dir, "never.wrl"))
+        with open(os.path.join(self.dir, "hang.wrl"), "w") as f:
+            f.write('#VRML V2.0 utf8\nInline { url "never.wrl" }\nShape { geometry Box { } }\n')
+        scene = self.scene(tables='[[object]]\nname = "m"\nfile = "hang.wrl"\n')
+        os.environ["TOFSIM_IMPORT_TIMEOUT_S"] = "1"
+        try:
+            with self.assertRaisesRegex(tofsim.SceneError, r"hang\.wrl: reading the file took longer than 1 s"):
+                tofsim.Simulator(scene)
+        finally:
+            del os.environ["TOFSIM_IMPORT_TIMEOUT_S"]
+        # A face list cut short (Assimp's OFF reader aborts on it) is found by tofsim's screen.
         with open(os.path.join(self.dir, "short.off"), "w") as f:
             f.write("OFF\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n3 0")
-        scene = self.scene(tables='[[object]]\nname = "m"\nfile = "short.off"\n')
-        with self.assertRaisesRegex(tofsim.SceneError, r"short\.off: the Assimp reader crashed on this file \(SIGABRT"):
+        scene = self.scene(tables='[[object]]\nname = "m"\nfile = "short.off"\n', name="short.toml")
+        with self.assertRaisesRegex(tofsim.SceneError, r"short\.off:7:1: face 0"):
             tofsim.Simulator(scene)
-        self.assertEqual(tofsim.Simulator(self.scene()).frame_count, 5)
+        self.assertEqual(tofsim.Simulator(self.scene(name="fine.toml")).frame_count, 5)
 
     def test_meta_and_overrides(self):
         sim = tofsim.Simulator(self.scene(), overrides={"sensor.resolution": [20, 10], "sensor.fov_deg": 40.0,

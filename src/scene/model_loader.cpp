@@ -40,8 +40,8 @@ Model load_model(const std::string& path) {
   if (is_vrml(path))
     return import_isolated(path, "Coin3D VRML", [&] { return load_vrml_model(path); }, [&] { screen_model_file(path); },
                            limits);
-  // Header screens are cheap and come first: a cut-off header makes some readers spin.
-  screen_model_file(path);
+  // The screen runs while the child reads; a finding stops the child (a cut-off PLY header
+  // makes Assimp spin for ever).
   return import_isolated(
       path, "Assimp",
       [&] {
@@ -49,7 +49,7 @@ Model load_model(const std::string& path) {
         m.static_mesh = load_with_assimp(path);
         return m;
       },
-      [] {}, limits);
+      [&] { screen_model_file(path); }, limits);
 }
 
 Mesh load_mesh(const std::string& path) {

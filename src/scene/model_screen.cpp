@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -137,46 +138,67 @@ void screen_ply(const std::string& path) {
 
 // --- OFF -----------------------------------------------------------------------------------
 
+// OFF: the counts, then every vertex and face line (a face list cut short or a face with
+// garbage makes Assimp's reader abort). Line-based, as the readers are.
 void screen_off(const std::string& path) {
-  const std::string head = head_of(path, 1 << 16);
-  const uint64_t size = file_size_of(path);
-  size_t at = 0;
+  std::ifstream in(path, std::ios::binary);
+  std::string text;
   int line = 0;
-  bool header_seen = false;
-  while (at < head.size()) {
-    const size_t end = std::min(head.find('\n', at), head.size());
-    ++line;
-    std::string text = head.substr(at, end - at);
-    at = end + 1;
-    if (const size_t hash = text.find('#'); hash != std::string::npos) text.resize(hash);
-    std::vector<std::string> words = split_words(text);
-    if (words.empty()) continue;
-    const std::string& first = words[0];
-    if (!header_seen && first.size() >= 3 && first.compare(first.size() - 3, 3, "OFF") == 0) {
-      header_seen = true;  // OFF, COFF, NOFF, STOFF, 4OFF ...; the counts may follow on its line
-      if (words.size() > 1 && words[1] == "BINARY") return;
-      words.erase(words.begin());
-      if (words.empty()) continue;
+  // The next line with content, comments removed; false at the end of the file.
+  auto next = [&](std::vector<std::string>& words) {
+    while (std::getline(in, text)) {
+      ++line;
+      if (const size_t hash = text.find('#'); hash != std::string::npos) text.resize(hash);
+      if (!text.empty() && text.back() == '\r') text.pop_back();
+      words = split_words(text);
+      if (!words.empty()) return true;
+      if ((line & 0xFFFF) == 0 && stop_requested()) return false;
     }
-    auto bad = [&] {
-      return InputError(SourceLoc{path, line, 1},
-                        fmt::format("expected the counts line 'VERTICES FACES EDGES', got '{}'", text));
-    };
-    if (words.size() < 2 || words.size() > 3) throw bad();
-    uint64_t counts[2];
-    for (int i = 0; i < 2; ++i) {
-      const std::string& w = words[size_t(i)];
-      if (w.find_first_not_of("0123456789") != std::string::npos || w.size() > 18) throw bad();
-      counts[i] = std::stoull(w);
-    }
-    // A vertex takes at least "0 0 0\n" (6 bytes), a face "3 0 1 2\n" (8).
-    if (counts[0] * 6 + counts[1] * 8 > size + 16)
-      throw InputError(SourceLoc{path, line, 1},
-                       fmt::format("{} vertices and {} faces need more bytes than the file's {}", counts[0], counts[1],
-                                   size));
-    return;
+    return false;
+  };
+  auto fail = [&](const std::string& message) { return InputError(SourceLoc{path, std::max(line, 1), 1}, message); };
+  auto integer = [](const std::string& w, uint64_t& v) {
+    if (w.empty() || w.size() > 18 || w.find_first_not_of("0123456789") != std::string::npos) return false;
+    v = std::stoull(w);
+    return true;
+  };
+  std::vector<std::string> words;
+  if (!next(words)) throw fail("the OFF file is empty");
+  const std::string& first = words[0];
+  if (first.size() >= 3 && first.compare(first.size() - 3, 3, "OFF") == 0) {
+    // OFF, COFF, NOFF, STOFF, 4OFF ...; the counts may follow on the same line
+    if (words.size() > 1 && words[1] == "BINARY") return;
+    words.erase(words.begin());
+    if (words.empty() && !next(words)) throw fail("the OFF file has no counts line");
   }
-  throw InputError(SourceLoc{path, std::max(line, 1), 1}, "the OFF file has no counts line");
+  uint64_t vertices = 0, faces = 0;
+  if (words.size() < 2 || words.size() > 3 || !integer(words[0], vertices) || !integer(words[1], faces))
+    throw fail(fmt::format("expected the counts line 'VERTICES FACES EDGES', got '{}'", text));
+  // A vertex takes at least "0 0 0\n" (6 bytes), a face "3 0 1 2\n" (8).
+  const uint64_t size = file_size_of(path);
+  if (vertices * 6 + faces * 8 > size + 16)
+    throw fail(fmt::format("{} vertices and {} faces need more bytes than the file's {}", vertices, faces, size));
+  for (uint64_t v = 0; v < vertices; ++v) {
+    if (!next(words)) throw fail(fmt::format("the file ends after {} of its {} vertices", v, vertices));
+    bool numbers = words.size() >= 3;
+    for (size_t k = 0; k < 3 && numbers; ++k) {
+      char* end = nullptr;
+      const double x = std::strtod(words[k].c_str(), &end);
+      numbers = *end == '\0' && std::isfinite(x);
+    }
+    if (!numbers) throw fail(fmt::format("vertex {}: expected three finite numbers x y z, got '{}'", v, text));
+  }
+  for (uint64_t f = 0; f < faces; ++f) {
+    if (!next(words)) throw fail(fmt::format("the file ends after {} of its {} faces", f, faces));
+    uint64_t n = 0;
+    if (!integer(words[0], n) || n == 0 || words.size() < n + 1)
+      throw fail(fmt::format("face {}: expected 'N i_1 ... i_N', got '{}'", f, text));
+    for (uint64_t k = 1; k <= n; ++k) {
+      uint64_t index = 0;
+      if (!integer(words[k], index) || index >= vertices)
+        throw fail(fmt::format("face {}: '{}' is not a vertex index (0 .. {})", f, words[k], vertices - 1));
+    }
+  }
 }
 
 // --- VRML97 --------------------------------------------------------------------------------
