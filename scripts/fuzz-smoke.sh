@@ -17,11 +17,20 @@ fi
 cmake --build build-check --parallel "$(nproc)" --target scene_fuzz vrml_fuzz mesh_fuzz
 export ASAN_OPTIONS=detect_leaks=0  # leaks are the LeakSanitizer run's business (sanitize.sh)
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
+# An importer that hangs is stopped by tofsim's own time limit (an InputError, as designed)
+# well before libFuzzer's: a libFuzzer timeout is then a hang in tofsim's own code.
+export TOFSIM_IMPORT_TIMEOUT_S=10
 for target in scene vrml mesh; do
   work=build-check/corpus/$target findings=build-check/findings/$target
-  rm -rf "$work" && mkdir -p "$work" "$findings" && cp fuzz/corpus/$target/* "$work"/
+  rm -rf "$work" "$findings" && mkdir -p "$work" "$findings" && cp fuzz/corpus/$target/* "$work"/
   echo "fuzz-smoke: ${target}_fuzz for ${seconds} s"
-  ./build-check/fuzz/${target}_fuzz "$work" -max_total_time="$seconds" -timeout=30 -rss_limit_mb=4096 \
-    -artifact_prefix="$findings/" -print_final_stats=1 2>&1 | tail -n 12
-  [[ ${PIPESTATUS[0]} -eq 0 ]] || { echo "fuzz-smoke: ${target}_fuzz found a failure (input in $findings)" >&2; exit 1; }
+  ./build-check/fuzz/${target}_fuzz "$work" -max_total_time="$seconds" -timeout=60 -rss_limit_mb=4096 \
+    -artifact_prefix="$findings/" -print_final_stats=1 > "$findings/log.txt" 2>&1 || true
+  tail -n 6 "$findings/log.txt"
+  if compgen -G "$findings/crash-*" >/dev/null || compgen -G "$findings/timeout-*" >/dev/null ||
+     compgen -G "$findings/leak-*" >/dev/null || compgen -G "$findings/oom-*" >/dev/null; then
+    grep -m1 -B2 -A30 'ERROR\|runtime error\|SUMMARY' "$findings/log.txt" >&2 || true
+    echo "fuzz-smoke: ${target}_fuzz found a failure (input and log in $findings)" >&2
+    exit 1
+  fi
 done

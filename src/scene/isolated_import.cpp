@@ -17,7 +17,8 @@
 #include <cstring>
 #include <fstream>
 #include <new>
-#include <thread>
+#include <mutex>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -186,6 +187,20 @@ struct Fd {
   }
 };
 
+// Children whose result is read but which may still be tearing their memory down: reaped
+// without waiting at the next import (no thread for it: a thread alive at the next fork
+// could hold a lock that the child then waits on for ever, as sanitizer runtimes do).
+void reap_later(pid_t pid) {
+  static std::mutex mutex;
+  static std::vector<pid_t> pending;
+  std::lock_guard lock(mutex);
+  pending.push_back(pid);
+  std::vector<pid_t> still;
+  for (pid_t p : pending)
+    if (::waitpid(p, nullptr, WNOHANG) == 0) still.push_back(p);
+  pending.swap(still);
+}
+
 }  // namespace
 
 bool in_import_child() { return g_in_child; }
@@ -273,10 +288,7 @@ Model import_isolated(const std::string& path, const std::string& importer_name,
   };
   auto finished = [&] {  // the child tears its memory down while this process goes on
     reaped = true;
-    std::thread([pid] {
-      while (::waitpid(pid, nullptr, 0) < 0 && errno == EINTR) {
-      }
-    }).detach();
+    reap_later(pid);
   };
   char outcome = 0;
   try {
