@@ -30,6 +30,23 @@ bool is_vrml(const std::string& path) {
          std::string(head, 5) == "#VRML";
 }
 
+namespace {
+
+// What a loader finds wrong with the meshes a file gave (Mesh::check: indices out of range,
+// counts that do not match) is the file's fault: an InputError naming it.
+template <class Fn>
+Model as_input_error(const std::string& path, Fn&& load) {
+  try {
+    return load();
+  } catch (const RuntimeError& e) {
+    std::string message = e.what();
+    if (message.rfind(path + ": ", 0) == 0) message = message.substr(path.size() + 2);
+    throw InputError(SourceLoc{path}, message);
+  }
+}
+
+}  // namespace
+
 Model load_model(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw InputError(SourceLoc{path}, "no such file");
@@ -38,16 +55,18 @@ Model load_model(const std::string& path) {
     throw InputError(SourceLoc{path}, "is not a regular file");
   const ImportLimits limits = import_limits();
   if (is_vrml(path))
-    return import_isolated(path, "Coin3D VRML", [&] { return load_vrml_model(path); }, [&] { screen_model_file(path); },
-                           limits);
+    return import_isolated(path, "Coin3D VRML", [&] { return as_input_error(path, [&] { return load_vrml_model(path); }); },
+                           [&] { screen_model_file(path); }, limits);
   // The screen runs while the child reads; a finding stops the child (a cut-off PLY header
   // makes Assimp spin for ever).
   return import_isolated(
       path, "Assimp",
       [&] {
-        Model m;
-        m.static_mesh = load_with_assimp(path);
-        return m;
+        return as_input_error(path, [&] {
+          Model m;
+          m.static_mesh = load_with_assimp(path);
+          return m;
+        });
       },
       [&] { screen_model_file(path); }, limits);
 }
