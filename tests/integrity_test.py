@@ -240,7 +240,7 @@ class Integrity(unittest.TestCase):
         binary = (b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
                   b"property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n" +
                   struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0) + struct.pack("<B3i", 3, 128, 1, 2))
-        self.expect_model_error("index.ply", binary, r"index\.ply: error: |index\.ply: triangle index 128 out of range "
+        self.expect_model_error("index.ply", binary, r"index\.ply: triangle index 128 out of range "
                                 r"\(3 vertices\)")
         self.expect_model_error("nan.off", "OFF\n3 1 0\n0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n",
                                 r"nan\.off:4:1: vertex 1: expected three finite numbers")
