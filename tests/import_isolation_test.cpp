@@ -85,12 +85,9 @@ TEST(ImportIsolation, ACrashOrAnAbortIsALocatedError) {
     std::raise(SIGSEGV);
     return {};
   });
-  if (sanitized_build())  // the sanitizer reports the crash and exits with status 1
-    EXPECT_EQ(crash, "thing.ply: error: the Test reader stopped without a result (exit status 1); the file is probably "
-                     "malformed");
-  else
-    EXPECT_EQ(crash, "thing.ply: error: the Test reader crashed on this file (SIGSEGV: Segmentation fault); it is "
-                     "malformed or uses something the reader cannot handle");
+  // Also in sanitizer builds: the child drops the sanitizer's handlers and dies of the signal.
+  EXPECT_EQ(crash, "thing.ply: error: the Test reader crashed on this file (SIGSEGV: Segmentation fault); it is "
+                   "malformed or uses something the reader cannot handle");
   EXPECT_NE(failure_of([]() -> Model { std::abort(); }).find("(SIGABRT: Aborted)"), std::string::npos);
 }
 

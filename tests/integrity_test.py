@@ -235,6 +235,11 @@ class Integrity(unittest.TestCase):
                                 r"cut\.off:7:1: the file ends after 1 of its 2 faces")
         self.expect_model_error("junk.off", "OFF\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n3 0 1 2\n3 0 x@ 3\n",
                                 r"junk\.off:8:1: face 1: 'x@' is not a vertex index \(0 \.\. 3\)")
+        # Found by mesh_fuzz: a PLY face with 0 corners makes Assimp's triangulation abort
+        # (ai_assert) in the importer's child; tofsim reports it and goes on.
+        self.expect_model_error("zero.ply", header.replace("face 1", "face 2") + "end_header\n0 0 0\n1 0 0\n0 1 0\n"
+                                "0  31 2\n3 0 1 2\n", r"zero\.ply: the Assimp reader crashed on this file \(SIGABRT: "
+                                r"Aborted\)")
         # Found by mesh_fuzz: a face index beyond the vertices (Mesh::check) is the file's fault too.
         import struct
         binary = (b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"

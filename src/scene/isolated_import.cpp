@@ -100,8 +100,9 @@ InputError decode_error(const std::string& text) {
 [[noreturn]] void run_child(int result_fd, const std::function<Model()>& import, const ImportLimits& limits) {
   g_in_child = true;
   ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive tofsim
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
+  // The child dies of its crashes: handlers inherited from the parent (a sanitizer's, a
+  // fuzzer's, Python's) would report them as the parent's own, or carry on.
+  for (int signal : {SIGINT, SIGTERM, SIGSEGV, SIGBUS, SIGABRT, SIGFPE, SIGILL}) std::signal(signal, SIG_DFL);
   const rlimit no_core{0, 0};
   ::setrlimit(RLIMIT_CORE, &no_core);  // a crash is reported, not dumped
 #ifndef TOF_SANITIZED  // sanitizers reserve terabytes of address space

@@ -35,7 +35,7 @@ Model import_isolated(const std::string& path, const std::string& importer_name,
                       const std::function<void()>& screen, const ImportLimits& limits);
 
 // True in a sanitizer build: the memory limit is not set there (sanitizers reserve terabytes
-// of address space), and a crash in the child is the sanitizer's report and exit status 1.
+// of address space).
 bool sanitized_build();
 
 // True in the importer's child process (which is single-threaded: locks of the parent's
