@@ -1,4 +1,4 @@
-// The Python module (CONTRACT.md section 5): tofsim.Simulator, register_stage, SceneError.
+// The Python module (README.md, "Python"): tofsim.Simulator, register_stage, SceneError.
 // Built as tofsim._tofsim; python/tofsim/__init__.py re-exports it with the Dask helpers.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>

@@ -1,4 +1,4 @@
-// The Sensor Simulation Unit against closed forms (PHYSICS.md): radiometry worked out here,
+// The Sensor Simulation Unit against closed forms (docs/physics.md): radiometry worked out here,
 // demodulation, wrap-around, contrast, ambient light, saturation, shot-noise statistics and
 // the wiggling error of square-wave modulation.
 #include <fmt/format.h>
@@ -49,7 +49,7 @@ float at(const Frame& f, const std::string& channel, int u = 4, int v = 4) {
   return c.data<float>()[size_t(v) * c.width + u];
 }
 
-// Electrons of one phase image at the centre pixel, from PHYSICS.md's chain written out here.
+// Electrons of one phase image at the centre pixel, from docs/physics.md's chain written out here.
 double expected_electrons(double d, double power_w = 1.0, double rho = 0.5) {
   const double pitch = 45e-6, fill = 1.0, t_exp = 1e-3, qe = 0.8, lambda = 850e-9, h = 6.62607015e-34;
   const double aperture = 5e-3, focal = 8e-3;

@@ -1,4 +1,4 @@
-// tofsim: the command line (CONTRACT.md section 3).
+// tofsim: the command line (README.md, docs/output.md).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -97,7 +97,7 @@ std::vector<std::string> select_channels(const std::string& list, const tof::Sim
   }
 }
 
-// CONTRACT section 3: a frame's buffers must fit in memory, else it is bad input (exit 2),
+// A frame's buffers must fit in memory, else it is bad input (exit 2),
 // found before any work rather than as an allocation failure halfway through.
 void check_frame_fits_memory(const tof::SceneDesc& scene) {
   const double images = scene.exposures.empty() ? scene.sensor.phases : double(scene.exposures.size());
@@ -223,7 +223,7 @@ int main(int argc, char** argv) {
   render->add_option("--threads", o.threads, "worker threads (default: all cores)")->check(CLI::PositiveNumber);
   render->add_option("--seed", o.seed, "seed of every random process (default 0)");
   render->add_option("--channels", o.channels,
-                     "comma-separated channels to write (default: those of CONTRACT section 4 that the scene's "
+                     "comma-separated channels to write (default: the standard channels (docs/output.md) that the scene's "
                      "pipeline produces: phase_<i>, intensity, amplitude, distance, depth, valid and the ground "
                      "truth; also tap_a_<i>, tap_b_<i>, saturated)");
   std::string format_help = "comma-separated output formats (default npy):";

@@ -66,7 +66,7 @@ class Simulator {
   int phase_images() const;
   // Every channel a rendered frame holds: the ground truth and what the pipeline writes.
   std::vector<std::string> available_channels() const;
-  // The contract's channels (CONTRACT.md section 4) among them: what is written by default.
+  // The standard channels (docs/output.md) among them: what is written by default.
   std::vector<std::string> default_channels() const;
   // `names` checked (unknown names with a did-you-mean; names no stage writes) and without
   // repeats; the default channels when empty. Throws InputError.

@@ -1,5 +1,5 @@
 #pragma once
-// The output channels of CONTRACT.md section 4: names, types, units, meanings. One table for
+// The output channels of docs/output.md: names, types, units, meanings. One table for
 // the command line (--channels), meta.json and the docs.
 #include <optional>
 #include <string>
@@ -25,7 +25,7 @@ ChannelInfo phase_channel(int index);
 // saturated; nothing for another stage's output.
 std::optional<ChannelInfo> describe_channel(const std::string& name);
 
-// CONTRACT section 4's channels for `phases` phase images, in output order.
+// The standard channels (docs/output.md) for `phases` phase images, in output order.
 std::vector<std::string> contract_channels(int phases);
 
 }  // namespace tof

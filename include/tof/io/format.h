@@ -1,5 +1,5 @@
 #pragma once
-// Output formats (CONTRACT.md section 3, --format): each one says which files a frame makes
+// Output formats (--format, docs/output.md): each one says which files a frame makes
 // and writes them, every file atomically. Add a format by adding a file under
 // src/io/formats/ and one line to its registration.cpp.
 #include <functional>

@@ -1,5 +1,5 @@
 #pragma once
-// The output directory of CONTRACT.md section 4: OUTDIR/meta.json and each format's files
+// The output directory of docs/output.md: OUTDIR/meta.json and each format's files
 // (OUTDIR/<channel>/<frame:06d>.npy by default), every file written atomically.
 #include <memory>
 #include <string>
@@ -22,7 +22,7 @@ class OutputDirectory {
   // npy files of `channels` only.
   OutputDirectory(std::string root, std::vector<std::string> channels);
 
-  // Takes the folder for one run (CONTRACT 6.4) and returns its lock, to be held while the run
+  // Takes the folder for one run (docs/output.md) and returns its lock, to be held while the run
   // writes: creates the folder, locks it in `mode`, refuses (InputError, nothing changed) a
   // folder that holds another run's output, naming the first difference between its
   // meta.json and `meta_head` (make_meta without frames), or output files without any

@@ -1,6 +1,6 @@
 #pragma once
 // What makes two renders "the same run", so that one output folder never mixes the frames of
-// different settings (CONTRACT 6.4): everything meta.json records about the scene, the
+// different settings (docs/output.md, "What a run guarantees"): everything meta.json records about the scene, the
 // sensor and the files, except what does not change a frame's bytes (tofsim's release
 // number, the frame list derived from the scene, the overrides' spelling).
 #include <optional>

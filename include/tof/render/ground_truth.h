@@ -1,5 +1,5 @@
 #pragma once
-// The ground-truth channels of CONTRACT.md section 4 from each pixel's centre ray.
+// The ground-truth channels of docs/output.md from each pixel's centre ray.
 #include "tof/core/frame.h"
 #include "tof/render/renderer.h"
 

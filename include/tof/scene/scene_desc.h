@@ -1,5 +1,5 @@
 #pragma once
-// The parsed scene file (CONTRACT.md section 2) as plain data: no meshes, no Embree, no
+// The parsed scene file (docs/scene-format.md) as plain data: no meshes, no Embree, no
 // behaviour. Every value's origin is kept in `locations`, keyed by its dotted path
 // ("sensor.fov_deg", "object.2.file", "object.2.keys.1.position"), so that later stages of
 // loading can report errors at the right FILE:LINE:COL.

@@ -1,7 +1,7 @@
 #pragma once
 // Tessellated primitives: the scene file's built-in shapes and VRML97's Box, Sphere, Cylinder
 // and Cone. Curved surfaces are fine enough that every point of every triangle lies within
-// 0.2% of the true surface (the contract allows 0.5%); their vertex normals are exact.
+// 0.2% of the true surface (0.5% is the documented bound); their vertex normals are exact.
 #include "tof/scene/mesh.h"
 
 namespace tof {

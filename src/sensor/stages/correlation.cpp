@@ -1,4 +1,4 @@
-// The two-tap pixel's correlation (PHYSICS.md): each sample's electrons split between taps A
+// The two-tap pixel's correlation (docs/physics.md): each sample's electrons split between taps A
 // and B by the correlation function at the light path's phase plus the exposure's offset.
 #include <cmath>
 

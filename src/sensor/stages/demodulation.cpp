@@ -1,4 +1,4 @@
-// N-phase demodulation (Keller et al. 2007, eq. 3, general N; PHYSICS.md).
+// N-phase demodulation (Keller et al. 2007, eq. 3, general N; docs/physics.md).
 #include <algorithm>
 #include <cmath>
 #include <map>

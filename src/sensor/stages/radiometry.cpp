@@ -1,4 +1,4 @@
-// Radiometry (Lambers, Hoberg and Kolb 2015; PHYSICS.md): photo-electrons per sample from each
+// Radiometry (Lambers, Hoberg and Kolb 2015; docs/physics.md): photo-electrons per sample from each
 // illuminator, and from ambient light.
 #include <cmath>
 

@@ -1,4 +1,4 @@
-// Photon shot noise and dark current (Lange 2000; PHYSICS.md): each tap becomes a Poisson count.
+// Photon shot noise and dark current (Lange 2000; docs/physics.md): each tap becomes a Poisson count.
 #include <fmt/format.h>
 #include <algorithm>
 #include <cmath>
