@@ -230,9 +230,9 @@ them does. The GIL is released while the frame renders.)doc")
             OutputDirectory out = output_of(sim, out_dir, selected, formats);
             const RunInfo run{sim.seed(), selected, sim.phase_unit(), formats};
             py::gil_scoped_release release;
-            const FolderLock lock =
-                out.claim(make_meta(sim.desc(), sim.intrinsics(), run, false), FolderLock::Mode::exclusive);
-            out.write_meta(sim.desc(), sim.intrinsics(), run);
+            const nlohmann::json head = make_meta(sim.desc(), sim.intrinsics(), run, false);
+            const FolderLock lock = out.claim(head, FolderLock::Mode::exclusive);
+            out.write_meta(head, sim.desc(), sim.seed());
           },
           py::arg("out_dir"), py::arg("channels") = py::none(), py::arg("formats") = std::vector<std::string>{"npy"},
           R"doc(
@@ -250,8 +250,9 @@ writing into it; removes temporary files a killed run left there.)doc")
             py::gil_scoped_release release;
             // Shared: the workers of one distributed run write side by side, but never beside a
             // render or into another run's folder.
-            const FolderLock lock = out.claim(make_meta(sim.desc(), sim.intrinsics(), run, false), FolderLock::Mode::shared);
-            if (!out.has_meta()) out.write_meta(sim.desc(), sim.intrinsics(), run);
+            const nlohmann::json head = make_meta(sim.desc(), sim.intrinsics(), run, false);
+            const FolderLock lock = out.claim(head, FolderLock::Mode::shared);
+            if (!out.has_meta()) out.write_meta(head, sim.desc(), sim.seed());
             for (int f : frames) {
               if (resume && out.frame_complete(f)) continue;
               out.write_frame(sim.render(f));

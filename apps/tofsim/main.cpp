@@ -156,9 +156,9 @@ int run_render(const Options& o) {
 
   tof::RunInfo run{o.seed, channels, sim.phase_unit(), split_list(o.formats)};
   // One writer per folder, and never another run's folder (held until the last file is written).
-  const tof::FolderLock lock =
-      out.claim(tof::make_meta(sim.desc(), sim.intrinsics(), run, false), tof::FolderLock::Mode::exclusive);
-  out.write_meta(sim.desc(), sim.intrinsics(), run);
+  const nlohmann::json meta_head = tof::make_meta(sim.desc(), sim.intrinsics(), run, false);
+  const tof::FolderLock lock = out.claim(meta_head, tof::FolderLock::Mode::exclusive);
+  out.write_meta(meta_head, sim.desc(), o.seed);
   std::vector<int> todo;
   for (int f = first; f < last; ++f)
     if (!(o.resume && out.frame_complete(f))) todo.push_back(f);

@@ -210,11 +210,11 @@ json make_meta(const SceneDesc& scene, const Intrinsics& k, const RunInfo& run, 
   return meta;
 }
 
-void write_meta_file(const std::string& path, const SceneDesc& scene, const Intrinsics& k, const RunInfo& run) {
+void write_meta_file(const std::string& path, const nlohmann::json& meta_head, const SceneDesc& scene, uint64_t seed) {
   // The frame list is spliced in where a marker stands, one entry at a time, with the
   // indentation dump(2) gives an array element of a top-level key.
   const std::string marker = "@@tofsim frame list@@";  // no scene value is written in place of it
-  json head = make_meta(scene, k, run, false);
+  json head = meta_head;
   head["frames"] = marker;
   const std::string text = head.dump(2) + "\n";
   const std::string key = "\n  \"frames\": ";  // a top-level key: the only one indented by two
@@ -229,7 +229,7 @@ void write_meta_file(const std::string& path, const SceneDesc& scene, const Intr
   const int frames = scene.sequence.frames;
   bool written = true;
   for (int i = 0; i < frames && written; ++i) {
-    const std::string entry = frame_meta(scene, i, run.seed).dump(2);
+    const std::string entry = frame_meta(scene, i, seed).dump(2);
     chunk += i == 0 ? "\n    " : ",\n    ";
     for (char c : entry) {
       chunk += c;

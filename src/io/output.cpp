@@ -112,8 +112,8 @@ void OutputDirectory::prepare() const {
     for (const auto& folder : format->folders()) create_folder(fs::path(context_.root) / folder);
 }
 
-void OutputDirectory::write_meta(const SceneDesc& scene, const Intrinsics& intrinsics, const RunInfo& run) const {
-  write_meta_file((fs::path(context_.root) / "meta.json").string(), scene, intrinsics, run);
+void OutputDirectory::write_meta(const nlohmann::json& head, const SceneDesc& scene, uint64_t seed) const {
+  write_meta_file((fs::path(context_.root) / "meta.json").string(), head, scene, seed);
 }
 
 bool OutputDirectory::has_meta() const {

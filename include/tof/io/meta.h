@@ -30,8 +30,9 @@ nlohmann::json frame_meta(const SceneDesc& scene, int frame_index, uint64_t seed
 
 // Writes meta.json to `path` atomically, streaming the frame list so that memory stays
 // bounded for any sequence length; the bytes are those of make_meta(...).dump(2) + "\n".
-void write_meta_file(const std::string& path, const SceneDesc& scene, const Intrinsics& intrinsics,
-                     const RunInfo& run);
+// `head` is make_meta(scene, intrinsics, run, false), built once per run (it hashes the model
+// files).
+void write_meta_file(const std::string& path, const nlohmann::json& head, const SceneDesc& scene, uint64_t seed);
 
 // Reads a meta.json without its frame list (which may be long); throws RuntimeError when the
 // file cannot be read or parsed.

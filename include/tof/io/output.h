@@ -32,7 +32,8 @@ class OutputDirectory {
   // Creates the folders only, claiming nothing (benchmarks and tests that own their folder).
   void prepare() const;
   // Writes meta.json (atomically, streaming the frame list).
-  void write_meta(const SceneDesc& scene, const Intrinsics& intrinsics, const RunInfo& run) const;
+  // `head` is the one given to claim().
+  void write_meta(const nlohmann::json& head, const SceneDesc& scene, uint64_t seed) const;
   // Whether the folder has a meta.json.
   bool has_meta() const;
   // Writes a frame in every format; every selected channel must be in it. Safe to call
