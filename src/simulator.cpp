@@ -39,6 +39,10 @@ Simulator::Simulator(SceneDesc desc, uint64_t seed)
       renderer_(RendererRegistry::global().create(scene_.desc.sampling.renderer, scene_)),
       pipeline_(std::make_unique<Pipeline>(scene_.desc, StageRegistry::global())) {
   for (const LightDesc& l : scene_.desc.lights) light_tracks_.push_back(light_track(l));
+  // A light a model file carries emits along its own frame's -z, which its pose turns.
+  placed_lights_ = scene_.desc.lights;
+  for (size_t i = 0; i < placed_lights_.size(); ++i)
+    if (i < scene_.light_anchors.size() && scene_.light_anchors[i] && placed_lights_[i].direction) placed_lights_[i].direction = Vec3d{0, 0, -1};
 }
 
 Simulator::~Simulator() = default;
@@ -155,7 +159,7 @@ ExportContext Simulator::export_context(std::string root, std::vector<std::strin
   ExportContext context{std::move(root), std::move(channels), available_channels(), &lens_, unambiguous_range_m(desc())};
   context.camera_of = [this](int frame_index) {
     const FrameTiming t = timing(frame_index);
-    const Pose rig = camera_track_.at(t.gt_time_s);
+    const Pose rig = camera_pose(t.gt_time_s);
     FrameCamera c;
     c.start_time_s = t.start_time_s;
     c.gt_time_s = t.gt_time_s;
@@ -217,10 +221,17 @@ void Simulator::gather_exposure(const FrameTiming& timing, int exposure,
   }
 }
 
+Pose Simulator::camera_pose(double time_s) const {
+  return scene_.camera_anchor ? scene_.pose_of(*scene_.camera_anchor, time_s) : camera_track_.at(time_s);
+}
+
 std::vector<LightPlacement> Simulator::lights_at(double time_s) const {
-  std::vector<Eigen::Vector3d> positions;
-  for (const PoseTrack& t : light_tracks_) positions.push_back(t.at(time_s).position);
-  return place_lights(scene_.desc.lights, positions, camera_track_.at(time_s));
+  std::vector<Pose> poses;
+  for (size_t i = 0; i < light_tracks_.size(); ++i) {
+    const bool carried = i < scene_.light_anchors.size() && scene_.light_anchors[i];
+    poses.push_back(carried ? scene_.pose_of(*scene_.light_anchors[i], time_s) : Pose{light_tracks_[i].at(time_s).position});
+  }
+  return place_lights(placed_lights_, poses, camera_pose(time_s));
 }
 
 uint64_t Simulator::path_key(int frame_index, int path_pass) const {
@@ -234,10 +245,10 @@ bool Simulator::static_over_frame(const FrameTiming& timing) const {
   // poses (asked of the tracks, without posing anything).
   if (timing.exposures.empty() || !renderer_->static_scene()) return false;
   const std::vector<double>& first = timing.exposures[0].sample_times_s;
-  const Pose camera = camera_track_.at(first[0]);
+  const Pose camera = camera_pose(first[0]);
   const std::vector<LightPlacement> lights = lights_at(first[0]);
   auto same_as_first = [&](double time_s) {
-    const Pose c = camera_track_.at(time_s);
+    const Pose c = camera_pose(time_s);
     if (c.position != camera.position || !(c.orientation.coeffs() == camera.orientation.coeffs())) return false;
     const std::vector<LightPlacement> l = lights_at(time_s);
     for (size_t i = 0; i < l.size(); ++i)
@@ -257,7 +268,7 @@ View Simulator::view_at(double time_s) const {
   view.lens = &lens_;
   view.pattern = &pattern_;
   view.scene = renderer_->pose(time_s);
-  view.camera_to_world = camera_track_.at(time_s);
+  view.camera_to_world = camera_pose(time_s);
   view.lights = lights_at(time_s);
   view.shadows = scene_.desc.sampling.shadows;
   view.bounces = scene_.desc.sampling.bounces;

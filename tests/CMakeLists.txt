@@ -17,6 +17,7 @@ add_executable(tof_tests
   multipath_test.cpp
   material_test.cpp
   texture_test.cpp
+  from_model_test.cpp
   test_util.cpp
 )
 target_link_libraries(tof_tests PRIVATE tof tof_viewer GTest::gtest_main assimp::assimp ZLIB::ZLIB OpenEXR::OpenEXR)

@@ -277,8 +277,15 @@ position = [0.0, 0.0, -1.2]
         self.assertEqual(r.returncode, 0, r.stderr)
         notes = [line for line in r.stderr.splitlines() if "note:" in line]
         self.assertEqual(len(notes), 2, r.stderr)
-        self.assertTrue(any("1 Viewpoint node not used" in n for n in notes), notes)
-        self.assertTrue(any("2 PointLight nodes not used" in n for n in notes), notes)
+        self.assertTrue(any("1 camera not used ('viewpoint0')" in n for n in notes), notes)
+        self.assertTrue(any("2 lights not used ('light0', 'light1')" in n for n in notes), notes)
+        # A light taken by a [[light]] is no longer reported.
+        with open(scene, "a") as f:
+            f.write('[[light]]\nfrom_model = { object = "object0", name = "light1" }\n')
+        r = run("render", scene, "-o", os.path.join(self.dir, "out2"), "-q")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        notes = [line for line in r.stderr.splitlines() if "note:" in line]
+        self.assertTrue(any("1 light not used ('light0')" in n for n in notes), notes)
 
     def test_plane_depth_and_overrides(self):
         scene = self.write("plane.toml", PLANE)

@@ -17,6 +17,9 @@ class TempDir {
   std::string path_;
 };
 
+// RFC 4648 base64 (for data: URIs in test glTF files).
+std::string base64(const std::string& bytes);
+
 // Runs `fn`, expects an InputError, and returns its full message ("FILE:LINE:COL: error: ...").
 template <class Fn> std::string input_error_of(Fn&& fn);
 

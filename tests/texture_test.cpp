@@ -109,20 +109,6 @@ TEST(Textures, ObjMapKdGivesTheTexelsTheRightWayUp) {
   expect_texture_image(render_file(dir.write("scene.toml", scene_of("board.obj"))));
 }
 
-std::string base64(const std::string& bytes) {
-  static const char* table = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  for (size_t i = 0; i < bytes.size(); i += 3) {
-    uint32_t n = uint32_t(uint8_t(bytes[i])) << 16;
-    if (i + 1 < bytes.size()) n |= uint32_t(uint8_t(bytes[i + 1])) << 8;
-    if (i + 2 < bytes.size()) n |= uint32_t(uint8_t(bytes[i + 2]));
-    out += table[(n >> 18) & 63];
-    out += table[(n >> 12) & 63];
-    out += i + 1 < bytes.size() ? table[(n >> 6) & 63] : '=';
-    out += i + 2 < bytes.size() ? table[n & 63] : '=';
-  }
-  return out;
-}
 
 // The quad as glTF 2.0: positions, texture coordinates in glTF's convention ((0, 0) at the
 // image's top-left, so t_gltf = 1 - t) and indices in one buffer; the image external
@@ -197,7 +183,7 @@ TEST(Textures, GltfBaseColorTextureExternalAndEmbeddedTimesItsFactor) {
   test::TempDir dir;
   dir.write("board.png", texture_png());
   Gltf external = quad_gltf("board.png", "", {1, 1, 1, 1});
-  external.json["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64(external.buffer);
+  external.json["buffers"][0]["uri"] = "data:application/octet-stream;base64," + test::base64(external.buffer);
   dir.write("board.gltf", external.json.dump());
   expect_texture_image(render_file(dir.write("scene.toml", scene_of("board.gltf"))));
   // GLB with the image in its binary chunk, and a colour factor: NIR = mean(0.5, 1, 1) x texel.
@@ -332,7 +318,7 @@ std::string animated_gltf(const std::string& interpolation) {
   j["buffers"] = nlohmann::json::array();
   j["buffers"].push_back(nlohmann::json::object());
   j["buffers"][0]["byteLength"] = buffer.size();
-  j["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64(buffer);
+  j["buffers"][0]["uri"] = "data:application/octet-stream;base64," + test::base64(buffer);
   return j.dump();
 }
 
@@ -375,16 +361,19 @@ TEST(ModelNotes, WhatAFileHoldsAndTofsimDoesNotUseIsReportedOncePerKind) {
 Viewpoint { position 0 0 5 }
 PointLight { location 0 2 0 }
 PointLight { location 1 2 0 }
+Fog { }
 Shape { geometry Box { } }
 )");
+  // Viewpoints and lights are read (the scene notes those no from_model takes, see cli_test).
   const Model vrml = load_model(dir.path() + "/room.wrl");
-  ASSERT_EQ(vrml.notes.size(), 2u);
-  EXPECT_THAT(fmt::format("{}", fmt::join(vrml.notes, " | ")),
-              AllOf(HasSubstr("1 Viewpoint node not used"), HasSubstr("2 PointLight nodes not used")));
+  ASSERT_EQ(vrml.notes.size(), 1u);
+  EXPECT_THAT(vrml.notes[0], HasSubstr("1 Fog node not used"));
+  EXPECT_EQ(vrml.cameras.size(), 1u);
+  EXPECT_EQ(vrml.lights.size(), 2u);
   // A glTF camera and light (KHR_lights_punctual).
   Gltf g = quad_gltf("board.png", "", {1, 1, 1, 1});
   dir.write("board.png", texture_png());
-  g.json["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64(g.buffer);
+  g.json["buffers"][0]["uri"] = "data:application/octet-stream;base64," + test::base64(g.buffer);
   g.json["cameras"] = nlohmann::json::parse(R"([{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}])");
   g.json["extensionsUsed"] = {"KHR_lights_punctual"};
   g.json["extensions"] = nlohmann::json::parse(R"({"KHR_lights_punctual": {"lights": [{"type": "point"}]}})");
@@ -393,8 +382,10 @@ Shape { geometry Box { } }
   g.json["scenes"][0]["nodes"] = {0, 1, 2};
   dir.write("lit.gltf", g.json.dump());
   const Model gltf = load_model(dir.path() + "/lit.gltf");
-  ASSERT_EQ(gltf.notes.size(), 2u);
-  EXPECT_THAT(fmt::format("{}", fmt::join(gltf.notes, " | ")), AllOf(HasSubstr("1 camera not used"), HasSubstr("1 light not used")));
+  EXPECT_TRUE(gltf.notes.empty()) << fmt::format("{}", fmt::join(gltf.notes, " | "));
+  ASSERT_EQ(gltf.cameras.size(), 1u);
+  ASSERT_EQ(gltf.lights.size(), 1u);
+  EXPECT_EQ(gltf.lights[0].name, "lamp");
 }
 
 }  // namespace
@@ -405,11 +396,11 @@ Shape { geometry Box { } }
 namespace tof {
 namespace {
 
-TEST(CameraFromModel, AGltfCameraGivesThePoseAndFieldOfViewInMetaJson) {
+TEST(FromModel, AGltfCameraGivesThePoseAndFieldOfViewInMetaJson) {
   test::TempDir dir;
   dir.write("board.png", texture_png());
   Gltf g = quad_gltf("board.png", "", {1, 1, 1, 1});
-  g.json["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64(g.buffer);
+  g.json["buffers"][0]["uri"] = "data:application/octet-stream;base64," + test::base64(g.buffer);
   g.json["cameras"] = nlohmann::json::parse(R"([{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}])");
   // 20 degrees about y, 3 m back and a little up; under a rig node 1 m to the right.
   const double half = 10.0 * M_PI / 180;
@@ -456,7 +447,7 @@ position = [0.0, 0.0, -1.0]
               AllOf(HasSubstr("missing.toml:5:"), HasSubstr("no object named 'sett'")));
 }
 
-TEST(CameraFromModel, AVrmlViewpointPlacesTheCamera) {
+TEST(FromModel, AVrmlViewpointPlacesTheCamera) {
   test::TempDir dir;
   dir.write("room.wrl", R"(#VRML V2.0 utf8
 Viewpoint { position 0 1.5 4 orientation 1 0 0 -0.3 fieldOfView 0.9 description "door" }

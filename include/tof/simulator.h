@@ -58,7 +58,7 @@ class Simulator {
   uint64_t seed() const { return seed_; }
   const Pipeline& pipeline() const { return *pipeline_; }
   // The camera's pose (rig frame to world) at a time.
-  Pose camera_pose(double time_s) const { return camera_track_.at(time_s); }
+  Pose camera_pose(double time_s) const;
   // The illuminators' placements at a time (cheap: nothing is posed for tracing).
   std::vector<LightPlacement> lights_at(double time_s) const;
   // What the output formats need to write `channels` of this simulator's frames under `root`.
@@ -92,6 +92,7 @@ class Simulator {
   SamplePattern pattern_;
   PoseTrack camera_track_;
   std::vector<PoseTrack> light_tracks_;
+  std::vector<LightDesc> placed_lights_;  // desc.lights, with the axes of model-carried lights in their own frames
   std::unique_ptr<Renderer> renderer_;
   std::unique_ptr<Pipeline> pipeline_;
 };

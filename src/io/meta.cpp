@@ -119,6 +119,10 @@ json scene_to_json(const SceneDesc& d) {
     if (l.cone_deg) j["cone_deg"] = *l.cone_deg;
     // Keys a scene without them does not write (its meta.json bytes stay).
     if (l.world) j["frame"] = "world";
+    if (l.from_model) {  // a light of a model file: its place at time 0 above, the file's light here
+      j["from_model"] = {{"object", l.from_model->object}, {"name", l.from_model_light}};
+      if (l.power_w_per_intensity) j["power_w_per_intensity"] = *l.power_w_per_intensity;
+    }
     if (l.emitter_of >= 0) {  // one point of an extended emitter
       j["emitter_of"] = l.emitter_of;
       j["emitter_radius_m"] = l.emitter_radius_m;

@@ -206,7 +206,7 @@ EmbreeRenderer::EmbreeRenderer(const Scene& scene) : impl_(std::make_unique<Impl
     };
     add(object.model->static_mesh, -1);
     for (size_t p = 0; p < object.model->parts.size(); ++p) add(object.model->parts[p], int(p));
-    animated |= object.track.animated() || object.model->animation != nullptr;
+    animated |= object.track.animated() || !object.model->parts.empty();
   }
   if (!animated) impl_->static_scene = impl_->build_posed(0.0);
 }

@@ -34,16 +34,16 @@ float LightPlacement::emission(const Eigen::Vector3f& towards) const {
   return cone_cos < -1.0 || axis.dot(towards) >= float(cone_cos) ? 1.0f : 0.0f;
 }
 
-std::vector<LightPlacement> place_lights(const std::vector<LightDesc>& lights, const std::vector<Eigen::Vector3d>& positions,
+std::vector<LightPlacement> place_lights(const std::vector<LightDesc>& lights, const std::vector<Pose>& poses,
                                          const Pose& camera_to_world) {
   std::vector<LightPlacement> out;
   for (size_t i = 0; i < lights.size(); ++i) {
     const LightDesc& light = lights[i];
-    const Eigen::Vector3d& position = positions[i];
+    const Eigen::Vector3d& position = poses[i].position;
     LightPlacement p;
-    // A world light's frame of reference is the world's; a rig light's turns with the camera
-    // (by the quaternion itself, as the camera's rays do).
-    const Eigen::Quaterniond frame = light.world ? Eigen::Quaterniond::Identity() : camera_to_world.orientation;
+    // A world light's frame of reference is the world's (or the model's that carries it); a
+    // rig light's turns with the camera (by the quaternion itself, as the camera's rays do).
+    const Eigen::Quaterniond frame = light.world ? poses[i].orientation : camera_to_world.orientation;
     p.at_optical_centre = !light.world && position.squaredNorm() == 0.0;
     p.position_world = light.world ? position : Eigen::Vector3d(camera_to_world.position + frame * position);
     const Eigen::Vector3d direction =

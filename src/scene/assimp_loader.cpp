@@ -240,13 +240,21 @@ class AssimpAnimation final : public ModelAnimation {
     Eigen::Affine3d fixed = Eigen::Affine3d::Identity();  // a node without a channel
     int channel = -1;                                     // else its channel
   };
-  AssimpAnimation(std::vector<NodeChannel> channels, std::vector<std::vector<Link>> chains, double ticks_per_second)
-      : channels_(std::move(channels)), chains_(std::move(chains)), ticks_per_second_(ticks_per_second) {}
+  using Chain = std::vector<Link>;  // root .. the node
+  // `parts`: the chain of every part's node; `anchors`: of every animated camera or light node.
+  AssimpAnimation(std::vector<NodeChannel> channels, std::vector<Chain> parts, std::vector<Chain> anchors,
+                  double ticks_per_second)
+      : channels_(std::move(channels)), parts_(std::move(parts)), anchors_(std::move(anchors)),
+        ticks_per_second_(ticks_per_second) {}
 
-  std::vector<Eigen::Affine3d> part_frames(double time_s) const override {
+  std::vector<Eigen::Affine3d> part_frames(double time_s) const override { return frames_of(parts_, time_s); }
+  std::vector<Eigen::Affine3d> anchor_frames(double time_s) const override { return frames_of(anchors_, time_s); }
+
+ private:
+  std::vector<Eigen::Affine3d> frames_of(const std::vector<Chain>& chains, double time_s) const {
     const double ticks = time_s * ticks_per_second_;
     std::vector<Eigen::Affine3d> out;
-    for (const auto& chain : chains_) {
+    for (const Chain& chain : chains) {
       Eigen::Affine3d frame = Eigen::Affine3d::Identity();
       for (const Link& link : chain) {
         if (link.channel < 0) {
@@ -268,9 +276,8 @@ class AssimpAnimation final : public ModelAnimation {
     return out;
   }
 
- private:
   std::vector<NodeChannel> channels_;
-  std::vector<std::vector<Link>> chains_;
+  std::vector<Chain> parts_, anchors_;
   double ticks_per_second_;
 };
 
@@ -325,8 +332,11 @@ std::set<std::pair<std::string, std::string>> gltf_step_channels(const nlohmann:
   return {};  // a malformed animation: its keys are read as Assimp gives them
 }
 
-// `steps`: gltf_step_channels of the file.
-Model load_animated(const aiScene* scene, const std::string& path, const std::set<std::pair<std::string, std::string>>& steps) {
+// `steps`: gltf_step_channels of the file. `anchor_nodes`: the (Assimp) names of the nodes
+// that carry cameras or lights; those under an animated node get an anchor chain, numbered in
+// `anchor_of`.
+Model load_animated(const aiScene* scene, const std::string& path, const std::set<std::pair<std::string, std::string>>& steps,
+                    const std::set<std::string>& anchor_nodes, std::map<std::string, int>& anchor_of) {
   const Mesh materials = materials_of(scene, path);
   const bool any_normals = any_normals_in(scene);
   // Every animated node's channel: the first one that names it, over all animations.
@@ -352,11 +362,11 @@ Model load_animated(const aiScene* scene, const std::string& path, const std::se
   }
   Model model;
   model.static_mesh = materials;
-  std::vector<std::vector<AssimpAnimation::Link>> chains;
+  std::vector<AssimpAnimation::Chain> chains, anchor_chains;
   // Depth first, with the chain of links from the root; a node under an animated one (or
   // animated itself) with meshes becomes a part in its own frame.
-  std::function<void(const aiNode*, std::vector<AssimpAnimation::Link>, bool)> visit =
-      [&](const aiNode* node, std::vector<AssimpAnimation::Link> chain, bool animated) {
+  std::function<void(const aiNode*, AssimpAnimation::Chain, bool)> visit =
+      [&](const aiNode* node, AssimpAnimation::Chain chain, bool animated) {
         AssimpAnimation::Link link;
         if (auto it = channel_of.find(node->mName.C_Str()); it != channel_of.end()) {
           link.channel = it->second;
@@ -367,6 +377,9 @@ Model load_animated(const aiScene* scene, const std::string& path, const std::se
           link.fixed = to_eigen(node->mTransformation);
         }
         chain.push_back(link);
+        if (animated && anchor_nodes.count(node->mName.C_Str()) &&
+            anchor_of.try_emplace(node->mName.C_Str(), int(anchor_chains.size())).second)
+          anchor_chains.push_back(chain);
         if (node->mNumMeshes > 0) {
           if (animated) {
             Mesh part = materials;
@@ -386,8 +399,9 @@ Model load_animated(const aiScene* scene, const std::string& path, const std::se
       };
   visit(scene->mRootNode, {}, false);
   if (model.triangle_count() == 0) throw InputError(SourceLoc{path}, "the model has no triangles");
-  if (!model.parts.empty())
-    model.animation = std::make_shared<AssimpAnimation>(std::move(channels), std::move(chains), ticks_per_second);
+  if (!model.parts.empty() || !anchor_chains.empty())
+    model.animation = std::make_shared<AssimpAnimation>(std::move(channels), std::move(chains), std::move(anchor_chains),
+                                                        ticks_per_second);
   model.static_mesh.check(path);
   for (const Mesh& part : model.parts) part.check(path);
   return model;
@@ -395,12 +409,26 @@ Model load_animated(const aiScene* scene, const std::string& path, const std::se
 
 }  // namespace
 
-// A glTF file's camera nodes, placed by their node chains in the default scene (or every root).
-std::vector<ModelCamera> gltf_cameras(const nlohmann::json& j) try {
-  std::vector<ModelCamera> out;
-  if (!j.is_object() || !j.contains("nodes") || !j.contains("cameras")) return out;
+// A glTF file's cameras and KHR_lights_punctual lights, placed by their node chains in the
+// default scene, each with the Assimp name of the node that carries it (Assimp names an
+// unnamed node after its index).
+struct GltfNodeContent {
+  std::vector<ModelCamera> cameras;
+  std::vector<std::string> camera_nodes;
+  std::vector<ModelLight> lights;
+  std::vector<std::string> light_nodes;
+};
+
+GltfNodeContent gltf_cameras_and_lights(const nlohmann::json& j) try {
+  GltfNodeContent out;
+  if (!j.is_object() || !j.contains("nodes")) return out;
   const auto& nodes = j["nodes"];
-  const auto& cameras = j["cameras"];
+  const nlohmann::json no_list = nlohmann::json::array();
+  const auto& cameras = j.contains("cameras") ? j["cameras"] : no_list;
+  const nlohmann::json* lights = &no_list;
+  if (j.contains("extensions") && j["extensions"].contains("KHR_lights_punctual") &&
+      j["extensions"]["KHR_lights_punctual"].contains("lights"))
+    lights = &j["extensions"]["KHR_lights_punctual"]["lights"];
   auto local = [&](const nlohmann::json& n) {
     Eigen::Affine3d m = Eigen::Affine3d::Identity();
     if (n.contains("matrix")) {
@@ -418,16 +446,42 @@ std::vector<ModelCamera> gltf_cameras(const nlohmann::json& j) try {
     if (index >= nodes.size() || depth > 256) return;
     const auto& n = nodes[index];
     const Eigen::Affine3d frame = parent * local(n);
+    const std::string node_name = n.value("name", std::string());
+    const std::string assimp_name = node_name.empty() ? "node_" + std::to_string(index) : node_name;
     if (n.contains("camera")) {
       const size_t c = n["camera"].get<size_t>();
       ModelCamera camera;
-      camera.name = n.value("name", std::string());
+      camera.name = node_name;
       if (camera.name.empty() && c < cameras.size()) camera.name = cameras[c].value("name", std::string());
       if (camera.name.empty()) camera.name = "camera" + std::to_string(c);
-      camera.frame = frame;
+      camera.anchor.frame = frame;
       if (c < cameras.size() && cameras[c].value("type", std::string()) == "perspective" && cameras[c].contains("perspective"))
         camera.fov_rad = cameras[c]["perspective"].value("yfov", 0.0);
-      out.push_back(std::move(camera));
+      out.cameras.push_back(std::move(camera));
+      out.camera_nodes.push_back(assimp_name);
+    }
+    if (n.contains("extensions") && n["extensions"].contains("KHR_lights_punctual")) {
+      const size_t l = n["extensions"]["KHR_lights_punctual"].value("light", size_t(-1));
+      if (l < lights->size()) {
+        const auto& d = (*lights)[l];
+        ModelLight light;
+        light.name = node_name;
+        if (light.name.empty()) light.name = d.value("name", std::string());
+        if (light.name.empty()) light.name = "light" + std::to_string(l);
+        const std::string type = d.value("type", std::string("point"));
+        light.type = type == "spot" ? ModelLight::Type::spot
+                     : type == "directional" ? ModelLight::Type::directional : ModelLight::Type::point;
+        light.anchor.frame = frame;
+        light.intensity = d.value("intensity", 1.0);
+        if (light.type == ModelLight::Type::spot) {
+          const nlohmann::json spot = d.value("spot", nlohmann::json::object());
+          light.inner_rad = spot.value("innerConeAngle", 0.0);
+          light.outer_rad = spot.value("outerConeAngle", M_PI / 4);
+          light.falloff_in_cos_squared = true;
+        }
+        out.lights.push_back(std::move(light));
+        out.light_nodes.push_back(assimp_name);
+      }
     }
     if (n.contains("children"))
       for (const auto& child : n["children"]) visit(child.get<size_t>(), frame, depth + 1);
@@ -441,14 +495,17 @@ std::vector<ModelCamera> gltf_cameras(const nlohmann::json& j) try {
   return {};  // Assimp reports a malformed file itself
 }
 
-// What an Assimp scene holds that tofsim does not use, one note per kind.
-std::vector<std::string> unused_content(const aiScene* scene, bool animations_read) {
+// What an Assimp scene holds that tofsim does not use, one note per kind. A glTF file's cameras
+// and lights are read (the scene reports those it does not take); other formats' are not.
+std::vector<std::string> unused_content(const aiScene* scene, bool animations_read, bool gltf) {
   std::vector<std::string> notes;
   auto count = [&](unsigned n, const char* one, const char* many, const char* why) {
     if (n) notes.push_back(fmt::format("{} {} not used ({})", n, n == 1 ? one : many, why));
   };
-  count(scene->mNumCameras, "camera", "cameras", "[camera] from_model = { object = ..., name = ... } takes a glTF one");
-  count(scene->mNumLights, "light", "lights", "the scene's [[light]] tables are the illuminators");
+  if (!gltf) {
+    count(scene->mNumCameras, "camera", "cameras", "only glTF and VRML97 cameras can be taken");
+    count(scene->mNumLights, "light", "lights", "only glTF and VRML97 lights can be taken");
+  }
   if (!animations_read) count(scene->mNumAnimations, "animation", "animations", "only glTF animations are played");
   unsigned skinned = 0, morphing = 0;
   for (unsigned i = 0; i < scene->mNumMeshes; ++i) {
@@ -473,19 +530,30 @@ std::vector<std::string> unused_content(const aiScene* scene, bool animations_re
 Model load_assimp_model(const std::string& path) {
   // Baking the node transforms (PreTransformVertices) drops the animations, so an animated
   // file is read with its nodes; a glTF file says so in its JSON, which is cheap to look at.
-  // The glTF JSON is read once, for the animations' presence and samplers and the cameras.
+  // The glTF JSON is read once, for the animations' presence and samplers, the cameras and
+  // the lights.
   const nlohmann::json gltf = gltf_json(path);
+  GltfNodeContent content = gltf_cameras_and_lights(gltf);
+  Model model;
   if (!gltf_has_animations(gltf)) {
-    Model model;
     model.static_mesh = load_with_assimp(path, &model.notes);
-    model.cameras = gltf_cameras(gltf);
-    return model;
+  } else {
+    Assimp::Importer importer;
+    const aiScene* scene = read_scene(importer, path, true);
+    std::set<std::string> anchor_nodes(content.camera_nodes.begin(), content.camera_nodes.end());
+    anchor_nodes.insert(content.light_nodes.begin(), content.light_nodes.end());
+    std::map<std::string, int> anchor_of;
+    model = load_animated(scene, path, gltf_step_channels(gltf), anchor_nodes, anchor_of);
+    model.notes = unused_content(scene, true, true);
+    // A camera or light under an animated node rides on it: the node itself is its frame.
+    auto anchor = [&](ModelAnchor& a, const std::string& node) {
+      if (auto it = anchor_of.find(node); it != anchor_of.end()) a = ModelAnchor{Eigen::Affine3d::Identity(), it->second};
+    };
+    for (size_t i = 0; i < content.cameras.size(); ++i) anchor(content.cameras[i].anchor, content.camera_nodes[i]);
+    for (size_t i = 0; i < content.lights.size(); ++i) anchor(content.lights[i].anchor, content.light_nodes[i]);
   }
-  Assimp::Importer importer;
-  const aiScene* scene = read_scene(importer, path, true);
-  Model model = load_animated(scene, path, gltf_step_channels(gltf));
-  model.notes = unused_content(scene, true);
-  model.cameras = gltf_cameras(gltf);
+  model.cameras = std::move(content.cameras);
+  model.lights = std::move(content.lights);
   return model;
 }
 
@@ -495,8 +563,8 @@ Mesh load_with_assimp(const std::string& path, std::vector<std::string>* notes) 
   // PreTransformVertices has dropped any animations: a COLLADA, FBX or X3D file says by its
   // own markers whether it had some (they are not played).
   if (notes) {
-    *notes = unused_content(scene, false);
     const std::string ext = to_lower(std::filesystem::path(path).extension().string());
+    *notes = unused_content(scene, false, ext == ".gltf" || ext == ".glb");
     const char* marker = ext == ".dae" ? "<library_animations" : ext == ".fbx" ? "AnimationCurveNode"
                          : ext == ".x3d" ? "Interpolator" : nullptr;
     if (marker) {

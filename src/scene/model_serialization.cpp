@@ -187,14 +187,29 @@ bool write_meshes(int fd, const Model& model) {
   for (const Mesh& part : model.parts) write_mesh(w, part);
   w.value(uint64_t(model.notes.size()));
   for (const std::string& note : model.notes) w.text(note);
+  // Only a model without animation comes this way: its anchors are fixed in the file.
+  auto write_frame = [&](const ModelAnchor& a) {
+    const Eigen::Matrix4d m = a.frame.matrix();
+    for (int i = 0; i < 16; ++i) w.value(m.data()[i]);
+  };
   w.value(uint64_t(model.cameras.size()));
   for (const ModelCamera& c : model.cameras) {
     w.text(c.name);
-    const Eigen::Matrix4d m = c.frame.matrix();
-    for (int i = 0; i < 16; ++i) w.value(m.data()[i]);
+    write_frame(c.anchor);
     w.value(c.fov_rad);
     w.value(uint8_t(c.fov_vertical));
     w.value(uint8_t(c.fov_is_smaller));
+  }
+  w.value(uint64_t(model.lights.size()));
+  for (const ModelLight& l : model.lights) {
+    w.text(l.name);
+    w.value(l.type);
+    write_frame(l.anchor);
+    w.value(l.intensity);
+    w.value(l.inner_rad);
+    w.value(l.outer_rad);
+    w.value(uint8_t(l.falloff_in_cos_squared));
+    w.value(uint8_t(l.on));
   }
   return w.finish();
 }
@@ -210,19 +225,37 @@ Model read_meshes(const std::function<void(void*, size_t)>& take) {
   const uint64_t notes = r.value<uint64_t>();
   if (notes > 1024) Reader::fail();
   for (uint64_t i = 0; i < notes; ++i) model.notes.push_back(r.text());
+  auto read_frame = [&](ModelAnchor& a) {
+    Eigen::Matrix4d m;
+    for (int k = 0; k < 16; ++k) m.data()[k] = r.value<double>();
+    if (!m.allFinite()) Reader::fail();
+    a.frame = Eigen::Affine3d(m);
+  };
   const uint64_t cameras = r.value<uint64_t>();
   if (cameras > 4096) Reader::fail();
   for (uint64_t i = 0; i < cameras; ++i) {
     ModelCamera c;
     c.name = r.text();
-    Eigen::Matrix4d m;
-    for (int k = 0; k < 16; ++k) m.data()[k] = r.value<double>();
-    if (!m.allFinite()) Reader::fail();
-    c.frame = Eigen::Affine3d(m);
+    read_frame(c.anchor);
     c.fov_rad = r.value<double>();
     c.fov_vertical = r.value<uint8_t>() != 0;
     c.fov_is_smaller = r.value<uint8_t>() != 0;
     model.cameras.push_back(std::move(c));
+  }
+  const uint64_t lights = r.value<uint64_t>();
+  if (lights > 4096) Reader::fail();
+  for (uint64_t i = 0; i < lights; ++i) {
+    ModelLight l;
+    l.name = r.text();
+    l.type = r.value<ModelLight::Type>();
+    if (uint8_t(l.type) > uint8_t(ModelLight::Type::directional)) Reader::fail();
+    read_frame(l.anchor);
+    l.intensity = r.value<double>();
+    l.inner_rad = r.value<double>();
+    l.outer_rad = r.value<double>();
+    l.falloff_in_cos_squared = r.value<uint8_t>() != 0;
+    l.on = r.value<uint8_t>() != 0;
+    model.lights.push_back(std::move(l));
   }
   return model;
 }

@@ -8,11 +8,14 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <set>
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include "tof/core/error.h"
 #include "tof/scene/model_loader.h"
+#include "tof/render/light_profile.h"
 #include "tof/scene/shapes.h"
 
 namespace tof {
@@ -22,6 +25,30 @@ size_t Scene::triangle_count() const {
   for (const auto& o : objects) n += o.model->triangle_count();
   return n;
 }
+
+namespace {
+
+// The world frame of an anchored camera or light at a time, with the object's scale in it.
+Eigen::Affine3d world_frame(const std::vector<SceneObject>& objects, const AnchoredPose& a, double time_s) {
+  const SceneObject& object = objects.at(a.object);
+  Eigen::Affine3d frame = object.track.at(time_s).matrix();
+  if (a.anchor.animated >= 0) frame = frame * object.model->animation->anchor_frames(time_s).at(size_t(a.anchor.animated));
+  return frame * a.anchor.frame;
+}
+
+// A frame without its scale: its axes made unit length.
+Pose unscaled(const Eigen::Affine3d& frame) {
+  Eigen::Matrix3d rotation = frame.linear();
+  for (int c = 0; c < 3; ++c) rotation.col(c).normalize();
+  Pose pose;
+  pose.position = frame.translation();
+  pose.orientation = Eigen::Quaterniond(rotation).normalized();
+  return pose;
+}
+
+}  // namespace
+
+Pose Scene::pose_of(const AnchoredPose& anchored, double time_s) const { return unscaled(world_frame(objects, anchored, time_s)); }
 
 std::shared_ptr<const Model> load_object_model(const SceneDesc& desc, size_t object_index) {
   const ObjectDesc& o = desc.objects.at(object_index);
@@ -113,14 +140,23 @@ void check_reach(const SceneDesc& desc, size_t object_index, const Model& model)
 
 }  // namespace
 
-// `[camera] from_model`: the model's camera placed by its object's pose at time 0 becomes the
-// scene's camera pose; its field of view sets the focal length unless the scene's [sensor]
-// gives the optics (fov_deg, fx / fy, focal_length_mm, or a preset).
-void place_camera_from_model(SceneDesc& desc, const std::vector<SceneObject>& objects) {
-  const CameraFromModel& from = *desc.camera.from_model;
+namespace {
+
+size_t object_index(const SceneDesc& desc, const std::string& name) {
   size_t index = 0;
-  while (index < desc.objects.size() && desc.objects[index].name != from.object) ++index;
-  const Model& model = *objects.at(index).model;
+  while (index < desc.objects.size() && desc.objects[index].name != name) ++index;
+  return index;  // the scene reader made sure it is there
+}
+
+// `[camera] from_model`: the model's camera, carried by its object's pose (and the file's
+// animation), is the scene's camera; the time-0 pose is written into the description (for
+// meta.json). Its field of view sets the focal length unless the scene's [sensor] gives the
+// optics (fov_deg, fx / fy, focal_length_mm, or a preset).
+void place_camera_from_model(Scene& scene, std::set<const void*>& taken) {
+  SceneDesc& desc = scene.desc;
+  const FromModel& from = *desc.camera.from_model;
+  const size_t index = object_index(desc, from.object);
+  const Model& model = *scene.objects.at(index).model;
   std::vector<std::string> names;
   for (const ModelCamera& c : model.cameras) names.push_back(c.name);
   const ModelCamera* camera = nullptr;
@@ -135,13 +171,11 @@ void place_camera_from_model(SceneDesc& desc, const std::vector<SceneObject>& ob
                                 ? fmt::format("camera.from_model: {} defines no camera", desc.objects[index].file)
                                 : fmt::format("camera.from_model: no camera '{}' in {} (it has: {}){}", from.name,
                                               desc.objects[index].file, fmt::join(names, ", "), did_you_mean(from.name, names)));
-  // Object -> world at time 0, times the camera's frame in the file; the scale is taken out.
-  const Eigen::Affine3d camera_to_world = objects[index].track.at(0.0).matrix() * camera->frame;
-  Eigen::Matrix3d rotation = camera_to_world.linear();
-  for (int c = 0; c < 3; ++c) rotation.col(c).normalize();
-  const Eigen::AngleAxisd axis_angle(Eigen::Quaterniond(rotation).normalized());
-  const Eigen::Vector3d position = camera_to_world.translation();
-  desc.camera.position = {position.x(), position.y(), position.z()};
+  taken.insert(camera);
+  scene.camera_anchor = AnchoredPose{index, camera->anchor};
+  const Pose at_start = scene.pose_of(*scene.camera_anchor, 0.0);
+  const Eigen::AngleAxisd axis_angle(at_start.orientation);
+  desc.camera.position = {at_start.position.x(), at_start.position.y(), at_start.position.z()};
   desc.camera.orientation = AxisAngle{{axis_angle.axis().x(), axis_angle.axis().y(), axis_angle.axis().z()},
                                       axis_angle.angle() * 180.0 / M_PI};
   SensorDesc& s = desc.sensor;
@@ -157,6 +191,129 @@ void place_camera_from_model(SceneDesc& desc, const std::vector<SceneObject>& ob
     if (!desc.locations.count("sensor.aperture_mm")) s.aperture_mm = s.focal_length_mm / 1.4;
   }
 }
+
+// A spot's emission as tofsim's: a hard cone where the file has no fall-off, else a profile
+// of the format's fall-off between the inner and outer half angles.
+void set_spot_emission(const ModelLight& m, LightDesc& l) {
+  if (m.inner_rad >= m.outer_rad) {
+    l.cone_deg = 2 * m.outer_rad * 180 / M_PI;
+    return;
+  }
+  const double inner_deg = m.inner_rad * 180 / M_PI, outer_deg = m.outer_rad * 180 / M_PI;
+  l.profile_theta_deg = {0.0};
+  l.profile_values = {1.0};
+  if (!m.falloff_in_cos_squared) {  // VRML97: linear in the angle, exact with its two ends
+    if (inner_deg > 0) {
+      l.profile_theta_deg.push_back(inner_deg);
+      l.profile_values.push_back(1.0);
+    }
+    l.profile_theta_deg.push_back(outer_deg);
+    l.profile_values.push_back(0.0);
+  } else {  // glTF: (ramp in cos)^2, tabulated every 1/32 of the way
+    const double cos_inner = std::cos(m.inner_rad), cos_outer = std::cos(m.outer_rad);
+    const int steps = 32;
+    for (int i = inner_deg > 0 ? 0 : 1; i <= steps; ++i) {
+      const double theta_deg = inner_deg + (outer_deg - inner_deg) * i / steps;
+      const double ramp = std::clamp((std::cos(theta_deg * M_PI / 180) - cos_outer) / (cos_inner - cos_outer), 0.0, 1.0);
+      l.profile_theta_deg.push_back(theta_deg);
+      l.profile_values.push_back(ramp * ramp);
+    }
+  }
+  l.profile = std::make_shared<LightProfile>(l.profile_theta_deg, l.profile_phi_deg, l.profile_values);
+}
+
+// `[[light]] from_model`: each of the file's lights it names (or all of them) becomes a world
+// light carried by its object; its time-0 place is written into the description.
+void place_lights_from_models(Scene& scene, std::set<const void*>& taken) {
+  SceneDesc& desc = scene.desc;
+  std::vector<LightDesc> lights;
+  std::vector<std::optional<AnchoredPose>> anchors;
+  for (LightDesc& table : desc.lights) {
+    if (!table.from_model) {
+      lights.push_back(std::move(table));
+      anchors.emplace_back();
+      continue;
+    }
+    const FromModel& from = *table.from_model;
+    const std::string key = fmt::format("light.{}.from_model", table.table_index);
+    const size_t index = object_index(desc, from.object);
+    const Model& model = *scene.objects.at(index).model;
+    const std::string& file = desc.objects[index].file;
+    std::vector<std::string> names;
+    for (const ModelLight& m : model.lights) names.push_back(m.name);
+    std::vector<const ModelLight*> chosen;
+    for (const ModelLight& m : model.lights) {
+      if (!from.name.empty() && m.name != from.name) continue;
+      const char* unusable = m.type == ModelLight::Type::directional ? "a directional light (tofsim's illuminators are point sources)"
+                             : !m.on                                 ? "switched off (on FALSE)"
+                                                                     : nullptr;
+      if (unusable && !from.name.empty())
+        throw InputError(desc.loc(key + ".name"), fmt::format("{}: light '{}' in {} is {}", key, m.name, file, unusable));
+      if (!unusable) chosen.push_back(&m);
+    }
+    if (chosen.empty())
+      throw InputError(desc.loc(from.name.empty() ? key + ".object" : key + ".name"),
+                       model.lights.empty() ? fmt::format("{}: {} defines no light", key, file)
+                       : from.name.empty()  ? fmt::format("{}: {} has no light tofsim can use", key, file)
+                                            : fmt::format("{}: no light '{}' in {} (it has: {}){}", key, from.name, file,
+                                                          fmt::join(names, ", "), did_you_mean(from.name, names)));
+    for (const ModelLight* m : chosen) {
+      taken.insert(m);
+      if (lights.size() >= kMaxLights)
+        throw InputError(desc.loc(key + ".object"), fmt::format("{}: the file's lights make more than {} illuminators, the most "
+                                                                "the renderer traces; name one with name = \"...\"",
+                                                                key, kMaxLights));
+      LightDesc l = table;
+      l.from_model_light = m->name;
+      if (table.power_w_per_intensity) l.power_w = *table.power_w_per_intensity * m->intensity;
+      const AnchoredPose anchor{index, m->anchor};
+      const Pose at_start = scene.pose_of(anchor, 0.0);
+      l.offset = {at_start.position.x(), at_start.position.y(), at_start.position.z()};
+      if (m->type == ModelLight::Type::spot) {
+        const Eigen::Vector3d axis = at_start.orientation * Eigen::Vector3d(0, 0, -1);
+        l.direction = Vec3d{axis.x(), axis.y(), axis.z()};
+        set_spot_emission(*m, l);
+      }
+      lights.push_back(std::move(l));
+      anchors.push_back(anchor);
+    }
+  }
+  desc.lights = std::move(lights);
+  scene.light_anchors = std::move(anchors);
+}
+
+// The cameras and lights of each model file that no from_model took, one note per kind and
+// file: nothing a file holds is dropped silently.
+void note_cameras_and_lights_not_taken(const Scene& scene, const std::set<const void*>& taken) {
+  std::set<const Model*> seen;
+  for (size_t i = 0; i < scene.objects.size(); ++i) {
+    const Model* model = scene.objects[i].model.get();
+    if (!seen.insert(model).second) continue;
+    const std::string& file = scene.desc.objects[i].file;
+    std::vector<std::string> cameras, lights;
+    for (const ModelCamera& c : model->cameras)
+      if (!taken.count(&c)) cameras.push_back(fmt::format("'{}'", c.name));
+    for (const ModelLight& l : model->lights)
+      if (!taken.count(&l))
+        lights.push_back(fmt::format("'{}'{}", l.name, l.type == ModelLight::Type::directional ? " (directional: not a point source)"
+                                                       : !l.on                                 ? " (switched off)"
+                                                                                               : ""));
+    auto listed = [](const std::vector<std::string>& names) {
+      const size_t shown = std::min<size_t>(names.size(), 5);
+      std::string out = fmt::format("{}", fmt::join(names.begin(), names.begin() + long(shown), ", "));
+      if (names.size() > shown) out += fmt::format(" and {} more", names.size() - shown);
+      return out;
+    };
+    if (!cameras.empty())
+      spdlog::warn("{}: note: {} camera{} not used ({}): [camera] from_model = {{ object = \"{}\", name = ... }} takes one", file,
+                   cameras.size(), cameras.size() == 1 ? "" : "s", listed(cameras), scene.desc.objects[i].name);
+    if (!lights.empty())
+      spdlog::warn("{}: note: {} light{} not used ({}): a [[light]] with from_model = {{ object = \"{}\" }} takes them", file,
+                   lights.size(), lights.size() == 1 ? "" : "s", listed(lights), scene.desc.objects[i].name);
+  }
+}
+
+}  // namespace
 
 Scene build_scene(SceneDesc desc) {
   Scene scene;
@@ -177,8 +334,11 @@ Scene build_scene(SceneDesc desc) {
     if (o.nir_reflectivity) object.nir_reflectivity = static_cast<float>(*o.nir_reflectivity);
     scene.objects.push_back(std::move(object));
   }
-  if (desc.camera.from_model) place_camera_from_model(desc, scene.objects);
   scene.desc = std::move(desc);
+  std::set<const void*> taken;  // the models' cameras and lights that from_model took
+  if (scene.desc.camera.from_model) place_camera_from_model(scene, taken);
+  place_lights_from_models(scene, taken);
+  note_cameras_and_lights_not_taken(scene, taken);
   return scene;
 }
 

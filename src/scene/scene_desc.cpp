@@ -42,9 +42,6 @@ Override parse_override(const std::string& key_equals_value) {
 
 namespace {
 
-// Illuminators per scene: the renderer's per-sample light arrays are that wide.
-constexpr size_t kMaxLights = 16;
-
 // The longest sequence: meta.json lists every frame (about 1 kB each with four phase images).
 // Longer recordings are split into scenes with consecutive sequence.start_time_s.
 constexpr long long kMaxFrames = 100000;
@@ -621,16 +618,23 @@ void read_material(TableReader& r, ObjectDesc& o) {
                                  o.name, o.material));
 }
 
+FromModel read_from_model(TableReader& r, const std::string& owner, std::map<std::string, SourceLoc>& locs) {
+  const toml::node* n = r.node("from_model");
+  const toml::table* t = n->as_table();
+  if (!t) throw InputError(loc_of(*n), fmt::format("{}.from_model must be a table {{ object = \"...\", name = \"...\" }}", owner));
+  TableReader fr(*t, owner + ".from_model", loc_of(*n), locs);
+  FromModel from;
+  from.object = fr.string("object", "");
+  if (from.object.empty())
+    throw InputError(loc_of(*n), fmt::format("{}.from_model needs object = \"...\" (an [[object]] with a file)", owner));
+  from.name = fr.string("name", "");
+  fr.finish();
+  return from;
+}
+
 void read_camera(TableReader& r, CameraDesc& c, std::map<std::string, SourceLoc>& locs) {
-  if (const toml::node* n = r.node("from_model")) {
-    const toml::table* t = n->as_table();
-    if (!t) throw InputError(loc_of(*n), "camera.from_model must be a table { object = \"...\", name = \"...\" }");
-    TableReader fr(*t, "camera.from_model", loc_of(*n), locs);
-    CameraFromModel from;
-    from.object = fr.string("object", "");
-    if (from.object.empty()) throw InputError(loc_of(*n), "camera.from_model needs object = \"...\" (an [[object]] with a file)");
-    from.name = fr.string("name", "");
-    fr.finish();
+  if (r.has("from_model")) {
+    const FromModel from = read_from_model(r, "camera", locs);
     for (const char* key : {"position", "look_at", "orientation", "keys"})
       if (r.has(key))
         throw InputError(r.loc(key), fmt::format("camera.{} and camera.from_model both place the camera: give one", key));
@@ -700,7 +704,28 @@ std::vector<double> read_profile_values(TableReader& r, size_t& columns) {
   return out;
 }
 
+// `[[light]] from_model`: the file gives the place, the axis and the cone; the table only the power.
+LightDesc read_light_from_model(TableReader& r, std::map<std::string, SourceLoc>& locs) {
+  LightDesc l;
+  l.from_model = read_from_model(r, r.prefix(), locs);
+  l.world = true;
+  if (r.has("power_w") && r.has("power_w_per_intensity"))
+    throw InputError(r.loc("power_w_per_intensity"), "give a light from a model either power_w or power_w_per_intensity");
+  l.power_w = r.number("power_w", l.power_w, Range::non_negative());
+  l.power_w_per_intensity = r.optional_number("power_w_per_intensity", Range::non_negative());
+  for (const char* key : {"frame", "position", "offset", "direction", "up", "cone_deg", "profile", "profile_theta_deg",
+                          "profile_phi_deg", "profile_file", "emitter_radius_m", "emitter_points", "keys", "interpolation",
+                          "loop"})
+    if (r.has(key))
+      throw InputError(r.loc(key), fmt::format("{}: a light from a model file takes its place, axis, cone and motion from "
+                                               "the file (and its object); only power_w or power_w_per_intensity go with it",
+                                               r.path(key)));
+  r.finish();
+  return l;
+}
+
 LightDesc read_light(TableReader& r, const std::string& directory, std::map<std::string, SourceLoc>& locs) {
+  if (r.has("from_model")) return read_light_from_model(r, locs);
   LightDesc l;
   l.world = r.string("frame", "rig", {"rig", "world"}) == "world";
   if (l.world) {
@@ -933,6 +958,7 @@ SceneDesc read_scene(toml::table& root, const std::string& path, const std::vect
       throw InputError(loc_of(t), fmt::format("at most {} [[light]] tables: the renderer traces up to {} illuminators",
                                               kMaxLights, kMaxLights));
     LightDesc light = read_light(lr, scene.directory, scene.locations);
+    light.table_index = int(i);
     if (light.emitter_radius_m > 0) {
       const std::vector<LightDesc> points = emitter_points(light, int(i));
       if (scene.lights.size() + points.size() > kMaxLights)
@@ -956,17 +982,21 @@ SceneDesc read_scene(toml::table& root, const std::string& path, const std::vect
     scene.objects.push_back(std::move(o));
   });
   if (scene.objects.empty()) throw InputError(file_loc, "the scene needs at least one [[object]]");
-  if (const auto& from = scene.camera.from_model) {
-    const auto it = std::find_if(scene.objects.begin(), scene.objects.end(), [&](const ObjectDesc& o) { return o.name == from->object; });
+  // A from_model names an object with a file (what the file holds is known when it loads).
+  auto check_from_model = [&](const FromModel& from, const std::string& owner, const char* what) {
+    const auto it = std::find_if(scene.objects.begin(), scene.objects.end(), [&](const ObjectDesc& o) { return o.name == from.object; });
     std::vector<std::string> names;
     for (const auto& o : scene.objects) names.push_back(o.name);
+    const SourceLoc where = scene.loc(owner + ".from_model.object");
     if (it == scene.objects.end())
-      throw InputError(scene.loc("camera.from_model.object"), fmt::format("camera.from_model: no object named '{}'{}", from->object,
-                                                                         did_you_mean(from->object, names)));
+      throw InputError(where, fmt::format("{}.from_model: no object named '{}'{}", owner, from.object, did_you_mean(from.object, names)));
     if (it->shape != BuiltinShape::none)
-      throw InputError(scene.loc("camera.from_model.object"),
-                       fmt::format("camera.from_model: object '{}' is a built-in shape; cameras come from model files", from->object));
-  }
+      throw InputError(where, fmt::format("{}.from_model: object '{}' is a built-in shape; {} come from model files", owner,
+                                          from.object, what));
+  };
+  if (scene.camera.from_model) check_from_model(*scene.camera.from_model, "camera", "cameras");
+  for (const LightDesc& l : scene.lights)
+    if (l.from_model) check_from_model(*l.from_model, fmt::format("light.{}", l.table_index), "lights");
   for_each_table(r, "exposure", [&](const toml::table& t, size_t i) {
     TableReader er(t, fmt::format("exposure.{}", i), loc_of(t), scene.locations);
     ExposureDesc e;

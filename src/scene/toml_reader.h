@@ -69,6 +69,7 @@ class TableReader {
   void finish() const;
 
   std::string path(const std::string& key) const;
+  const std::string& prefix() const { return prefix_; }
   SourceLoc loc(const std::string& key) const;
   const SourceLoc& table_loc() const { return table_loc_; }
   const toml::table& table() const { return table_; }

@@ -27,6 +27,10 @@
 #include <Inventor/SoPath.h>
 #include <Inventor/VRMLnodes/SoVRMLTransform.h>
 #include <Inventor/VRMLnodes/SoVRMLViewpoint.h>
+#include <Inventor/VRMLnodes/SoVRMLDirectionalLight.h>
+#include <Inventor/VRMLnodes/SoVRMLLight.h>
+#include <Inventor/VRMLnodes/SoVRMLPointLight.h>
+#include <Inventor/VRMLnodes/SoVRMLSpotLight.h>
 #include <Inventor/actions/SoCallbackAction.h>
 #include <Inventor/actions/SoGetMatrixAction.h>
 #include <Inventor/actions/SoSearchAction.h>
@@ -140,6 +144,10 @@ struct Traversal {
   int current_texture = -1;
   std::string directory;  // the file's folder: ImageTexture urls are relative to it
   std::vector<ModelCamera> cameras;  // the file's Viewpoints
+  std::vector<ModelLight> lights;    // its PointLights, SpotLights and DirectionalLights
+  // Root .. the animated Transform that carries a Viewpoint or light (ref'd): ModelAnchor::animated.
+  std::vector<SoPath*> anchor_prefixes;
+  std::map<std::vector<int>, int> anchor_by_path;
   // Coin's triangle callback state for the node being converted by Coin.
   bool flip_winding = false;
   bool coin_active = false;  // the current shape is tessellated by Coin
@@ -172,6 +180,26 @@ PartBuild& current_part(Traversal& t, SoCallbackAction* action) {
     return t.parts[it->second];
   }
   return t.parts[0];
+}
+
+// A Viewpoint or light at `local` under the current transforms: in the file's frame, or in the
+// frame of the deepest animated Transform above it, which then carries it over time.
+ModelAnchor anchor_here(Traversal& t, SoCallbackAction* action, const Eigen::Affine3d& local) {
+  const Eigen::Affine3d in_file = to_eigen(action->getModelMatrix()) * local;
+  const SoPath* path = action->getCurPath();
+  for (int i = path->getLength() - 1; i >= 0; --i) {
+    if (!t.animated.count(path->getNode(i))) continue;
+    std::vector<int> key;
+    for (int j = 1; j <= i; ++j) key.push_back(path->getIndex(j));
+    auto [it, inserted] = t.anchor_by_path.try_emplace(key, int(t.anchor_prefixes.size()));
+    if (inserted) {
+      SoPath* prefix = path->copy(0, i + 1);
+      prefix->ref();
+      t.anchor_prefixes.push_back(prefix);
+    }
+    return ModelAnchor{matrix_of_path(t.anchor_prefixes[size_t(it->second)]).inverse() * in_file, it->second};
+  }
+  return ModelAnchor{in_file, -1};
 }
 
 uint32_t intern_material(PartBuild& part, const Material& m) {
@@ -213,6 +241,7 @@ void add_part(Traversal& t, Mesh geometry, SoCallbackAction* action, std::vector
 struct CoinGraph {
   SoNode* root = nullptr;
   std::vector<SoPath*> prefixes;
+  std::vector<SoPath*> anchor_prefixes;
   ~CoinGraph();
 };
 
@@ -220,9 +249,14 @@ class VrmlAnimation final : public ModelAnimation {
  public:
   VrmlAnimation(std::shared_ptr<CoinGraph> graph, std::vector<TransformDriver> drivers)
       : graph_(std::move(graph)), drivers_(std::move(drivers)) {}
-  std::vector<Eigen::Affine3d> part_frames(double time_s) const override;
+  std::vector<Eigen::Affine3d> part_frames(double time_s) const override { return frames_of(graph_->prefixes, time_s); }
+  std::vector<Eigen::Affine3d> anchor_frames(double time_s) const override {
+    return frames_of(graph_->anchor_prefixes, time_s);
+  }
 
  private:
+  std::vector<Eigen::Affine3d> frames_of(const std::vector<SoPath*>& prefixes, double time_s) const;
+
   std::shared_ptr<CoinGraph> graph_;
   std::vector<TransformDriver> drivers_;
 };
@@ -272,10 +306,48 @@ SoCallbackAction::Response on_viewpoint(void* data, SoCallbackAction* action, co
   Eigen::Affine3d local = Eigen::Affine3d::Identity();
   local.translate(Eigen::Vector3d(p[0], p[1], p[2]));
   local.rotate(Eigen::AngleAxisd(angle, Eigen::Vector3d(axis[0], axis[1], axis[2]).normalized()));
-  camera.frame = to_eigen(action->getModelMatrix()) * local;
+  camera.anchor = anchor_here(t, action, local);
   camera.fov_rad = v->fieldOfView.getValue();
   camera.fov_is_smaller = true;
   t.cameras.push_back(std::move(camera));
+  return SoCallbackAction::CONTINUE;
+}
+
+// A frame at `location` whose -z is `direction` (a light's emission axis; its roll is free).
+Eigen::Affine3d light_frame(const SbVec3f& location, const SbVec3f& direction) {
+  Eigen::Affine3d frame = Eigen::Affine3d::Identity();
+  frame.translate(Eigen::Vector3d(location[0], location[1], location[2]));
+  Eigen::Vector3d axis(direction[0], direction[1], direction[2]);
+  if (axis.norm() > 0)
+    frame.rotate(Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d(0, 0, -1), axis.normalized()));
+  return frame;
+}
+
+// PointLight, SpotLight (beamWidth: full intensity inside, a linear fall-off in angle to
+// cutOffAngle, VRML97 6.44) and DirectionalLight, named by their DEF names.
+SoCallbackAction::Response on_light(void* data, SoCallbackAction* action, const SoNode* node) {
+  auto& t = *static_cast<Traversal*>(data);
+  auto* base = static_cast<const SoVRMLLight*>(node);
+  ModelLight light;
+  light.name = node->getName().getString();
+  if (light.name.empty()) light.name = "light" + std::to_string(t.lights.size());
+  light.intensity = base->intensity.getValue();
+  light.on = base->on.getValue();
+  if (node->isOfType(SoVRMLSpotLight::getClassTypeId())) {
+    auto* l = static_cast<const SoVRMLSpotLight*>(node);
+    light.type = ModelLight::Type::spot;
+    light.anchor = anchor_here(t, action, light_frame(l->location.getValue(), l->direction.getValue()));
+    light.outer_rad = l->cutOffAngle.getValue();
+    light.inner_rad = std::min(l->beamWidth.getValue(), l->cutOffAngle.getValue());
+  } else if (node->isOfType(SoVRMLPointLight::getClassTypeId())) {
+    auto* l = static_cast<const SoVRMLPointLight*>(node);
+    light.anchor = anchor_here(t, action, light_frame(l->location.getValue(), SbVec3f(0, 0, -1)));
+  } else {
+    auto* l = static_cast<const SoVRMLDirectionalLight*>(node);
+    light.type = ModelLight::Type::directional;
+    light.anchor = anchor_here(t, action, light_frame(SbVec3f(0, 0, 0), l->direction.getValue()));
+  }
+  t.lights.push_back(std::move(light));
   return SoCallbackAction::CONTINUE;
 }
 
@@ -681,14 +753,15 @@ InputError read_error(const std::string& path, const std::vector<std::string>& e
 CoinGraph::~CoinGraph() {
   const CoinLock lock;
   for (SoPath* p : prefixes) p->unref();
+  for (SoPath* p : anchor_prefixes) p->unref();
   if (root) root->unref();
 }
 
-std::vector<Eigen::Affine3d> VrmlAnimation::part_frames(double time_s) const {
+std::vector<Eigen::Affine3d> VrmlAnimation::frames_of(const std::vector<SoPath*>& prefixes, double time_s) const {
   const CoinLock lock;
   apply_animation(drivers_, time_s);
   std::vector<Eigen::Affine3d> frames;
-  for (SoPath* prefix : graph_->prefixes) frames.push_back(matrix_of_path(prefix));
+  for (SoPath* prefix : prefixes) frames.push_back(matrix_of_path(prefix));
   return frames;
 }
 
@@ -769,11 +842,8 @@ Model load_vrml_model(const std::string& path) {
   std::vector<TransformDriver> drivers = take_over_transform_animation(root, ignored);
   std::vector<std::string> notes = ignored;
   // Nodes tofsim does not use, one note per kind (by name, so that no Coin header is needed).
+  // Viewpoints and lights are read: the scene reports those it does not take.
   const std::pair<const char*, const char*> unused[] = {
-      {"VRMLViewpoint", "[camera] from_model = { object = ..., name = ... } takes one"},
-      {"VRMLPointLight", "the scene's [[light]] tables are the illuminators"},
-      {"VRMLSpotLight", "the scene's [[light]] tables are the illuminators"},
-      {"VRMLDirectionalLight", "the scene's [[light]] tables are the illuminators"},
       {"VRMLScript", "scripts are not run"},
       {"VRMLSound", "sound has no place in a ToF image"},
       {"VRMLMovieTexture", "only still textures give the NIR reflectivity"},
@@ -806,6 +876,7 @@ Model load_vrml_model(const std::string& path) {
   action.addPreCallback(SoVRMLMaterial::getClassTypeId(), on_material, &traversal);
   action.addPreCallback(SoVRMLImageTexture::getClassTypeId(), on_texture, &traversal);
   action.addPreCallback(SoVRMLViewpoint::getClassTypeId(), on_viewpoint, &traversal);
+  action.addPreCallback(SoVRMLLight::getClassTypeId(), on_light, &traversal);
   action.addPreCallback(SoVRMLPixelTexture::getClassTypeId(), on_texture, &traversal);
   action.addPreCallback(SoVRMLIndexedFaceSet::getClassTypeId(), on_indexed_face_set, &traversal);
   for (SoType type : {SoVRMLSphere::getClassTypeId(), SoVRMLBox::getClassTypeId(), SoVRMLCylinder::getClassTypeId(),
@@ -816,18 +887,21 @@ Model load_vrml_model(const std::string& path) {
   action.addPostCallback(SoShape::getClassTypeId(), on_coin_shape_end, &traversal);
   action.apply(root);
   for (size_t i = 1; i < traversal.parts.size(); ++i) graph->prefixes.push_back(traversal.parts[i].prefix);
+  graph->anchor_prefixes = traversal.anchor_prefixes;
 
   if (!traversal.error.empty()) throw InputError(SourceLoc{path}, traversal.error);
   Model model;
   model.notes = std::move(notes);
   model.cameras = std::move(traversal.cameras);
+  model.lights = std::move(traversal.lights);
   model.static_mesh = std::move(traversal.parts[0].mesh);
   for (size_t i = 1; i < traversal.parts.size(); ++i) model.parts.push_back(std::move(traversal.parts[i].mesh));
   if (model.triangle_count() == 0)
     throw InputError(SourceLoc{path}, "the file has no surface geometry (no faces in any Shape)");
   model.static_mesh.check(path);
   for (const Mesh& part : model.parts) part.check(path);
-  if (!model.parts.empty()) model.animation = std::make_shared<VrmlAnimation>(graph, std::move(drivers));
+  if (!model.parts.empty() || !graph->anchor_prefixes.empty())
+    model.animation = std::make_shared<VrmlAnimation>(graph, std::move(drivers));
   return model;
 }
 

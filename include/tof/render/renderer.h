@@ -78,9 +78,10 @@ class Renderer {
 void gather_image(const Renderer& renderer, const View& view,
                   const std::function<void(const Tile&, const SampleBuffer&)>& consume, int tile_px = 0);
 
-// Places the scene's illuminators for a camera pose: `positions` are each light's offset in
-// the rig frame (a world light's: its world position) at that time.
-std::vector<LightPlacement> place_lights(const std::vector<LightDesc>& lights, const std::vector<Eigen::Vector3d>& positions,
+// Places the scene's illuminators for a camera pose. `poses` are each light's at that time: a
+// rig light's offset in the rig frame, a world light's world position; the orientation turns
+// a world light's `direction` and `up` (identity, unless a model file carries the light).
+std::vector<LightPlacement> place_lights(const std::vector<LightDesc>& lights, const std::vector<Pose>& poses,
                                          const Pose& camera_to_world);
 
 }  // namespace tof

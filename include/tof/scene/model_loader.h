@@ -1,6 +1,7 @@
 #pragma once
 // Model files to meshes. Errors are InputError located in the model file where the reader
 // says where (VRML), else naming the file.
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -19,17 +20,42 @@ class ModelAnimation {
   // part -> model-file frame of every animated part at `time_s` (deterministic: a pure
   // function of the time).
   virtual std::vector<Eigen::Affine3d> part_frames(double time_s) const = 0;
+  // anchor -> model-file frame of every animated node that carries a camera or a light
+  // (ModelCamera::animated, ModelLight::animated) at `time_s`.
+  virtual std::vector<Eigen::Affine3d> anchor_frames(double time_s) const = 0;
 };
 
-// A camera a model file defines (glTF camera nodes, VRML97 Viewpoints), in the file's frame:
-// `frame` maps the camera's own frame (looking along -z, y up: both formats' and the rig's
-// convention) into the file's.
+// Where a camera or a light sits in its model file: `frame` maps its own frame (looking or
+// emitting along -z, y up: glTF's, VRML97's and the rig's convention) into the file's, or,
+// when `animated` >= 0, into the frame of the animated node ModelAnimation::anchor_frames
+// gives at that index, so that it moves with the file's animation.
+struct ModelAnchor {
+  Eigen::Affine3d frame = Eigen::Affine3d::Identity();
+  int animated = -1;
+};
+
+// A camera a model file defines (glTF camera nodes, VRML97 Viewpoints).
 struct ModelCamera {
   std::string name;
-  Eigen::Affine3d frame = Eigen::Affine3d::Identity();
+  ModelAnchor anchor;
   double fov_rad = 0;         // 0: the file gives none
   bool fov_vertical = true;   // glTF's yfov; a VRML fieldOfView is the smaller of the two angles
   bool fov_is_smaller = false;
+};
+
+// A light a model file defines (glTF KHR_lights_punctual, VRML97 PointLight / SpotLight /
+// DirectionalLight), as the file gives it; a [[light]] with from_model makes it an illuminator.
+struct ModelLight {
+  enum class Type : uint8_t { point, spot, directional };
+  std::string name;
+  Type type = Type::point;
+  ModelAnchor anchor;  // a spot or directional light emits along its frame's -z
+  double intensity = 1.0;  // in the file's units: glTF candela, VRML97's 0..1
+  // A spot's half angles: full intensity inside `inner_rad`, none beyond `outer_rad`, and in
+  // between the format's fall-off (glTF: the square of a ramp in cos; VRML97: linear in angle).
+  double inner_rad = 0, outer_rad = 0;
+  bool falloff_in_cos_squared = false;  // glTF's fall-off, else VRML97's
+  bool on = true;  // VRML97's `on`
 };
 
 // A loaded model: its static geometry in the file's frame, and animated parts, each in its
@@ -39,6 +65,7 @@ struct Model {
   std::vector<Mesh> parts;
   std::shared_ptr<const ModelAnimation> animation;  // null when `parts` is empty
   std::vector<ModelCamera> cameras;  // [camera] from_model takes one
+  std::vector<ModelLight> lights;    // [[light]] from_model takes them
   // What the file holds that tofsim does not use, one line per kind ("3 cameras not used ..."),
   // printed once when the model is loaded: nothing is dropped silently.
   std::vector<std::string> notes;

@@ -21,11 +21,22 @@ struct SceneObject {
   std::optional<float> nir_reflectivity;  // overrides the mesh's per-triangle values
 };
 
+// A camera or light a model file carries: its object's pose over time times its place in
+// the file (which the file's animation may move).
+struct AnchoredPose {
+  size_t object = 0;
+  ModelAnchor anchor;
+};
+
 struct Scene {
   SceneDesc desc;
   std::vector<SceneObject> objects;  // in file order; object_id is the index
+  std::optional<AnchoredPose> camera_anchor;              // [camera] from_model
+  std::vector<std::optional<AnchoredPose>> light_anchors;  // per desc.lights: [[light]] from_model
 
   size_t triangle_count() const;
+  // The world pose (unit scale) of an anchored camera or light at a time.
+  Pose pose_of(const AnchoredPose& anchored, double time_s) const;
 };
 
 // Builds the model of one object description (built-in shape or model file). Errors point at

@@ -137,15 +137,15 @@ struct PoseKey {
 enum class Interpolation { linear, catmull_rom };
 enum class RotationInterpolation { slerp, squad };
 
-// `[camera] from_model`: a camera a model file defines (a glTF camera node, a VRML97
-// Viewpoint) placed by its object's pose; `name` empty: the file's first.
-struct CameraFromModel {
+// `from_model = { object, name }`: a camera ([camera]) or lights ([[light]]) a model file
+// defines, placed by its object's pose; `name` empty: the file's first camera, or all its lights.
+struct FromModel {
   std::string object;
   std::string name;
 };
 
 struct CameraDesc {
-  std::optional<CameraFromModel> from_model;  // resolved into position / orientation when the models load
+  std::optional<FromModel> from_model;  // resolved into position / orientation when the models load
   Vec3d position{0, 0, 0};
   Vec3d look_at{0, 0, -1};
   Vec3d up{0, 1, 0};
@@ -156,7 +156,18 @@ struct CameraDesc {
   std::vector<PoseKey> keys;
 };
 
+// Illuminators per scene: the renderer's per-sample light arrays are that wide.
+constexpr size_t kMaxLights = 16;
+
 struct LightDesc {
+  // The file's light(s) this [[light]] takes (resolved into world lights, one per light of the
+  // file, when the models load: see model_light); `from_model_light` then names each one.
+  std::optional<FromModel> from_model;
+  std::string from_model_light;
+  int table_index = -1;  // the [[light]] table it comes from (-1: the default light)
+  // With from_model: each light's power is this times the file's intensity (glTF candela,
+  // VRML97's 0..1) instead of power_w.
+  std::optional<double> power_w_per_intensity;
   // frame = "world": fixed in the scene (position, direction and keys in world coordinates)
   // instead of riding on the camera rig.
   bool world = false;
