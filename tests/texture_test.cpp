@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 
 #include "test_util.h"
 #include "tof/io/png.h"
@@ -203,6 +204,14 @@ TEST(Textures, VrmlImageTextureAndPixelTexture) {
   dir.write("board.png", texture_png());
   dir.write("image.wrl", vrml_quad("ImageTexture { url \"board.png\" }"));
   expect_texture_image(render_file(dir.write("image.toml", scene_of("image.wrl"))));
+  // An Inline'd file's textures are relative to that file (here two folders down, through two Inlines).
+  dir.write("parts/deeper/board.png", texture_png());
+  dir.write("parts/deeper/quad.wrl", vrml_quad("ImageTexture { url \"board.png\" }"));
+  dir.write("parts/middle.wrl", "#VRML V2.0 utf8\nInline { url \"deeper/quad.wrl\" }\n");
+  dir.write("top.wrl", "#VRML V2.0 utf8\nInline { url \"parts/middle.wrl\" }\n");
+  std::filesystem::remove(dir.path() + "/board.png");
+  expect_texture_image(render_file(dir.write("inline.toml", scene_of("top.wrl"))));
+  dir.write("board.png", texture_png());
   // PixelTexture: SFImage lists its rows from the bottom.
   std::string image = "PixelTexture { image 4 4 1";
   for (int r = kTexels - 1; r >= 0; --r)

@@ -25,6 +25,7 @@
 #include <Inventor/VRMLnodes/SoVRMLSphere.h>
 #include <Inventor/SbViewportRegion.h>
 #include <Inventor/SoPath.h>
+#include <Inventor/misc/SoChildList.h>
 #include <Inventor/VRMLnodes/SoVRMLTransform.h>
 #include <Inventor/VRMLnodes/SoVRMLViewpoint.h>
 #include <Inventor/VRMLnodes/SoVRMLDirectionalLight.h>
@@ -142,7 +143,8 @@ struct Traversal {
   std::vector<Texture> textures;
   std::map<const SoNode*, int> texture_of_node;
   int current_texture = -1;
-  std::string directory;  // the file's folder: ImageTexture urls are relative to it
+  std::string directory;  // the top file's folder
+  std::map<const SoNode*, std::filesystem::path> texture_directory;  // ImageTexture urls are relative to these
   std::vector<ModelCamera> cameras;  // the file's Viewpoints
   std::vector<ModelLight> lights;    // its PointLights, SpotLights and DirectionalLights
   // Root .. the animated Transform that carries a Viewpoint or light (ref'd): ModelAnchor::animated.
@@ -351,7 +353,30 @@ SoCallbackAction::Response on_light(void* data, SoCallbackAction* action, const 
   return SoCallbackAction::CONTINUE;
 }
 
-// ImageTexture (the first url that reads, relative to the file) and PixelTexture (its SFImage,
+// The folder each ImageTexture's relative urls are relative to: its own file's, which every
+// Inline above it moves (an Inline's url is relative to the including file; Coin reads the
+// first). Coin's traversal paths end at an Inline, so the graph is walked here.
+void map_texture_directories(SoNode* node, const std::filesystem::path& directory, Traversal& t, int depth = 0) {
+  if (!node || depth > 4096) return;
+  if (node->isOfType(SoVRMLImageTexture::getClassTypeId())) {
+    t.texture_directory.try_emplace(node, directory);
+    return;
+  }
+  if (node->isOfType(SoVRMLInline::getClassTypeId())) {
+    auto* inline_node = static_cast<SoVRMLInline*>(node);
+    std::filesystem::path inner = directory;
+    if (inline_node->url.getNum() > 0) {
+      const std::filesystem::path url(inline_node->url[0].getString());
+      inner = url.is_relative() ? (directory / url).parent_path() : url.parent_path();
+    }
+    map_texture_directories(inline_node->getChildData(), inner, t, depth + 1);
+    return;
+  }
+  if (SoChildList* children = node->getChildren())
+    for (int i = 0; i < children->getLength(); ++i) map_texture_directories((*children)[i], directory, t, depth + 1);
+}
+
+// ImageTexture (the first url that reads, relative to its file) and PixelTexture (its SFImage,
 // listed bottom row first) as textures; repeatS / repeatT pick repeat or clamp.
 SoCallbackAction::Response on_texture(void* data, SoCallbackAction*, const SoNode* node) {
   auto& t = *static_cast<Traversal*>(data);
@@ -373,7 +398,10 @@ SoCallbackAction::Response on_texture(void* data, SoCallbackAction*, const SoNod
       bool read = false;
       for (int i = 0; i < image->url.getNum() && !read; ++i) {
         std::filesystem::path url(image->url[i].getString());
-        if (url.is_relative()) url = std::filesystem::path(t.directory) / url;
+        if (url.is_relative()) {
+          const auto it = t.texture_directory.find(node);
+          url = (it != t.texture_directory.end() ? it->second : std::filesystem::path(t.directory)) / url;
+        }
         try {
           texture = texture_from_encoded(read_file_bytes(url.string()), white);
           read = true;
@@ -869,6 +897,7 @@ Model load_vrml_model(const std::string& path) {
   Traversal traversal;
   traversal.path = path;
   traversal.directory = std::filesystem::path(path).parent_path().string();
+  map_texture_directories(root, traversal.directory, traversal);
   traversal.current_material.name = "default";
   for (const TransformDriver& d : drivers) traversal.animated.insert(d.transform);
   SoCallbackAction action;
