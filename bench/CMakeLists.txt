@@ -15,3 +15,6 @@ set_target_properties(export_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT
 add_executable(multipath_bench multipath_bench.cpp)
 target_link_libraries(multipath_bench PRIVATE tof benchmark::benchmark embree TBB::tbb)
 set_target_properties(multipath_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+add_executable(frame_bench frame_bench.cpp)
+target_link_libraries(frame_bench PRIVATE tof benchmark::benchmark embree TBB::tbb)
+set_target_properties(frame_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)

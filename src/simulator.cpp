@@ -1,6 +1,7 @@
 #include "tof/simulator.h"
 
 #include <algorithm>
+#include <optional>
 
 #include <fmt/format.h>
 
@@ -27,6 +28,11 @@ Lens make_lens(const SceneDesc& desc, const Intrinsics& intrinsics) {
   }
 }
 
+// Exactly the same pose (rays from it are the same bits).
+bool same_pose(const Pose& a, const Pose& b) {
+  return a.position == b.position && a.orientation.coeffs() == b.orientation.coeffs();
+}
+
 }  // namespace
 
 Simulator::Simulator(SceneDesc desc, uint64_t seed)
@@ -39,6 +45,11 @@ Simulator::Simulator(SceneDesc desc, uint64_t seed)
       renderer_(RendererRegistry::global().create(scene_.desc.sampling.renderer, scene_)),
       pipeline_(std::make_unique<Pipeline>(scene_.desc, StageRegistry::global())) {
   for (const LightDesc& l : scene_.desc.lights) light_tracks_.push_back(light_track(l));
+  // The gathering's samples are the ground truth's rays: one sample at the pixel centre
+  // through the lens centre.
+  const SamplePattern centre = SamplePattern::centre();
+  centre_pattern_ = pattern_.count() == 1 && pattern_[0].du == centre[0].du && pattern_[0].dv == centre[0].dv &&
+                    pattern_[0].lens == centre[0].lens;
   // A light a model file carries emits along its own frame's -z, which its pose turns.
   placed_lights_ = scene_.desc.lights;
   for (size_t i = 0; i < placed_lights_.size(); ++i)
@@ -64,7 +75,15 @@ Frame Simulator::gather_taps(int frame_index, int path_pass, const std::function
   if (frame_index < 0 || frame_index >= frame_count())
     throw InputError(fmt::format("frame {} is outside the sequence (0 .. {})", frame_index, frame_count() - 1));
   const FrameTiming t = timing(frame_index);
-  Frame frame = render_ground_truth(*renderer_, view_at(t.gt_time_s));
+  const bool still = static_over_frame(t);
+  // A still frame whose samples are the pixel-centre rays at the ground truth's pose takes the
+  // ground truth from its own gathering instead of tracing the same rays again.
+  const bool truth_from_samples = still && !pipeline_->empty() && centre_pattern_ &&
+                                  same_pose(camera_pose(t.gt_time_s), camera_pose(t.exposures[0].sample_times_s[0]));
+  Frame frame;
+  std::optional<GroundTruthImage> truth;
+  if (truth_from_samples) truth.emplace(frame, lens_, camera_pose(t.gt_time_s));
+  else frame = render_ground_truth(*renderer_, view_at(t.gt_time_s));
   frame.index = frame_index;
   if (pipeline_->empty()) return frame;
 
@@ -77,7 +96,7 @@ Frame Simulator::gather_taps(int frame_index, int path_pass, const std::function
   if (transient) taps.transient.assign(pixels * size_t(scene_.desc.transient->bins), 0.0f);
   tbb::enumerable_thread_specific<SampleValues> scratch;
   const uint64_t paths = path_key(frame_index, path_pass);
-  if (static_over_frame(t)) {
+  if (still) {
     // Every exposure would trace the same rays (and, by the common random numbers, the same
     // light paths): trace each temporal sample once and run every exposure's sample stages on
     // it. A pixel's taps get the same terms in the same order, so the bytes are those of
@@ -88,9 +107,11 @@ Frame Simulator::gather_taps(int frame_index, int path_pass, const std::function
       check();
       View view = view_at(times[j]);
       view.fields = sample_fields();
+      if (truth && j == 0) view.fields.add(GroundTruthImage::fields());
       view.path_key = paths;
       view.temporal_index = int(j);
       gather_image(*renderer_, view, [&](const Tile&, const SampleBuffer& samples) {
+        if (truth && j == 0) truth->fill(samples);
         SampleValues& values = scratch.local();
         for (size_t i = 0; i < t.exposures.size(); ++i)
           for (const auto& stage : pipeline_->sample_stages())
@@ -243,13 +264,12 @@ uint64_t Simulator::path_key(int frame_index, int path_pass) const {
 bool Simulator::static_over_frame(const FrameTiming& timing) const {
   // The same pose for every time: a scene in which nothing moves, and equal camera and light
   // poses (asked of the tracks, without posing anything).
-  if (timing.exposures.empty() || !renderer_->static_scene()) return false;
+  if (trace_each_exposure_ || timing.exposures.empty() || !renderer_->static_scene()) return false;
   const std::vector<double>& first = timing.exposures[0].sample_times_s;
   const Pose camera = camera_pose(first[0]);
   const std::vector<LightPlacement> lights = lights_at(first[0]);
   auto same_as_first = [&](double time_s) {
-    const Pose c = camera_pose(time_s);
-    if (c.position != camera.position || !(c.orientation.coeffs() == camera.orientation.coeffs())) return false;
+    if (!same_pose(camera_pose(time_s), camera)) return false;
     const std::vector<LightPlacement> l = lights_at(time_s);
     for (size_t i = 0; i < l.size(); ++i)
       if (l[i].position_world != lights[i].position_world || l[i].axis_world != lights[i].axis_world) return false;

@@ -18,6 +18,7 @@ add_executable(tof_tests
   material_test.cpp
   texture_test.cpp
   from_model_test.cpp
+  static_frame_test.cpp
   test_util.cpp
 )
 target_link_libraries(tof_tests PRIVATE tof tof_viewer GTest::gtest_main assimp::assimp ZLIB::ZLIB OpenEXR::OpenEXR)

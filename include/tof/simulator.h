@@ -66,6 +66,10 @@ class Simulator {
   // The per-sample values render() gathers: those the pipeline's sample stages read.
   SampleFields sample_fields() const;
 
+  // A debug and benchmark switch: trace every exposure at its own times and the ground truth
+  // apart even where nothing moves over a frame (the same bytes, more traces).
+  void set_trace_each_exposure(bool on) { trace_each_exposure_ = on; }
+
   // "DN" when the pipeline digitises (an adc stage), else "electrons".
   std::string phase_unit() const;
   // Phase images per frame: the [[exposure]] list, or sensor.phases.
@@ -92,6 +96,8 @@ class Simulator {
   SamplePattern pattern_;
   PoseTrack camera_track_;
   std::vector<PoseTrack> light_tracks_;
+  bool centre_pattern_ = false;      // the pattern is the ground truth's ray alone
+  bool trace_each_exposure_ = false;
   std::vector<LightDesc> placed_lights_;  // desc.lights, with the axes of model-carried lights in their own frames
   std::unique_ptr<Renderer> renderer_;
   std::unique_ptr<Pipeline> pipeline_;

@@ -51,6 +51,10 @@ class SampleFields {
     bits_ |= uint32_t(f);
     return *this;
   }
+  SampleFields& add(SampleFields other) {
+    bits_ |= other.bits_;
+    return *this;
+  }
   bool operator==(const SampleFields&) const = default;
 
  private:

@@ -77,6 +77,48 @@ class Demodulation final : public PixelStage {
     // taps' unit, and each phase image's noise variance from its tap sum.
     const TapChain chain = ctx.tap_chain ? *ctx.tap_chain : TapChain{};
     const double min_amplitude = min_amplitude_e_ * chain.gain;
+    if (groups.size() == 1) {
+      // One frequency (the usual case): a row at a time, the sums of every pixel in loops the
+      // compiler vectorises, then the arc tangents; the same operations in the same order as
+      // the general loop below, so the same bits.
+      const FrequencyGroup& group = groups[0];
+      const double images = double(n);
+      tbb::parallel_for(0, h, [&](int v) {
+        std::vector<double> sum(size_t(w), 0.0), re(size_t(w), 0.0), im(size_t(w), 0.0), variance(size_t(w), 0.0);
+        const size_t row = size_t(v) * w;
+        for (size_t i = 0; i < n; ++i) {
+          const float* ai = a[i] + row;
+          const float* bi = b[i] + row;
+          float* phase_i = phase[i] + row;
+          const double cos_tau = group.cos_tau[i], sin_tau = group.sin_tau[i];
+          for (int u = 0; u < w; ++u) {
+            const double d = double(ai[u]) - double(bi[u]), tap_sum = double(ai[u]) + double(bi[u]);
+            phase_i[u] = float(d);
+            sum[u] += tap_sum;
+            re[u] += d * cos_tau;
+            im[u] -= d * sin_tau;
+            variance[u] += chain.difference_variance(tap_sum);
+          }
+        }
+        for (int u = 0; u < w; ++u) {
+          const size_t p = row + u;
+          const double sigma = std::sqrt(2.0 * (variance[u] / images) / images);
+          double phi = std::atan2(float(im[u]), float(re[u]));
+          if (phi < 0) phi += 2 * M_PI;
+          const double amp = 2.0 / images * std::sqrt(re[u] * re[u] + im[u] * im[u]);
+          double d = phi / (2 * M_PI) * group.range_m;
+          if (d >= range_m) d -= range_m;
+          const bool bright = amp > min_amplitude && amp > min_snr_ * sigma;
+          intensity[p] = float(sum[u] / double(n));
+          amplitude[p] = float(amp / 1.0);
+          const bool ok = bright && !(saturated && saturated[p]);
+          valid[p] = ok ? 1 : 0;
+          distance[p] = ok ? float(d) : 0.0f;
+          depth[p] = ok ? float(d * ctx.lens->chief_ray(u, v).z()) : 0.0f;
+        }
+      });
+      return;
+    }
     tbb::parallel_for(0, h, [&](int v) {
       std::vector<double> group_distance(groups.size()), group_amplitude(groups.size()), group_sigma(groups.size());
       for (int u = 0; u < w; ++u) {

@@ -1,0 +1,195 @@
+// Whole frames at VGA against a bare Embree loop, in one run: a 640 x 480, 1 sample per pixel,
+// 4-phase frame of a 100k-triangle height field, rendered and its default channels written as
+// npy the way `tofsim render` does (two background writers behind a queue of two frames), for
+// a frame in which nothing moves and one with a moving object; the bare loop casts only the
+// camera rays of one image in 16-wide packets, no shading. Rows without writing, the old way
+// of tracing a still frame (each exposure and the ground truth apart), and the writing alone
+// (the floor the file system sets) say where the time goes.
+//   ./build/bench/frame_bench
+#include <benchmark/benchmark.h>
+#include <embree3/rtcore.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <memory>
+
+#include "tof/io/background_writer.h"
+#include "tof/io/output.h"
+#include "tof/render/embree_device.h"
+#include "tof/render/embree_renderer.h"
+#include "tof/simulator.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+constexpr int kFrames = 8;  // per iteration
+
+const fs::path& work_dir() {
+  static const fs::path dir = [] {
+    fs::path d = fs::temp_directory_path() / "tofsim_frame_bench";
+    fs::remove_all(d);
+    fs::create_directories(d);
+    return d;
+  }();
+  return dir;
+}
+
+// A bumpy 224 x 224-quad height field (100,352 triangles) 4 m wide, as a binary PLY.
+void write_height_field(const fs::path& path) {
+  const int quads = 224, n = quads + 1;
+  std::ofstream out(path, std::ios::binary);
+  out << "ply\nformat binary_little_endian 1.0\nelement vertex " << n * n
+      << "\nproperty float x\nproperty float y\nproperty float z\nelement face " << 2 * quads * quads
+      << "\nproperty list uchar int vertex_indices\nend_header\n";
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const float v[3] = {-2 + 4.0f * i / quads, -2 + 4.0f * j / quads, 0.0f};
+      const float z = 0.02f * std::sin(40 * v[0]) * std::cos(37 * v[1]);
+      out.write(reinterpret_cast<const char*>(v), 8).write(reinterpret_cast<const char*>(&z), 4);
+    }
+  for (int j = 0; j < quads; ++j)
+    for (int i = 0; i < quads; ++i) {
+      const int a = j * n + i, b = a + 1, c = a + n + 1, d = a + n;
+      const int triangles[2][3] = {{a, b, c}, {a, c, d}};
+      for (const auto& t : triangles) {
+        const uint8_t three = 3;
+        out.write(reinterpret_cast<const char*>(&three), 1).write(reinterpret_cast<const char*>(t), 12);
+      }
+    }
+}
+
+// The scene: the height field 2 m in front filling the 60-degree view; `moving`: it slides
+// sideways (keys), so every phase image is traced at its own time.
+tof::Simulator& simulator(bool moving) {
+  static std::map<bool, std::unique_ptr<tof::Simulator>> sims;
+  auto& sim = sims[moving];
+  if (!sim) {
+    const fs::path mesh = work_dir() / "field.ply";
+    if (!fs::exists(mesh)) write_height_field(mesh);
+    std::string scene = "format = 1\n[sensor]\nresolution = [640, 480]\nfov_deg = 60.0\n[sequence]\nframes = " +
+                        std::to_string(kFrames) + "\n[[object]]\nname = \"field\"\nfile = \"field.ply\"\nposition = [0.0, 0.0, -2.0]\n";
+    if (moving)
+      scene += "keys = [ { time_s = 0.0, position = [0.0, 0.0, -2.0] }, { time_s = 10.0, position = [1.0, 0.0, -2.0] } ]\n";
+    const fs::path file = work_dir() / (moving ? "moving.toml" : "still.toml");
+    std::ofstream(file) << scene;
+    sim = std::make_unique<tof::Simulator>(tof::parse_scene_file(file.string()), 1);
+  }
+  return *sim;
+}
+
+void count_frames(benchmark::State& state) {
+  state.counters["frames/s"] = benchmark::Counter(kFrames, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["ms/frame"] =
+      benchmark::Counter(kFrames * 1e-3, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+
+// Rendering and writing the default channels as npy, as `tofsim render` does.
+void render_and_write(benchmark::State& state, bool moving, bool apart) {
+  tof::Simulator& sim = simulator(moving);
+  sim.set_trace_each_exposure(apart);
+  const std::string root = (work_dir() / "out").string();
+  fs::remove_all(root);
+  tof::OutputDirectory out(sim.export_context(root, sim.default_channels()), {"npy"});
+  out.prepare();
+  for (auto _ : state) {
+    tof::BackgroundWriter writer([&](const tof::Frame& frame) { out.write_frame(frame); }, 2, 2);
+    for (int f = 0; f < kFrames; ++f) writer.push(sim.render(f));
+    writer.finish();
+  }
+  sim.set_trace_each_exposure(false);
+  count_frames(state);
+}
+
+void BM_StillFrameWritten(benchmark::State& state) { render_and_write(state, false, false); }
+void BM_StillFrameWrittenTracedApart(benchmark::State& state) { render_and_write(state, false, true); }
+void BM_MovingFrameWritten(benchmark::State& state) { render_and_write(state, true, false); }
+
+void render_only(benchmark::State& state, bool moving) {
+  tof::Simulator& sim = simulator(moving);
+  for (auto _ : state)
+    for (int f = 0; f < kFrames; ++f) benchmark::DoNotOptimize(sim.render(f));
+  count_frames(state);
+}
+
+void BM_StillFrameRendered(benchmark::State& state) { render_only(state, false); }
+void BM_MovingFrameRendered(benchmark::State& state) { render_only(state, true); }
+
+// The writing alone: the same frames' default channels, rendered beforehand.
+void BM_WriteOnly(benchmark::State& state) {
+  tof::Simulator& sim = simulator(false);
+  std::vector<tof::Frame> frames;
+  for (int f = 0; f < kFrames; ++f) frames.push_back(sim.render(f));
+  const std::string root = (work_dir() / "out_write").string();
+  fs::remove_all(root);
+  tof::OutputDirectory out(sim.export_context(root, sim.default_channels()), {"npy"});
+  out.prepare();
+  for (auto _ : state) {
+    tof::BackgroundWriter writer([&](const tof::Frame& frame) { out.write_frame(frame); }, 2, 2);
+    for (const tof::Frame& f : frames) writer.push(tof::Frame(f));
+    writer.finish();
+  }
+  count_frames(state);
+}
+
+// The camera rays of one 640 x 480 image through rtcIntersect16 and nothing else, in 16 x 16
+// pixel tiles on the same threads (`images` of them per "frame", as ms/frame counts).
+void BM_BareCameraRays(benchmark::State& state) {
+  tof::Simulator& sim = simulator(false);
+  const tof::Intrinsics& k = sim.intrinsics();
+  const int tile = 16, tiles_x = (k.width + tile - 1) / tile, tiles_y = (k.height + tile - 1) / tile;
+  std::vector<std::vector<Eigen::Vector3f>> tiles(size_t(tiles_x) * tiles_y);
+  for (int v = 0; v < k.height; ++v)
+    for (int u = 0; u < k.width; ++u)
+      tiles[size_t(v / tile) * tiles_x + u / tile].push_back(
+          Eigen::Vector3f(float((u + 0.5 - k.cx) / k.fx), float(-(v + 0.5 - k.cy) / k.fy), -1.0f).normalized());
+  RTCScene scene = static_cast<RTCScene>(tof::EmbreeRenderer::embree_scene(*sim.renderer().pose(0.0)));
+  const int images = int(state.range(0));
+  for (auto _ : state)
+    for (int f = 0; f < kFrames * images; ++f)
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, tiles.size()), [&](const tbb::blocked_range<size_t>& r) {
+        tof::set_tracing_float_mode();
+        RTCIntersectContext context;
+        rtcInitIntersectContext(&context);
+        context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+        alignas(64) RTCRayHit16 packet;
+        alignas(64) int valid[16];
+        for (size_t t = r.begin(); t != r.end(); ++t) {
+          const auto& rays = tiles[t];
+          for (size_t first = 0; first < rays.size(); first += 16) {
+            for (int lane = 0; lane < 16; ++lane) {
+              valid[lane] = first + lane < rays.size() ? -1 : 0;
+              const Eigen::Vector3f& d = rays[std::min(first + lane, rays.size() - 1)];
+              packet.ray.org_x[lane] = packet.ray.org_y[lane] = packet.ray.org_z[lane] = 0.0f;
+              packet.ray.dir_x[lane] = d.x(), packet.ray.dir_y[lane] = d.y(), packet.ray.dir_z[lane] = d.z();
+              packet.ray.tnear[lane] = 0.0f;
+              packet.ray.tfar[lane] = std::numeric_limits<float>::infinity();
+              packet.ray.mask[lane] = 0xFFFFFFFF;
+              packet.ray.time[lane] = 0.0f;
+              packet.ray.flags[lane] = 0;
+              packet.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
+            }
+            rtcIntersect16(valid, scene, &context, &packet);
+            benchmark::DoNotOptimize(packet.hit.geomID[0]);
+          }
+        }
+      });
+  count_frames(state);
+}
+
+}  // namespace
+
+BENCHMARK(BM_BareCameraRays)->Arg(1)->Arg(4)->ArgName("images")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StillFrameWritten)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StillFrameWrittenTracedApart)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StillFrameRendered)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_MovingFrameWritten)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_MovingFrameRendered)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_WriteOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+BENCHMARK_MAIN();
