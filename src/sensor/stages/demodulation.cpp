@@ -84,12 +84,17 @@ class Demodulation final : public PixelStage {
       const FrequencyGroup& group = groups[0];
       const double images = double(n);
       tbb::parallel_for(0, h, [&](int v) {
-        std::vector<double> sum(size_t(w), 0.0), re(size_t(w), 0.0), im(size_t(w), 0.0), variance(size_t(w), 0.0);
+        std::vector<double> sums(4 * size_t(w), 0.0);
+        double* __restrict sum = sums.data();
+        double* __restrict re = sum + w;
+        double* __restrict im = re + w;
+        double* __restrict variance = im + w;
+        const TapChain noise = chain;  // locals: no store below can change them
         const size_t row = size_t(v) * w;
         for (size_t i = 0; i < n; ++i) {
-          const float* ai = a[i] + row;
-          const float* bi = b[i] + row;
-          float* phase_i = phase[i] + row;
+          const float* __restrict ai = a[i] + row;
+          const float* __restrict bi = b[i] + row;
+          float* __restrict phase_i = phase[i] + row;
           const double cos_tau = group.cos_tau[i], sin_tau = group.sin_tau[i];
           for (int u = 0; u < w; ++u) {
             const double d = double(ai[u]) - double(bi[u]), tap_sum = double(ai[u]) + double(bi[u]);
@@ -97,7 +102,7 @@ class Demodulation final : public PixelStage {
             sum[u] += tap_sum;
             re[u] += d * cos_tau;
             im[u] -= d * sin_tau;
-            variance[u] += chain.difference_variance(tap_sum);
+            variance[u] += noise.difference_variance(tap_sum);
           }
         }
         for (int u = 0; u < w; ++u) {
