@@ -88,12 +88,18 @@ Frame Simulator::gather_taps(int frame_index, int path_pass, const std::function
   if (pipeline_->empty()) return frame;
 
   StageContext context{&scene_.desc, &t, &lens_, seed_, intrinsics_.width, intrinsics_.height, &pipeline_->tap_chain()};
-  const size_t pixels = size_t(intrinsics_.width) * intrinsics_.height;
+  // The sample stages add straight into the frame's (zeroed) tap channels.
   TapSums taps;
-  taps.a.assign(t.exposures.size(), FrameVector<float>(pixels, 0.0f));
-  taps.b = taps.a;
+  const size_t pixels = size_t(intrinsics_.width) * intrinsics_.height;
+  for (size_t i = 0; i < t.exposures.size(); ++i) {
+    taps.a.emplace_back(frame.add(fmt::format("tap_a_{}", i), DType::f32, intrinsics_.width, intrinsics_.height).data<float>(), pixels);
+    taps.b.emplace_back(frame.add(fmt::format("tap_b_{}", i), DType::f32, intrinsics_.width, intrinsics_.height).data<float>(), pixels);
+  }
   const bool transient = t.exposures.size() > 0 && scene_.desc.transient && pipeline_->has("transient");
-  if (transient) taps.transient.assign(pixels * size_t(scene_.desc.transient->bins), 0.0f);
+  if (transient) {
+    const int bins = scene_.desc.transient->bins;
+    taps.transient = {frame.add("transient", DType::f32, intrinsics_.width, intrinsics_.height, bins).data<float>(), pixels * size_t(bins)};
+  }
   tbb::enumerable_thread_specific<SampleValues> scratch;
   const uint64_t paths = path_key(frame_index, path_pass);
   if (still) {
@@ -131,16 +137,6 @@ Frame Simulator::gather_taps(int frame_index, int path_pass, const std::function
           },
           sample_fields(), path_pass);
     }
-  }
-  for (size_t i = 0; i < t.exposures.size(); ++i) {
-    Channel& a = frame.add(fmt::format("tap_a_{}", i), DType::f32, intrinsics_.width, intrinsics_.height);
-    std::copy(taps.a[i].begin(), taps.a[i].end(), a.data<float>());
-    Channel& b = frame.add(fmt::format("tap_b_{}", i), DType::f32, intrinsics_.width, intrinsics_.height);
-    std::copy(taps.b[i].begin(), taps.b[i].end(), b.data<float>());
-  }
-  if (transient) {
-    Channel& c = frame.add("transient", DType::f32, intrinsics_.width, intrinsics_.height, scene_.desc.transient->bins);
-    std::copy(taps.transient.begin(), taps.transient.end(), c.data<float>());
   }
   return frame;
 }

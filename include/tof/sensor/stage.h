@@ -8,6 +8,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <span>
 #include <vector>
 
 #include "tof/core/frame.h"
@@ -126,11 +127,13 @@ struct SampleValues {
 };
 
 // Per-exposure tap sums of the frame, [exposure][pixel].
+// The frame's tap channels (tap_a_<i>, tap_b_<i> per exposure) that sample stages add into,
+// pixel-indexed.
 struct TapSums {
-  std::vector<FrameVector<float>> a, b;
+  std::vector<std::span<float>> a, b;
   // [pixel * bins + bin]: the first exposure's signal electrons over path length, when the
-  // scene has [transient] (channel `transient`).
-  FrameVector<float> transient;
+  // scene has [transient] (channel `transient`; else empty).
+  std::span<float> transient;
 };
 
 class SampleStage {

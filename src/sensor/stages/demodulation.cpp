@@ -8,6 +8,7 @@
 #include <tbb/parallel_for.h>
 
 #include "tof/core/error.h"
+#include "tof/core/target_clones.h"
 
 #include "stages.h"
 
@@ -37,6 +38,24 @@ std::vector<FrequencyGroup> frequency_groups(const std::vector<Exposure>& exposu
     g->sin_tau.push_back(std::sin(exposures[i].phase_offset_rad));
   }
   return groups;
+}
+
+// One phase image's part of a row's sums (tap difference D = A - B and sum A + B): the phase
+// image D itself, sum += A + B, re += D cos tau, im -= D sin tau and the difference's noise
+// variance. A loop the compiler vectorises; IEEE operations in the same order as one pixel at a
+// time, so the same bits.
+TOF_TARGET_CLONES void add_phase_image(int n, const float* __restrict a, const float* __restrict b, double cos_tau,
+                                       double sin_tau, const TapChain noise, float* __restrict phase,
+                                       double* __restrict sum, double* __restrict re, double* __restrict im,
+                                       double* __restrict variance) {
+  for (int u = 0; u < n; ++u) {
+    const double d = double(a[u]) - double(b[u]), tap_sum = double(a[u]) + double(b[u]);
+    phase[u] = float(d);
+    sum[u] += tap_sum;
+    re[u] += d * cos_tau;
+    im[u] -= d * sin_tau;
+    variance[u] += noise.difference_variance(tap_sum);
+  }
 }
 
 class Demodulation final : public PixelStage {
@@ -89,22 +108,10 @@ class Demodulation final : public PixelStage {
         double* __restrict re = sum + w;
         double* __restrict im = re + w;
         double* __restrict variance = im + w;
-        const TapChain noise = chain;  // locals: no store below can change them
         const size_t row = size_t(v) * w;
-        for (size_t i = 0; i < n; ++i) {
-          const float* __restrict ai = a[i] + row;
-          const float* __restrict bi = b[i] + row;
-          float* __restrict phase_i = phase[i] + row;
-          const double cos_tau = group.cos_tau[i], sin_tau = group.sin_tau[i];
-          for (int u = 0; u < w; ++u) {
-            const double d = double(ai[u]) - double(bi[u]), tap_sum = double(ai[u]) + double(bi[u]);
-            phase_i[u] = float(d);
-            sum[u] += tap_sum;
-            re[u] += d * cos_tau;
-            im[u] -= d * sin_tau;
-            variance[u] += noise.difference_variance(tap_sum);
-          }
-        }
+        for (size_t i = 0; i < n; ++i)
+          add_phase_image(w, a[i] + row, b[i] + row, group.cos_tau[i], group.sin_tau[i], chain, phase[i] + row, sum, re,
+                          im, variance);
         for (int u = 0; u < w; ++u) {
           const size_t p = row + u;
           const double sigma = std::sqrt(2.0 * (variance[u] / images) / images);
