@@ -19,6 +19,7 @@
 #include <map>
 #include <memory>
 
+#include "bare_rays.h"
 #include "tof/io/background_writer.h"
 #include "tof/io/output.h"
 #include "tof/render/embree_device.h"
@@ -165,14 +166,7 @@ void BM_BareCameraRays(benchmark::State& state) {
             for (int lane = 0; lane < 16; ++lane) {
               valid[lane] = first + lane < rays.size() ? -1 : 0;
               const Eigen::Vector3f& d = rays[std::min(first + lane, rays.size() - 1)];
-              packet.ray.org_x[lane] = packet.ray.org_y[lane] = packet.ray.org_z[lane] = 0.0f;
-              packet.ray.dir_x[lane] = d.x(), packet.ray.dir_y[lane] = d.y(), packet.ray.dir_z[lane] = d.z();
-              packet.ray.tnear[lane] = 0.0f;
-              packet.ray.tfar[lane] = std::numeric_limits<float>::infinity();
-              packet.ray.mask[lane] = 0xFFFFFFFF;
-              packet.ray.time[lane] = 0.0f;
-              packet.ray.flags[lane] = 0;
-              packet.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
+              tof::bench::set_ray(packet, lane, 0.0f, 0.0f, 0.0f, d.x(), d.y(), d.z());
             }
             rtcIntersect16(valid, scene, &context, &packet);
             benchmark::DoNotOptimize(packet.hit.geomID[0]);

@@ -12,6 +12,7 @@
 #include <cstring>
 #include <limits>
 
+#include "bare_rays.h"
 #include "tof/render/embree_device.h"
 #include "tof/render/embree_renderer.h"
 #include "tof/scene/scene.h"
@@ -46,14 +47,7 @@ std::shared_ptr<Mesh> height_field(int quads) {
 
 // Lane k of a packet: a ray from the origin along (dx, dy, dz), unbounded, at `time`.
 void set_primary_ray(RTCRayHit16& packet, int k, float dx, float dy, float dz, float time = 0.0f) {
-  packet.ray.org_x[k] = packet.ray.org_y[k] = packet.ray.org_z[k] = 0.0f;
-  packet.ray.dir_x[k] = dx, packet.ray.dir_y[k] = dy, packet.ray.dir_z[k] = dz;
-  packet.ray.tnear[k] = 0.0f;
-  packet.ray.tfar[k] = std::numeric_limits<float>::infinity();
-  packet.ray.mask[k] = 0xFFFFFFFF;
-  packet.ray.time[k] = time;
-  packet.ray.flags[k] = 0;
-  packet.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+  tof::bench::set_ray(packet, k, 0.0f, 0.0f, 0.0f, dx, dy, dz, time);
 }
 
 struct Setup {

@@ -19,6 +19,7 @@
 
 #include <fmt/format.h>
 
+#include "bare_rays.h"
 #include "tof/core/random.h"
 #include "tof/render/embree_device.h"
 #include "tof/render/embree_renderer.h"
@@ -118,14 +119,7 @@ Counts bare_loop(RTCScene scene, const Simulator& sim, const Counts& quota) {
             (rotation * Eigen::Vector3f(float((i % k.width - k.cx) / k.fx), -float((i / k.width - k.cy) / k.fy), -1.0f))
                 .normalized();
         valid[lane] = first + lane < pixels ? -1 : 0;
-        packet.ray.org_x[lane] = centre.x(), packet.ray.org_y[lane] = centre.y(), packet.ray.org_z[lane] = centre.z();
-        packet.ray.dir_x[lane] = d.x(), packet.ray.dir_y[lane] = d.y(), packet.ray.dir_z[lane] = d.z();
-        packet.ray.tnear[lane] = 0.0f;
-        packet.ray.tfar[lane] = std::numeric_limits<float>::infinity();
-        packet.ray.mask[lane] = 0xFFFFFFFF;
-        packet.ray.time[lane] = 0.0f;
-        packet.ray.flags[lane] = 0;
-        packet.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
+        tof::bench::set_ray(packet, lane, centre.x(), centre.y(), centre.z(), d.x(), d.y(), d.z());
       }
       rtcIntersect16(valid, scene, &coherent, &packet);
       for (int lane = 0; lane < 16; ++lane) {
