@@ -298,6 +298,19 @@ position = [0.0, 0.0, -1.2]
         refl = np.load(os.path.join(out, "reflectivity", "000001.npy"))
         np.testing.assert_array_equal(refl, np.float32(0.5))
 
+    def test_frames_with_a_stride(self):
+        scene = self.write("plane.toml", PLANE)
+        for spec, expected in (("0:3:2", ["000000.npy", "000002.npy"]), ("1::5", ["000001.npy"]), ("0:3", ["000000.npy", "000001.npy", "000002.npy"])):
+            out = os.path.join(self.dir, "out" + spec.replace(":", "_"))
+            r = run("render", scene, "-o", out, "--channels", "gt_depth", "--frames", spec, "-q")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertEqual(sorted(os.listdir(os.path.join(out, "gt_depth"))), expected, spec)
+        for spec in ("0:3:0", "0:3:", "2:1", "0:4"):
+            r = run("render", scene, "-o", os.path.join(self.dir, "bad"), "--frames", spec)
+            self.assertEqual(r.returncode, 2, spec)
+            self.assertIn("--frames " + spec + ": expected A:B or A:B:S", r.stderr)
+            self.assertFalse(os.path.exists(os.path.join(self.dir, "bad")))
+
     def test_channels_selection(self):
         scene = self.write("plane.toml", PLANE)
         out = os.path.join(self.dir, "out")

@@ -70,21 +70,35 @@ std::vector<tof::Override> overrides_of(const Options& o) {
   return out;
 }
 
-// "A:B", "A:" or "A" (one frame); 0 <= A < B <= frames.
-std::pair<int, int> parse_frames(const std::string& spec, int frames) {
-  if (spec.empty()) return {0, frames};
+// "A:B", "A:", "A" (one frame), or with a stride "A:B:S" / "A::S" (A, A + S, ... below B);
+// 0 <= A < B <= frames, S >= 1.
+std::vector<int> parse_frames(const std::string& spec, int frames) {
+  std::vector<int> out;
+  if (spec.empty()) {
+    for (int f = 0; f < frames; ++f) out.push_back(f);
+    return out;
+  }
   auto bad = [&] {
-    return tof::InputError(fmt::format("--frames {}: expected A:B with 0 <= A < B <= {} (sequence.frames)", spec, frames));
+    return tof::InputError(
+        fmt::format("--frames {}: expected A:B or A:B:S with 0 <= A < B <= {} (sequence.frames) and a stride S >= 1", spec,
+                    frames));
   };
   auto parse_int = [&](const std::string& s) {
     if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos || s.size() > 9) throw bad();
     return std::stoi(s);
   };
-  size_t colon = spec.find(':');
-  int a = parse_int(spec.substr(0, colon));
-  int b = colon == std::string::npos ? a + 1 : (colon + 1 == spec.size() ? frames : parse_int(spec.substr(colon + 1)));
-  if (!(0 <= a && a < b && b <= frames)) throw bad();
-  return {a, b};
+  const size_t colon = spec.find(':');
+  const size_t second = colon == std::string::npos ? std::string::npos : spec.find(':', colon + 1);
+  const int a = parse_int(spec.substr(0, colon));
+  int b = a + 1, stride = 1;
+  if (colon != std::string::npos) {
+    const std::string end = spec.substr(colon + 1, second == std::string::npos ? std::string::npos : second - colon - 1);
+    b = end.empty() ? frames : parse_int(end);
+    if (second != std::string::npos) stride = parse_int(spec.substr(second + 1));
+  }
+  if (!(0 <= a && a < b && b <= frames && stride >= 1)) throw bad();
+  for (int f = a; f < b; f += stride) out.push_back(f);
+  return out;
 }
 
 std::vector<std::string> select_channels(const std::string& list, const tof::Simulator& sim) {
@@ -159,7 +173,7 @@ int run_render(const Options& o) {
   const auto started = clock::now();
   // Everything that can be wrong with the input is checked before the first file is written.
   tof::SceneDesc desc = tof::parse_scene_file(o.scene, overrides_of(o));
-  auto [first, last] = parse_frames(o.frames, desc.sequence.frames);
+  const std::vector<int> asked = parse_frames(o.frames, desc.sequence.frames);
   check_frame_fits_memory(desc);
   tof::Simulator sim(std::move(desc), o.seed);
   std::vector<std::string> channels = select_channels(o.channels, sim);
@@ -171,9 +185,9 @@ int run_render(const Options& o) {
   const tof::FolderLock lock = out.claim(meta_head, tof::FolderLock::Mode::exclusive);
   out.write_meta(meta_head, sim.desc(), o.seed);
   std::vector<int> todo;
-  for (int f = first; f < last; ++f)
+  for (int f : asked)
     if (!(o.resume && out.frame_complete(f))) todo.push_back(f);
-  const int skipped = (last - first) - int(todo.size());
+  const int skipped = int(asked.size() - todo.size());
 
   std::optional<tof::Progress> progress;
   if (!o.quiet) progress.emplace(int(todo.size()), ::isatty(STDERR_FILENO) == 1, stderr);
@@ -230,7 +244,9 @@ int main(int argc, char** argv) {
   CLI::App* render = app.add_subcommand("render", "render a scene's frames into an output directory");
   add_scene_options(render);
   render->add_option("-o,--output", o.output, "output directory (created when missing)")->required();
-  render->add_option("--frames", o.frames, "frames A..B-1 as A:B (default: all of sequence.frames)")->type_name("A:B");
+  render->add_option("--frames", o.frames,
+                     "frames A..B-1 as A:B, every S-th of them as A:B:S (A::S to the end; default: all of sequence.frames)")
+      ->type_name("A:B[:S]");
   render->add_option("--threads", o.threads, "worker threads (default: all cores)")->check(CLI::PositiveNumber);
   render->add_option("--seed", o.seed, "seed of every random process (default 0)");
   render->add_option("--channels", o.channels,
