@@ -621,6 +621,39 @@ TEST(Sensor, AdcClippingIsSaturation) {
   EXPECT_EQ(render(top(scene(0.05, 1.1 * amplitude_e))).channels.at("valid").data<uint8_t>()[4 * 9 + 4], 0);
 }
 
+// The read_noise stage takes its standard deviation from its own table, like shot_noise's
+// dark current, else from sensor.read_noise_e: the taps of pixels that see nothing (no
+// signal, no ambient, so no shot noise) scatter with exactly that sigma.
+TEST(Sensor, ReadNoiseTakesItsSigmaFromItsTableOrTheSensor) {
+  auto tap_sigma = [](const std::string& sensor, const std::string& stage) {
+    const Frame f = render(R"(format = 1
+[sensor]
+resolution = [64, 64]
+)" + sensor + R"(
+[[object]]
+name = "far"
+shape = "plane"
+size = [0.1, 0.1]
+position = [5.0, 5.0, -2.0]
+[[pipeline]]
+stage = "read_noise"
+)" + stage, 5);
+    double sum = 0, sum2 = 0;
+    int n = 0;
+    for (const char* tap : {"tap_a_0", "tap_b_1", "tap_a_3"})
+      for (int p = 0; p < 64 * 64; ++p, ++n) {
+        const double t = f.channels.at(tap).data<float>()[p];
+        sum += t, sum2 += t * t;
+      }
+    return std::sqrt(sum2 / n - (sum / n) * (sum / n));
+  };
+  // 12288 draws: the sample sigma is within 2% of the true one with overwhelming probability.
+  EXPECT_NEAR(tap_sigma("read_noise_e = 2.0", "read_noise_e = 4.0\n"), 4.0, 0.08);
+  EXPECT_NEAR(tap_sigma("read_noise_e = 2.0", ""), 2.0, 0.04);
+  EXPECT_THAT(test::input_error_of([&] { tap_sigma("", "read_noise_e = -0.5\n"); }),
+              ::testing::HasSubstr("read_noise_e must be >= 0 (or -1: sensor.read_noise_e)"));
+}
+
 // Validity from the noise the stages add: pixels that see nothing (only read noise and dark
 // current) pass the default 5-sigma rule with probability exp(-12.5) = 4e-6; lit pixels pass.
 TEST(Sensor, PixelsThatSeeNothingAreNotValidUnderNoise) {

@@ -1,6 +1,8 @@
-// Read noise: Gaussian, sensor.read_noise_e standard deviation per tap.
+// Read noise: Gaussian, its table's read_noise_e (else sensor.read_noise_e) standard deviation per tap.
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
+
+#include "tof/core/error.h"
 
 #include "noise_util.h"
 #include "stages.h"
@@ -8,10 +10,17 @@
 namespace tof {
 namespace {
 
+// The stage's own read_noise_e, else the sensor's (its table's default, -1, says "the sensor's").
+double read_noise_of(const StageParams& p, const SceneDesc& scene) {
+  const double own = p.number("read_noise_e");
+  return own >= 0 ? own : scene.sensor.read_noise_e;
+}
+
 class ReadNoise final : public PixelStage {
  public:
+  explicit ReadNoise(double sigma_e) : sigma_e_(sigma_e) {}
   void run(const StageContext& ctx, Frame& frame) const override {
-    const double sigma = ctx.scene->sensor.read_noise_e;
+    const double sigma = sigma_e_ >= 0 ? sigma_e_ : ctx.scene->sensor.read_noise_e;
     if (!ctx.scene->sensor.noise || sigma == 0) return;
     const size_t pixels = size_t(ctx.width) * ctx.height;
     for_each_tap(ctx, frame, [&](float* t, size_t image, int tap) {
@@ -19,6 +28,9 @@ class ReadNoise final : public PixelStage {
       tbb::parallel_for(size_t(0), pixels, [&](size_t p) { t[p] += float(sigma * standard_normal(stream, p)); });
     });
   }
+
+ private:
+  double sigma_e_;  // -1: the sensor's
 };
 
 }  // namespace
@@ -26,17 +38,25 @@ class ReadNoise final : public PixelStage {
 void register_read_noise(StageRegistry& r) {
   StageInfo info{"read_noise",
                   StageKind::pixel,
-                  "Adds Normal(0, sensor.read_noise_e^2) electrons to every tap. Off when sensor.noise = false.",
-                  {},
+                  "Adds Normal(0, sigma^2) electrons to every tap, sigma = read_noise_e (else sensor.read_noise_e). Off "
+                  "when sensor.noise = false.",
+                  {{"read_noise_e", "e-", -1.0, -1.0, 1e9,
+                    "standard deviation per tap; -1 (the default): sensor.read_noise_e"}},
                   {"tap_a_<i>", "tap_b_<i>"},
                   {"tap_a_<i>", "tap_b_<i>"},
                   ""};
-  info.tap_model = [](const StageParams&, const SceneDesc& scene) {
+  info.tap_model = [](const StageParams& p, const SceneDesc& scene) {
     TapModel m;
-    if (scene.sensor.noise) m.variance_e2 = scene.sensor.read_noise_e * scene.sensor.read_noise_e;
+    const double sigma = read_noise_of(p, scene);
+    if (scene.sensor.noise) m.variance_e2 = sigma * sigma;
     return m;
   };
-  r.add(std::move(info), StageRegistry::PixelFactory([](const StageParams&) { return std::make_unique<ReadNoise>(); }));
+  r.add(std::move(info), StageRegistry::PixelFactory([](const StageParams& p) {
+          const double sigma = p.number("read_noise_e");
+          if (sigma < 0 && sigma != -1.0)
+            throw InputError(p.loc_of("read_noise_e"), "read_noise_e must be >= 0 (or -1: sensor.read_noise_e)");
+          return std::make_unique<ReadNoise>(sigma);
+        }));
 }
 
 }  // namespace tof
