@@ -1,5 +1,7 @@
 // The Python module (README.md, "Python"): tofsim.Simulator, register_stage, SceneError.
 // Built as tofsim._tofsim; python/tofsim/__init__.py re-exports it with the Dask helpers.
+#include <cmath>
+
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -21,11 +23,20 @@ using namespace tof;
 
 namespace {
 
-// A Python value as the TOML text of a --set override.
+// A Python value as the TOML text of a --set override. numpy scalars and arrays count as the
+// Python values their tolist() gives; a float stays a TOML float (2.0, not 2).
 std::string toml_value(const py::handle& v) {
+  if (!py::isinstance<py::str>(v) && py::hasattr(v, "tolist") && py::hasattr(v, "dtype"))
+    return toml_value(v.attr("tolist")());
   if (py::isinstance<py::bool_>(v)) return v.cast<bool>() ? "true" : "false";
   if (py::isinstance<py::int_>(v)) return std::to_string(v.cast<long long>());
-  if (py::isinstance<py::float_>(v)) return fmt::format("{}", v.cast<double>());
+  if (py::isinstance<py::float_>(v)) {
+    const double x = v.cast<double>();
+    if (!std::isfinite(x)) return std::isnan(x) ? "nan" : x > 0 ? "inf" : "-inf";
+    std::string text = fmt::format("{}", x);
+    if (text.find_first_of(".eE") == std::string::npos) text += ".0";
+    return text;
+  }
   if (py::isinstance<py::str>(v)) {
     std::string out = "\"";
     for (char c : v.cast<std::string>()) {
@@ -45,14 +56,20 @@ std::string toml_value(const py::handle& v) {
       items.push_back(fmt::format("{} = {}", key.cast<std::string>(), toml_value(value)));
     return fmt::format("{{ {} }}", fmt::join(items, ", "));
   }
-  throw py::type_error("an override value must be a bool, number, string, list or dict, not " +
+  throw py::type_error("an override value must be a bool, number, string, list, dict, numpy value or None, not " +
                        std::string(py::str(v.get_type())));
 }
 
+// A dict of dotted key -> value, like --set; None removes the key, like --unset (removals
+// first, as on the command line).
 std::vector<Override> overrides_of(const py::object& overrides) {
   std::vector<Override> out;
   if (overrides.is_none()) return out;
-  for (const auto& [key, value] : overrides.cast<py::dict>()) out.push_back({key.cast<std::string>(), toml_value(value)});
+  const py::dict dict = overrides.cast<py::dict>();
+  for (const auto& [key, value] : dict)
+    if (value.is_none()) out.push_back(removal_of(key.cast<std::string>()));
+  for (const auto& [key, value] : dict)
+    if (!value.is_none()) out.push_back({key.cast<std::string>(), toml_value(value)});
   return out;
 }
 

@@ -267,6 +267,35 @@ TEST(SceneDesc, OverridesAreCheckedLikeFileValues) {
   EXPECT_THROW(parse_override("novalue"), InputError);
 }
 
+TEST(SceneDesc, UnsetRemovesAKeySoAnotherCanReplaceIt) {
+  const std::string fov = "format = 1\n[sensor]\nfov_deg = 50.0\n[[object]]\nshape = \"plane\"\n";
+  // fx / fy with fov_deg still there would be two truths for the optics.
+  EXPECT_THAT(error_of(fov, {parse_override("sensor.fx=300"), parse_override("sensor.fy=300")}), HasSubstr("fov_deg"));
+  const SceneDesc s = parse(fov, {removal_of("sensor.fov_deg"), parse_override("sensor.fx=300"), parse_override("sensor.fy=300")});
+  EXPECT_DOUBLE_EQ(s.sensor.fx.value_or(0), 300.0);
+  EXPECT_THAT(error_of(fov, {removal_of("sensor.fov_dge")}),
+              StartsWith("--unset sensor.fov_dge: error: the scene has no sensor.fov_dge to remove"));
+  EXPECT_THAT(error_of(fov, {removal_of("camera.position")}), StartsWith("--unset camera.position: error: the scene has no camera"));
+  EXPECT_THROW(removal_of("sensor.fx=3"), InputError);
+}
+
+TEST(SceneDesc, PipelineEntriesAreAddressedByIndexNameOrTheirOneStage) {
+  const std::string scene = "format = 1\n[[object]]\nshape = \"plane\"\n[[pipeline]]\nstage = \"demodulation\"\n"
+                            "[[pipeline]]\nname = \"error\"\nstage = \"expression\"\noutput = \"e\"\nexpression = \"distance\"\n"
+                            "[[pipeline]]\nname = \"twice\"\nstage = \"expression\"\noutput = \"f\"\nexpression = \"depth\"\n";
+  SceneDesc s = parse(scene, {parse_override("pipeline.demodulation.min_snr=3"), parse_override("pipeline.error.output=err"),
+                              parse_override("pipeline.2.output=g")});
+  EXPECT_EQ(std::get<double>(s.pipeline[0].values.at("min_snr")), 3.0);
+  EXPECT_EQ(s.pipeline[1].name, "error");
+  EXPECT_EQ(std::get<std::string>(s.pipeline[1].values.at("output")), "err");
+  EXPECT_EQ(s.pipeline[1].values.count("name"), 0u) << "a name is not a stage parameter";
+  EXPECT_EQ(std::get<std::string>(s.pipeline[2].values.at("output")), "g");
+  EXPECT_THAT(error_of(scene, {parse_override("pipeline.expression.output=x")}),
+              HasSubstr("pipeline.expression is ambiguous: 2 entries run that stage"));
+  EXPECT_THAT(error_of(scene, {parse_override("pipeline.adc.bits=10")}),
+              HasSubstr("pipeline.adc matches no element (use an index from 0 or a name, or a stage's name)"));
+}
+
 TEST(SceneDesc, FileErrors) {
   EXPECT_THAT(test::input_error_of([] { parse_scene_file("/nonexistent/scene.toml"); }),
               StartsWith("/nonexistent/scene.toml: error: no such scene file"));

@@ -45,6 +45,7 @@ struct Options {
   int threads = 0;
   uint64_t seed = 0;
   std::vector<std::string> overrides;
+  std::vector<std::string> removals;
   std::string channels;
   std::string formats = "npy";
   bool resume = false;
@@ -65,7 +66,9 @@ std::vector<std::string> split_list(const std::string& s) {
 }
 
 std::vector<tof::Override> overrides_of(const Options& o) {
+  // Removals first, so that --unset sensor.fov_deg --set sensor.fx=500 swaps one for the other.
   std::vector<tof::Override> out;
+  for (const auto& key : o.removals) out.push_back(tof::removal_of(key));
   for (const auto& s : o.overrides) out.push_back(tof::parse_override(s));
   return out;
 }
@@ -240,6 +243,9 @@ int main(int argc, char** argv) {
     cmd->add_option("scene", o.scene, "scene file (TOML, format = 1)")->required();
     cmd->add_option("--set", o.overrides, "override one scene key, e.g. --set sensor.modulation_frequency_hz=30e6")
         ->type_name("KEY=VALUE");
+    cmd->add_option("--unset", o.removals,
+                    "remove one scene key before the --set overrides, e.g. --unset sensor.fov_deg --set sensor.fx=500")
+        ->type_name("KEY");
   };
   CLI::App* render = app.add_subcommand("render", "render a scene's frames into an output directory");
   add_scene_options(render);

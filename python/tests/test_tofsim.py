@@ -215,6 +215,27 @@ bin_m = 0.1
         self.assertEqual(meta["scene"]["object"][0]["nir_reflectivity"], 0.25)
         self.assertEqual(sim.render(0)["distance"].shape, (10, 20))
 
+    def test_overrides_take_numpy_values_floats_and_removals(self):
+        # Domain randomisation draws with numpy: scalars and arrays are taken as their Python values.
+        rng = np.random.default_rng(3)
+        reflectivity = np.float32(rng.uniform(0.2, 0.8))
+        sim = tofsim.Simulator(self.scene(), overrides={"object.wall.nir_reflectivity": reflectivity,
+                                                        "sensor.resolution": np.array([16, 8]),
+                                                        "object.wall.position": np.array([0.0, 0.0, -2.5]),
+                                                        "sensor.noise": np.bool_(False),
+                                                        "sequence.frames": np.int64(2)})
+        meta = sim.meta
+        self.assertAlmostEqual(meta["scene"]["object"][0]["nir_reflectivity"], float(reflectivity), places=6)
+        self.assertEqual((meta["width"], meta["height"], len(meta["frames"])), (16, 8, 2))
+        np.testing.assert_allclose(sim.render(0)["gt_depth"], 2.5, rtol=1e-5)
+        # A whole float stays a float: fov_deg = 40.0, not 40.
+        self.assertIn("sensor.fov_deg=40.0", tofsim.Simulator(self.scene(), overrides={"sensor.fov_deg": 40.0}).meta["run"]["overrides"])
+        # None removes a key (like --unset), before the other overrides.
+        sim = tofsim.Simulator(self.scene(), overrides={"sensor.fx": 20.0, "sensor.fy": 20.0, "sensor.fov_deg": None})
+        self.assertEqual(sim.meta["fx"], 20.0)
+        with self.assertRaisesRegex(tofsim.SceneError, r"--unset sensor.fovdeg: error: the scene has no sensor.fovdeg"):
+            tofsim.Simulator(self.scene(), overrides={"sensor.fovdeg": None})
+
     def test_help_is_useful(self):
         text = pydoc.render_doc(tofsim)
         for word in ["Simulator", "render", "register_stage", "SceneError", "render_on_dask", "frame_count", "meta",

@@ -232,7 +232,7 @@ json make_meta(const SceneDesc& scene, const Intrinsics& k, const RunInfo& run, 
       channels[name] = {{"meaning", "written by a [[pipeline]] stage of this scene (its type is in the npy header)"}};
   }
   json overrides = json::array();
-  for (const Override& o : scene.overrides) overrides.push_back(o.key + "=" + o.value);
+  for (const Override& o : scene.overrides) overrides.push_back(o.remove ? "unset " + o.key : o.key + "=" + o.value);
   // What identifies the run beyond the resolved scene (run_identity.h).
   std::vector<std::string> channel_set = run.channels;  // their order changes no file
   std::sort(channel_set.begin(), channel_set.end());

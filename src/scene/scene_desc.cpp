@@ -40,6 +40,12 @@ Override parse_override(const std::string& key_equals_value) {
   return {key_equals_value.substr(0, eq), key_equals_value.substr(eq + 1)};
 }
 
+Override removal_of(const std::string& key) {
+  if (key.empty() || key.find('=') != std::string::npos)
+    throw InputError(fmt::format("--unset expects a KEY (a dotted path, no value), got '{}'", key));
+  return {key, "", true};
+}
+
 namespace {
 
 // The longest sequence: meta.json lists every frame (about 1 kB each with four phase images).
@@ -71,14 +77,16 @@ bool is_table_array(const std::string& key) {
 // like a value written in the file. Arrays of tables are addressed by index or by `name`:
 // object.0.nir_reflectivity or object.wall.nir_reflectivity.
 void apply_override(toml::table& root, const Override& o) {
-  const std::string origin = fmt::format("--set {}={}", o.key, o.value);
+  const std::string origin = o.origin();
   toml::table parsed;
-  try {
-    parsed = toml::parse("v = " + o.value, origin);
-  } catch (const toml::parse_error&) {
-    // A bare word such as `square` is a string.
-    parsed = toml::parse("v = \"\"", origin);
-    parsed.insert_or_assign("v", o.value);
+  if (!o.remove) {
+    try {
+      parsed = toml::parse("v = " + o.value, origin);
+    } catch (const toml::parse_error&) {
+      // A bare word such as `square` is a string.
+      parsed = toml::parse("v = \"\"", origin);
+      parsed.insert_or_assign("v", o.value);
+    }
   }
   std::vector<std::string> parts = split(o.key, '.');
   if (parts.empty() || std::any_of(parts.begin(), parts.end(), [](auto& p) { return p.empty(); }))
@@ -100,6 +108,8 @@ void apply_override(toml::table& root, const Override& o) {
                                                         parts[i] == "light" ? " (its one default light is light.0)" : ""));
       }
     }
+    if (!child && o.remove)
+      throw InputError(SourceLoc{origin}, fmt::format("the scene has no {}", fmt::join(parts.begin(), parts.begin() + long(i) + 1, ".")));
     if (!child) {
       table->insert(parts[i], toml::table{});
       child = table->get(parts[i]);
@@ -116,17 +126,33 @@ void apply_override(toml::table& root, const Override& o) {
     const std::string& selector = parts[++i];
     toml::table* element = nullptr;
     bool is_index = !selector.empty() && std::all_of(selector.begin(), selector.end(), ::isdigit);
+    // By index, by `name`, or (pipeline entries) by the stage's name when one entry has it.
+    std::vector<toml::table*> by_stage;
     for (size_t k = 0; k < arr->size(); ++k) {
       auto t = arr->get(k)->as_table();
       if (!t) continue;
       bool match = is_index ? (k == std::stoul(selector))
                             : (t->get("name") && t->get("name")->value_or(std::string()) == selector);
       if (match) element = t;
+      if (!is_index && parts[i - 1] == "pipeline" && t->get("stage") && t->get("stage")->value_or(std::string()) == selector)
+        by_stage.push_back(t);
     }
+    if (!element && by_stage.size() > 1)
+      throw InputError(SourceLoc{origin}, fmt::format("pipeline.{} is ambiguous: {} entries run that stage (give them names, "
+                                                      "or use an index from 0)",
+                                                      selector, by_stage.size()));
+    if (!element && by_stage.size() == 1) element = by_stage[0];
     if (!element)
       throw InputError(SourceLoc{origin},
-                       fmt::format("{}.{} matches no element (use an index from 0 or a name)", parts[i - 1], selector));
+                       fmt::format("{}.{} matches no element (use an index from 0 or a name{})", parts[i - 1], selector,
+                                   parts[i - 1] == "pipeline" ? ", or a stage's name" : ""));
     table = element;
+  }
+  if (o.remove) {
+    if (!table->contains(parts.back()))
+      throw InputError(SourceLoc{origin}, fmt::format("the scene has no {} to remove", o.key));
+    table->erase(parts.back());
+    return;
   }
   table->insert_or_assign(parts.back(), std::move(*parsed.get("v")));
 }
@@ -886,6 +912,10 @@ StageDesc read_stage(const toml::table& t, size_t index, SceneDesc& scene) {
       auto s = std::get_if<std::string>(&*value);
       if (!s || s->empty()) throw InputError(loc_of(v), fmt::format("{}.stage must be a stage name", prefix));
       stage.stage = *s;
+    } else if (key == "name") {
+      auto s = std::get_if<std::string>(&*value);
+      if (!s || s->empty()) throw InputError(loc_of(v), fmt::format("{}.name must be a non-empty string", prefix));
+      stage.name = *s;
     } else {
       stage.values[key] = *value;
       stage.value_locations[key] = loc_of(v);

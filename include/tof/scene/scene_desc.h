@@ -223,6 +223,7 @@ using ParameterValue = std::variant<double, bool, std::string>;
 // declaration when the pipeline is built, so they are kept here as they were written.
 struct StageDesc {
   std::string stage;
+  std::string name;  // optional, for --set pipeline.NAME.KEY (else the stage's name, if it appears once)
   std::map<std::string, ParameterValue> values;
   std::map<std::string, SourceLoc> value_locations;
   SourceLoc loc;
@@ -230,9 +231,14 @@ struct StageDesc {
 
 // One `--set KEY=VALUE` override. VALUE is TOML (30e6, true, [1, 2], "text"); a bare word
 // that is not TOML is taken as a string.
+// One --set KEY=VALUE (VALUE as TOML text), or one --unset KEY (`remove`: the key is taken out
+// of the scene, e.g. fov_deg to give fx / fy instead).
 struct Override {
   std::string key;
   std::string value;
+  bool remove = false;
+  // As the command line wrote it: "--set KEY=VALUE" or "--unset KEY".
+  std::string origin() const { return remove ? "--unset " + key : "--set " + key + "=" + value; }
 };
 
 struct SceneDesc {
@@ -258,6 +264,8 @@ struct SceneDesc {
 };
 
 Override parse_override(const std::string& key_equals_value);
+// --unset KEY.
+Override removal_of(const std::string& key);
 
 // The scene file with `overrides` applied, as TOML text that parse_scene_file reads back to
 // the same scene (comments and layout are not kept). Relative model (`file`) and `plugin`
