@@ -518,6 +518,17 @@ position = [0.0, 0.0, -1.2]
         self.write("nothing.obj", "# no faces\n")
         self.expect_bad_input(["render", empty, "-o", out], r"nothing.obj", out)
 
+    def test_stages_lists_a_plugins_stages(self):
+        plugin = os.environ.get("TOF_EXAMPLE_PLUGIN") or os.path.join(os.path.dirname(TOFSIM), "libtofsim_example_stage.so")
+        r = run("stages", "--plugin", plugin)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("example_offset", r.stdout)
+        self.assertIn("offset_m", r.stdout)
+        self.assertNotIn("example_offset", run("stages").stdout)
+        r = run("stages", "--plugin", "/nonexistent/libx.so")
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("--plugin /nonexistent/libx.so: error: plugin '/nonexistent/libx.so': no such file", r.stderr)
+
     def test_help_lists_the_commands(self):
         r = run("--help")
         self.assertEqual(r.returncode, 0)

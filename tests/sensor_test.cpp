@@ -307,6 +307,9 @@ TEST(Stages, ExamplePluginIsLoadedAndRuns) {
                                               "\"\nstage = \"example_offset\"\noffset_m = 0.25\n");
   Frame f = render(scene);
   EXPECT_NEAR(at(f, "distance"), 2.25, 1e-3);
+  // Depth moves with the distance: their ratio stays the pixel ray's z, off the axis too.
+  for (int u : {0, 4, 8})
+    EXPECT_NEAR(at(f, "depth", u, 1) / at(f, "distance", u, 1), at(f, "gt_depth", u, 1) / at(f, "gt_distance", u, 1), 1e-5);
   using ::testing::HasSubstr;
   EXPECT_THAT(test::input_error_of([] {
                 render(wall(2.0, "", "[[pipeline]]\nplugin = \"/nonexistent/libx.so\"\nstage = \"x\"\n"));

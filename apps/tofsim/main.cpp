@@ -28,6 +28,7 @@
 #include "tof/io/output.h"
 #include "tof/io/progress.h"
 #include "tof/scene/sensor_presets.h"
+#include "tof/sensor/plugin.h"
 #include "tof/sensor/registry.h"
 #include "tof/simulator.h"
 #include "tof/viewer/viewer.h"
@@ -283,6 +284,9 @@ int main(int argc, char** argv) {
   bool markdown = false;
   CLI::App* stages = app.add_subcommand("stages", "list every pipeline stage with its parameters, units and defaults");
   stages->add_flag("--markdown", markdown, "print docs/stages.md");
+  std::vector<std::string> plugins;
+  stages->add_option("--plugin", plugins, "also list the stages of this C++ plugin (a [[pipeline]] plugin = library)")
+      ->type_name("LIB.so");
   bool json = false;
   CLI::App* presets = app.add_subcommand("presets", "list the real cameras that [sensor] preset = \"NAME\" starts from");
   presets->add_flag("--json", json, "print a JSON list: name, camera, resolution [W, H], source, sensor keys, notes");
@@ -328,6 +332,8 @@ int main(int argc, char** argv) {
       return kExitOk;
     }
     if (*stages) {
+      for (const std::string& plugin : plugins)
+        tof::load_stage_plugin(plugin, tof::SourceLoc{"--plugin " + plugin}, tof::StageRegistry::global());
       std::fputs(tof::describe_stages(tof::StageRegistry::global(), markdown).c_str(), stdout);
       return kExitOk;
     }

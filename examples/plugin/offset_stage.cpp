@@ -1,4 +1,5 @@
-// An out-of-tree pipeline stage: adds a constant to the measured distance of valid pixels.
+// An out-of-tree pipeline stage: adds a constant to the measured distance of valid pixels, and
+// moves their depth with it (depth is the distance times the pixel ray's z).
 // Built by the project as libtofsim_example_stage.so; use it from a scene with
 //
 //   [[pipeline]]
@@ -7,6 +8,7 @@
 //   offset_m = 0.25
 #include <memory>
 
+#include "tof/render/lens.h"
 #include "tof/sensor/plugin.h"
 
 namespace {
@@ -16,9 +18,15 @@ class ExampleOffset final : public tof::PixelStage {
   explicit ExampleOffset(double offset_m) : offset_m_(offset_m) {}
   void run(const tof::StageContext& context, tof::Frame& frame) const override {
     float* distance = frame.channels.at("distance").data<float>();
+    float* depth = frame.channels.at("depth").data<float>();
     const uint8_t* valid = frame.channels.at("valid").data<uint8_t>();
-    for (size_t p = 0; p < size_t(context.width) * context.height; ++p)
-      if (valid[p]) distance[p] += float(offset_m_);
+    for (int v = 0; v < context.height; ++v)
+      for (int u = 0; u < context.width; ++u) {
+        const size_t p = size_t(v) * context.width + u;
+        if (!valid[p]) continue;
+        distance[p] += float(offset_m_);
+        depth[p] += float(offset_m_ * context.lens->chief_ray(u, v).z());
+      }
   }
 
  private:
@@ -31,10 +39,10 @@ extern "C" void tofsim_register_stages(tof::StageRegistry& registry) {
   tof::StageInfo info;
   info.name = "example_offset";
   info.kind = tof::StageKind::pixel;
-  info.summary = "Example plugin: adds offset_m to the distance of valid pixels.";
+  info.summary = "Example plugin: adds offset_m to the distance of valid pixels (and moves their depth with it).";
   info.parameters = {{"offset_m", "m", 0.0, -100.0, 100.0, "added to the distance"}};
-  info.reads = {"distance", "valid"};
-  info.writes = {"distance"};
+  info.reads = {"distance", "depth", "valid"};
+  info.writes = {"distance", "depth"};
   registry.add(std::move(info), tof::StageRegistry::PixelFactory([](const tof::StageParams& p) {
                  return std::make_unique<ExampleOffset>(p.number("offset_m"));
                }));
