@@ -3,10 +3,13 @@
 #include <algorithm>
 #include <cmath>
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "test_util.h"
+#include "tof/io/meta.h"
+#include "tof/render/camera.h"
 #include "tof/render/camera.h"
 
 using namespace tof;
@@ -294,6 +297,37 @@ TEST(SceneDesc, PipelineEntriesAreAddressedByIndexNameOrTheirOneStage) {
               HasSubstr("pipeline.expression is ambiguous: 2 entries run that stage"));
   EXPECT_THAT(error_of(scene, {parse_override("pipeline.adc.bits=10")}),
               HasSubstr("pipeline.adc matches no element (use an index from 0 or a name, or a stage's name)"));
+}
+
+// meta.json says what a schedule really is, and which [sensor] keys it makes moot.
+TEST(SceneDesc, MetaJsonDescribesTheScheduleNotTheUnusedSensorKeys) {
+  const std::string base = "format = 1\n[[object]]\nshape = \"plane\"\n";
+  const SceneDesc plain = parse(base);
+  nlohmann::json meta = make_meta(plain, Intrinsics::from_sensor(plain.sensor), RunInfo{}, false);
+  EXPECT_EQ(meta["phases"], 4);
+  EXPECT_FALSE(meta.contains("modulation_frequencies_hz"));
+  EXPECT_FALSE(meta.contains("unused_by_schedule"));
+  std::string tables;
+  for (int i = 0; i < 6; ++i)
+    tables += fmt::format("[[exposure]]\nmodulation_frequency_hz = {}\nphase_offset_deg = {}\nstart_s = {}\nduration_s = 1e-3\n",
+                          i < 3 ? "80e6" : "16e6", 120 * (i % 3), 2e-3 * i);
+  const SceneDesc scheduled = parse(base + tables);
+  meta = make_meta(scheduled, Intrinsics::from_sensor(scheduled.sensor), RunInfo{}, false);
+  EXPECT_EQ(meta["phases"], 6);
+  EXPECT_EQ(meta["modulation_frequency_hz"], 80e6);
+  EXPECT_EQ(meta["modulation_frequencies_hz"], nlohmann::json({80e6, 16e6}));
+  EXPECT_EQ(meta["unused_by_schedule"], nlohmann::json({"sensor.phases", "sensor.readout_time_s",
+                                                        "sensor.modulation_frequency_hz", "sensor.exposure_time_s"}));
+  // A table that takes the sensor's frequency leaves that key in use.
+  const SceneDesc defaulted = parse(base + "[[exposure]]\nstart_s = 0.0\n[[exposure]]\nstart_s = 0.002\n[[exposure]]\nstart_s = 0.004\n");
+  EXPECT_EQ(defaulted.unused_by_schedule, (std::vector<std::string>{"sensor.phases", "sensor.readout_time_s"}));
+  // modulation_frequencies_hz uses phases (per frequency), not the single frequency.
+  const SceneDesc listed = parse("format = 1\n[sensor]\nframe_rate_hz = 10.0\nmodulation_frequencies_hz = [80e6, 16e6, 120e6]\nphases = 3\n"
+                                 "[[object]]\nshape = \"plane\"\n");
+  meta = make_meta(listed, Intrinsics::from_sensor(listed.sensor), RunInfo{}, false);
+  EXPECT_EQ(meta["phases"], 9);
+  EXPECT_EQ(meta["modulation_frequencies_hz"], nlohmann::json({80e6, 16e6, 120e6}));
+  EXPECT_EQ(meta["unused_by_schedule"], nlohmann::json({"sensor.modulation_frequency_hz"}));
 }
 
 TEST(SceneDesc, FileErrors) {

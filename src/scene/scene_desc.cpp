@@ -1027,8 +1027,11 @@ SceneDesc read_scene(toml::table& root, const std::string& path, const std::vect
   if (scene.camera.from_model) check_from_model(*scene.camera.from_model, "camera", "cameras");
   for (const LightDesc& l : scene.lights)
     if (l.from_model) check_from_model(*l.from_model, fmt::format("light.{}", l.table_index), "lights");
+  bool frequency_defaulted = false, duration_defaulted = false;  // some [[exposure]] takes the sensor's
   for_each_table(r, "exposure", [&](const toml::table& t, size_t i) {
     TableReader er(t, fmt::format("exposure.{}", i), loc_of(t), scene.locations);
+    frequency_defaulted |= !er.has("modulation_frequency_hz");
+    duration_defaulted |= !er.has("duration_s");
     ExposureDesc e;
     e.modulation_frequency_hz =
         er.number("modulation_frequency_hz", scene.sensor.modulation_frequency_hz, Range::positive());
@@ -1055,6 +1058,16 @@ SceneDesc read_scene(toml::table& root, const std::string& path, const std::vect
       throw InputError(scene.loc("sensor.modulation_frequencies_hz"),
                        "give either sensor.modulation_frequencies_hz or [[exposure]] tables, not both");
     if (scene.exposures.empty()) scene.exposures = frequency_schedule(scene.sensor);
+  }
+  // The [sensor] keys the schedule makes moot (meta.json and the viewer say so).
+  if (!scene.exposures.empty()) {
+    if (!scene.sensor.modulation_frequencies_hz.empty()) {
+      scene.unused_by_schedule = {"sensor.modulation_frequency_hz"};
+    } else {
+      scene.unused_by_schedule = {"sensor.phases", "sensor.readout_time_s"};
+      if (!frequency_defaulted) scene.unused_by_schedule.push_back("sensor.modulation_frequency_hz");
+      if (!duration_defaulted) scene.unused_by_schedule.push_back("sensor.exposure_time_s");
+    }
   }
   check_light_edges(scene);
   if (auto s = section("transient")) {

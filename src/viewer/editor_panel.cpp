@@ -1,5 +1,7 @@
 #include "editor_panel.h"
 
+#include <algorithm>
+
 #include <imgui.h>
 #include <imgui_stdlib.h>
 
@@ -46,8 +48,13 @@ bool EditorPanel::sensor_and_sampling(const Simulator& sim, SceneEdits& edits) {
   for (const char* section : {"sensor", "sampling"}) {
     if (!ImGui::CollapsingHeader(section, ImGuiTreeNodeFlags_DefaultOpen)) continue;
     ImGui::PushID(section);
+    const std::vector<std::string>& moot = sim.desc().unused_by_schedule;
     for (const auto& [key, value] : scene[section].items()) {
       const std::string path = std::string(section) + "." + key;
+      if (std::find(moot.begin(), moot.end(), path) != moot.end()) {  // the schedule decides it
+        ImGui::TextDisabled("%s: set by the schedule ([[exposure]])", key.c_str());
+        continue;
+      }
       if (value.is_boolean()) {
         bool b = value.get<bool>();
         if (ImGui::Checkbox(key.c_str(), &b)) {

@@ -252,6 +252,9 @@ struct SceneDesc {
   std::vector<LightDesc> lights;  // never empty after parsing: defaults to one at the camera
   std::vector<ObjectDesc> objects;
   std::vector<ExposureDesc> exposures;  // empty: the sensor's `phases` equally spaced images
+  // With a schedule (exposures not empty): the [sensor] keys it makes moot, e.g.
+  // "sensor.phases" under [[exposure]] tables.
+  std::vector<std::string> unused_by_schedule;
   std::optional<TransientDesc> transient;  // absent: no transient channel
   std::vector<StageDesc> pipeline;
   bool default_pipeline = true;  // false: only the [[pipeline]] tables run
