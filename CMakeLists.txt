@@ -73,7 +73,31 @@ add_subdirectory(src)
 add_subdirectory(src/viewer)
 add_subdirectory(python)
 add_subdirectory(apps/tofsim)
+
+# What a stage plugin builds against: the headers and their header-only dependencies. In the
+# tree it is tofsim::plugin; installed, find_package(tofsim) gives the same target.
+add_library(tofsim_plugin INTERFACE)
+add_library(tofsim::plugin ALIAS tofsim_plugin)
+target_include_directories(tofsim_plugin INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+                                                   $<INSTALL_INTERFACE:include>)
+target_compile_features(tofsim_plugin INTERFACE cxx_std_20)
+target_link_libraries(tofsim_plugin INTERFACE Eigen3::Eigen fmt::fmt nlohmann_json::nlohmann_json TBB::tbb)
+set_target_properties(tofsim_plugin PROPERTIES EXPORT_NAME plugin)
 add_subdirectory(examples/plugin)
+
+# cmake --install build --prefix PREFIX: the tofsim program, the headers, and the CMake
+# package an out-of-tree plugin finds (docs/plugins.md).
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(TARGETS tofsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/tof DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS tofsim_plugin EXPORT tofsimTargets)
+install(EXPORT tofsimTargets NAMESPACE tofsim:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tofsim)
+configure_package_config_file(cmake/tofsimConfig.cmake.in ${PROJECT_BINARY_DIR}/tofsimConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tofsim)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/tofsimConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/tofsimConfig.cmake ${PROJECT_BINARY_DIR}/tofsimConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tofsim)
 
 if(TOF_BUILD_TESTS)
   find_package(GTest REQUIRED)
