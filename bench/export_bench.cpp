@@ -22,10 +22,10 @@ tof::Simulator& simulator(int spatial) {
   auto& sim = sims[spatial];
   if (!sim)
     sim = std::make_unique<tof::Simulator>(
-        tof::parse_scene_file(std::string(TOF_SOURCE_DIR) + "/examples/default/scene.toml",
-                              {tof::parse_override("sensor.resolution=[640, 480]"),
-                               tof::parse_override("sequence.frames=8"),
-                               tof::parse_override("sampling.spatial=" + std::to_string(spatial))}),
+        tof::parse_scene_file(
+            std::string(TOF_SOURCE_DIR) + "/examples/default/scene.toml",
+            {tof::parse_override("sensor.resolution=[640, 480]"), tof::parse_override("sequence.frames=8"),
+             tof::parse_override("sampling.spatial=" + std::to_string(spatial))}),
         1);
   return *sim;
 }
@@ -34,8 +34,7 @@ void BM_RenderOnly(benchmark::State& state) {
   tof::Simulator& sim = simulator(int(state.range(0)));
   for (auto _ : state)
     for (int f = 0; f < kFramesPerIteration; ++f) benchmark::DoNotOptimize(sim.render(f));
-  state.counters["frames/s"] =
-      benchmark::Counter(kFramesPerIteration, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["frames/s"] = benchmark::Counter(kFramesPerIteration, benchmark::Counter::kIsIterationInvariantRate);
 }
 
 // Render and hand every frame to two writer threads behind a queue of two frames (what
@@ -52,8 +51,7 @@ void render_and_export(benchmark::State& state, const std::vector<std::string>& 
     for (int f = 0; f < kFramesPerIteration; ++f) writer.push(sim.render(f));
     writer.finish();
   }
-  state.counters["frames/s"] =
-      benchmark::Counter(kFramesPerIteration, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["frames/s"] = benchmark::Counter(kFramesPerIteration, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["channels"] = double(channels.size());
   std::filesystem::remove_all(root);
 }
@@ -67,5 +65,10 @@ void BM_RenderAndExportEveryFormat(benchmark::State& state) {
 
 BENCHMARK(BM_RenderOnly)->ArgName("spatial")->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RenderAndExportNpy)->ArgName("spatial")->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_RenderAndExportEveryFormat)->ArgName("spatial")->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RenderAndExportEveryFormat)
+    ->ArgName("spatial")
+    ->Arg(1)
+    ->Arg(3)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK_MAIN();

@@ -74,9 +74,11 @@ tof::Simulator& simulator(bool moving) {
     const fs::path mesh = work_dir() / "field.ply";
     if (!fs::exists(mesh)) write_height_field(mesh);
     std::string scene = "format = 1\n[sensor]\nresolution = [640, 480]\nfov_deg = 60.0\n[sequence]\nframes = " +
-                        std::to_string(kFrames) + "\n[[object]]\nname = \"field\"\nfile = \"field.ply\"\nposition = [0.0, 0.0, -2.0]\n";
+                        std::to_string(kFrames) +
+                        "\n[[object]]\nname = \"field\"\nfile = \"field.ply\"\nposition = [0.0, 0.0, -2.0]\n";
     if (moving)
-      scene += "keys = [ { time_s = 0.0, position = [0.0, 0.0, -2.0] }, { time_s = 10.0, position = [1.0, 0.0, -2.0] } ]\n";
+      scene +=
+          "keys = [ { time_s = 0.0, position = [0.0, 0.0, -2.0] }, { time_s = 10.0, position = [1.0, 0.0, -2.0] } ]\n";
     const fs::path file = work_dir() / (moving ? "moving.toml" : "still.toml");
     std::ofstream(file) << scene;
     sim = std::make_unique<tof::Simulator>(tof::parse_scene_file(file.string()), 1);

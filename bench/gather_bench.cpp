@@ -131,8 +131,8 @@ void BM_BareIntersect16(benchmark::State& state) {
       for (int v = ty * tile_px; v < std::min(h, (ty + 1) * tile_px); ++v)
         for (int u = tx * tile_px; u < std::min(w, (tx + 1) * tile_px); ++u)
           for (int i = 0; i < per_pixel; ++i) {
-            Eigen::Vector3f d(float((u + s.pattern[i].du - s.k.cx) / s.k.fx), float(-(v + s.pattern[i].dv - s.k.cy) / s.k.fy),
-                              -1.0f);
+            Eigen::Vector3f d(float((u + s.pattern[i].du - s.k.cx) / s.k.fx),
+                              float(-(v + s.pattern[i].dv - s.k.cy) / s.k.fy), -1.0f);
             d.normalize();
             tiles[size_t(ty) * tiles_x + tx].push_back({d.x(), d.y(), d.z()});
           }

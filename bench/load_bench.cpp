@@ -56,8 +56,9 @@ struct Files {
     }
     {
       std::FILE* f = std::fopen(wrl.c_str(), "w");
-      std::fprintf(f, "#VRML V2.0 utf8\nShape {\n appearance Appearance { material Material { } }\n"
-                      " geometry IndexedFaceSet {\n  coord Coordinate { point [\n");
+      std::fprintf(f,
+                   "#VRML V2.0 utf8\nShape {\n appearance Appearance { material Material { } }\n"
+                   " geometry IndexedFaceSet {\n  coord Coordinate { point [\n");
       for (int j = 0; j < n; ++j)
         for (int i = 0; i < n; ++i) std::fprintf(f, "%g %g %g,\n", i / float(kQuads), j / float(kQuads), height(i, j));
       std::fprintf(f, "] }\n  coordIndex [\n");

@@ -134,7 +134,8 @@ Counts bare_loop(RTCScene scene, const Simulator& sim, const Counts& quota) {
             Eigen::Vector3f(packet.hit.Ng_x[lane], packet.hit.Ng_y[lane], packet.hit.Ng_z[lane]).normalized();
         if (normal.dot(d) > 0) normal = -normal;
         for (int b = 0; b < bounces; ++b) {
-          const float u0 = float(random_uniform(1, sample, uint64_t(b), 0)), u1 = float(random_uniform(1, sample, uint64_t(b), 1));
+          const float u0 = float(random_uniform(1, sample, uint64_t(b), 0)),
+                      u1 = float(random_uniform(1, sample, uint64_t(b), 1));
           const float radius = std::sqrt(u0), phi = float(2 * M_PI) * u1;
           const Eigen::Vector3f t = normal.unitOrthogonal(), s = normal.cross(t);
           const Eigen::Vector3f w =

@@ -15,7 +15,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {
     const tof::Model model = tof::load_model(path);
     if (model.triangle_count() == 0) __builtin_trap();
-  } catch (const tof::InputError&) {
-  }
+  } catch (const tof::InputError&) {}
   return 0;
 }

@@ -13,7 +13,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     tof::SceneDesc scene = tof::parse_scene_text(text, "fuzz.toml");
     // What a parsed scene promises: the defaults are filled in, the lights are at most 16.
     if (scene.lights.empty() || scene.lights.size() > 16 || scene.objects.empty()) __builtin_trap();
-  } catch (const tof::InputError&) {
-  }
+  } catch (const tof::InputError&) {}
   return 0;
 }

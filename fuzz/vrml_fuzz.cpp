@@ -13,7 +13,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {
     const tof::Model model = tof::load_model(path);
     if (model.triangle_count() == 0) __builtin_trap();  // a loaded model has geometry
-  } catch (const tof::InputError&) {
-  }
+  } catch (const tof::InputError&) {}
   return 0;
 }

@@ -74,7 +74,9 @@ std::vector<Override> overrides_of(const py::object& overrides) {
 }
 
 py::dtype dtype_of(DType t) {
-  return t == DType::f32 ? py::dtype::of<float>() : t == DType::i32 ? py::dtype::of<int32_t>() : py::dtype::of<uint8_t>();
+  return t == DType::f32   ? py::dtype::of<float>()
+         : t == DType::i32 ? py::dtype::of<int32_t>()
+                           : py::dtype::of<uint8_t>();
 }
 
 std::vector<py::ssize_t> shape_of(const Channel& c) {
@@ -87,9 +89,7 @@ py::array view_of(Channel& c, const py::object& base) {
   return py::array(dtype_of(c.dtype), shape_of(c), {}, c.bytes.data(), base);
 }
 
-py::object json_to_python(const nlohmann::json& j) {
-  return py::module_::import("json").attr("loads")(j.dump());
-}
+py::object json_to_python(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
 
 // What `channels` selects (None: the default channels), checked like --channels.
 std::vector<std::string> selected_channels(const Simulator& sim, const py::object& channels) {
@@ -145,8 +145,10 @@ class PythonStage final : public PixelStage {
       throw RuntimeError(fmt::format("Python stage '{}': channels['{}'] must have shape ({}, {}) or ({}, {}, 3)", name_,
                                      name, h, w, h, w));
     DType type = DType::f32;
-    if (a.dtype().is(py::dtype::of<int32_t>())) type = DType::i32;
-    else if (a.dtype().is(py::dtype::of<uint8_t>()) || a.dtype().is(py::dtype::of<bool>())) type = DType::u8;
+    if (a.dtype().is(py::dtype::of<int32_t>()))
+      type = DType::i32;
+    else if (a.dtype().is(py::dtype::of<uint8_t>()) || a.dtype().is(py::dtype::of<bool>()))
+      type = DType::u8;
     py::array converted = py::array(dtype_of(type), a.request().shape);
     converted[py::slice(py::none(), py::none(), py::none())] = a;  // numpy converts and copies
     Channel& c = frame.add(name, type, w, h, vector ? 3 : 1);
@@ -167,7 +169,7 @@ void register_stage(const std::string& name, py::function fn, const std::string&
   StageInfo info;
   info.name = name;
   info.summary = summary.empty() ? "A stage written in Python." : summary;
-  info.takes_any_number = true;  // its [[pipeline]] table's numbers over [parameters]
+  info.takes_any_number = true;          // its [[pipeline]] table's numbers over [parameters]
   info.adds_undeclared_channels = true;  // whatever the function puts into the dict
   // The function outlives every pipeline built from it; it is released with the GIL held.
   auto shared = std::shared_ptr<py::object>(new py::object(std::move(fn)), [](py::object* o) {
@@ -258,8 +260,8 @@ when out_dir holds another run's output (naming the first difference) or a rende
 writing into it; removes temporary files a killed run left there.)doc")
       .def(
           "write_frames",
-          [](const Simulator& sim, const std::string& out_dir, const std::vector<int>& frames, const py::object& channels,
-             const std::vector<std::string>& formats, bool resume) {
+          [](const Simulator& sim, const std::string& out_dir, const std::vector<int>& frames,
+             const py::object& channels, const std::vector<std::string>& formats, bool resume) {
             const auto selected = selected_channels(sim, channels);
             OutputDirectory out = output_of(sim, out_dir, selected, formats);
             const RunInfo run{sim.seed(), selected, sim.phase_unit(), formats};

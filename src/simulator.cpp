@@ -53,14 +53,13 @@ Simulator::Simulator(SceneDesc desc, uint64_t seed)
   // A light a model file carries emits along its own frame's -z, which its pose turns.
   placed_lights_ = scene_.desc.lights;
   for (size_t i = 0; i < placed_lights_.size(); ++i)
-    if (i < scene_.light_anchors.size() && scene_.light_anchors[i] && placed_lights_[i].direction) placed_lights_[i].direction = Vec3d{0, 0, -1};
+    if (i < scene_.light_anchors.size() && scene_.light_anchors[i] && placed_lights_[i].direction)
+      placed_lights_[i].direction = Vec3d{0, 0, -1};
 }
 
 Simulator::~Simulator() = default;
 
-FrameTiming Simulator::timing(int frame_index) const {
-  return frame_timing(scene_.desc, frame_index, seed_);
-}
+FrameTiming Simulator::timing(int frame_index) const { return frame_timing(scene_.desc, frame_index, seed_); }
 
 Frame Simulator::render(int frame_index, const std::function<bool()>& cancelled) const {
   Frame frame = gather_taps(frame_index, 0, cancelled);
@@ -82,8 +81,10 @@ Frame Simulator::gather_taps(int frame_index, int path_pass, const std::function
                                   same_pose(camera_pose(t.gt_time_s), camera_pose(t.exposures[0].sample_times_s[0]));
   Frame frame;
   std::optional<GroundTruthImage> truth;
-  if (truth_from_samples) truth.emplace(frame, lens_, camera_pose(t.gt_time_s));
-  else frame = render_ground_truth(*renderer_, view_at(t.gt_time_s));
+  if (truth_from_samples)
+    truth.emplace(frame, lens_, camera_pose(t.gt_time_s));
+  else
+    frame = render_ground_truth(*renderer_, view_at(t.gt_time_s));
   frame.index = frame_index;
   if (pipeline_->empty()) return frame;
 
@@ -92,13 +93,16 @@ Frame Simulator::gather_taps(int frame_index, int path_pass, const std::function
   TapSums taps;
   const size_t pixels = size_t(intrinsics_.width) * intrinsics_.height;
   for (size_t i = 0; i < t.exposures.size(); ++i) {
-    taps.a.emplace_back(frame.add(fmt::format("tap_a_{}", i), DType::f32, intrinsics_.width, intrinsics_.height).data<float>(), pixels);
-    taps.b.emplace_back(frame.add(fmt::format("tap_b_{}", i), DType::f32, intrinsics_.width, intrinsics_.height).data<float>(), pixels);
+    taps.a.emplace_back(
+        frame.add(fmt::format("tap_a_{}", i), DType::f32, intrinsics_.width, intrinsics_.height).data<float>(), pixels);
+    taps.b.emplace_back(
+        frame.add(fmt::format("tap_b_{}", i), DType::f32, intrinsics_.width, intrinsics_.height).data<float>(), pixels);
   }
   const bool transient = t.exposures.size() > 0 && scene_.desc.transient && pipeline_->has("transient");
   if (transient) {
     const int bins = scene_.desc.transient->bins;
-    taps.transient = {frame.add("transient", DType::f32, intrinsics_.width, intrinsics_.height, bins).data<float>(), pixels * size_t(bins)};
+    taps.transient = {frame.add("transient", DType::f32, intrinsics_.width, intrinsics_.height, bins).data<float>(),
+                      pixels * size_t(bins)};
   }
   tbb::enumerable_thread_specific<SampleValues> scratch;
   const uint64_t paths = path_key(frame_index, path_pass);
@@ -161,8 +165,8 @@ std::vector<std::string> Simulator::select_channels(const std::vector<std::strin
     if (std::find(known.begin(), known.end(), name) == known.end())
       throw InputError(fmt::format("unknown channel '{}'{}", name, did_you_mean(name, known)));
     if (std::find(available.begin(), available.end(), name) == available.end())
-      throw InputError(fmt::format("no stage of this scene's pipeline writes '{}'; available: {}", name,
-                                   fmt::join(available, ",")));
+      throw InputError(
+          fmt::format("no stage of this scene's pipeline writes '{}'; available: {}", name, fmt::join(available, ",")));
     if (std::find(out.begin(), out.end(), name) == out.end()) out.push_back(name);
   }
   return out;
@@ -173,7 +177,8 @@ const Renderer& Simulator::renderer() const { return *renderer_; }
 SampleFields Simulator::sample_fields() const { return pipeline_->sample_fields(); }
 
 ExportContext Simulator::export_context(std::string root, std::vector<std::string> channels) const {
-  ExportContext context{std::move(root), std::move(channels), available_channels(), &lens_, unambiguous_range_m(desc())};
+  ExportContext context{std::move(root), std::move(channels), available_channels(), &lens_,
+                        unambiguous_range_m(desc())};
   context.camera_of = [this](int frame_index) {
     const FrameTiming t = timing(frame_index);
     const Pose rig = camera_pose(t.gt_time_s);
@@ -206,7 +211,8 @@ std::vector<std::string> Simulator::available_channels() const {
   };
   for (const auto& w : pipeline_->written_channels()) {
     const auto at = w.find("<i>");
-    if (at == std::string::npos) add(w);
+    if (at == std::string::npos)
+      add(w);
     else
       for (int i = 0; i < phase_images(); ++i) add(w.substr(0, at) + std::to_string(i) + w.substr(at + 3));
   }
@@ -254,7 +260,8 @@ std::vector<LightPlacement> Simulator::lights_at(double time_s) const {
   std::vector<Pose> poses;
   for (size_t i = 0; i < light_tracks_.size(); ++i) {
     const bool carried = i < scene_.light_anchors.size() && scene_.light_anchors[i];
-    poses.push_back(carried ? scene_.pose_of(*scene_.light_anchors[i], time_s) : Pose{light_tracks_[i].at(time_s).position});
+    poses.push_back(carried ? scene_.pose_of(*scene_.light_anchors[i], time_s)
+                            : Pose{light_tracks_[i].at(time_s).position});
   }
   return place_lights(placed_lights_, poses, camera_pose(time_s));
 }
@@ -299,6 +306,5 @@ View Simulator::view_at(double time_s) const {
   view.indirect_samples = scene_.desc.sampling.indirect_samples;
   return view;
 }
-
 
 }  // namespace tof

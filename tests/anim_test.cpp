@@ -154,8 +154,8 @@ TEST(Schedule, ExplicitExposuresAreData) {
   for (int k = 0; k < 3; ++k)
     for (int i = 0; i < 3; ++i)
       text += "[[exposure]]\nmodulation_frequency_hz = " + std::to_string(f[k]) +
-              "\nphase_offset_deg = " + std::to_string(120 * i) + "\nstart_s = " + std::to_string((3 * k + i) * 1.5e-3) +
-              "\nduration_s = 1e-3\n";
+              "\nphase_offset_deg = " + std::to_string(120 * i) +
+              "\nstart_s = " + std::to_string((3 * k + i) * 1.5e-3) + "\nduration_s = 1e-3\n";
   SceneDesc s = parse_scene_text(text, "k.toml");
   FrameTiming t = frame_timing(s, 0);
   ASSERT_EQ(t.exposures.size(), 9u);
@@ -165,15 +165,17 @@ TEST(Schedule, ExplicitExposuresAreData) {
 
   using ::testing::HasSubstr;
   EXPECT_THAT(test::input_error_of([] {
-                parse_scene_text("format = 1\n[[object]]\nshape = \"plane\"\n[[exposure]]\nstart_s = 0.0\n"
-                                 "duration_s = 2e-3\n[[exposure]]\nstart_s = 1e-3\n",
-                                 "o.toml");
+                parse_scene_text(
+                    "format = 1\n[[object]]\nshape = \"plane\"\n[[exposure]]\nstart_s = 0.0\n"
+                    "duration_s = 2e-3\n[[exposure]]\nstart_s = 1e-3\n",
+                    "o.toml");
               }),
               HasSubstr("exposure 1 starts at 0.001 s, before exposure 0 ends (0.002 s)"));
   EXPECT_THAT(test::input_error_of([] {
-                parse_scene_text("format = 1\n[[object]]\nshape = \"plane\"\n[[exposure]]\nstart_s = 0.03\n"
-                                 "duration_s = 0.01\n",
-                                 "o.toml");
+                parse_scene_text(
+                    "format = 1\n[[object]]\nshape = \"plane\"\n[[exposure]]\nstart_s = 0.03\n"
+                    "duration_s = 0.01\n",
+                    "o.toml");
               }),
               HasSubstr("after the frame period"));
 }
@@ -214,7 +216,8 @@ frame_rate_hz = 40.0
 exposure_time_s = 4e-3
 readout_time_s = 1e-3
 [sampling]
-temporal = )" + std::to_string(temporal) + R"(
+temporal = )" +
+         std::to_string(temporal) + R"(
 [[object]]
 name = "plate"
 shape = "plane"

@@ -102,9 +102,13 @@ class FbxNode {
   }
 
  private:
-  template <class T> static std::string raw(T v) { return std::string(reinterpret_cast<const char*>(&v), sizeof v); }
+  template <class T>
+  static std::string raw(T v) {
+    return std::string(reinterpret_cast<const char*>(&v), sizeof v);
+  }
   static std::string u32(uint32_t v) { return raw(v); }
-  template <class T> FbxNode& array(char type, const std::vector<T>& v) {
+  template <class T>
+  FbxNode& array(char type, const std::vector<T>& v) {
     std::string data(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
     return prop(type, u32(uint32_t(v.size())) + u32(0) + u32(uint32_t(data.size())) + data);
   }
@@ -142,15 +146,19 @@ std::string binary_fbx_box() {
                      .child(FbxNode("MappingInformationType").str("AllSame"))
                      .child(FbxNode("ReferenceInformationType").str("IndexToDirect"))
                      .child(FbxNode("Materials").i32s({0})));
-  geometry.child(FbxNode("Layer").i32(0).child(FbxNode("Version").i32(100)).child(
-      FbxNode("LayerElement").child(FbxNode("Type").str("LayerElementMaterial")).child(FbxNode("TypedIndex").i32(0))));
+  geometry.child(FbxNode("Layer")
+                     .i32(0)
+                     .child(FbxNode("Version").i32(100))
+                     .child(FbxNode("LayerElement")
+                                .child(FbxNode("Type").str("LayerElementMaterial"))
+                                .child(FbxNode("TypedIndex").i32(0))));
   FbxNode model("Model");
   model.i64(1002).str(std::string("Box\0\x01Model", 10)).str("Mesh").child(FbxNode("Version").i32(232));
   FbxNode material("Material");
   material.i64(1003).str(std::string("clay\0\x01Material", 14)).str("");
   material.child(FbxNode("ShadingModel").str("lambert"));
-  material.child(FbxNode("Properties70").child(
-      FbxNode("P").str("DiffuseColor").str("Color").str("").str("A").f64(0.9).f64(0.6).f64(0.3)));
+  material.child(FbxNode("Properties70")
+                     .child(FbxNode("P").str("DiffuseColor").str("Color").str("").str("A").f64(0.9).f64(0.6).f64(0.3)));
   FbxNode objects("Objects");
   objects.child(geometry).child(model).child(material);
   FbxNode connections("Connections");
@@ -181,16 +189,17 @@ struct Exported {
 
 TEST(AssimpLoader, FormatsWrittenByOtherExporters) {
   const Exported formats[] = {
-      {"obj", "obj", true},     {"ply", "ply", false},  {"plyb", "ply", false},   {"stl", "stl", false},
-      {"stlb", "stl", false},   {"gltf2", "gltf", true}, {"glb2", "glb", true},    {"collada", "dae", true},
-      {"fbxa", "fbx", true},    {"x3d", "x3d", false},
+      {"obj", "obj", true},   {"ply", "ply", false},   {"plyb", "ply", false}, {"stl", "stl", false},
+      {"stlb", "stl", false}, {"gltf2", "gltf", true}, {"glb2", "glb", true},  {"collada", "dae", true},
+      {"fbxa", "fbx", true},  {"x3d", "x3d", false},
   };
   test::TempDir dir;
   Assimp::Exporter exporter;
   std::unique_ptr<aiScene> scene(make_box_scene());
   for (const auto& f : formats) {
     std::string path = dir.path() + "/box_" + f.format_id + "." + f.extension;
-    ASSERT_EQ(exporter.Export(scene.get(), f.format_id, path), AI_SUCCESS) << f.format_id << ": " << exporter.GetErrorString();
+    ASSERT_EQ(exporter.Export(scene.get(), f.format_id, path), AI_SUCCESS)
+        << f.format_id << ": " << exporter.GetErrorString();
     Mesh m = load_mesh(path);
     expect_box(m, f.format_id);
     if (f.keeps_material) {
@@ -276,7 +285,8 @@ TEST(AssimpLoader, SpecularMaterialsAreRead) {
   EXPECT_NEAR(clay.diffuse_weight, 0.75f, 1e-6f);
 
   dir.write("shiny.mtl", "newmtl shiny\nKd 0.5 0.5 0.5\nKs 0.3 0.3 0.3\nNs 98\n");
-  const std::string obj = dir.write("shiny.obj", "mtllib shiny.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl shiny\nf 1 2 3\n");
+  const std::string obj =
+      dir.write("shiny.obj", "mtllib shiny.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl shiny\nf 1 2 3\n");
   m = load_mesh(obj);
   bool found = false;
   for (const Material& material : m.materials)

@@ -76,13 +76,14 @@ TEST(Exr, EveryChannelReadsBackWithOpenExrsReader) {
     EXPECT_EQ(it.channel().type, Imf::FLOAT) << it.name();
   }
   std::sort(names.begin(), names.end());
-  EXPECT_EQ(names, (std::vector<std::string>{"distance", "gt_normal.X", "gt_normal.Y", "gt_normal.Z", "object_id",
-                                             "valid"}));
+  EXPECT_EQ(names,
+            (std::vector<std::string>{"distance", "gt_normal.X", "gt_normal.Y", "gt_normal.Z", "object_id", "valid"}));
   std::map<std::string, std::vector<float>> values;
   Imf::FrameBuffer buffer;
   for (const auto& n : names) {
     values[n].resize(12);
-    buffer.insert(n, Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(values[n].data()), sizeof(float), 4 * sizeof(float)));
+    buffer.insert(n,
+                  Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(values[n].data()), sizeof(float), 4 * sizeof(float)));
   }
   file.setFrameBuffer(buffer);
   file.readPixels(window.min.y, window.max.y);
@@ -160,7 +161,8 @@ TEST(Progress, OneLineEveryIntervalOffATerminalAndALiveLineOnOne) {
   double now = 100.0;
   std::FILE* log = std::tmpfile();
   {
-    Progress p(10, false, log, [&] { return now; }, 5.0);
+    Progress p(
+        10, false, log, [&] { return now; }, 5.0);
     for (int i = 0; i < 10; ++i) {
       now += 1.0;  // one frame a second
       p.frame_done();
@@ -193,7 +195,7 @@ TEST(ColourMap, TurboRunsFromDarkBlueThroughGreenToDarkRed) {
   EXPECT_GT(red[0], red[1]);
   EXPECT_GT(red[0], red[2]);
   for (const auto& c : {turbo(0.0f), turbo(1.0f)}) EXPECT_LT(c[0] + c[1] + c[2], 1.0f);  // both ends dark
-  EXPECT_EQ(turbo(-3.0f), turbo(0.0f));  // clamped
+  EXPECT_EQ(turbo(-3.0f), turbo(0.0f));                                                  // clamped
   EXPECT_EQ(turbo(7.0f), turbo(1.0f));
 }
 

@@ -49,8 +49,8 @@ nlohmann::json wall_gltf(double half_m, const nlohmann::json& wall_node, const s
   wall["mesh"] = 0;
   wall["name"] = "wall";
   j["nodes"] = nlohmann::json::array({wall});
-  j["buffers"] = nlohmann::json::array({{{"byteLength", buffer.size()},
-                                         {"uri", "data:application/octet-stream;base64," + test::base64(buffer)}}});
+  j["buffers"] = nlohmann::json::array(
+      {{{"byteLength", buffer.size()}, {"uri", "data:application/octet-stream;base64," + test::base64(buffer)}}});
   return j;
 }
 
@@ -88,9 +88,11 @@ TEST(LightsFromModels, AGltfPointLightIsAWorldLightAtItsNodeUnderItsObjectsPose)
                                         "extensions": {"KHR_lights_punctual": {"light": 0}}})"));
   dir.write("set.gltf", j.dump());
   const std::string object = "[[object]]\nname = \"set\"\nfile = \"set.gltf\"\nposition = [0.1, 0.0, 0.0]\n";
-  const std::string from_file = std::string(kSensor) + object +
-                                "[[light]]\nfrom_model = { object = \"set\", name = \"lamp\" }\npower_w_per_intensity = 0.2\n";
-  const std::string by_hand = std::string(kSensor) + object + "[[light]]\nframe = \"world\"\nposition = [0.4, 0.2, -0.5]\n";
+  const std::string from_file =
+      std::string(kSensor) + object +
+      "[[light]]\nfrom_model = { object = \"set\", name = \"lamp\" }\npower_w_per_intensity = 0.2\n";
+  const std::string by_hand =
+      std::string(kSensor) + object + "[[light]]\nframe = \"world\"\nposition = [0.4, 0.2, -0.5]\n";
   const Frame a = render(dir, "file.toml", from_file), b = render(dir, "hand.toml", by_hand);
   for (int y = 0; y < 48; y += 5)
     for (int x = 0; x < 48; x += 5) {
@@ -140,8 +142,10 @@ TEST(LightsFromModels, AGltfSpotFallsOffAsTheSquareOfTheRampInCosine) {
   add_root(j, nlohmann::json::parse(R"({"name": "spot", "extensions": {"KHR_lights_punctual": {"light": 0}}})"));
   dir.write("set.gltf", j.dump());
   const std::string object = "[[object]]\nname = \"set\"\nfile = \"set.gltf\"\n";
-  const Frame spot = render(dir, "spot.toml", std::string(kSensor) + object + "[[light]]\nfrom_model = { object = \"set\" }\n");
-  const Frame iso = render(dir, "iso.toml", std::string(kSensor) + object + "[[light]]\nframe = \"world\"\nposition = [0.0, 0.0, 0.0]\n");
+  const Frame spot =
+      render(dir, "spot.toml", std::string(kSensor) + object + "[[light]]\nfrom_model = { object = \"set\" }\n");
+  const Frame iso = render(
+      dir, "iso.toml", std::string(kSensor) + object + "[[light]]\nframe = \"world\"\nposition = [0.0, 0.0, 0.0]\n");
   // glTF's recommended attenuation: the square of (cos theta - cos outer) / (cos inner - cos outer), clamped.
   expect_spot_falloff(spot, iso, [](double theta) {
     const double t = std::clamp((std::cos(theta) - std::cos(0.5)) / (std::cos(0.2) - std::cos(0.5)), 0.0, 1.0);
@@ -152,12 +156,15 @@ TEST(LightsFromModels, AGltfSpotFallsOffAsTheSquareOfTheRampInCosine) {
 TEST(LightsFromModels, VrmlSpotLightsFallOffLinearlyInAngleOrCutSharply) {
   test::TempDir dir;
   const std::string wall = "Transform { translation 0 0 -3 children Shape { geometry Box { size 40 40 0.01 } } }\n";
-  dir.write("soft.wrl", "#VRML V2.0 utf8\nDEF Soft SpotLight { direction 0 0 -1 beamWidth 0.2 cutOffAngle 0.5 }\n" + wall);
-  dir.write("hard.wrl", "#VRML V2.0 utf8\nDEF Hard SpotLight { location 0.5 0 0 direction 0.1 0 -1 cutOffAngle 0.4 }\n" + wall);
+  dir.write("soft.wrl",
+            "#VRML V2.0 utf8\nDEF Soft SpotLight { direction 0 0 -1 beamWidth 0.2 cutOffAngle 0.5 }\n" + wall);
+  dir.write("hard.wrl",
+            "#VRML V2.0 utf8\nDEF Hard SpotLight { location 0.5 0 0 direction 0.1 0 -1 cutOffAngle 0.4 }\n" + wall);
   auto scene = [](const std::string& file, const std::string& light) {
     return std::string(kSensor) + "[[object]]\nname = \"room\"\nfile = \"" + file + "\"\n[[light]]\n" + light;
   };
-  const Frame soft = render(dir, "soft.toml", scene("soft.wrl", "from_model = { object = \"room\", name = \"Soft\" }\n"));
+  const Frame soft =
+      render(dir, "soft.toml", scene("soft.wrl", "from_model = { object = \"room\", name = \"Soft\" }\n"));
   const Frame iso = render(dir, "iso.toml", scene("soft.wrl", "frame = \"world\"\nposition = [0.0, 0.0, 0.0]\n"));
   // VRML97: full intensity within beamWidth, (cutOffAngle - angle) / (cutOffAngle - beamWidth) beyond.
   expect_spot_falloff(soft, iso, [](double theta) { return theta <= 0.2 ? 1.0 : std::max(0.0, (0.5 - theta) / 0.3); });
@@ -165,8 +172,11 @@ TEST(LightsFromModels, VrmlSpotLightsFallOffLinearlyInAngleOrCutSharply) {
   // about the light's own place and direction, as a scene's cone light gives it.
   const Frame hard = render(dir, "hard.toml", scene("hard.wrl", "from_model = { object = \"room\" }\npower_w = 2.0\n"));
   const double cone_deg = 2 * 0.4 * 180 / M_PI;
-  const Frame cone = render(dir, "cone.toml", scene("hard.wrl", "frame = \"world\"\nposition = [0.5, 0.0, 0.0]\ndirection = [0.1, 0.0, -1.0]\n"
-                                                                "power_w = 2.0\ncone_deg = " + std::to_string(cone_deg) + "\n"));
+  const Frame cone = render(dir, "cone.toml",
+                            scene("hard.wrl",
+                                  "frame = \"world\"\nposition = [0.5, 0.0, 0.0]\ndirection = [0.1, 0.0, -1.0]\n"
+                                  "power_w = 2.0\ncone_deg = " +
+                                      std::to_string(cone_deg) + "\n"));
   int lit = 0;
   for (int y = 0; y < 48; y += 2)
     for (int x = 0; x < 48; x += 2) {
@@ -200,7 +210,7 @@ from_model = { object = "room", name = "Lamp" }
   for (double t : {0.0, 0.25, 0.5, 1.0, 1.5}) {
     const Eigen::Vector3d p = sim.lights_at(t).at(0).position_world;
     const double s = std::min(t, 1.0);
-    EXPECT_NEAR(p.x(), s, 1e-6) << t;             // the file's animation
+    EXPECT_NEAR(p.x(), s, 1e-6) << t;              // the file's animation
     EXPECT_NEAR(p.y(), 1.0 + 2.0 * s, 1e-9) << t;  // the object's keys
     EXPECT_NEAR(p.z(), -5.0, 1e-9) << t;
   }
@@ -216,13 +226,15 @@ TEST(CamerasFromModels, AnAnimatedGltfCameraMovesOverTheFrames) {
   put(times);         // 64 .. 72
   put(translations);  // 72 .. 96
   nlohmann::json j = wall_gltf(20.0, {{"translation", {0, 0, -4}}}, keys);
-  j["accessors"].push_back({{"bufferView", 2}, {"componentType", 5126}, {"count", 2}, {"type", "SCALAR"}, {"min", {0}}, {"max", {1}}});
+  j["accessors"].push_back(
+      {{"bufferView", 2}, {"componentType", 5126}, {"count", 2}, {"type", "SCALAR"}, {"min", {0}}, {"max", {1}}});
   j["accessors"].push_back({{"bufferView", 3}, {"componentType", 5126}, {"count", 2}, {"type", "VEC3"}});
   j["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", 64}, {"byteLength", 8}});
   j["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", 72}, {"byteLength", 24}});
   j["cameras"] = nlohmann::json::parse(R"([{"type": "perspective", "perspective": {"yfov": 0.9, "znear": 0.1}}])");
   add_root(j, nlohmann::json::parse(R"({"name": "dolly", "camera": 0})"));
-  j["animations"] = nlohmann::json::parse(R"([{"channels": [{"sampler": 0, "target": {"node": 1, "path": "translation"}}],
+  j["animations"] =
+      nlohmann::json::parse(R"([{"channels": [{"sampler": 0, "target": {"node": 1, "path": "translation"}}],
                                                "samplers": [{"input": 2, "output": 3}]}])");
   dir.write("shot.gltf", j.dump());
   const std::string scene = R"(format = 1
@@ -257,8 +269,10 @@ Shape { geometry Box { } }
 )");
   dir.write("plain.wrl", "#VRML V2.0 utf8\nShape { geometry Box { } }\n");
   auto scene = [](const std::string& light, const std::string& file = "room.wrl") {
-    return std::string(kSensor) + "[[object]]\nname = \"room\"\nfile = \"" + file + "\"\n[[object]]\nname = \"ball\"\nshape = "
-           "\"sphere\"\n[[light]]\n" + light;
+    return std::string(kSensor) + "[[object]]\nname = \"room\"\nfile = \"" + file +
+           "\"\n[[object]]\nname = \"ball\"\nshape = "
+           "\"sphere\"\n[[light]]\n" +
+           light;
   };
   auto error_of = [&](const std::string& text) {
     return test::input_error_of([&] { Simulator(parse_scene_file(dir.write("scene.toml", text)), 0); });
@@ -266,10 +280,13 @@ Shape { geometry Box { } }
   EXPECT_THAT(error_of(scene("from_model = { object = \"room\", name = \"Lamb\" }\n")),
               AllOf(HasSubstr("scene.toml:"), HasSubstr("no light 'Lamb' in room.wrl (it has: Sun, Off, Lamp)"),
                     HasSubstr("did you mean 'Lamp'")));
-  EXPECT_THAT(error_of(scene("from_model = { object = \"room\", name = \"Sun\" }\n")), HasSubstr("is a directional light"));
+  EXPECT_THAT(error_of(scene("from_model = { object = \"room\", name = \"Sun\" }\n")),
+              HasSubstr("is a directional light"));
   EXPECT_THAT(error_of(scene("from_model = { object = \"room\", name = \"Off\" }\n")), HasSubstr("switched off"));
-  EXPECT_THAT(error_of(scene("from_model = { object = \"room\" }\n", "plain.wrl")), HasSubstr("plain.wrl defines no light"));
-  EXPECT_THAT(error_of(scene("from_model = { object = \"ball\" }\n")), HasSubstr("is a built-in shape; lights come from model files"));
+  EXPECT_THAT(error_of(scene("from_model = { object = \"room\" }\n", "plain.wrl")),
+              HasSubstr("plain.wrl defines no light"));
+  EXPECT_THAT(error_of(scene("from_model = { object = \"ball\" }\n")),
+              HasSubstr("is a built-in shape; lights come from model files"));
   EXPECT_THAT(error_of(scene("from_model = { object = \"room\" }\ncone_deg = 30.0\n")),
               AllOf(HasSubstr("scene.toml:14:"), HasSubstr("takes its place, axis, cone and motion from the file")));
   // Without a name, every light that can be taken: here the one PointLight that is on.

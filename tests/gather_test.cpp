@@ -155,8 +155,10 @@ position = [0.0, 0.0, -1.5]
     }
     EXPECT_GT(wall, 1000);
     EXPECT_EQ(dark_centre, 0);
-    if (shadows) EXPECT_GT(dark_offset, 10);
-    else EXPECT_EQ(dark_offset, 0);
+    if (shadows)
+      EXPECT_GT(dark_offset, 10);
+    else
+      EXPECT_EQ(dark_offset, 0);
   }
 }
 
@@ -199,7 +201,8 @@ resolution = [41, 5]
 fov_deg = 20.0
 depth_of_field = true
 aperture_mm = 40.0
-focus_distance_m = )" + std::to_string(focus_m) + R"(
+focus_distance_m = )" + std::to_string(focus_m) +
+                            R"(
 [sampling]
 spatial = 2
 lens = 4

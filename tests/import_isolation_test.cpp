@@ -26,7 +26,8 @@ ImportLimits quick() {
 
 std::string failure_of(const std::function<Model()>& import, const ImportLimits& limits = quick()) {
   try {
-    import_isolated("thing.ply", "Test", import, [] {}, limits);
+    import_isolated(
+        "thing.ply", "Test", import, [] {}, limits);
   } catch (const InputError& e) {
     return e.what();
   }
@@ -45,7 +46,9 @@ Mesh every_member_set() {
 }
 
 void expect_same(const Mesh& a, const Mesh& b) {
-  auto bytes = [](const auto& v) { return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(v[0])); };
+  auto bytes = [](const auto& v) {
+    return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(v[0]));
+  };
   EXPECT_EQ(bytes(a.positions), bytes(b.positions));
   EXPECT_EQ(bytes(a.triangles), bytes(b.triangles));
   EXPECT_EQ(bytes(a.normals), bytes(b.normals));
@@ -68,7 +71,8 @@ TEST(ImportIsolation, MeshesComeBackBitForBit) {
     model.static_mesh.normals.push_back({0, 0, 1});
   }
   model.parts = {every_member_set(), Mesh{}};
-  const Model back = import_isolated("big.ply", "Test", [&] { return model; }, [] {}, quick());
+  const Model back = import_isolated(
+      "big.ply", "Test", [&] { return model; }, [] {}, quick());
   expect_same(model.static_mesh, back.static_mesh);
   ASSERT_EQ(back.parts.size(), 2u);
   expect_same(model.parts[0], back.parts[0]);
@@ -86,8 +90,9 @@ TEST(ImportIsolation, ACrashOrAnAbortIsALocatedError) {
     return {};
   });
   // Also in sanitizer builds: the child drops the sanitizer's handlers and dies of the signal.
-  EXPECT_EQ(crash, "thing.ply: error: the Test reader crashed on this file (SIGSEGV: Segmentation fault); it is "
-                   "malformed or uses something the reader cannot handle");
+  EXPECT_EQ(crash,
+            "thing.ply: error: the Test reader crashed on this file (SIGSEGV: Segmentation fault); it is "
+            "malformed or uses something the reader cannot handle");
   EXPECT_NE(failure_of([]() -> Model { std::abort(); }).find("(SIGABRT: Aborted)"), std::string::npos);
 }
 
@@ -116,10 +121,13 @@ TEST(ImportIsolation, MemoryBeyondTheLimitIsALocatedError) {
 }
 
 TEST(ImportIsolation, TheReadersOwnErrorsKeepTheirLocation) {
-  EXPECT_EQ(failure_of([]() -> Model { throw InputError(SourceLoc{"thing.ply", 7, 3}, "bad face"); }),
+  EXPECT_EQ(failure_of([]() -> Model {
+              throw InputError(SourceLoc{"thing.ply", 7, 3}, "bad face");
+            }),
             "thing.ply:7:3: error: bad face");
   try {
-    import_isolated("thing.ply", "Test", []() -> Model { throw std::runtime_error("index out of range"); }, [] {}, quick());
+    import_isolated(
+        "thing.ply", "Test", []() -> Model { throw std::runtime_error("index out of range"); }, [] {}, quick());
     FAIL();
   } catch (const RuntimeError& e) {
     EXPECT_STREQ(e.what(), "thing.ply: index out of range");
@@ -129,8 +137,15 @@ TEST(ImportIsolation, TheReadersOwnErrorsKeepTheirLocation) {
 TEST(ImportIsolation, TheParentsScreenRunsMeanwhileAndWins) {
   const auto started = std::chrono::steady_clock::now();
   try {
-    import_isolated("thing.wrl", "Test", []() -> Model { for (;;) ::pause(); },
-                    [] { throw InputError(SourceLoc{"thing.wrl", 2, 5}, "screened"); }, quick());
+    import_isolated(
+        "thing.wrl", "Test",
+        []() -> Model {
+          for (;;) ::pause();
+        },
+        [] {
+          throw InputError(SourceLoc{"thing.wrl", 2, 5}, "screened");
+        },
+        quick());
     FAIL();
   } catch (const InputError& e) {
     EXPECT_STREQ(e.what(), "thing.wrl:2:5: error: screened");
@@ -145,7 +160,13 @@ TEST(ImportIsolation, AStopRequestCancelsTheWait) {
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
     request_stop(SIGINT);
   });
-  EXPECT_THROW(import_isolated("thing.ply", "Test", []() -> Model { for (;;) ::pause(); }, [] {}, limits), Cancelled);
+  EXPECT_THROW(import_isolated(
+                   "thing.ply", "Test",
+                   []() -> Model {
+                     for (;;) ::pause();
+                   },
+                   [] {}, limits),
+               Cancelled);
   stopper.join();
   request_stop(0);
 }

@@ -32,16 +32,17 @@ float at(const Frame& f, const std::string& channel, int u, int v) {
 // A 5x5 camera whose centre pixel (2, 2) looks along -z; no noise, light at the lens.
 std::string camera(double x, double z, const std::string& sampling) {
   return "format = 1\n[sensor]\nresolution = [5, 5]\nfx = 100.0\nfy = 100.0\ncx = 2.0\ncy = 2.0\nnoise = false\n"
-         "[sampling]\n" + sampling + "\n[camera]\nposition = [" + std::to_string(x) + ", 0.0, " + std::to_string(z) +
-         "]\nlook_at = [" + std::to_string(x) + ", 0.0, " + std::to_string(z - 1) + "]\n";
+         "[sampling]\n" +
+         sampling + "\n[camera]\nposition = [" + std::to_string(x) + ", 0.0, " + std::to_string(z) + "]\nlook_at = [" +
+         std::to_string(x) + ", 0.0, " + std::to_string(z - 1) + "]\n";
 }
 
 std::string plane(const std::string& name, double w, double h, const std::string& position, double angle_deg,
                   double rho, const std::string& extra = "") {
   return "[[object]]\nname = \"" + name + "\"\nshape = \"plane\"\nsize = [" + std::to_string(w) + ", " +
          std::to_string(h) + "]\nposition = " + position +
-         "\norientation = { axis = [0.0, 1.0, 0.0], angle_deg = " + std::to_string(angle_deg) +
-         " }\n" + (rho >= 0 ? "nir_reflectivity = " + std::to_string(rho) + "\n" : "") + extra;
+         "\norientation = { axis = [0.0, 1.0, 0.0], angle_deg = " + std::to_string(angle_deg) + " }\n" +
+         (rho >= 0 ? "nir_reflectivity = " + std::to_string(rho) + "\n" : "") + extra;
 }
 
 // The inside corner of a back wall (z = 0, x < 0) and a side wall (x = 0, z > 0), both 4 x 4 m.
@@ -85,9 +86,10 @@ CornerExpectation corner_expectation(double x, double rho_back, double rho_side)
       const Eigen::Vector3d q(0.0, -2.0 + (i + 0.5) * cell, (j + 0.5) * cell);
       const Eigen::Vector3d to_c = c - q, to_p = p - q;
       const double dc = to_c.norm(), dp = to_p.norm();
-      const double irradiance = intensity * (-x / dc) / (dc * dc);   // side wall normal -x, towards the room
-      const double cos_q = -x / dp, cos_p = q.z() / dp;                // back wall normal +z
-      const double radiance = rho_back / M_PI * (rho_side / M_PI * irradiance) * cos_p * cos_q / (dp * dp) * cell * cell;
+      const double irradiance = intensity * (-x / dc) / (dc * dc);  // side wall normal -x, towards the room
+      const double cos_q = -x / dp, cos_p = q.z() / dp;             // back wall normal +z
+      const double radiance =
+          rho_back / M_PI * (rho_side / M_PI * irradiance) * cos_p * cos_q / (dp * dp) * cell * cell;
       bounce += radiance;
       sum += phasor(dc + dp + 2.0, radiance);
     }
@@ -196,8 +198,7 @@ TEST(Multipath, TransientSumsToTheTapsAndStartsAtTheDirectPath) {
         EXPECT_EQ(histogram[k], 0.0f) << "light before the direct path";
       }
       // Correlated again at the bin's centre (exposure 0: phase offset 0; the default contrast 2 / pi).
-      re_a_minus_b +=
-          2 / M_PI * histogram[k] * std::cos(2 * M_PI * kFrequency * (k + 0.5) * bin_m / kSpeedOfLight_m_s);
+      re_a_minus_b += 2 / M_PI * histogram[k] * std::cos(2 * M_PI * kFrequency * (k + 0.5) * bin_m / kSpeedOfLight_m_s);
     }
     EXPECT_NEAR(sum, a[pixel] + b[pixel], 1e-4 * (a[pixel] + b[pixel]));
     // Half a bin of path is at most 0.0047 rad at 20 MHz: the re-correlated difference is off
@@ -211,8 +212,9 @@ TEST(Multipath, TransientSumsToTheTapsAndStartsAtTheDirectPath) {
 // ahead, at x = 0.2 m, the pixel fx 0.2 / 2 right of the centre (direct light, bounces = 0).
 TEST(Multipath, AGlossyWallsHighlightIsWhereTheMirrorDirectionMeetsTheLight) {
   auto scene = [](const std::string& material) {
-    return std::string("format = 1\n[sensor]\nresolution = [101, 11]\nfx = 200.0\nfy = 200.0\ncx = 50.0\n"
-                       "cy = 5.0\nnoise = false\n[[light]]\noffset = [0.4, 0.0, 0.0]\n") +
+    return std::string(
+               "format = 1\n[sensor]\nresolution = [101, 11]\nfx = 200.0\nfy = 200.0\ncx = 50.0\n"
+               "cy = 5.0\nnoise = false\n[[light]]\noffset = [0.4, 0.0, 0.0]\n") +
            plane("wall", 20, 20, "[0.0, 0.0, -2.0]", 0, 0.02, material);
   };
   const Frame glossy = render(scene("material = \"glossy\"\nspecular = 0.5\nroughness = 0.05\n"));
@@ -256,16 +258,20 @@ TEST(Multipath, ConeLightsEmitOnlyInsideTheirConeAlongEveryPath) {
 TEST(Multipath, AModelFilesSpecularMaterialIsUsedWhenAskedFor) {
   test::TempDir dir;
   dir.write("shiny.mtl", "newmtl shiny\nKd 0.5 0.5 0.5\nKs 0.3 0.3 0.3\nNs 98\n");
-  const std::string obj = dir.write("shiny.obj", "mtllib shiny.mtl\nv -2 -2 0\nv 2 -2 0\nv 2 2 0\nv -2 2 0\n"
-                                                 "usemtl shiny\nf 1 2 3\nf 1 3 4\n");
+  const std::string obj = dir.write("shiny.obj",
+                                    "mtllib shiny.mtl\nv -2 -2 0\nv 2 -2 0\nv 2 2 0\nv -2 2 0\n"
+                                    "usemtl shiny\nf 1 2 3\nf 1 3 4\n");
   auto scene = [&](const std::string& object) {
     return "format = 1\n[sensor]\nresolution = [9, 9]\nnoise = false\n[[light]]\noffset = [0.4, 0.0, 0.0]\n"
-           "[[object]]\nname = \"board\"\nposition = [0.0, 0.0, -2.0]\n" + object;
+           "[[object]]\nname = \"board\"\nposition = [0.0, 0.0, -2.0]\n" +
+           object;
   };
   const Frame model = render(scene("file = \"" + obj + "\"\nmaterial = \"model\"\n"));
   const Frame diffuse = render(scene("file = \"" + obj + "\"\n"));
-  const Frame keys = render(scene("shape = \"plane\"\nmaterial = \"glossy\"\nnir_reflectivity = 0.5\n"
-                                  "specular = 0.3\nroughness = " + std::to_string(std::sqrt(2.0 / 100.0)) + "\n"));
+  const Frame keys =
+      render(scene("shape = \"plane\"\nmaterial = \"glossy\"\nnir_reflectivity = 0.5\n"
+                   "specular = 0.3\nroughness = " +
+                   std::to_string(std::sqrt(2.0 / 100.0)) + "\n"));
   int differ = 0;
   for (int v = 0; v < 9; ++v)
     for (int u = 0; u < 9; ++u) {
@@ -277,8 +283,8 @@ TEST(Multipath, AModelFilesSpecularMaterialIsUsedWhenAskedFor) {
 }
 
 TEST(Multipath, SameBytesForOneAndTwoThreads) {
-  const std::string scene = corner(-0.5, 0.8, "bounces = 3\nindirect_samples = 16\nspatial = 2") +
-                            "[transient]\nbins = 64\nbin_m = 0.1\n";
+  const std::string scene =
+      corner(-0.5, 0.8, "bounces = 3\nindirect_samples = 16\nspatial = 2") + "[transient]\nbins = 64\nbin_m = 0.1\n";
   const Frame one = render(scene, 1), two = render(scene, 2);
   for (const auto& [name, channel] : one.channels)
     EXPECT_EQ(0, std::memcmp(channel.bytes.data(), two.channels.at(name).bytes.data(), channel.bytes.size())) << name;
@@ -289,11 +295,12 @@ TEST(Multipath, ExposuresOfAFrameShareTheirPaths) {
   // depend on the phase offset) agree to rounding, with few paths. The back wall has keys that
   // hold it still, so the scene counts as animated and each exposure is traced at its own
   // times (a static scene would share one trace and prove nothing about the random numbers).
-  const std::string held = "keys = [ { time_s = 0.0, position = [-2.0, 0.0, 0.0] }, "
-                           "{ time_s = 1.0, position = [-2.0, 0.0, 0.0] } ]\n";
-  const Frame f = render(camera(-0.5, 2.0, "bounces = 2\nindirect_samples = 2") +
-                         plane("back", 4, 4, "[-2.0, 0.0, 0.0]", 0, 0.8, held) +
-                         plane("side", 4, 4, "[0.0, 0.0, 2.0]", 90, 0.8));
+  const std::string held =
+      "keys = [ { time_s = 0.0, position = [-2.0, 0.0, 0.0] }, "
+      "{ time_s = 1.0, position = [-2.0, 0.0, 0.0] } ]\n";
+  const Frame f =
+      render(camera(-0.5, 2.0, "bounces = 2\nindirect_samples = 2") +
+             plane("back", 4, 4, "[-2.0, 0.0, 0.0]", 0, 0.8, held) + plane("side", 4, 4, "[0.0, 0.0, 2.0]", 90, 0.8));
   for (int pixel = 0; pixel < 25; ++pixel) {
     const double sum0 = f.channels.at("tap_a_0").data<float>()[pixel] + f.channels.at("tap_b_0").data<float>()[pixel];
     for (int i = 1; i < 4; ++i) {

@@ -213,11 +213,14 @@ TEST(SceneDesc, StructuralErrors) {
   EXPECT_THAT(error_of("format = 2\n[[object]]\nshape = \"plane\"\n"),
               HasSubstr("scene.toml:1:10: error: unsupported format"));
   EXPECT_THAT(error_of("format = 1\n"), HasSubstr("at least one [[object]]"));
-  EXPECT_THAT(error_of("format = 1\n[[object]]\nname = \"a\"\n"), HasSubstr("needs a shape (plane, box, sphere) or a file"));
+  EXPECT_THAT(error_of("format = 1\n[[object]]\nname = \"a\"\n"),
+              HasSubstr("needs a shape (plane, box, sphere) or a file"));
   EXPECT_THAT(error_of("format = 1\n[[object]]\nshape = \"plane\"\nfile = \"a.obj\"\n"), HasSubstr("not both"));
-  EXPECT_THAT(error_of("format = 1\n[[object]]\nname = \"a\"\nshape = \"plane\"\n[[object]]\nname = \"a\"\nshape = \"box\"\n"),
-              HasSubstr("scene.toml:6:8: error: object name 'a' is used twice"));
-  EXPECT_THAT(error_of("format = 1\n[[object]]\nshape = \"sphere\"\nsize = [1, 1, 1]\n"), HasSubstr("a sphere has radius"));
+  EXPECT_THAT(
+      error_of("format = 1\n[[object]]\nname = \"a\"\nshape = \"plane\"\n[[object]]\nname = \"a\"\nshape = \"box\"\n"),
+      HasSubstr("scene.toml:6:8: error: object name 'a' is used twice"));
+  EXPECT_THAT(error_of("format = 1\n[[object]]\nshape = \"sphere\"\nsize = [1, 1, 1]\n"),
+              HasSubstr("a sphere has radius"));
   EXPECT_THAT(error_of("format = 1\n[sensor]\nfx = 100.0\n[[object]]\nshape = \"plane\"\n"),
               HasSubstr("fx and sensor.fy must be given together"));
   EXPECT_THAT(error_of("format = 1\n[sensor]\nfov_deg = 50.0\nfx = 1.0\nfy = 1.0\n[[object]]\nshape = \"plane\"\n"),
@@ -246,7 +249,8 @@ TEST(SceneDesc, ImpossibleScheduleIsRefusedWithReason) {
   EXPECT_THAT(e, StartsWith("scene.toml:3:19: error: the schedule does not fit the frame period"));
   EXPECT_THAT(e, HasSubstr("4 phase images x (0.01 s exposure + 0 s readout) = 0.04 s"));
   // Exactly filling the period is fine.
-  EXPECT_NO_THROW(parse("format = 1\n[sensor]\nframe_rate_hz = 25.0\nexposure_time_s = 10e-3\n[[object]]\nshape = \"plane\"\n"));
+  EXPECT_NO_THROW(
+      parse("format = 1\n[sensor]\nframe_rate_hz = 25.0\nexposure_time_s = 10e-3\n[[object]]\nshape = \"plane\"\n"));
 }
 
 TEST(SceneDesc, OverridesAreCheckedLikeFileValues) {
@@ -257,7 +261,8 @@ TEST(SceneDesc, OverridesAreCheckedLikeFileValues) {
   EXPECT_DOUBLE_EQ(*s.objects[0].nir_reflectivity, 0.25);
   EXPECT_FALSE(s.sensor.noise);
   // By object name.
-  s = parse("format = 1\n[[object]]\nname = \"wall\"\nshape = \"plane\"\n", {parse_override("object.wall.position=[0, 0, -3]")});
+  s = parse("format = 1\n[[object]]\nname = \"wall\"\nshape = \"plane\"\n",
+            {parse_override("object.wall.position=[0, 0, -3]")});
   EXPECT_EQ(s.objects[0].position, (Vec3d{0, 0, -3}));
 
   EXPECT_THAT(error_of(kMinimal, {parse_override("sensor.fov_dge=50")}),
@@ -274,20 +279,23 @@ TEST(SceneDesc, UnsetRemovesAKeySoAnotherCanReplaceIt) {
   const std::string fov = "format = 1\n[sensor]\nfov_deg = 50.0\n[[object]]\nshape = \"plane\"\n";
   // fx / fy with fov_deg still there would be two truths for the optics.
   EXPECT_THAT(error_of(fov, {parse_override("sensor.fx=300"), parse_override("sensor.fy=300")}), HasSubstr("fov_deg"));
-  const SceneDesc s = parse(fov, {removal_of("sensor.fov_deg"), parse_override("sensor.fx=300"), parse_override("sensor.fy=300")});
+  const SceneDesc s =
+      parse(fov, {removal_of("sensor.fov_deg"), parse_override("sensor.fx=300"), parse_override("sensor.fy=300")});
   EXPECT_DOUBLE_EQ(s.sensor.fx.value_or(0), 300.0);
   EXPECT_THAT(error_of(fov, {removal_of("sensor.fov_dge")}),
               StartsWith("--unset sensor.fov_dge: error: the scene has no sensor.fov_dge to remove"));
-  EXPECT_THAT(error_of(fov, {removal_of("camera.position")}), StartsWith("--unset camera.position: error: the scene has no camera"));
+  EXPECT_THAT(error_of(fov, {removal_of("camera.position")}),
+              StartsWith("--unset camera.position: error: the scene has no camera"));
   EXPECT_THROW(removal_of("sensor.fx=3"), InputError);
 }
 
 TEST(SceneDesc, PipelineEntriesAreAddressedByIndexNameOrTheirOneStage) {
-  const std::string scene = "format = 1\n[[object]]\nshape = \"plane\"\n[[pipeline]]\nstage = \"demodulation\"\n"
-                            "[[pipeline]]\nname = \"error\"\nstage = \"expression\"\noutput = \"e\"\nexpression = \"distance\"\n"
-                            "[[pipeline]]\nname = \"twice\"\nstage = \"expression\"\noutput = \"f\"\nexpression = \"depth\"\n";
-  SceneDesc s = parse(scene, {parse_override("pipeline.demodulation.min_snr=3"), parse_override("pipeline.error.output=err"),
-                              parse_override("pipeline.2.output=g")});
+  const std::string scene =
+      "format = 1\n[[object]]\nshape = \"plane\"\n[[pipeline]]\nstage = \"demodulation\"\n"
+      "[[pipeline]]\nname = \"error\"\nstage = \"expression\"\noutput = \"e\"\nexpression = \"distance\"\n"
+      "[[pipeline]]\nname = \"twice\"\nstage = \"expression\"\noutput = \"f\"\nexpression = \"depth\"\n";
+  SceneDesc s = parse(scene, {parse_override("pipeline.demodulation.min_snr=3"),
+                              parse_override("pipeline.error.output=err"), parse_override("pipeline.2.output=g")});
   EXPECT_EQ(std::get<double>(s.pipeline[0].values.at("min_snr")), 3.0);
   EXPECT_EQ(s.pipeline[1].name, "error");
   EXPECT_EQ(std::get<std::string>(s.pipeline[1].values.at("output")), "err");
@@ -309,8 +317,9 @@ TEST(SceneDesc, MetaJsonDescribesTheScheduleNotTheUnusedSensorKeys) {
   EXPECT_FALSE(meta.contains("unused_by_schedule"));
   std::string tables;
   for (int i = 0; i < 6; ++i)
-    tables += fmt::format("[[exposure]]\nmodulation_frequency_hz = {}\nphase_offset_deg = {}\nstart_s = {}\nduration_s = 1e-3\n",
-                          i < 3 ? "80e6" : "16e6", 120 * (i % 3), 2e-3 * i);
+    tables += fmt::format(
+        "[[exposure]]\nmodulation_frequency_hz = {}\nphase_offset_deg = {}\nstart_s = {}\nduration_s = 1e-3\n",
+        i < 3 ? "80e6" : "16e6", 120 * (i % 3), 2e-3 * i);
   const SceneDesc scheduled = parse(base + tables);
   meta = make_meta(scheduled, Intrinsics::from_sensor(scheduled.sensor), RunInfo{}, false);
   EXPECT_EQ(meta["phases"], 6);
@@ -319,11 +328,13 @@ TEST(SceneDesc, MetaJsonDescribesTheScheduleNotTheUnusedSensorKeys) {
   EXPECT_EQ(meta["unused_by_schedule"], nlohmann::json({"sensor.phases", "sensor.readout_time_s",
                                                         "sensor.modulation_frequency_hz", "sensor.exposure_time_s"}));
   // A table that takes the sensor's frequency leaves that key in use.
-  const SceneDesc defaulted = parse(base + "[[exposure]]\nstart_s = 0.0\n[[exposure]]\nstart_s = 0.002\n[[exposure]]\nstart_s = 0.004\n");
+  const SceneDesc defaulted =
+      parse(base + "[[exposure]]\nstart_s = 0.0\n[[exposure]]\nstart_s = 0.002\n[[exposure]]\nstart_s = 0.004\n");
   EXPECT_EQ(defaulted.unused_by_schedule, (std::vector<std::string>{"sensor.phases", "sensor.readout_time_s"}));
   // modulation_frequencies_hz uses phases (per frequency), not the single frequency.
-  const SceneDesc listed = parse("format = 1\n[sensor]\nframe_rate_hz = 10.0\nmodulation_frequencies_hz = [80e6, 16e6, 120e6]\nphases = 3\n"
-                                 "[[object]]\nshape = \"plane\"\n");
+  const SceneDesc listed = parse(
+      "format = 1\n[sensor]\nframe_rate_hz = 10.0\nmodulation_frequencies_hz = [80e6, 16e6, 120e6]\nphases = 3\n"
+      "[[object]]\nshape = \"plane\"\n");
   meta = make_meta(listed, Intrinsics::from_sensor(listed.sensor), RunInfo{}, false);
   EXPECT_EQ(meta["phases"], 9);
   EXPECT_EQ(meta["modulation_frequencies_hz"], nlohmann::json({80e6, 16e6, 120e6}));
@@ -348,8 +359,9 @@ TEST(SceneDesc, LightTransportKeysAndTheirErrors) {
   EXPECT_EQ(s.sampling.indirect_samples, 16);
   EXPECT_EQ(s.objects[0].material, "diffuse");
   EXPECT_FALSE(s.transient);
-  s = parse("format = 1\n[sampling]\nbounces = 3\nindirect_samples = 128\n[transient]\nbins = 64\nbin_m = 0.05\n"
-            "[[object]]\nshape = \"plane\"\nmaterial = \"glossy\"\nroughness = 0.4\nspecular = 0.1\n");
+  s = parse(
+      "format = 1\n[sampling]\nbounces = 3\nindirect_samples = 128\n[transient]\nbins = 64\nbin_m = 0.05\n"
+      "[[object]]\nshape = \"plane\"\nmaterial = \"glossy\"\nroughness = 0.4\nspecular = 0.1\n");
   EXPECT_EQ(s.sampling.bounces, 3);
   EXPECT_EQ(s.sampling.indirect_samples, 128);
   ASSERT_TRUE(s.transient);
@@ -394,8 +406,9 @@ TEST(SceneDesc, OpticsHaveOneSourceOfTruth) {
   EXPECT_DOUBLE_EQ(Intrinsics::from_sensor(s.sensor).fx, 200.0);
   EXPECT_DOUBLE_EQ(Intrinsics::from_sensor(s.sensor).fy, 200.0);
   // Both: they must agree within 1%.
-  EXPECT_NO_THROW(parse("format = 1\n[sensor]\nfx = 200.0\nfy = 200.0\nfocal_length_mm = 8.05\npixel_pitch_um = 40.0\n"
-                        "[[object]]\nshape = \"plane\"\n"));
+  EXPECT_NO_THROW(
+      parse("format = 1\n[sensor]\nfx = 200.0\nfy = 200.0\nfocal_length_mm = 8.05\npixel_pitch_um = 40.0\n"
+            "[[object]]\nshape = \"plane\"\n"));
   EXPECT_THAT(error_of("format = 1\n[sensor]\nfov_deg = 60.0\nfocal_length_mm = 8.0\n[[object]]\nshape = \"plane\"\n"),
               StartsWith("scene.toml:4:19: error: sensor.focal_length_mm / sensor.pixel_pitch_um give a focal length "
                          "of 177.8 px, but sensor.fov_deg gives 152.4 px: they must agree within 1%"));
@@ -421,7 +434,8 @@ TEST(SceneDesc, PresetsStartTheSensorAndSceneKeysOverrideThem) {
   EXPECT_NEAR(kinect.sensor.focal_length_mm, 256.0 / std::tan(35.3 * M_PI / 180) * 10e-3, 1e-9);
 
   // A scene key overrides the preset's; the rest stays.
-  SceneDesc faster = parse("format = 1\n[sensor]\npreset = \"kinect_v2\"\nexposure_time_s = 2e-3\nresolution = [256, 212]\n" + object);
+  SceneDesc faster =
+      parse("format = 1\n[sensor]\npreset = \"kinect_v2\"\nexposure_time_s = 2e-3\nresolution = [256, 212]\n" + object);
   EXPECT_EQ(faster.sensor.width, 256);
   EXPECT_DOUBLE_EQ(faster.sensor.pixel_pitch_um, 10.0);
   ASSERT_EQ(faster.exposures.size(), 9u);
@@ -439,50 +453,60 @@ TEST(SceneDesc, PresetsStartTheSensorAndSceneKeysOverrideThem) {
   SceneDesc single = parse("format = 1\n[sensor]\npreset = \"kinect_v2\"\nmodulation_frequency_hz = 30e6\n" + object);
   EXPECT_TRUE(single.exposures.empty());
   EXPECT_EQ(single.sensor.phases, 3);
-  SceneDesc own = parse("format = 1\n[sensor]\npreset = \"kinect_v2\"\n" + object +
-                        "[[exposure]]\nmodulation_frequency_hz = 50e6\n[[exposure]]\nphase_offset_deg = 90.0\nstart_s = 0.002\n");
+  SceneDesc own =
+      parse("format = 1\n[sensor]\npreset = \"kinect_v2\"\n" + object +
+            "[[exposure]]\nmodulation_frequency_hz = 50e6\n[[exposure]]\nphase_offset_deg = 90.0\nstart_s = 0.002\n");
   ASSERT_EQ(own.exposures.size(), 2u);
   EXPECT_DOUBLE_EQ(own.exposures[0].modulation_frequency_hz, 50e6);
 
   // Every preset is a valid sensor of its own.
   for (const std::string& name : {"azure_kinect_nfov_unbinned", "azure_kinect_wfov_unbinned", "basler_blaze_101",
-                                   "basler_blaze_101_fast", "pmd_pico_flexx", "adi_adtf3175", "melexis_mlx75027"})
+                                  "basler_blaze_101_fast", "pmd_pico_flexx", "adi_adtf3175", "melexis_mlx75027"})
     EXPECT_NO_THROW(parse("format = 1\n[sensor]\npreset = \"" + name + "\"\n" + object)) << name;
 }
 
 TEST(SceneDesc, PresetAndFrequencyListErrorsAreLocated) {
   const std::string object = "[[object]]\nshape = \"plane\"\n";
-  EXPECT_THAT(error_of("format = 1\n[sensor]\npreset = \"kinect_v3\"\n" + object),
-              AllOf(StartsWith("scene.toml:3:10: error: sensor.preset must be one of"), HasSubstr("did you mean 'kinect_v2'")));
+  EXPECT_THAT(
+      error_of("format = 1\n[sensor]\npreset = \"kinect_v3\"\n" + object),
+      AllOf(StartsWith("scene.toml:3:10: error: sensor.preset must be one of"), HasSubstr("did you mean 'kinect_v2'")));
   // A scene change that no longer fits the preset's schedule points at the scene's key.
   EXPECT_THAT(error_of("format = 1\n[sensor]\npreset = \"kinect_v2\"\nexposure_time_s = 5e-3\n" + object),
               AllOf(StartsWith("scene.toml:4:19: error: the schedule does not fit"), HasSubstr("9 phase images")));
-  EXPECT_THAT(error_of("format = 1\n[sensor]\npreset = \"azure_kinect_wfov_unbinned\"\nframe_rate_hz = 60.0\n" + object),
-              StartsWith("scene.toml:4:17: error: the schedule does not fit"));
+  EXPECT_THAT(
+      error_of("format = 1\n[sensor]\npreset = \"azure_kinect_wfov_unbinned\"\nframe_rate_hz = 60.0\n" + object),
+      StartsWith("scene.toml:4:17: error: the schedule does not fit"));
   // ... and at the preset when the preset's own values are the ones that no longer fit.
-  EXPECT_THAT(error_of("format = 1\n[sensor]\npreset = \"azure_kinect_wfov_unbinned\"\nreadout_time_s = 0.02\n" + object),
-              StartsWith("scene.toml:3:10: error: the schedule does not fit"));
+  EXPECT_THAT(
+      error_of("format = 1\n[sensor]\npreset = \"azure_kinect_wfov_unbinned\"\nreadout_time_s = 0.02\n" + object),
+      StartsWith("scene.toml:3:10: error: the schedule does not fit"));
   EXPECT_THAT(error_of("format = 1\n[sensor]\nmodulation_frequencies_hz = [80e6, 80e6]\n" + object),
               StartsWith("scene.toml:3:36: error: sensor.modulation_frequencies_hz[1]: 8e+07 Hz is listed twice"));
   EXPECT_THAT(error_of("format = 1\n[sensor]\nmodulation_frequencies_hz = []\n" + object),
               HasSubstr("needs 1 to 16 frequencies"));
-  EXPECT_THAT(error_of("format = 1\n[sensor]\nmodulation_frequency_hz = 2e7\nmodulation_frequencies_hz = [8e7, 1.6e7]\n" + object),
-              StartsWith("scene.toml:4:29: error: give either sensor.modulation_frequency_hz or"));
+  EXPECT_THAT(
+      error_of("format = 1\n[sensor]\nmodulation_frequency_hz = 2e7\nmodulation_frequencies_hz = [8e7, 1.6e7]\n" +
+               object),
+      StartsWith("scene.toml:4:29: error: give either sensor.modulation_frequency_hz or"));
   EXPECT_THAT(error_of("format = 1\n[sensor]\nmodulation_frequencies_hz = [8e7, 1.6e7]\n" + object + "[[exposure]]\n"),
               HasSubstr("give either sensor.modulation_frequencies_hz or [[exposure]] tables"));
 }
 
 TEST(SceneDesc, AmbientLightFromASpectrumThroughTheBandpass) {
   const std::string object = "[[object]]\nshape = \"plane\"\n";
-  auto ambient = [&](const std::string& sensor) { return parse("format = 1\n[sensor]\n" + sensor + object).sensor.ambient_w_m2; };
+  auto ambient = [&](const std::string& sensor) {
+    return parse("format = 1\n[sensor]\n" + sensor + object).sensor.ambient_w_m2;
+  };
   // 1 W/m^2/nm from 800 to 1000 nm through 50 nm about 850 nm: 50 W/m^2.
   const std::string flat = "ambient_spectrum_nm = [800.0, 1000.0]\nambient_spectrum_w_m2_nm = [1.0, 1.0]\n";
   EXPECT_NEAR(ambient(flat + "bandpass_width_nm = 50.0\n"), 50.0, 1e-9);
   // A band reaching past the table's end counts only what the table covers: 990 .. 1000 nm.
   EXPECT_NEAR(ambient(flat + "wavelength_nm = 1000.0\nbandpass_width_nm = 20.0\n"), 10.0, 1e-9);
   // A slope (lambda - 800) / 100 over 840 .. 860 nm: a mean of 0.5 W/m^2/nm over 20 nm.
-  EXPECT_NEAR(ambient("ambient_spectrum_nm = [800.0, 900.0]\nambient_spectrum_w_m2_nm = [0.0, 1.0]\nbandpass_width_nm = 20.0\n"),
-              10.0, 1e-9);
+  EXPECT_NEAR(
+      ambient(
+          "ambient_spectrum_nm = [800.0, 900.0]\nambient_spectrum_w_m2_nm = [0.0, 1.0]\nbandpass_width_nm = 20.0\n"),
+      10.0, 1e-9);
   // A 5778 K blackbody of 1000 W/m^2 in all: its share in 915 .. 965 nm, by a plain numerical
   // integral of Planck's law here (over 100 nm .. 200 um, where all but 1e-6 of it lies).
   auto planck = [](double l_nm) {
@@ -492,7 +516,8 @@ TEST(SceneDesc, AmbientLightFromASpectrumThroughTheBandpass) {
   double total = 0, band = 0;
   for (double l = 100.0; l < 200000.0; l += 0.05) total += planck(l + 0.025) * 0.05;
   for (double l = 915.0; l < 965.0; l += 0.001) band += planck(l + 0.0005) * 0.001;
-  EXPECT_NEAR(ambient("wavelength_nm = 940.0\nbandpass_width_nm = 50.0\nambient_blackbody_k = 5778.0\nambient_total_w_m2 = 1000.0\n"),
+  EXPECT_NEAR(ambient("wavelength_nm = 940.0\nbandpass_width_nm = 50.0\nambient_blackbody_k = "
+                      "5778.0\nambient_total_w_m2 = 1000.0\n"),
               1000.0 * band / total, 1e-3 * 1000.0 * band / total);
 
   EXPECT_THAT(error_of("format = 1\n[sensor]\n" + flat + object), HasSubstr("needs the sensor's bandpass"));
@@ -501,7 +526,8 @@ TEST(SceneDesc, AmbientLightFromASpectrumThroughTheBandpass) {
   EXPECT_THAT(error_of("format = 1\n[sensor]\nbandpass_width_nm = 50.0\nbandpass_centre_nm = 940.0\n" + object),
               HasSubstr("the illumination's 850 nm is outside the sensor's bandpass (915 to 965 nm)"));
   EXPECT_THAT(error_of("format = 1\n[sensor]\nambient_spectrum_nm = [800.0, 900.0]\nambient_spectrum_w_m2_nm = [1.0]\n"
-                       "bandpass_width_nm = 50.0\n" + object),
+                       "bandpass_width_nm = 50.0\n" +
+                       object),
               HasSubstr("need the same number of values"));
   EXPECT_THAT(error_of("format = 1\n[sensor]\nambient_blackbody_k = 5778.0\nbandpass_width_nm = 50.0\n" + object),
               HasSubstr("needs sensor.ambient_blackbody_k and ambient_total_w_m2"));

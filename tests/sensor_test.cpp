@@ -56,8 +56,8 @@ double expected_electrons(double d, double power_w = 1.0, double rho = 0.5) {
   // One source of truth for the optics: the fixture gives fx = 100 px, so focal = fx x pitch,
   // and the aperture is not given.
   const double focal = 100 * pitch, aperture = focal / 1.4;  // the default aperture: f/1.4
-  const double intensity = power_w / (4 * M_PI);        // W/sr
-  const double irradiance = intensity * 1.0 / (d * d);  // at normal incidence
+  const double intensity = power_w / (4 * M_PI);             // W/sr
+  const double irradiance = intensity * 1.0 / (d * d);       // at normal incidence
   const double radiance = rho * irradiance / M_PI;
   const double image_irradiance = radiance * M_PI / 4 * (aperture / focal) * (aperture / focal) * 1.0;  // cos^4 = 1
   const double energy = image_irradiance * pitch * pitch * fill * t_exp;
@@ -240,7 +240,8 @@ cx = 4.75
 noise = false
 aperture_mm = 0.28
 [sampling]
-spatial = )" + std::to_string(spatial) + R"(
+spatial = )" + std::to_string(spatial) +
+                              R"(
 [[object]]
 name = "far"
 shape = "plane"
@@ -267,11 +268,11 @@ TEST(Sensor, PipelineErrorsAreLocated) {
   using ::testing::HasSubstr;
   EXPECT_THAT(test::input_error_of([] { render(wall(2.0, "", "[[pipeline]]\nstage = \"demodulatoin\"\n")); }),
               HasSubstr("unknown stage 'demodulatoin' (did you mean 'demodulation'?)"));
-  EXPECT_THAT(test::input_error_of([] { render(wall(2.0, "", "[[pipeline]]\nstage = \"shot_noise\"\ndark_e = 3.0\n")); }),
-              HasSubstr("stage 'shot_noise' has no parameter 'dark_e'"));
-  EXPECT_THAT(test::input_error_of([] {
-                render(wall(2.0, "", "[[pipeline]]\nstage = \"shot_noise\"\ndark_current_e_s = -1.0\n"));
-              }),
+  EXPECT_THAT(
+      test::input_error_of([] { render(wall(2.0, "", "[[pipeline]]\nstage = \"shot_noise\"\ndark_e = 3.0\n")); }),
+      HasSubstr("stage 'shot_noise' has no parameter 'dark_e'"));
+  EXPECT_THAT(test::input_error_of(
+                  [] { render(wall(2.0, "", "[[pipeline]]\nstage = \"shot_noise\"\ndark_current_e_s = -1.0\n")); }),
               HasSubstr("dark_current_e_s of stage 'shot_noise' must be in [0, 1e+12]"));
   EXPECT_THAT(test::input_error_of([] {
                 render("default_pipeline = false\n" + wall(2.0, "", "[[pipeline]]\nstage = \"demodulation\"\n"));
@@ -280,40 +281,46 @@ TEST(Sensor, PipelineErrorsAreLocated) {
 }
 
 TEST(Stages, ExpressionChangesTheOutputAsWritten) {
-  const std::string scene = wall(2.0, "", "[parameters]\nbias_m = 0.25\n[[pipeline]]\nstage = \"expression\"\n"
-                                          "output = \"distance\"\nexpression = \"distance + bias_m * gain\"\ngain = 2.0\n");
+  const std::string scene = wall(2.0, "",
+                                 "[parameters]\nbias_m = 0.25\n[[pipeline]]\nstage = \"expression\"\n"
+                                 "output = \"distance\"\nexpression = \"distance + bias_m * gain\"\ngain = 2.0\n");
   Frame f = render(scene);
   EXPECT_NEAR(at(f, "distance"), 2.0 + 0.5, 1e-3);
   // A new channel from several inputs.
-  Frame g = render(wall(2.0, "", "[[pipeline]]\nstage = \"expression\"\noutput = \"error_m\"\n"
-                                 "expression = \"abs(distance - gt_distance)\"\n"));
+  Frame g = render(wall(2.0, "",
+                        "[[pipeline]]\nstage = \"expression\"\noutput = \"error_m\"\n"
+                        "expression = \"abs(distance - gt_distance)\"\n"));
   EXPECT_LT(at(g, "error_m"), 1e-3);
   using ::testing::HasSubstr;
-  EXPECT_THAT(test::input_error_of([] {
-                render(wall(2.0, "", "[[pipeline]]\nstage = \"expression\"\noutput = \"x\"\nexpression = \"distance +\"\n"));
-              }),
-              HasSubstr("expression \"distance +\""));
-  EXPECT_THAT(test::input_error_of([] {
-                render(wall(2.0, "", "[[pipeline]]\nstage = \"expression\"\noutput = \"x\"\nexpression = \"nosuch * 2\"\n"));
-              }),
-              HasSubstr("'nosuch' is neither a parameter nor a one-component channel"));
-  EXPECT_THAT(test::input_error_of([] { render(wall(2.0, "", "[[pipeline]]\nstage = \"expression\"\noutput = \"x\"\n")); }),
-              HasSubstr("needs expression"));
+  EXPECT_THAT(
+      test::input_error_of([] {
+        render(wall(2.0, "", "[[pipeline]]\nstage = \"expression\"\noutput = \"x\"\nexpression = \"distance +\"\n"));
+      }),
+      HasSubstr("expression \"distance +\""));
+  EXPECT_THAT(
+      test::input_error_of([] {
+        render(wall(2.0, "", "[[pipeline]]\nstage = \"expression\"\noutput = \"x\"\nexpression = \"nosuch * 2\"\n"));
+      }),
+      HasSubstr("'nosuch' is neither a parameter nor a one-component channel"));
+  EXPECT_THAT(
+      test::input_error_of([] { render(wall(2.0, "", "[[pipeline]]\nstage = \"expression\"\noutput = \"x\"\n")); }),
+      HasSubstr("needs expression"));
 }
 
 TEST(Stages, ExamplePluginIsLoadedAndRuns) {
   test::TempDir dir;
-  const std::string scene = wall(2.0, "", std::string("[[pipeline]]\nplugin = \"") + TOF_EXAMPLE_PLUGIN +
-                                              "\"\nstage = \"example_offset\"\noffset_m = 0.25\n");
+  const std::string scene = wall(2.0, "",
+                                 std::string("[[pipeline]]\nplugin = \"") + TOF_EXAMPLE_PLUGIN +
+                                     "\"\nstage = \"example_offset\"\noffset_m = 0.25\n");
   Frame f = render(scene);
   EXPECT_NEAR(at(f, "distance"), 2.25, 1e-3);
   // Depth moves with the distance: their ratio stays the pixel ray's z, off the axis too.
   for (int u : {0, 4, 8})
-    EXPECT_NEAR(at(f, "depth", u, 1) / at(f, "distance", u, 1), at(f, "gt_depth", u, 1) / at(f, "gt_distance", u, 1), 1e-5);
+    EXPECT_NEAR(at(f, "depth", u, 1) / at(f, "distance", u, 1), at(f, "gt_depth", u, 1) / at(f, "gt_distance", u, 1),
+                1e-5);
   using ::testing::HasSubstr;
-  EXPECT_THAT(test::input_error_of([] {
-                render(wall(2.0, "", "[[pipeline]]\nplugin = \"/nonexistent/libx.so\"\nstage = \"x\"\n"));
-              }),
+  EXPECT_THAT(test::input_error_of(
+                  [] { render(wall(2.0, "", "[[pipeline]]\nplugin = \"/nonexistent/libx.so\"\nstage = \"x\"\n")); }),
               HasSubstr("plugin '/nonexistent/libx.so': no such file"));
 }
 
@@ -336,9 +343,11 @@ TEST(Stages, AdcFixedPatternCheapModelAndSubframeAverage) {
 
   // PRNU: a fixed gain pattern, the same in every frame; 1% PRNU gives ~1% spread.
   const std::string prnu = "[[pipeline]]\nstage = \"fixed_pattern\"\nprnu = 0.01\n";
-  std::string noisy = "default_pipeline = false\n" + with_noise(wall(2.0, "", "[sequence]\nframes = 2\n"
-      "[[pipeline]]\nstage = \"radiometry\"\n[[pipeline]]\nstage = \"correlation\"\n" + prnu +
-      "[[pipeline]]\nstage = \"demodulation\"\n"));
+  std::string noisy = "default_pipeline = false\n" +
+                      with_noise(wall(2.0, "",
+                                      "[sequence]\nframes = 2\n"
+                                      "[[pipeline]]\nstage = \"radiometry\"\n[[pipeline]]\nstage = \"correlation\"\n" +
+                                          prnu + "[[pipeline]]\nstage = \"demodulation\"\n"));
   Simulator sim(parse_scene_text(noisy, "p.toml"), 3);
   std::string without = noisy;
   without.replace(without.find("prnu = 0.01"), 11, "prnu = 0.0");
@@ -359,8 +368,9 @@ TEST(Stages, AdcFixedPatternCheapModelAndSubframeAverage) {
   EXPECT_NEAR(spread, 0.01, 0.0025);  // 3 standard errors of a standard deviation from 81
 
   // The cheap model: sigma(d) = k0 + k2 d^2 on the ideal distance.
-  std::string cheap = "default_pipeline = false\n" +
-                      with_noise(wall(3.0, "", "[[pipeline]]\nstage = \"distance_noise\"\nk0_m = 0.01\nk2_per_m = 0.001\n"));
+  std::string cheap =
+      "default_pipeline = false\n" +
+      with_noise(wall(3.0, "", "[[pipeline]]\nstage = \"distance_noise\"\nk0_m = 0.01\nk2_per_m = 0.001\n"));
   cheap.replace(cheap.find("resolution = [9, 9]"), 19, "resolution = [64, 64]");
   Frame c = render(cheap, 5);
   const Channel& d = c.channels.at("distance");
@@ -375,8 +385,9 @@ TEST(Stages, AdcFixedPatternCheapModelAndSubframeAverage) {
   EXPECT_NEAR(sigma, 0.01 + 0.001 * 9, 0.0015);
 
   // The paper's test SSU: mean of the sub-frames' distances of a static wall is its distance.
-  Frame s = render("default_pipeline = false\n" + wall(2.0, "", "[[pipeline]]\nstage = \"subframe_sum\"\n"
-                                                              "[[pipeline]]\nstage = \"subframe_average\"\n"));
+  Frame s = render("default_pipeline = false\n" + wall(2.0, "",
+                                                       "[[pipeline]]\nstage = \"subframe_sum\"\n"
+                                                       "[[pipeline]]\nstage = \"subframe_average\"\n"));
   EXPECT_NEAR(at(s, "subframe_distance"), 2.0, 1e-5);
 }
 
@@ -434,9 +445,10 @@ std::string three_frequencies() {
   const double f[3] = {80e6, 16e6, 120e6};
   for (int k = 0; k < 3; ++k)
     for (int i = 0; i < 3; ++i)
-      text += fmt::format("[[exposure]]\nmodulation_frequency_hz = {:.1f}\nphase_offset_deg = {:.1f}\nstart_s = {}\n"
-                          "duration_s = 1e-3\n",
-                          f[k], 120.0 * i, (3 * k + i) * 1.5e-3);
+      text += fmt::format(
+          "[[exposure]]\nmodulation_frequency_hz = {:.1f}\nphase_offset_deg = {:.1f}\nstart_s = {}\n"
+          "duration_s = 1e-3\n",
+          f[k], 120.0 * i, (3 * k + i) * 1.5e-3);
   return text;
 }
 
@@ -458,8 +470,8 @@ TEST(Sensor, SeveralFrequenciesUnwrapUnderShotNoise) {
   // With shot noise each frequency's distance scatters by centimetres: the unwrapping must
   // still pick the right wrap for (nearly) every pixel, and the combined distance is better
   // than the finest frequency's alone would be.
-  std::string scene = wall(12.5, "frame_rate_hz = 30.0\nresolution = [32, 32]\n", three_frequencies() +
-                                                                              "[[light]]\npower_w = 20.0\n");
+  std::string scene =
+      wall(12.5, "frame_rate_hz = 30.0\nresolution = [32, 32]\n", three_frequencies() + "[[light]]\npower_w = 20.0\n");
   scene.replace(scene.find("resolution = [9, 9]\n"), 20, "");
   scene.replace(scene.find("noise = false"), 13, "noise = true");
   Frame f = render(scene, 9);
@@ -478,8 +490,9 @@ TEST(Sensor, SeveralFrequenciesUnwrapUnderShotNoise) {
 
 TEST(Sensor, FrequencyScheduleErrors) {
   using ::testing::HasSubstr;
-  const std::string two = "[[exposure]]\nmodulation_frequency_hz = 30e6\nstart_s = 0.0135\nduration_s = 1e-3\n"
-                          "[[exposure]]\nmodulation_frequency_hz = 30e6\nstart_s = 0.015\nduration_s = 1e-3\n";
+  const std::string two =
+      "[[exposure]]\nmodulation_frequency_hz = 30e6\nstart_s = 0.0135\nduration_s = 1e-3\n"
+      "[[exposure]]\nmodulation_frequency_hz = 30e6\nstart_s = 0.015\nduration_s = 1e-3\n";
   EXPECT_THAT(test::input_error_of([&] { render(wall(2.0, "", three_frequencies() + two)); }),
               HasSubstr("at least 3 phase images per modulation frequency; 3e+07 Hz has 2"));
   std::string odd = three_frequencies();
@@ -604,8 +617,8 @@ TEST(Sensor, AdcClippingIsSaturation) {
     return wall(2.0, "ambient_w_m2 = 1.0\n",
                 "default_pipeline = false\n[[pipeline]]\nstage = \"radiometry\"\n[[pipeline]]\nstage = "
                 "\"correlation\"\n[[pipeline]]\nstage = \"saturation\"\n[[pipeline]]\nstage = \"adc\"\n"
-                "[[pipeline]]\nstage = \"demodulation\"\nmin_amplitude_e = " + std::to_string(min_amplitude_e) +
-                    "\n[[light]]\npower_w = " + std::to_string(power_w) + "\n");
+                "[[pipeline]]\nstage = \"demodulation\"\nmin_amplitude_e = " +
+                    std::to_string(min_amplitude_e) + "\n[[light]]\npower_w = " + std::to_string(power_w) + "\n");
   };
   // The "default_pipeline" key belongs at the top: move it there.
   auto top = [](std::string s) {
@@ -640,7 +653,8 @@ size = [0.1, 0.1]
 position = [5.0, 5.0, -2.0]
 [[pipeline]]
 stage = "read_noise"
-)" + stage, 5);
+)" + stage,
+                           5);
     double sum = 0, sum2 = 0;
     int n = 0;
     for (const char* tap : {"tap_a_0", "tap_b_1", "tap_a_3"})
@@ -723,10 +737,10 @@ TEST(Sensor, UnwrappingMarksFrequenciesThatDisagree) {
   const auto unchecked = run(0.064, "min_snr = 2.0\nmin_unwrap_margin = 0.0\nmax_unwrap_chi2 = 1e12\n");
   const auto checked = run(0.064, "min_snr = 2.0\n");
   const auto good = run(0.5, "");
-  std::printf("amplitude %.1f e: without the check %.1f%% valid, %.2f%% of them wrong; with it %.1f%% valid, %.2f%% "
-              "wrong; amplitude %.0f e: %.1f%% valid\n",
-              checked[2], 100 * unchecked[0], 100 * unchecked[1], 100 * checked[0], 100 * checked[1], good[2],
-              100 * good[0]);
+  std::printf(
+      "amplitude %.1f e: without the check %.1f%% valid, %.2f%% of them wrong; with it %.1f%% valid, %.2f%% "
+      "wrong; amplitude %.0f e: %.1f%% valid\n",
+      checked[2], 100 * unchecked[0], 100 * unchecked[1], 100 * checked[0], 100 * checked[1], good[2], 100 * good[0]);
   EXPECT_GT(unchecked[1], 0.005) << "the low signal does unwrap wrongly without the check";
   EXPECT_LT(checked[1], 0.002);
   EXPECT_GT(checked[0], 0.5) << "the check keeps the pixels that agree";
@@ -995,7 +1009,8 @@ TEST(Sensor, SlowLightEdgesAndDutyCycleFollowTheTrapezoidsSeries) {
       EXPECT_NEAR(std::remainder(at(shaped, "distance") - at(shaped, "gt_distance"), range), predicted, 1e-3)
           << c.keys << d;
       // The amplitude relative to the ideal square wave's, as the series says.
-      EXPECT_NEAR(at(shaped, "amplitude") / at(square, "amplitude"), std::abs(z) / std::abs(four_phase(ideal, phi)), 2e-3)
+      EXPECT_NEAR(at(shaped, "amplitude") / at(square, "amplitude"), std::abs(z) / std::abs(four_phase(ideal, phi)),
+                  2e-3)
           << c.keys << d;
     }
   }
@@ -1022,9 +1037,10 @@ TEST(Sensor, WaveformKeyErrors) {
               HasSubstr("correlation = \"harmonics\" needs sensor.correlation_harmonics"));
   EXPECT_THAT(test::input_error_of([&] { render(wall(2.0, "light_duty_cycle = 0.3\n")); }),
               HasSubstr("sensor.light_duty_cycle shapes square-wave light: it needs correlation = \"square\""));
-  EXPECT_THAT(
-      test::input_error_of([&] { render(wall(2.0, "correlation = \"square\"\nlight_rise_time_s = 40e-9\nlight_fall_time_s = 20e-9\n")); }),
-      HasSubstr("do not fit its on and off times at 2e+07 Hz"));
+  EXPECT_THAT(test::input_error_of([&] {
+                render(wall(2.0, "correlation = \"square\"\nlight_rise_time_s = 40e-9\nlight_fall_time_s = 20e-9\n"));
+              }),
+              HasSubstr("do not fit its on and off times at 2e+07 Hz"));
 }
 
 }  // namespace
@@ -1072,7 +1088,8 @@ TEST(Sensor, APixelDelayMapShiftsEachPixelByItsOwnDelay) {
                                  dir.path() + "/scene.toml"));
     });
   };
-  EXPECT_THAT(error_with("missing.npy"), AllOf(HasSubstr("scene.toml:16:13: error: delay_map: cannot read"), HasSubstr("missing.npy")));
+  EXPECT_THAT(error_with("missing.npy"),
+              AllOf(HasSubstr("scene.toml:16:13: error: delay_map: cannot read"), HasSubstr("missing.npy")));
   dir.write("small.npy", npy_f32(3, 9, std::vector<float>(27)));
   EXPECT_THAT(error_with("small.npy"), HasSubstr("is 3 x 9 (rows x columns), the sensor is 9 x 9"));
   dir.write("text.npy", "not numpy at all");
@@ -1127,7 +1144,9 @@ TEST(Sensor, AnIntensityProfileScalesTheLightByItsShapeOverItsIntegral) {
   }
   EXPECT_NEAR(at(shaped, "distance"), at(isotropic, "distance"), 1e-5);
   // Beyond the table's last polar angle the light emits nothing.
-  const Frame narrow = render(wall(2.0, "", "[[light]]\npower_w = 1e-4\nprofile_theta_deg = [0.0, 1.0]\nprofile = [1.0, 1.0]\n"));  // dim: the beam is narrow
+  const Frame narrow = render(wall(
+      2.0, "",
+      "[[light]]\npower_w = 1e-4\nprofile_theta_deg = [0.0, 1.0]\nprofile = [1.0, 1.0]\n"));  // dim: the beam is narrow
   EXPECT_GT(at(narrow, "amplitude"), 0.0f);
   EXPECT_EQ(at(narrow, "amplitude", 0, 0), 0.0f);  // 4 sqrt(2) px / 100 px off the axis: 3.2 degrees
 }
@@ -1140,14 +1159,18 @@ TEST(Sensor, AFlatHemisphereProfileIsTheHalfSpaceConeAlsoForIndirectLight) {
       "orientation = { axis = [1.0, 0.0, 0.0], angle_deg = -90.0 }\nnir_reflectivity = 0.8\n"
       "[sampling]\nbounces = 1\nindirect_samples = 64\n";
   const Frame cone = render(wall(2.0, "", floor + "[[light]]\noffset = [0.1, 0.0, 0.0]\ncone_deg = 180.0\n"));
-  const Frame profile = render(wall(2.0, "", floor + "[[light]]\noffset = [0.1, 0.0, 0.0]\n"
-                                                    "profile_theta_deg = [0.0, 90.0]\nprofile = [1.0, 1.0]\n"));
+  const Frame profile = render(wall(2.0, "",
+                                    floor + "[[light]]\noffset = [0.1, 0.0, 0.0]\n"
+                                            "profile_theta_deg = [0.0, 90.0]\nprofile = [1.0, 1.0]\n"));
   for (int v : {0, 4, 8}) {
     EXPECT_NEAR(at(profile, "amplitude", 4, v), at(cone, "amplitude", 4, v), 1e-4 * at(cone, "amplitude", 4, v)) << v;
     EXPECT_NEAR(at(profile, "distance", 4, v), at(cone, "distance", 4, v), 1e-5) << v;
   }
   // The floor's light is in there: without bounces the bottom row reads shorter.
-  EXPECT_GT(std::abs(at(cone, "distance", 4, 8) - at(render(wall(2.0, "", "[[light]]\noffset = [0.1, 0.0, 0.0]\ncone_deg = 180.0\n")), "distance", 4, 8)), 1e-4);
+  EXPECT_GT(
+      std::abs(at(cone, "distance", 4, 8) -
+               at(render(wall(2.0, "", "[[light]]\noffset = [0.1, 0.0, 0.0]\ncone_deg = 180.0\n")), "distance", 4, 8)),
+      1e-4);
 }
 
 TEST(Sensor, AnAzimuthalProfileTurnsWithItsUpDirection) {
@@ -1175,23 +1198,29 @@ TEST(Sensor, AWorldLightStaysWhereItIsWhileTheCameraMoves) {
   EXPECT_NEAR(at(world, "distance"), at(rig, "distance"), 1e-5);
   EXPECT_NEAR(at(world, "amplitude"), at(rig, "amplitude"), 1e-5 * at(rig, "amplitude"));
   // A world light with a cone points where it is told, whatever the camera does.
-  const Frame aimed = render(wall(2.0, "", camera + "[[light]]\nframe = \"world\"\nposition = [0.0, 0.0, 0.0]\n"
-                                                     "cone_deg = 10.0\ndirection = [0.0, 0.0, -1.0]\n"));
+  const Frame aimed = render(wall(2.0, "",
+                                  camera + "[[light]]\nframe = \"world\"\nposition = [0.0, 0.0, 0.0]\n"
+                                           "cone_deg = 10.0\ndirection = [0.0, 0.0, -1.0]\n"));
   EXPECT_EQ(at(aimed, "amplitude"), 0.0f);  // the pixel looks at x = 0.5 m, 14 degrees off the light's axis
 }
 
 TEST(Sensor, LightKeyErrors) {
   using ::testing::HasSubstr;
-  auto error = [&](const std::string& light) { return test::input_error_of([&] { render(wall(2.0, "", "[[light]]\n" + light)); }); };
+  auto error = [&](const std::string& light) {
+    return test::input_error_of([&] { render(wall(2.0, "", "[[light]]\n" + light)); });
+  };
   EXPECT_THAT(error("frame = \"world\"\n"), HasSubstr("needs position = [x, y, z]"));
-  EXPECT_THAT(error("frame = \"world\"\nposition = [0.0, 0.0, 0.0]\noffset = [0.0, 0.0, 0.0]\n"), HasSubstr("takes position, not offset"));
+  EXPECT_THAT(error("frame = \"world\"\nposition = [0.0, 0.0, 0.0]\noffset = [0.0, 0.0, 0.0]\n"),
+              HasSubstr("takes position, not offset"));
   EXPECT_THAT(error("position = [0.0, 0.0, 0.0]\n"), HasSubstr("position is for frame = \"world\""));
   EXPECT_THAT(error("frame = \"world\"\nposition = [0.0, 0.0, 0.0]\ncone_deg = 20.0\n"), HasSubstr("needs direction"));
   EXPECT_THAT(error("profile = [1.0, 0.5]\n"), HasSubstr("needs profile_theta_deg"));
   EXPECT_THAT(error("profile_theta_deg = [0.0, 10.0]\nprofile = [1.0]\n"), HasSubstr("needs 2 values"));
   EXPECT_THAT(error("profile_theta_deg = [5.0, 10.0]\nprofile = [1.0, 1.0]\n"), HasSubstr("must start at 0"));
-  EXPECT_THAT(error("profile_theta_deg = [0.0, 10.0]\nprofile = [1.0, 1.0]\ncone_deg = 20.0\n"), HasSubstr("either cone_deg or a profile"));
-  EXPECT_THAT(error("profile_theta_deg = [0.0, 10.0]\nprofile = [[1.0, 1.0], [1.0, 1.0]]\n"), HasSubstr("2 azimuth columns, profile_phi_deg lists 0"));
+  EXPECT_THAT(error("profile_theta_deg = [0.0, 10.0]\nprofile = [1.0, 1.0]\ncone_deg = 20.0\n"),
+              HasSubstr("either cone_deg or a profile"));
+  EXPECT_THAT(error("profile_theta_deg = [0.0, 10.0]\nprofile = [[1.0, 1.0], [1.0, 1.0]]\n"),
+              HasSubstr("2 azimuth columns, profile_phi_deg lists 0"));
   EXPECT_THAT(error("up = [0.0, 1.0, 0.0]\n"), HasSubstr("orients a profile"));
   EXPECT_THAT(error("direction = [0.0, 0.0, 0.0]\n"), HasSubstr("must not be the zero vector"));
 }
@@ -1223,16 +1252,18 @@ std::string exposures_of(const std::vector<std::pair<double, double>>& frequency
   double start = 0;
   for (const auto& [f, duration] : frequency_and_duration)
     for (int i = 0; i < 4; ++i) {
-      out += fmt::format("[[exposure]]\nmodulation_frequency_hz = {:g}\nphase_offset_deg = {}\nstart_s = {:.9g}\n"
-                         "duration_s = {:g}\n",
-                         f, 90 * i, start, duration);
+      out += fmt::format(
+          "[[exposure]]\nmodulation_frequency_hz = {:g}\nphase_offset_deg = {}\nstart_s = {:.9g}\n"
+          "duration_s = {:g}\n",
+          f, 90 * i, start, duration);
       start += duration;
     }
   return out;
 }
 
 double distance_sigma(const std::string& exposures, uint64_t seed) {
-  std::string scene = wall(2.0, "resolution = [64, 64]\nambient_w_m2 = 0.4\n", exposures + "[[light]]\npower_w = 5.0\n");
+  std::string scene =
+      wall(2.0, "resolution = [64, 64]\nambient_w_m2 = 0.4\n", exposures + "[[light]]\npower_w = 5.0\n");
   scene.replace(scene.find("resolution = [9, 9]\n"), 20, "");
   scene.replace(scene.find("noise = false"), 13, "noise = true");
   const Frame f = render(scene, seed);
@@ -1259,13 +1290,13 @@ TEST(Sensor, UnequalExposuresAreCombinedByTheirInverseVariance) {
   const double both = distance_sigma(exposures_of({{20e6, 1e-3}, {60e6, 1e-4}}), 3);
   const double best = 1 / std::sqrt(1 / (s20 * s20) + 1 / (s60 * s60));
   EXPECT_NEAR(s60 / s20, 1.054, 0.06);  // sqrt(10) x (2.5 m / 7.5 m): shot noise of the ambient light dominates
-  EXPECT_NEAR(both / best, 1.0, 0.04);   // 4096 pixels: each sigma to about 1.1%
+  EXPECT_NEAR(both / best, 1.0, 0.04);  // 4096 pixels: each sigma to about 1.1%
   // The amplitude-only weights, from the same measured sigmas: w = (A / R)^2 with A_60 = A_20 / 10.
   const double w20 = 1 / (7.5 * 7.5), w60 = 0.01 / (2.5 * 2.5);
   const double amplitude_only = std::sqrt(w20 * w20 * s20 * s20 + w60 * w60 * s60 * s60) / (w20 + w60);
   EXPECT_LT(both, 0.9 * amplitude_only);
-  RecordProperty("sigmas_mm", fmt::format("s20 {:.3f} s60 {:.3f} both {:.3f} best {:.3f} amplitude-only {:.3f}", 1e3 * s20,
-                                          1e3 * s60, 1e3 * both, 1e3 * best, 1e3 * amplitude_only));
+  RecordProperty("sigmas_mm", fmt::format("s20 {:.3f} s60 {:.3f} both {:.3f} best {:.3f} amplitude-only {:.3f}",
+                                          1e3 * s20, 1e3 * s60, 1e3 * both, 1e3 * best, 1e3 * amplitude_only));
 }
 
 }  // namespace
@@ -1279,7 +1310,8 @@ TEST(Sensor, AnExtendedEmitterLightsTheNearFieldAsItsDiscDoes) {
   // irradiance is P (1 - h / sqrt(h^2 + R^2)) / (2 pi R^2), against P / (4 pi h^2) for a point:
   // 0.586 of it at h = R. Far away the two agree.
   auto intensity_ratio = [&](double h, double radius) {
-    const Frame disc = render(wall(h, "", fmt::format("[[light]]\nemitter_radius_m = {}\nemitter_points = 16\n", radius)));
+    const Frame disc =
+        render(wall(h, "", fmt::format("[[light]]\nemitter_radius_m = {}\nemitter_points = 16\n", radius)));
     const Frame point = render(wall(h));
     return double(at(disc, "intensity")) / double(at(point, "intensity"));
   };
@@ -1290,7 +1322,8 @@ TEST(Sensor, AnExtendedEmitterLightsTheNearFieldAsItsDiscDoes) {
   using ::testing::HasSubstr;
   std::string many;
   for (int i = 0; i < 2; ++i) many += "[[light]]\nemitter_radius_m = 0.01\nemitter_points = 10\n";
-  EXPECT_THAT(test::input_error_of([&] { render(wall(2.0, "", many)); }), HasSubstr("emitter points make 20 illuminators"));
+  EXPECT_THAT(test::input_error_of([&] { render(wall(2.0, "", many)); }),
+              HasSubstr("emitter points make 20 illuminators"));
 }
 
 }  // namespace

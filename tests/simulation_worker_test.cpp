@@ -103,7 +103,8 @@ void expect_refined(const SimulationResult& r, const Simulator& sim) {
     const float* got = r.image->channels.at(name).data<float>();
     const float* want = expected.channels.at(name).data<float>();
     for (int i = 0; i < 12 * 9; ++i)
-      EXPECT_NEAR(got[i], want[i], 1e-5f * std::abs(want[i]) + 1e-6f) << name << " " << i << ", " << r.passes << " passes";
+      EXPECT_NEAR(got[i], want[i], 1e-5f * std::abs(want[i]) + 1e-6f)
+          << name << " " << i << ", " << r.passes << " passes";
   }
 }
 

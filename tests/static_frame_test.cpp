@@ -13,13 +13,15 @@
 namespace tof {
 namespace {
 
-std::string scene_with(const std::string& sampling, const std::string& sensor_extra = "", const std::string& sphere_extra = "") {
+std::string scene_with(const std::string& sampling, const std::string& sensor_extra = "",
+                       const std::string& sphere_extra = "") {
   return R"(format = 1
 [sensor]
 resolution = [40, 30]
 fov_deg = 60.0
 ambient_w_m2 = 2.0
-)" + sensor_extra + "[sampling]\n" + sampling + R"(
+)" + sensor_extra +
+         "[sampling]\n" + sampling + R"(
 [sequence]
 frames = 2
 [[light]]
@@ -63,14 +65,15 @@ TEST(StaticFrames, TracedOnceGiveTheBytesOfTracingEachExposureAtItsOwnTime) {
   expect_same_bytes_as_traced_apart(scene_with("spatial = 1"), "1 sample");
   expect_same_bytes_as_traced_apart(scene_with("spatial = 2\ntemporal = 3"), "2x2 samples, 3 temporal");
   expect_same_bytes_as_traced_apart(scene_with("spatial = 1\nbounces = 1\nindirect_samples = 4"), "one bounce");
-  expect_same_bytes_as_traced_apart(scene_with("spatial = 1", "distortion = [-0.2, 0.05, 0.0, 0.0, 0.0]\n"), "a distorted lens");
+  expect_same_bytes_as_traced_apart(scene_with("spatial = 1", "distortion = [-0.2, 0.05, 0.0, 0.0, 0.0]\n"),
+                                    "a distorted lens");
   expect_same_bytes_as_traced_apart(scene_with("spatial = 1", "modulation_frequencies_hz = [20e6, 80e6]\n"),
                                     "two frequencies");
   // A moving object: the timer unit as always (the switch changes nothing).
-  expect_same_bytes_as_traced_apart(
-      scene_with("spatial = 1", "",
-                 "keys = [ { time_s = 0.0, position = [0.3, -0.2, -2.0] }, { time_s = 1.0, position = [0.8, -0.2, -2.0] } ]\n"),
-      "moving");
+  expect_same_bytes_as_traced_apart(scene_with("spatial = 1", "",
+                                               "keys = [ { time_s = 0.0, position = [0.3, -0.2, -2.0] }, { time_s = "
+                                               "1.0, position = [0.8, -0.2, -2.0] } ]\n"),
+                                    "moving");
 }
 
 TEST(StaticFrames, MatchAFrameWhoseKeysHoldEverythingStill) {
@@ -78,9 +81,11 @@ TEST(StaticFrames, MatchAFrameWhoseKeysHoldEverythingStill) {
   // time, the ground truth apart); interpolating equal keys may round in the last bit, so the
   // comparison allows for that.
   test::TempDir dir;
-  const std::string held = "keys = [ { time_s = 0.0, position = [0.3, -0.2, -2.0] }, { time_s = 1.0, position = [0.3, -0.2, -2.0] } ]\n";
+  const std::string held =
+      "keys = [ { time_s = 0.0, position = [0.3, -0.2, -2.0] }, { time_s = 1.0, position = [0.3, -0.2, -2.0] } ]\n";
   const Frame still = Simulator(parse_scene_file(dir.write("still.toml", scene_with("spatial = 1"))), 3).render(1);
-  const Frame keyed = Simulator(parse_scene_file(dir.write("held.toml", scene_with("spatial = 1", "", held))), 3).render(1);
+  const Frame keyed =
+      Simulator(parse_scene_file(dir.write("held.toml", scene_with("spatial = 1", "", held))), 3).render(1);
   for (const char* name : {"gt_depth", "gt_distance", "reflectivity", "phase_0", "phase_3", "amplitude", "distance"}) {
     const Channel &a = still.channels.at(name), &b = keyed.channels.at(name);
     for (size_t i = 0; i < a.element_count(); ++i) {

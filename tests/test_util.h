@@ -21,7 +21,8 @@ class TempDir {
 std::string base64(const std::string& bytes);
 
 // Runs `fn`, expects an InputError, and returns its full message ("FILE:LINE:COL: error: ...").
-template <class Fn> std::string input_error_of(Fn&& fn);
+template <class Fn>
+std::string input_error_of(Fn&& fn);
 
 }  // namespace tof::test
 
@@ -29,7 +30,8 @@ template <class Fn> std::string input_error_of(Fn&& fn);
 
 #include "tof/core/error.h"
 
-template <class Fn> std::string tof::test::input_error_of(Fn&& fn) {
+template <class Fn>
+std::string tof::test::input_error_of(Fn&& fn) {
   try {
     fn();
   } catch (const tof::InputError& e) {

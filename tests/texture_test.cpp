@@ -24,7 +24,8 @@ using ::testing::HasSubstr;
 
 // The texture: 4 x 4 grey sRGB codes, row 0 the image's top.
 constexpr int kTexels = 4;
-const uint8_t kCodes[kTexels][kTexels] = {{255, 200, 150, 100}, {90, 60, 30, 0}, {10, 40, 70, 110}, {130, 170, 210, 240}};
+const uint8_t kCodes[kTexels][kTexels] = {
+    {255, 200, 150, 100}, {90, 60, 30, 0}, {10, 40, 70, 110}, {130, 170, 210, 240}};
 
 double linear(int code) {
   const double c = code / 255.0;
@@ -84,9 +85,7 @@ void expect_texture_image(const Frame& f, double factor = 1.0) {
   EXPECT_NEAR((a1 / r1) / (a0 / r0), 1.0, 1e-2);
 }
 
-Frame render_file(const std::string& scene_path) {
-  return Simulator(parse_scene_file(scene_path), 0).render(0);
-}
+Frame render_file(const std::string& scene_path) { return Simulator(parse_scene_file(scene_path), 0).render(0); }
 
 const char* kQuadObj = R"(mtllib board.mtl
 v -1 -1 -2
@@ -109,7 +108,6 @@ TEST(Textures, ObjMapKdGivesTheTexelsTheRightWayUp) {
   dir.write("board.obj", kQuadObj);
   expect_texture_image(render_file(dir.write("scene.toml", scene_of("board.obj"))));
 }
-
 
 // The quad as glTF 2.0: positions, texture coordinates in glTF's convention ((0, 0) at the
 // image's top-left, so t_gltf = 1 - t) and indices in one buffer; the image external
@@ -272,14 +270,16 @@ file = "two.wrl"
   EXPECT_EQ(part.dtype, DType::i32);
   auto at = [&](const Channel& c, int u, int v) { return c.data<int32_t>()[v * 32 + u]; };
   EXPECT_EQ(at(object, 8, 16), 1);
-  EXPECT_EQ(at(part, 8, 16), 0);    // left (x = -0.47 m): the first Shape
-  EXPECT_EQ(at(part, 20, 20), 1);   // bottom right: the second
-  EXPECT_EQ(at(part, 20, 12), 1);   // top right: the second one again, USEd
-  EXPECT_EQ(at(object, 0, 0), 0);   // the backdrop: a built-in shape
+  EXPECT_EQ(at(part, 8, 16), 0);   // left (x = -0.47 m): the first Shape
+  EXPECT_EQ(at(part, 20, 20), 1);  // bottom right: the second
+  EXPECT_EQ(at(part, 20, 12), 1);  // top right: the second one again, USEd
+  EXPECT_EQ(at(object, 0, 0), 0);  // the backdrop: a built-in shape
   EXPECT_EQ(at(part, 0, 0), 0);
   // An Assimp file's meshes: two OBJ objects (groups) are two meshes.
-  dir.write("two.obj", "v -0.5 -0.5 -2\nv 0 -0.5 -2\nv 0 0.5 -2\nv -0.5 0.5 -2\nv 0 -0.5 -2\nv 0.5 -0.5 -2\nv 0.5 0.5 -2\nv 0 0.5 -2\n"
-                       "o left\nf 1 2 3 4\no right\nf 5 6 7 8\n");
+  dir.write(
+      "two.obj",
+      "v -0.5 -0.5 -2\nv 0 -0.5 -2\nv 0 0.5 -2\nv -0.5 0.5 -2\nv 0 -0.5 -2\nv 0.5 -0.5 -2\nv 0.5 0.5 -2\nv 0 0.5 -2\n"
+      "o left\nf 1 2 3 4\no right\nf 5 6 7 8\n");
   std::string obj_scene = scene;
   obj_scene.replace(obj_scene.find("two.wrl"), 7, "two.obj");
   const Frame g = render_file(dir.write("obj.toml", obj_scene));
@@ -302,9 +302,9 @@ std::string animated_gltf(const std::string& interpolation) {
   const uint16_t indices[6] = {0, 1, 2, 0, 2, 3};
   const float times[2] = {0.0f, 1.0f};
   const float translations[2][3] = {{0, 0, -2}, {0, 0, -4}};
-  put(positions);  // 0 .. 48
-  put(indices);    // 48 .. 60
-  put(times);      // 60 .. 68
+  put(positions);     // 0 .. 48
+  put(indices);       // 48 .. 60
+  put(times);         // 60 .. 68
   put(translations);  // 68 .. 92
   nlohmann::json j = nlohmann::json::parse(R"({
     "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
@@ -387,7 +387,8 @@ Shape { geometry Box { } }
   g.json["extensionsUsed"] = {"KHR_lights_punctual"};
   g.json["extensions"] = nlohmann::json::parse(R"({"KHR_lights_punctual": {"lights": [{"type": "point"}]}})");
   g.json["nodes"].push_back(nlohmann::json::parse(R"({"camera": 0, "name": "cam"})"));
-  g.json["nodes"].push_back(nlohmann::json::parse(R"({"extensions": {"KHR_lights_punctual": {"light": 0}}, "name": "lamp"})"));
+  g.json["nodes"].push_back(
+      nlohmann::json::parse(R"({"extensions": {"KHR_lights_punctual": {"light": 0}}, "name": "lamp"})"));
   g.json["scenes"][0]["nodes"] = {0, 1, 2};
   dir.write("lit.gltf", g.json.dump());
   const Model gltf = load_model(dir.path() + "/lit.gltf");
@@ -416,7 +417,8 @@ TEST(FromModel, AGltfCameraGivesThePoseAndFieldOfViewInMetaJson) {
   nlohmann::json cam = nlohmann::json::parse(R"({"camera": 0, "name": "tripod_cam", "translation": [0.0, 0.2, 3.0]})");
   cam["rotation"] = {0.0, std::sin(half), 0.0, std::cos(half)};
   g.json["nodes"].push_back(cam);
-  g.json["nodes"].push_back(nlohmann::json::parse(R"({"name": "rig", "translation": [1.0, 0.0, 0.0], "children": [1]})"));
+  g.json["nodes"].push_back(
+      nlohmann::json::parse(R"({"name": "rig", "translation": [1.0, 0.0, 0.0], "children": [1]})"));
   g.json["scenes"][0]["nodes"] = {0, 2};
   dir.write("shot.gltf", g.json.dump());
   const std::string scene = R"(format = 1

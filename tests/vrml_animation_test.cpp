@@ -52,15 +52,16 @@ TEST(VrmlAnimation, TimeSensorFraction) {
 TEST(VrmlAnimation, InterpolatorsDriveTransformsThroughRoutes) {
   test::TempDir dir;
   Model m = load_model(dir.write("slider.wrl", kSlider));
-  ASSERT_EQ(m.parts.size(), 1u);        // the box under Mover
+  ASSERT_EQ(m.parts.size(), 1u);                   // the box under Mover
   EXPECT_EQ(m.static_mesh.triangle_count(), 12u);  // the other box
   ASSERT_TRUE(m.animation);
   // The part's frame is the parent scale 2 times Mover's translation: at fraction f the
   // interpolated value, scaled by 2.
-  EXPECT_LT((origin_of(m, 0.25) - Eigen::Vector3d(2 * 0.25, 0, 0)).norm(), 1e-6);  // f = 0.125: 0.25 of the way to key 0.5
-  EXPECT_LT((origin_of(m, 1.0) - Eigen::Vector3d(2, 0, 0)).norm(), 1e-6);          // f = 0.5
-  EXPECT_LT((origin_of(m, 1.5) - Eigen::Vector3d(2, 3, 0)).norm(), 1e-6);          // f = 0.75
-  EXPECT_LT((origin_of(m, 3.0) - Eigen::Vector3d(2, 0, 0)).norm(), 1e-6);          // loop: f = 0.5 again
+  EXPECT_LT((origin_of(m, 0.25) - Eigen::Vector3d(2 * 0.25, 0, 0)).norm(),
+            1e-6);                                                         // f = 0.125: 0.25 of the way to key 0.5
+  EXPECT_LT((origin_of(m, 1.0) - Eigen::Vector3d(2, 0, 0)).norm(), 1e-6);  // f = 0.5
+  EXPECT_LT((origin_of(m, 1.5) - Eigen::Vector3d(2, 3, 0)).norm(), 1e-6);  // f = 0.75
+  EXPECT_LT((origin_of(m, 3.0) - Eigen::Vector3d(2, 0, 0)).norm(), 1e-6);  // loop: f = 0.5 again
   // Any order, same answer.
   const Eigen::Vector3d first = origin_of(m, 0.7);
   origin_of(m, 1.9);

@@ -63,8 +63,10 @@ Shape {
     }
 geometry IndexedFaceSet {
         creaseAngle 0.50
-        coordIndex [)") + kCubeFaces + R"(]
-        coord Coordinate { point [)" + kCubePoints + R"(]}
+        coordIndex [)") +
+                     kCubeFaces + R"(]
+        coord Coordinate { point [)" +
+                     kCubePoints + R"(]}
 }}
 Shape {
 geometry IndexedFaceSet {
@@ -91,7 +93,8 @@ geometry IndexedFaceSet {
   // creaseAngle 0.5 rad < 90 degrees: cube corners keep their face normals.
   for (size_t i = 0; i < 12; ++i) {
     Eigen::Vector3f f = m.face_normal(i);
-    for (uint32_t v : m.triangles[i]) EXPECT_NEAR(f.dot(Eigen::Vector3f(m.normals[v].x, m.normals[v].y, m.normals[v].z)), 1.0f, 1e-5);
+    for (uint32_t v : m.triangles[i])
+      EXPECT_NEAR(f.dot(Eigen::Vector3f(m.normals[v].x, m.normals[v].y, m.normals[v].z)), 1.0f, 1e-5);
   }
 }
 
@@ -110,8 +113,10 @@ DEF OB_Cube Transform {
           appearance Appearance { material DEF MA_Material Material { diffuseColor 0.8 0.1 0.0 } }
           geometry IndexedFaceSet {
             solid TRUE
-            coord DEF coords_ME_Cube Coordinate { point [ )") + kCubePoints + R"( ] }
-            coordIndex [ )" + kCubeFaces + R"( ]
+            coord DEF coords_ME_Cube Coordinate { point [ )") +
+                     kCubePoints + R"( ] }
+            coordIndex [ )" +
+                     kCubeFaces + R"( ]
           }
         }
       ]
@@ -190,7 +195,8 @@ TEST(VrmlLoader, CreaseAngleSmoothsAndExplicitNormalsAreKept) {
   for (size_t i = 0; i < smooth.positions.size(); ++i) {
     const Vec3f& p = smooth.positions[i];
     Eigen::Vector3f expected = Eigen::Vector3f(p.x - 0.5f, p.y - 0.5f, p.z - 0.5f).normalized();
-    EXPECT_NEAR(expected.dot(Eigen::Vector3f(smooth.normals[i].x, smooth.normals[i].y, smooth.normals[i].z)), 1.0f, 1e-5);
+    EXPECT_NEAR(expected.dot(Eigen::Vector3f(smooth.normals[i].x, smooth.normals[i].y, smooth.normals[i].z)), 1.0f,
+                1e-5);
   }
   Mesh given = load_text(R"(#VRML V2.0 utf8
 Shape { geometry IndexedFaceSet {
@@ -234,7 +240,8 @@ Transform { translation 0 0 -5 children Shape { geometry Cone { bottomRadius 0.5
   double worst = 0;
   for (const auto& t : sphere.triangles) {
     Eigen::Vector3f c(0, 0, 0);
-    for (uint32_t v : t) c += Eigen::Vector3f(sphere.positions[v].x, sphere.positions[v].y, sphere.positions[v].z) / 3.0f;
+    for (uint32_t v : t)
+      c += Eigen::Vector3f(sphere.positions[v].x, sphere.positions[v].y, sphere.positions[v].z) / 3.0f;
     worst = std::max(worst, std::abs(c.norm() - 2.0) / 2.0);
   }
   EXPECT_LT(worst, 0.005);
@@ -248,7 +255,8 @@ Shape { geometry ElevationGrid { xDimension 3 zDimension 2 xSpacing 0.5 zSpacing
   EXPECT_EQ(grid.triangle_count(), 4u);
   expect_bounds(grid, {0, 0, 0}, {1, 0.5f, 0.5f});
   // A heightless grid is flat: all normals +y (ccw TRUE: the top is the front).
-  Mesh flat = load_text("#VRML V2.0 utf8\nShape { geometry ElevationGrid { xDimension 2 zDimension 2 height [0 0 0 0] } }\n");
+  Mesh flat =
+      load_text("#VRML V2.0 utf8\nShape { geometry ElevationGrid { xDimension 2 zDimension 2 height [0 0 0 0] } }\n");
   for (size_t i = 0; i < flat.triangle_count(); ++i) EXPECT_NEAR(flat.face_normal(i).y(), 1.0f, 1e-6);
   Mesh flipped = load_text(
       "#VRML V2.0 utf8\nShape { geometry ElevationGrid { ccw FALSE xDimension 2 zDimension 2 height [0 0 0 0] } }\n");
@@ -301,7 +309,8 @@ Collision { collide FALSE children Transform { translation 0 5 0 children Shape 
   EXPECT_EQ(groups.triangle_count(), 24u);
   expect_bounds(groups, {-0.5, -0.5, -0.5}, {0.5, 5.5, 0.5});
   // VRML 1.0 goes through Coin's own tessellation.
-  Mesh v1 = load_text("#VRML V1.0 ascii\nSeparator { Translation { translation 1 0 0 } Cube { width 2 height 4 depth 6 } }\n");
+  Mesh v1 = load_text(
+      "#VRML V1.0 ascii\nSeparator { Translation { translation 1 0 0 } Cube { width 2 height 4 depth 6 } }\n");
   EXPECT_EQ(v1.triangle_count(), 12u);
   expect_bounds(v1, {0, -2, -3}, {2, 2, 3});
 }
@@ -338,7 +347,11 @@ TEST(VrmlLoader, GzippedFileReadsLikePlain) {
 TEST(VrmlLoader, BadFilesGiveClearErrors) {
   test::TempDir dir;
   EXPECT_THAT(test::input_error_of([&] { load_vrml(dir.path() + "/nope.wrl"); }), HasSubstr("no such file"));
-  EXPECT_THAT(test::input_error_of([&] { load_vrml(dir.write("junk.wrl", "\x7f" "ELF garbage \x01\x02")); }),
+  EXPECT_THAT(test::input_error_of([&] {
+                load_vrml(dir.write("junk.wrl",
+                                    "\x7f"
+                                    "ELF garbage \x01\x02"));
+              }),
               HasSubstr("not a VRML97 file"));
   // Box size needs three numbers; Coin reports the line.
   std::string e = test::input_error_of(
@@ -348,13 +361,15 @@ TEST(VrmlLoader, BadFilesGiveClearErrors) {
   EXPECT_THAT(test::input_error_of([&] { load_vrml(dir.write("empty.wrl", "#VRML V2.0 utf8\nWorldInfo { }\n")); }),
               HasSubstr("no surface geometry"));
   EXPECT_THAT(test::input_error_of([&] {
-                load_vrml(dir.write("extern.wrl", "#VRML V2.0 utf8\nEXTERNPROTO Thing [ ] \"nowhere/thing.wrl#Thing\"\n"
-                                                  "Thing { }\n"));
+                load_vrml(dir.write("extern.wrl",
+                                    "#VRML V2.0 utf8\nEXTERNPROTO Thing [ ] \"nowhere/thing.wrl#Thing\"\n"
+                                    "Thing { }\n"));
               }),
               HasSubstr("cannot read VRML"));
   EXPECT_THAT(test::input_error_of([&] {
-                load_vrml(dir.write("range.wrl", "#VRML V2.0 utf8\nShape { geometry DEF Tri IndexedFaceSet {\n"
-                                                 "coord Coordinate { point [ 0 0 0, 1 0 0, 1 1 0 ] } coordIndex [ 0, 1, 7 ] } }\n"));
+                load_vrml(dir.write("range.wrl",
+                                    "#VRML V2.0 utf8\nShape { geometry DEF Tri IndexedFaceSet {\n"
+                                    "coord Coordinate { point [ 0 0 0, 1 0 0, 1 1 0 ] } coordIndex [ 0, 1, 7 ] } }\n"));
               }),
               HasSubstr("IndexedFaceSet 'Tri': coordIndex[2] = 7 but the Coordinate node has 3 points"));
   std::string truncated = dir.write("truncated.wrl", "#VRML V2.0 utf8\nTransform { children [ Shape { geometry Box {");

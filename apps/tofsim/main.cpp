@@ -84,8 +84,8 @@ std::vector<int> parse_frames(const std::string& spec, int frames) {
   }
   auto bad = [&] {
     return tof::InputError(
-        fmt::format("--frames {}: expected A:B or A:B:S with 0 <= A < B <= {} (sequence.frames) and a stride S >= 1", spec,
-                    frames));
+        fmt::format("--frames {}: expected A:B or A:B:S with 0 <= A < B <= {} (sequence.frames) and a stride S >= 1",
+                    spec, frames));
   };
   auto parse_int = [&](const std::string& s) {
     if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos || s.size() > 9) throw bad();
@@ -96,7 +96,8 @@ std::vector<int> parse_frames(const std::string& spec, int frames) {
   const int a = parse_int(spec.substr(0, colon));
   int b = a + 1, stride = 1;
   if (colon != std::string::npos) {
-    const std::string end = spec.substr(colon + 1, second == std::string::npos ? std::string::npos : second - colon - 1);
+    const std::string end =
+        spec.substr(colon + 1, second == std::string::npos ? std::string::npos : second - colon - 1);
     b = end.empty() ? frames : parse_int(end);
     if (second != std::string::npos) stride = parse_int(spec.substr(second + 1));
   }
@@ -137,9 +138,10 @@ void check_frame_fits_memory(const tof::SceneDesc& scene) {
                                         (needed + transient) / (1 << 30), physical / (1 << 30)));
   }
   if (physical > 0 && needed > 0.75 * physical)
-    throw tof::InputError(scene.loc("sensor.resolution"),
-                          fmt::format("a {}x{} frame needs {:.1f} GiB, more than this machine's memory allows ({:.1f} GiB)",
-                                      scene.sensor.width, scene.sensor.height, needed / (1 << 30), physical / (1 << 30)));
+    throw tof::InputError(
+        scene.loc("sensor.resolution"),
+        fmt::format("a {}x{} frame needs {:.1f} GiB, more than this machine's memory allows ({:.1f} GiB)",
+                    scene.sensor.width, scene.sensor.height, needed / (1 << 30), physical / (1 << 30)));
 }
 
 int run_validate(const Options& o) {
@@ -220,10 +222,11 @@ int run_render(const Options& o) {
   }
   const double seconds = std::chrono::duration<double>(clock::now() - started).count();
   if (!o.quiet)
-    std::printf("tofsim: rendered %d frame(s)%s of %s (%dx%d, %zu objects, %zu triangles, %zu channels) into %s in %.2f s\n",
-                rendered, skipped ? fmt::format(", skipped {} complete", skipped).c_str() : "", o.scene.c_str(),
-                sim.intrinsics().width, sim.intrinsics().height, sim.scene().objects.size(), sim.scene().triangle_count(),
-                channels.size(), o.output.c_str(), seconds);
+    std::printf(
+        "tofsim: rendered %d frame(s)%s of %s (%dx%d, %zu objects, %zu triangles, %zu channels) into %s in %.2f s\n",
+        rendered, skipped ? fmt::format(", skipped {} complete", skipped).c_str() : "", o.scene.c_str(),
+        sim.intrinsics().width, sim.intrinsics().height, sim.scene().objects.size(), sim.scene().triangle_count(),
+        channels.size(), o.output.c_str(), seconds);
   return kExitOk;
 }
 
@@ -251,22 +254,26 @@ int main(int argc, char** argv) {
   CLI::App* render = app.add_subcommand("render", "render a scene's frames into an output directory");
   add_scene_options(render);
   render->add_option("-o,--output", o.output, "output directory (created when missing)")->required();
-  render->add_option("--frames", o.frames,
-                     "frames A..B-1 as A:B, every S-th of them as A:B:S (A::S to the end; default: all of sequence.frames)")
+  render
+      ->add_option(
+          "--frames", o.frames,
+          "frames A..B-1 as A:B, every S-th of them as A:B:S (A::S to the end; default: all of sequence.frames)")
       ->type_name("A:B[:S]");
   render->add_option("--threads", o.threads, "worker threads (default: all cores)")->check(CLI::PositiveNumber);
   render->add_option("--seed", o.seed, "seed of every random process (default 0)");
-  render->add_option("--channels", o.channels,
-                     "comma-separated channels to write (default: the standard channels (docs/output.md) that the scene's "
-                     "pipeline produces: phase_<i>, intensity, amplitude, distance, depth, valid and the ground "
-                     "truth, and transient when the scene has [transient]; also tap_a_<i>, tap_b_<i>, saturated)");
+  render->add_option(
+      "--channels", o.channels,
+      "comma-separated channels to write (default: the standard channels (docs/output.md) that the scene's "
+      "pipeline produces: phase_<i>, intensity, amplitude, distance, depth, valid and the ground "
+      "truth, and transient when the scene has [transient]; also tap_a_<i>, tap_b_<i>, saturated)");
   std::string format_help = "comma-separated output formats (default npy):";
   for (const auto& f : tof::output_formats()) format_help += "\n  " + f.name + ": " + f.summary;
   render->add_option("--format", o.formats, format_help);
   render->add_flag("--resume", o.resume, "skip frames whose files are all complete");
-  render->add_flag("-q,--quiet", o.quiet,
-                   "print nothing but errors and warnings (else progress on stderr: a live line on a terminal, a line every 5 s "
-                   "elsewhere)");
+  render->add_flag(
+      "-q,--quiet", o.quiet,
+      "print nothing but errors and warnings (else progress on stderr: a live line on a terminal, a line every 5 s "
+      "elsewhere)");
   CLI::App* validate = app.add_subcommand("validate", "parse, load and check a scene; render nothing");
   add_scene_options(validate);
   std::string screenshot;
@@ -288,7 +295,8 @@ int main(int argc, char** argv) {
   stages->add_option("--plugin", plugins, "also list the stages of this C++ plugin (a [[pipeline]] plugin = library)")
       ->type_name("LIB.so");
   bool json = false;
-  CLI::App* presets = app.add_subcommand("presets", "list the real cameras that [sensor] preset = \"NAME\" starts from");
+  CLI::App* presets =
+      app.add_subcommand("presets", "list the real cameras that [sensor] preset = \"NAME\" starts from");
   presets->add_flag("--json", json, "print a JSON list: name, camera, resolution [W, H], source, sensor keys, notes");
   presets->add_flag("--markdown", markdown, "print docs/presets.md (every value with its source)");
 
@@ -309,7 +317,8 @@ int main(int argc, char** argv) {
       tof::SceneDesc desc = tof::parse_scene_file(o.scene, overrides_of(o));
       check_frame_fits_memory(desc);
       if (view_frame >= desc.sequence.frames)
-        throw tof::InputError(fmt::format("--frame {}: the sequence has frames 0 .. {}", view_frame, desc.sequence.frames - 1));
+        throw tof::InputError(
+            fmt::format("--frame {}: the sequence has frames 0 .. {}", view_frame, desc.sequence.frames - 1));
       // Models load here too, so that a bad model file is bad input on the terminal as well;
       // the viewer then starts from this simulator.
       auto simulator = std::make_shared<const tof::Simulator>(std::move(desc), o.seed);
@@ -342,7 +351,8 @@ int main(int argc, char** argv) {
     return kExitBadInput;
   } catch (const tof::Cancelled&) {  // before the first frame: nothing was written
     const int signal = tof::stop_requested();
-    std::fprintf(stderr, "tofsim: stopped by %s while loading; nothing was written\n", signal == SIGINT ? "SIGINT" : "SIGTERM");
+    std::fprintf(stderr, "tofsim: stopped by %s while loading; nothing was written\n",
+                 signal == SIGINT ? "SIGINT" : "SIGTERM");
     return 128 + signal;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

@@ -96,7 +96,7 @@ class Simulator {
   SamplePattern pattern_;
   PoseTrack camera_track_;
   std::vector<PoseTrack> light_tracks_;
-  bool centre_pattern_ = false;      // the pattern is the ground truth's ray alone
+  bool centre_pattern_ = false;  // the pattern is the ground truth's ray alone
   bool trace_each_exposure_ = false;
   std::vector<LightDesc> placed_lights_;  // desc.lights, with the axes of model-carried lights in their own frames
   std::unique_ptr<Renderer> renderer_;

@@ -48,7 +48,8 @@ std::vector<Eigen::Quaterniond> squad_controls(const std::vector<Eigen::Quaterni
     // first key and reaches the last at the speed of its neighbouring segment, as the
     // duplicated end keys do for Catmull-Rom positions.
     const Eigen::Quaterniond prev = i > 0 ? q[i - 1] : (n > 1 ? q[0] * (q[1].conjugate() * q[0]) : q[0]);
-    const Eigen::Quaterniond next = i + 1 < n ? q[i + 1] : (n > 1 ? q[n - 1] * (q[n - 2].conjugate() * q[n - 1]) : q[0]);
+    const Eigen::Quaterniond next =
+        i + 1 < n ? q[i + 1] : (n > 1 ? q[n - 1] * (q[n - 2].conjugate() * q[n - 1]) : q[0]);
     const Eigen::Quaterniond inv = q[i].conjugate();
     const Eigen::Vector3d a = -(log_unit(inv * next) + log_unit(inv * prev)) / 4.0;
     s[i] = (q[i] * exp_pure(a)).normalized();
@@ -148,7 +149,8 @@ PoseTrack camera_track(const CameraDesc& c) {
     PoseKeyframe f{k.time_s, base};
     const Vec3d position = k.position.value_or(c.position);
     f.pose.position = to_eigen(position);
-    if (k.orientation) f.pose.orientation = to_quaternion(*k.orientation);
+    if (k.orientation)
+      f.pose.orientation = to_quaternion(*k.orientation);
     else if (k.look_at || !c.orientation)
       f.pose.orientation = look_at_rotation(position, k.look_at.value_or(c.look_at), k.up.value_or(c.up));
     keys.push_back(f);

@@ -9,13 +9,17 @@ const std::vector<ChannelInfo>& channel_table() {
       {"intensity", DType::f32, 1, "electrons", "mean over the phase images of the tap sum (A + B)"},
       {"amplitude", DType::f32, 1, "electrons", "demodulated amplitude"},
       {"distance", DType::f32, 1, "m",
-       "measured radial distance, wrapped into [0, c / (2 f)) (several frequencies: [0, c / (2 gcd f))); 0 where not valid"},
+       "measured radial distance, wrapped into [0, c / (2 f)) (several frequencies: [0, c / (2 gcd f))); 0 where not "
+       "valid"},
       {"depth", DType::f32, 1, "m", "measured z depth; 0 where not valid"},
-      {"valid", DType::u8, 1, "", "1 where the measurement is usable (not saturated, amplitude above the demodulation stage's min_amplitude_e)"},
+      {"valid", DType::u8, 1, "",
+       "1 where the measurement is usable (not saturated, amplitude above the demodulation stage's min_amplitude_e)"},
       {"gt_distance", DType::f32, 1, "m",
        "ideal radial distance of the pixel-centre ray at the frame's gt_time_s; 0 where nothing is hit"},
-      {"gt_depth", DType::f32, 1, "m", "ideal z depth (OpenCV camera frame), same ray and time; 0 where nothing is hit"},
-      {"gt_normal", DType::f32, 3, "", "unit surface normal facing the camera, OpenCV camera frame; 0 where nothing is hit"},
+      {"gt_depth", DType::f32, 1, "m",
+       "ideal z depth (OpenCV camera frame), same ray and time; 0 where nothing is hit"},
+      {"gt_normal", DType::f32, 3, "",
+       "unit surface normal facing the camera, OpenCV camera frame; 0 where nothing is hit"},
       {"object_id", DType::i32, 1, "", "index of the [[object]] hit (file order, from 0), -1 for none"},
       {"reflectivity", DType::f32, 1, "", "NIR reflectivity at the hit; 0 where nothing is hit"},
   };
@@ -31,7 +35,8 @@ std::optional<ChannelInfo> describe_channel(const std::string& name) {
   for (const auto& c : channel_table())
     if (c.name == name) return c;
   auto index_after = [&](const std::string& prefix) -> std::optional<int> {
-    if (name.rfind(prefix, 0) != 0 || name.size() == prefix.size() || name.size() > prefix.size() + 4) return std::nullopt;
+    if (name.rfind(prefix, 0) != 0 || name.size() == prefix.size() || name.size() > prefix.size() + 4)
+      return std::nullopt;
     for (size_t i = prefix.size(); i < name.size(); ++i)
       if (name[i] < '0' || name[i] > '9') return std::nullopt;
     return std::stoi(name.substr(prefix.size()));
@@ -55,8 +60,8 @@ std::optional<ChannelInfo> describe_channel(const std::string& name) {
 }
 
 const std::vector<std::string>& ground_truth_channels() {
-  static const std::vector<std::string> names = {"gt_distance", "gt_depth", "gt_normal", "object_id", "reflectivity",
-                                                 "part_id"};
+  static const std::vector<std::string> names = {"gt_distance", "gt_depth",     "gt_normal",
+                                                 "object_id",   "reflectivity", "part_id"};
   return names;
 }
 

@@ -24,9 +24,10 @@ FolderLock::FolderLock(const std::string& path, Mode mode) {
     ::close(fd_);
     fd_ = -1;
     if (e == EWOULDBLOCK)
-      throw InputError(fmt::format("{}: another tofsim run is writing into this folder (it holds the folder's lock); "
-                                   "wait for it or choose another folder",
-                                   path));
+      throw InputError(
+          fmt::format("{}: another tofsim run is writing into this folder (it holds the folder's lock); "
+                      "wait for it or choose another folder",
+                      path));
     throw RuntimeError(fmt::format("{}: cannot lock the output folder: {}", path, std::strerror(e)));
   }
 }

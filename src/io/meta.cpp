@@ -106,16 +106,23 @@ json scene_to_json(const SceneDesc& d) {
                  {"rotation_interpolation", rotation_name(d.camera.rotation_interpolation)},
                  {"loop", d.camera.loop},
                  {"keys", keys_json(d.camera.keys)}};
-  if (d.camera.from_model) camera["from_model"] = {{"object", d.camera.from_model->object}, {"name", d.camera.from_model->name}};
-  if (d.camera.orientation) camera["orientation"] = axis_angle(*d.camera.orientation);
-  else camera["look_at"] = d.camera.look_at;
+  if (d.camera.from_model)
+    camera["from_model"] = {{"object", d.camera.from_model->object}, {"name", d.camera.from_model->name}};
+  if (d.camera.orientation)
+    camera["orientation"] = axis_angle(*d.camera.orientation);
+  else
+    camera["look_at"] = d.camera.look_at;
 
   json lights = json::array();
   for (const auto& l : d.lights) {
     json keys = json::array();
-    for (const auto& k : l.keys) keys.push_back({{"time_s", k.time_s}, {l.world ? "position" : "offset", k.position.value_or(l.offset)}});
-    json j = {{l.world ? "position" : "offset", l.offset}, {"power_w", l.power_w},
-              {"interpolation", interpolation_name(l.interpolation)}, {"loop", l.loop}, {"keys", keys}};
+    for (const auto& k : l.keys)
+      keys.push_back({{"time_s", k.time_s}, {l.world ? "position" : "offset", k.position.value_or(l.offset)}});
+    json j = {{l.world ? "position" : "offset", l.offset},
+              {"power_w", l.power_w},
+              {"interpolation", interpolation_name(l.interpolation)},
+              {"loop", l.loop},
+              {"keys", keys}};
     if (l.cone_deg) j["cone_deg"] = *l.cone_deg;
     // Keys a scene without them does not write (its meta.json bytes stay).
     if (l.world) j["frame"] = "world";
@@ -132,8 +139,10 @@ json scene_to_json(const SceneDesc& d) {
     if (l.profile) {
       j["profile_theta_deg"] = l.profile_theta_deg;
       if (!l.profile_phi_deg.empty()) j["profile_phi_deg"] = l.profile_phi_deg;
-      if (!l.profile_file.empty()) j["profile_file"] = l.profile_file;
-      else j["profile"] = l.profile_values;  // row-major [theta][phi]
+      if (!l.profile_file.empty())
+        j["profile_file"] = l.profile_file;
+      else
+        j["profile"] = l.profile_values;  // row-major [theta][phi]
     }
     lights.push_back(j);
   }
@@ -148,10 +157,21 @@ json scene_to_json(const SceneDesc& d) {
               {"loop", o.loop},
               {"keys", keys_json(o.keys)}};
     switch (o.shape) {
-      case BuiltinShape::plane: j["shape"] = "plane"; j["size"] = {o.size[0], o.size[1]}; break;
-      case BuiltinShape::box: j["shape"] = "box"; j["size"] = o.size; break;
-      case BuiltinShape::sphere: j["shape"] = "sphere"; j["radius"] = o.radius; break;
-      case BuiltinShape::none: j["file"] = o.file; break;
+      case BuiltinShape::plane:
+        j["shape"] = "plane";
+        j["size"] = {o.size[0], o.size[1]};
+        break;
+      case BuiltinShape::box:
+        j["shape"] = "box";
+        j["size"] = o.size;
+        break;
+      case BuiltinShape::sphere:
+        j["shape"] = "sphere";
+        j["radius"] = o.radius;
+        break;
+      case BuiltinShape::none:
+        j["file"] = o.file;
+        break;
     }
     if (o.nir_reflectivity) j["nir_reflectivity"] = *o.nir_reflectivity;
     // Materials only where a scene uses them: a scene without them keeps its meta.json bytes.
@@ -169,9 +189,13 @@ json scene_to_json(const SceneDesc& d) {
   const char* weights = d.sampling.weights == SampleWeights::box        ? "box"
                         : d.sampling.weights == SampleWeights::gaussian ? "gaussian"
                                                                         : "matrix";
-  json sampling = {{"spatial", d.sampling.spatial}, {"temporal", d.sampling.temporal}, {"lens", d.sampling.lens},
-                   {"weights", weights},         {"gaussian_sigma_px", d.sampling.gaussian_sigma_px},
-                   {"shadows", d.sampling.shadows}, {"jitter", d.sampling.jitter}};
+  json sampling = {{"spatial", d.sampling.spatial},
+                   {"temporal", d.sampling.temporal},
+                   {"lens", d.sampling.lens},
+                   {"weights", weights},
+                   {"gaussian_sigma_px", d.sampling.gaussian_sigma_px},
+                   {"shadows", d.sampling.shadows},
+                   {"jitter", d.sampling.jitter}};
   if (!d.sampling.weight_matrix.empty()) sampling["weight_matrix"] = d.sampling.weight_matrix;
   if (d.sampling.bounces > 0) {  // as materials above: only where used
     sampling["bounces"] = d.sampling.bounces;
@@ -188,16 +212,16 @@ json scene_to_json(const SceneDesc& d) {
   for (const auto& [k, v] : d.parameters) parameters[k] = value_json(v);
 
   json out = {{"format", d.format},
-          {"sensor", sensor},
-          {"sampling", sampling},
-          {"exposure", exposures},
-          {"sequence", {{"frames", d.sequence.frames}, {"start_time_s", d.sequence.start_time_s}}},
-          {"camera", camera},
-          {"light", lights},
-          {"object", objects},
-          {"pipeline", pipeline},
-          {"default_pipeline", d.default_pipeline},
-          {"parameters", parameters}};
+              {"sensor", sensor},
+              {"sampling", sampling},
+              {"exposure", exposures},
+              {"sequence", {{"frames", d.sequence.frames}, {"start_time_s", d.sequence.start_time_s}}},
+              {"camera", camera},
+              {"light", lights},
+              {"object", objects},
+              {"pipeline", pipeline},
+              {"default_pipeline", d.default_pipeline},
+              {"parameters", parameters}};
   if (d.transient)
     out["transient"] = {{"bins", d.transient->bins}, {"bin_m", d.transient->bin_m}, {"start_m", d.transient->start_m}};
   return out;
@@ -212,7 +236,8 @@ json frame_meta(const SceneDesc& scene, int frame_index, uint64_t seed) {
                          {"duration_s", e.duration_s},
                          {"modulation_frequency_hz", e.modulation_frequency_hz},
                          {"sample_times_s", e.sample_times_s}});
-  return {{"index", frame_index}, {"start_time_s", t.start_time_s}, {"gt_time_s", t.gt_time_s}, {"exposures", exposures}};
+  return {
+      {"index", frame_index}, {"start_time_s", t.start_time_s}, {"gt_time_s", t.gt_time_s}, {"exposures", exposures}};
 }
 
 json make_meta(const SceneDesc& scene, const Intrinsics& k, const RunInfo& run, bool with_frames) {
@@ -227,7 +252,8 @@ json make_meta(const SceneDesc& scene, const Intrinsics& k, const RunInfo& run, 
     channels[c.name] = {{"dtype", dtype}, {"components", components}, {"unit", unit}, {"meaning", c.meaning}};
   };
   for (const auto& name : run.channels) {
-    if (auto info = describe_channel(name)) describe(*info);
+    if (auto info = describe_channel(name))
+      describe(*info);
     else  // written by a stage of the scene's pipeline whose output tofsim does not know
       channels[name] = {{"meaning", "written by a [[pipeline]] stage of this scene (its type is in the npy header)"}};
   }

@@ -64,8 +64,8 @@ NpyMatrix decode_npy_matrix(const std::string& bytes) {
   out.columns = int(columns);
   const size_t count = size_t(rows) * size_t(columns), data_start = header_start + header_length;
   if (bytes.size() - data_start < count * size_t(size))
-    throw std::runtime_error(fmt::format("the file holds {} bytes of data, the header says {}", bytes.size() - data_start,
-                                         count * size_t(size)));
+    throw std::runtime_error(fmt::format("the file holds {} bytes of data, the header says {}",
+                                         bytes.size() - data_start, count * size_t(size)));
   out.values.resize(count);
   const char* data = bytes.data() + data_start;
   for (size_t i = 0; i < count; ++i) {  // x86-64 is little-endian, as the data

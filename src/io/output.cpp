@@ -74,25 +74,28 @@ FolderLock OutputDirectory::claim(const nlohmann::json& meta_head, FolderLock::M
     try {
       recorded = read_meta_head(meta.string());
     } catch (const RuntimeError& e) {
-      throw InputError(fmt::format("{}: holds a meta.json tofsim cannot read ({}); choose another folder", root.string(),
-                                   e.what()));
+      throw InputError(
+          fmt::format("{}: holds a meta.json tofsim cannot read ({}); choose another folder", root.string(), e.what()));
     }
     if (!recorded.contains("run"))
-      throw InputError(fmt::format("{}: holds the output of tofsim {} (output version 1), which does not record its "
-                                   "run; choose another folder",
-                                   root.string(), recorded.value("tofsim_version", "?")));
+      throw InputError(
+          fmt::format("{}: holds the output of tofsim {} (output version 1), which does not record its "
+                      "run; choose another folder",
+                      root.string(), recorded.value("tofsim_version", "?")));
     if (auto difference = first_difference(run_identity(recorded), run_identity(meta_head)))
-      throw InputError(fmt::format("{}: holds the output of another run ({}); render it into another folder, or "
-                                   "delete this one",
-                                   root.string(), *difference));
+      throw InputError(
+          fmt::format("{}: holds the output of another run ({}); render it into another folder, or "
+                      "delete this one",
+                      root.string(), *difference));
   } else {
     // Output files but no meta.json: not a folder of this run (or of any tofsim run).
     for (const auto& folder : folders)
       for (const auto& entry : fs::directory_iterator(folder, ec))
         if (!is_temporary_name(entry.path().filename().string()))
-          throw InputError(fmt::format("{}: holds {} but no meta.json, so it cannot be a folder of this run; choose "
-                                       "another folder",
-                                       root.string(), entry.path().lexically_relative(root).string()));
+          throw InputError(
+              fmt::format("{}: holds {} but no meta.json, so it cannot be a folder of this run; choose "
+                          "another folder",
+                          root.string(), entry.path().lexically_relative(root).string()));
   }
   if (mode == FolderLock::Mode::exclusive) {
     // Nobody else writes here (the lock): every temporary file was left by a killed run.

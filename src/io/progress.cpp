@@ -21,7 +21,8 @@ std::string Progress::status() const {
   const double rate = done_ / elapsed;
   const double eta = (total_ - done_) / rate;
   const long seconds = std::lround(eta);
-  const std::string eta_text = seconds >= 3600 ? fmt::format("{}:{:02d}:{:02d}", seconds / 3600, seconds / 60 % 60, seconds % 60)
+  const std::string eta_text = seconds >= 3600
+                                   ? fmt::format("{}:{:02d}:{:02d}", seconds / 3600, seconds / 60 % 60, seconds % 60)
                                : seconds >= 60 ? fmt::format("{}:{:02d}", seconds / 60, seconds % 60)
                                                : fmt::format("{} s", seconds);
   return fmt::format("{}/{} frames, {:.3g} frames/s, ETA {}", done_, total_, rate, eta_text);
@@ -34,8 +35,10 @@ void Progress::frame_done() {
   const double every = terminal_ ? 0.1 : interval_s_;
   if (now - last_print_s_ < every && done_ < total_) return;
   last_print_s_ = now;
-  if (terminal_) std::fprintf(out_, "\r\033[Ktofsim: %s", status().c_str());
-  else std::fprintf(out_, "tofsim: %s\n", status().c_str());
+  if (terminal_)
+    std::fprintf(out_, "\r\033[Ktofsim: %s", status().c_str());
+  else
+    std::fprintf(out_, "tofsim: %s\n", status().c_str());
   std::fflush(out_);
   printed_ = true;
 }

@@ -57,8 +57,10 @@ void walk(const json& a, const json& b, const std::string& path, std::optional<s
       if (std::find(keys.begin(), keys.end(), key) == keys.end()) keys.push_back(key);
     for (const auto& key : keys) {
       const std::string child = path.empty() ? key : path + "." + key;
-      if (!b.contains(key)) found = fmt::format("{}: {} in the folder, absent now", child, show(a.at(key)));
-      else walk(a.at(key), b.at(key), child, found);
+      if (!b.contains(key))
+        found = fmt::format("{}: {} in the folder, absent now", child, show(a.at(key)));
+      else
+        walk(a.at(key), b.at(key), child, found);
       if (found) return;
     }
     for (const auto& [key, value] : b.items())
@@ -109,7 +111,8 @@ json run_identity(const json& meta) {
   identity.erase("frames");          // derived from the scene and the seed
   identity.erase("formats");         // as given; "run" holds them as a set
   identity.erase("channels");        // described for readers; "run" holds them as a set
-  if (identity.contains("run") && identity["run"].is_object()) identity["run"].erase("overrides");  // their effect is in "scene"
+  if (identity.contains("run") && identity["run"].is_object())
+    identity["run"].erase("overrides");  // their effect is in "scene"
   return identity;
 }
 

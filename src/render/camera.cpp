@@ -23,5 +23,4 @@ Intrinsics Intrinsics::from_sensor(const SensorDesc& sensor) {
   return k;
 }
 
-
 }  // namespace tof

@@ -27,8 +27,10 @@ void tile_samples(const Lens& lens, const SamplePattern& pattern, const Tile& ti
     for (int v = 0; v < tile_h; ++v)
       row_y[size_t(v) * per_pixel + s] = float((tile.y0 + v + ps.dv - intrinsics.cy) * inv_fy);
   }
-  if (distorted) out.area_scale.assign(padded, 0.0f);
-  else out.area_scale.clear();
+  if (distorted)
+    out.area_scale.assign(padded, 0.0f);
+  else
+    out.area_scale.clear();
   float* __restrict x = out.x.data();
   float* __restrict y = out.y.data();
   size_t i = 0;

@@ -92,7 +92,8 @@ struct EmbreeRenderer::Impl {
     // Each animated model's part frames, evaluated once per model for this time.
     std::map<const ModelAnimation*, std::vector<Eigen::Affine3d>> frames;
     for (const Object& object : objects)
-      if (object.animation && !frames.count(object.animation)) frames[object.animation] = object.animation->part_frames(time_s);
+      if (object.animation && !frames.count(object.animation))
+        frames[object.animation] = object.animation->part_frames(time_s);
     for (size_t i = 0; i < objects.size(); ++i) {
       const Object& object = objects[i];
       Eigen::Affine3d object_to_world = object.track->at(time_s).matrix();
@@ -194,15 +195,14 @@ EmbreeRenderer::EmbreeRenderer(const Scene& scene) : impl_(std::make_unique<Impl
       if (mesh.empty()) return;
       RTCScene& mesh_scene = impl_->mesh_scenes[&mesh];
       if (!mesh_scene) mesh_scene = impl_->build_mesh_scene(mesh);
-      impl_->objects.push_back({&mesh, mesh_scene, int32_t(id), track,
-                                part >= 0 ? object.model->animation.get() : nullptr, part,
-                                object.nir_reflectivity ? object.nir_reflectivity
-                                : mesh.textures.empty() ? Impl::constant(mesh.triangle_reflectivity)
-                                                        : std::nullopt,  // looked up per hit
-                                Impl::constant(mesh.triangle_material), surface, surfaces_of(mesh),
-                                surface.material->purely_specular()
-                                    ? mirror_planes_of(mesh)
-                                    : std::vector<std::pair<Eigen::Vector3f, Eigen::Vector3f>>{}});
+      impl_->objects.push_back(
+          {&mesh, mesh_scene, int32_t(id), track, part >= 0 ? object.model->animation.get() : nullptr, part,
+           object.nir_reflectivity ? object.nir_reflectivity
+           : mesh.textures.empty() ? Impl::constant(mesh.triangle_reflectivity)
+                                   : std::nullopt,  // looked up per hit
+           Impl::constant(mesh.triangle_material), surface, surfaces_of(mesh),
+           surface.material->purely_specular() ? mirror_planes_of(mesh)
+                                               : std::vector<std::pair<Eigen::Vector3f, Eigen::Vector3f>>{}});
     };
     add(object.model->static_mesh, -1);
     for (size_t p = 0; p < object.model->parts.size(); ++p) add(object.model->parts[p], int(p));
@@ -245,8 +245,8 @@ struct alignas(64) Lanes {
   float path_offset[kPacket];
   int32_t from_centre[kPacket];  // 1 when the ray starts at the optical centre
   int32_t hit[kPacket];
-  float t[kPacket];              // ray parameter of the hit, 0 for a miss
-  float m[9][kPacket];           // the hit instance's normal matrix, row-major
+  float t[kPacket];                             // ray parameter of the hit, 0 for a miss
+  float m[9][kPacket];                          // the hit instance's normal matrix, row-major
   float gx[kPacket], gy[kPacket], gz[kPacket];  // geometric normal, object space -> world
   float sx[kPacket], sy[kPacket], sz[kPacket];  // shading normal, object space -> world
   float px[kPacket], py[kPacket], pz[kPacket];
@@ -440,8 +440,8 @@ void EmbreeRenderer::gather(const View& view, const Tile& tile, SampleBuffer& ou
   // Returns: light paths beyond the direct Lambertian one (path_tracer.h).
   const bool want_returns =
       fields.has(SampleField::returns) && light_count > 0 && (view.bounces > 0 || !impl.all_lambertian);
-  const bool want_normals = want_lights || want_returns || fields.has(SampleField::normal) ||
-                            fields.has(SampleField::geometric_normal);
+  const bool want_normals =
+      want_lights || want_returns || fields.has(SampleField::normal) || fields.has(SampleField::geometric_normal);
   const bool want_points =
       want_lights || want_returns || fields.has(SampleField::position) || fields.has(SampleField::depth_m);
   std::optional<PathTracer> tracer;
@@ -572,7 +572,8 @@ void EmbreeRenderer::gather(const View& view, const Tile& tile, SampleBuffer& ou
     store_flags(lanes.hit, &out.hit[at]);
     store_floats(lanes.cos_axis, &out.cos_axis[at]);
     if (fields.has(SampleField::distance_m))
-      for (int k = 0; k < kPacket; ++k) out.distance_m[at + k] = lanes.hit[k] ? lanes.t[k] + lanes.path_offset[k] : 0.0f;
+      for (int k = 0; k < kPacket; ++k)
+        out.distance_m[at + k] = lanes.hit[k] ? lanes.t[k] + lanes.path_offset[k] : 0.0f;
     if (fields.has(SampleField::depth_m)) store_floats(lanes.depth, &out.depth_m[at]);
     if (fields.has(SampleField::position)) store_vectors(lanes.px, lanes.py, lanes.pz, &out.position[at]);
     if (fields.has(SampleField::normal)) store_vectors(lanes.sx, lanes.sy, lanes.sz, &out.normal[at]);
@@ -656,7 +657,8 @@ void EmbreeRenderer::gather(const View& view, const Tile& tile, SampleBuffer& ou
           rtcOccluded16(shadow_valid, impl.top, &incoherent, &shadow);
           for (int k = 0; k < kPacket; ++k) shadow_count += shadow_valid[k] != 0;
           for (int k = 0; k < kPacket; ++k)
-            if (shadow_valid[k] && shadow.tfar[k] == -std::numeric_limits<float>::infinity()) lanes.light_visible[k] = 0;
+            if (shadow_valid[k] && shadow.tfar[k] == -std::numeric_limits<float>::infinity())
+              lanes.light_visible[k] = 0;
         }
       }
       const size_t slot = at * size_t(light_count) + size_t(l);

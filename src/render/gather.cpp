@@ -12,8 +12,7 @@ namespace tof {
 void gather_image(const Renderer& renderer, const View& view,
                   const std::function<void(const Tile&, const SampleBuffer&)>& consume, int tile_px) {
   const Intrinsics& k = view.lens->intrinsics();
-  if (tile_px <= 0)
-    tile_px = std::clamp(int(std::lround(16.0 / std::sqrt(double(view.pattern->count())))), 4, 16);
+  if (tile_px <= 0) tile_px = std::clamp(int(std::lround(16.0 / std::sqrt(double(view.pattern->count())))), 4, 16);
   const int tiles_x = (k.width + tile_px - 1) / tile_px, tiles_y = (k.height + tile_px - 1) / tile_px;
   tbb::enumerable_thread_specific<SampleBuffer> buffers;
   tbb::parallel_for(tbb::blocked_range2d<int>(0, tiles_y, 1, 0, tiles_x, 1), [&](const tbb::blocked_range2d<int>& r) {
@@ -30,7 +29,8 @@ void gather_image(const Renderer& renderer, const View& view,
 
 float LightPlacement::emission(const Eigen::Vector3f& towards) const {
   const Eigen::Vector3f axis = axis_world.normalized().cast<float>();
-  if (profile) return (*profile)(x_world.cast<float>().dot(towards), y_world.cast<float>().dot(towards), axis.dot(towards));
+  if (profile)
+    return (*profile)(x_world.cast<float>().dot(towards), y_world.cast<float>().dot(towards), axis.dot(towards));
   return cone_cos < -1.0 || axis.dot(towards) >= float(cone_cos) ? 1.0f : 0.0f;
 }
 
@@ -56,7 +56,8 @@ std::vector<LightPlacement> place_lights(const std::vector<LightDesc>& lights, c
       // The profile's y: `up` (else the frame's +y, or +x when the axis is along y) made
       // perpendicular to the axis; x = axis x y: for a rig light along the optical axis with
       // the default up, phi = 0 points to the image's right and phi = 90 degrees up.
-      Eigen::Vector3d up = light.up ? Eigen::Vector3d((*light.up)[0], (*light.up)[1], (*light.up)[2]) : Eigen::Vector3d(0, 1, 0);
+      Eigen::Vector3d up =
+          light.up ? Eigen::Vector3d((*light.up)[0], (*light.up)[1], (*light.up)[2]) : Eigen::Vector3d(0, 1, 0);
       up = frame * up;
       const Eigen::Vector3d axis = p.axis_world.normalized();
       Eigen::Vector3d y = up - up.dot(axis) * axis;

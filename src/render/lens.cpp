@@ -50,14 +50,16 @@ Lens::Lens(const Intrinsics& intrinsics, bool thin_lens, double aperture_m, doub
       Eigen::Vector2d x = newton(u, v, u == 0 ? start : table_[size_t(v) * k_.width + u - 1], &converged);
       if (!converged) x = newton(u, v, pinhole, &converged);
       if (!converged)
-        throw InputError(fmt::format("sensor.distortion cannot be inverted at pixel ({}, {}): the lens model folds "
-                                     "over inside the image (check the coefficients' signs and sizes)",
-                                     u, v));
+        throw InputError(
+            fmt::format("sensor.distortion cannot be inverted at pixel ({}, {}): the lens model folds "
+                        "over inside the image (check the coefficients' signs and sizes)",
+                        u, v));
       table_[size_t(v) * k_.width + u] = x;
     }
   }
   chief_rays_.reserve(table_.size());
-  for (const Eigen::Vector2d& xy : table_) chief_rays_.push_back(Eigen::Vector3d(xy.x(), xy.y(), 1.0).normalized().cast<float>());
+  for (const Eigen::Vector2d& xy : table_)
+    chief_rays_.push_back(Eigen::Vector3d(xy.x(), xy.y(), 1.0).normalized().cast<float>());
 }
 
 Eigen::Vector2d Lens::newton(double u, double v, Eigen::Vector2d x, bool* converged) const {

@@ -33,8 +33,8 @@ LightProfile::LightProfile(std::vector<double> theta_deg, std::vector<double> ph
   }
   const size_t columns = std::max<size_t>(1, phi_deg.size());
   if (values_.size() != theta_deg.size() * columns)
-    throw std::invalid_argument("needs " + std::to_string(theta_deg.size() * columns) + " values (polar angles x azimuths), got " +
-                                std::to_string(values_.size()));
+    throw std::invalid_argument("needs " + std::to_string(theta_deg.size() * columns) +
+                                " values (polar angles x azimuths), got " + std::to_string(values_.size()));
   for (const double v : values_)
     if (!std::isfinite(v) || v < 0) throw std::invalid_argument("the intensities must be finite and >= 0");
   if (std::all_of(values_.begin(), values_.end(), [](double v) { return v == 0; }))

@@ -206,7 +206,8 @@ void PathTracer::trace(const CameraHit& hit, std::vector<PathReturn>& out) const
         const auto& tri = mesh.triangles[prim];
         const Vec3f &n0 = mesh.normals[tri[0]], &n1 = mesh.normals[tri[1]], &n2 = mesh.normals[tri[2]];
         const float b1 = rh.hit.u, b2 = rh.hit.v, b0 = 1.0f - b1 - b2;
-        n = instance.normal_to_world * Eigen::Vector3f(b0 * n0.x + b1 * n1.x + b2 * n2.x, b0 * n0.y + b1 * n1.y + b2 * n2.y,
+        n = instance.normal_to_world * Eigen::Vector3f(b0 * n0.x + b1 * n1.x + b2 * n2.x,
+                                                       b0 * n0.y + b1 * n1.y + b2 * n2.y,
                                                        b0 * n0.z + b1 * n1.z + b2 * n2.z);
       }
       const float facing = g.dot(s->wi) > 0 ? -1.0f : 1.0f;
@@ -223,7 +224,8 @@ void PathTracer::trace(const CameraHit& hit, std::vector<PathReturn>& out) const
       v.material = surface.material;
       v.surface = surface.params;
       v.surface.albedo =
-          (instance.reflectivity ? *instance.reflectivity : mesh.reflectivity_at(prim, rh.hit.u, rh.hit.v)) * surface.albedo_scale;
+          (instance.reflectivity ? *instance.reflectivity : mesh.reflectivity_at(prim, rh.hit.u, rh.hit.v)) *
+          surface.albedo_scale;
 
       next_event(v, throughput, path_m, out);
       if (bounce < settings_.bounces) image_sources(v, throughput, path_m, out);

@@ -21,15 +21,15 @@ struct PathLight {
 };
 
 struct PathSettings {
-  int bounces = 0;    // reflections allowed between the illuminator and x_0
-  int paths = 1;      // paths per camera hit
-  uint64_t key = 0;   // the seed and frame: paths are a function of (key, pixel, sample, path)
+  int bounces = 0;   // reflections allowed between the illuminator and x_0
+  int paths = 1;     // paths per camera hit
+  uint64_t key = 0;  // the seed and frame: paths are a function of (key, pixel, sample, path)
   int temporal_index = 0;
 };
 
 struct CameraHit {
   Eigen::Vector3f point, geometric_normal, shading_normal;  // normals face the camera
-  Eigen::Vector3f wo;     // unit, towards the camera (or the lens point)
+  Eigen::Vector3f wo;                                       // unit, towards the camera (or the lens point)
   unsigned instance = 0, prim = 0;
   float reflectivity = 0;
   float camera_path_m = 0;  // from x_0 to the optical centre, as the sample's distance_m

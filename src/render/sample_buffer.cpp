@@ -29,8 +29,10 @@ namespace {
 
 template <class T>
 void size_if(std::vector<T>& v, bool wanted, size_t n) {
-  if (wanted) v.resize(n);
-  else v.clear();  // keeps the capacity for the next tile that wants it
+  if (wanted)
+    v.resize(n);
+  else
+    v.clear();  // keeps the capacity for the next tile that wants it
 }
 
 }  // namespace

@@ -37,9 +37,9 @@ FrameTiming frame_timing(const SceneDesc& scene, int frame_index, uint64_t seed)
   for (size_t i = 0; i < f.exposures.size(); ++i) {
     Exposure& e = f.exposures[i];
     for (int j = 0; j < samples; ++j) {
-      const double within = scene.sampling.jitter
-                                ? random_uniform(seed, uint64_t(RandomStream::temporal_jitter), uint64_t(frame_index), i, j)
-                                : 0.5;
+      const double within = scene.sampling.jitter ? random_uniform(seed, uint64_t(RandomStream::temporal_jitter),
+                                                                   uint64_t(frame_index), i, j)
+                                                  : 0.5;
       e.sample_times_s.push_back(e.start_time_s + (j + within) / samples * e.duration_s);
     }
   }

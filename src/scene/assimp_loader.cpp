@@ -26,7 +26,8 @@ namespace {
 Material material_of(const aiMaterial* m, size_t index) {
   Material out;
   aiString name;
-  out.name = m->Get(AI_MATKEY_NAME, name) == AI_SUCCESS && name.length ? name.C_Str() : fmt::format("material{}", index);
+  out.name =
+      m->Get(AI_MATKEY_NAME, name) == AI_SUCCESS && name.length ? name.C_Str() : fmt::format("material{}", index);
   aiColor4D c;
   // glTF gives a base colour; the older formats a diffuse colour.
   if (m->Get(AI_MATKEY_BASE_COLOR, c) == AI_SUCCESS || m->Get(AI_MATKEY_COLOR_DIFFUSE, c) == AI_SUCCESS)
@@ -53,11 +54,13 @@ Material material_of(const aiMaterial* m, size_t index) {
 
 TextureWrap wrap_of(const aiMaterial* m, aiTextureType type, bool u) {
   int mode = aiTextureMapMode_Wrap;
-  if (u) m->Get(AI_MATKEY_MAPPINGMODE_U(type, 0), mode);
-  else m->Get(AI_MATKEY_MAPPINGMODE_V(type, 0), mode);
+  if (u)
+    m->Get(AI_MATKEY_MAPPINGMODE_U(type, 0), mode);
+  else
+    m->Get(AI_MATKEY_MAPPINGMODE_V(type, 0), mode);
   return mode == aiTextureMapMode_Clamp || mode == aiTextureMapMode_Decal ? TextureWrap::clamp
-         : mode == aiTextureMapMode_Mirror                                 ? TextureWrap::mirror
-                                                                            : TextureWrap::repeat;
+         : mode == aiTextureMapMode_Mirror                                ? TextureWrap::mirror
+                                                                          : TextureWrap::repeat;
 }
 
 // The material's colour texture (OBJ map_Kd, glTF baseColorTexture), external or embedded
@@ -82,7 +85,8 @@ void add_texture(const aiScene* scene, const std::string& model_path, size_t ind
             const aiTexel& t = embedded->pcData[i];
             rgba.insert(rgba.end(), {t.r, t.g, t.b, t.a});
           }
-          texture = texture_from_srgb8(int(embedded->mWidth), int(embedded->mHeight), 4, rgba.data(), material.diffuse_rgb);
+          texture =
+              texture_from_srgb8(int(embedded->mWidth), int(embedded->mHeight), 4, rgba.data(), material.diffuse_rgb);
         }
       } else {
         std::filesystem::path p(name);
@@ -100,7 +104,6 @@ void add_texture(const aiScene* scene, const std::string& model_path, size_t ind
   }
 }
 
-
 // Opens the file with Assimp; `keep_nodes`: without baking the node transforms (an animated
 // file's nodes are posed over time).
 const aiScene* read_scene(Assimp::Importer& importer, const std::string& path, bool keep_nodes) {
@@ -109,15 +112,17 @@ const aiScene* read_scene(Assimp::Importer& importer, const std::string& path, b
   if (std::filesystem::is_directory(path, ec)) throw InputError(SourceLoc{path}, "is a directory, not a model file");
   std::string ext = to_lower(std::filesystem::path(path).extension().string());
   if (!ext.empty() && !importer.IsExtensionSupported(ext))
-    throw InputError(SourceLoc{path}, fmt::format("unsupported model format '{}' (VRML97 .wrl and the formats Assimp "
-                                                  "imports: .obj, .ply, .stl, .gltf, .glb, .off, .dae, .x3d, .fbx, ...)",
-                                                  ext));
+    throw InputError(SourceLoc{path},
+                     fmt::format("unsupported model format '{}' (VRML97 .wrl and the formats Assimp "
+                                 "imports: .obj, .ply, .stl, .gltf, .glb, .off, .dae, .x3d, .fbx, ...)",
+                                 ext));
   // Only lines, points and the node graph are removed; indexed vertices stay shared, which
   // keeps a million-triangle import fast.
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_LINE | aiPrimitiveType_POINT);
   // Meshes stay apart (not joined by material): each is a part of its own (channel part_id).
   importer.SetPropertyBool(AI_CONFIG_PP_PTV_KEEP_HIERARCHY, true);
-  const unsigned steps = aiProcess_Triangulate | aiProcess_SortByPType | (keep_nodes ? 0u : unsigned(aiProcess_PreTransformVertices));
+  const unsigned steps =
+      aiProcess_Triangulate | aiProcess_SortByPType | (keep_nodes ? 0u : unsigned(aiProcess_PreTransformVertices));
   const aiScene* scene = importer.ReadFile(path, steps);
   if (!scene || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) || !scene->mRootNode) {
     std::string why = importer.GetErrorString();
@@ -150,15 +155,18 @@ void append_mesh(const aiScene* scene, unsigned mi, bool any_normals, Mesh& mesh
   const bool any_texture = !mesh.textures.empty();
   Mesh part;
   part.positions.resize(m->mNumVertices);
-  for (unsigned v = 0; v < m->mNumVertices; ++v) part.positions[v] = {m->mVertices[v].x, m->mVertices[v].y, m->mVertices[v].z};
+  for (unsigned v = 0; v < m->mNumVertices; ++v)
+    part.positions[v] = {m->mVertices[v].x, m->mVertices[v].y, m->mVertices[v].z};
   if (any_normals && m->HasNormals()) {
     part.normals.resize(m->mNumVertices);
-    for (unsigned v = 0; v < m->mNumVertices; ++v) part.normals[v] = {m->mNormals[v].x, m->mNormals[v].y, m->mNormals[v].z};
+    for (unsigned v = 0; v < m->mNumVertices; ++v)
+      part.normals[v] = {m->mNormals[v].x, m->mNormals[v].y, m->mNormals[v].z};
   }
   if (any_texture) {
     part.uvs.assign(m->mNumVertices, {0.0f, 0.0f});
     if (m->HasTextureCoords(0))
-      for (unsigned v = 0; v < m->mNumVertices; ++v) part.uvs[v] = {m->mTextureCoords[0][v].x, m->mTextureCoords[0][v].y};
+      for (unsigned v = 0; v < m->mNumVertices; ++v)
+        part.uvs[v] = {m->mTextureCoords[0][v].x, m->mTextureCoords[0][v].y};
   }
   part.triangles.reserve(m->mNumFaces);
   for (unsigned f = 0; f < m->mNumFaces; ++f) {
@@ -214,7 +222,8 @@ Value value_at(const std::vector<Key>& keys, bool step, const Value& fallback, d
   size_t i = 0;
   while (i + 1 < keys.size() && keys[i + 1].mTime <= ticks) ++i;
   if (step) return keys[i].mValue;
-  return blend(keys[i].mValue, keys[i + 1].mValue, float((ticks - keys[i].mTime) / (keys[i + 1].mTime - keys[i].mTime)));
+  return blend(keys[i].mValue, keys[i + 1].mValue,
+               float((ticks - keys[i].mTime) / (keys[i + 1].mTime - keys[i].mTime)));
 }
 
 aiVector3D vector_at(const std::vector<aiVectorKey>& keys, bool step, const aiVector3D& fallback, double ticks) {
@@ -244,7 +253,9 @@ class AssimpAnimation final : public ModelAnimation {
   // `parts`: the chain of every part's node; `anchors`: of every animated camera or light node.
   AssimpAnimation(std::vector<NodeChannel> channels, std::vector<Chain> parts, std::vector<Chain> anchors,
                   double ticks_per_second)
-      : channels_(std::move(channels)), parts_(std::move(parts)), anchors_(std::move(anchors)),
+      : channels_(std::move(channels)),
+        parts_(std::move(parts)),
+        anchors_(std::move(anchors)),
         ticks_per_second_(ticks_per_second) {}
 
   std::vector<Eigen::Affine3d> part_frames(double time_s) const override { return frames_of(parts_, time_s); }
@@ -335,7 +346,8 @@ std::set<std::pair<std::string, std::string>> gltf_step_channels(const nlohmann:
 // `steps`: gltf_step_channels of the file. `anchor_nodes`: the (Assimp) names of the nodes
 // that carry cameras or lights; those under an animated node get an anchor chain, numbered in
 // `anchor_of`.
-Model load_animated(const aiScene* scene, const std::string& path, const std::set<std::pair<std::string, std::string>>& steps,
+Model load_animated(const aiScene* scene, const std::string& path,
+                    const std::set<std::pair<std::string, std::string>>& steps,
                     const std::set<std::string>& anchor_nodes, std::map<std::string, int>& anchor_of) {
   const Mesh materials = materials_of(scene, path);
   const bool any_normals = any_normals_in(scene);
@@ -400,8 +412,8 @@ Model load_animated(const aiScene* scene, const std::string& path, const std::se
   visit(scene->mRootNode, {}, false);
   if (model.triangle_count() == 0) throw InputError(SourceLoc{path}, "the model has no triangles");
   if (!model.parts.empty() || !anchor_chains.empty())
-    model.animation = std::make_shared<AssimpAnimation>(std::move(channels), std::move(chains), std::move(anchor_chains),
-                                                        ticks_per_second);
+    model.animation = std::make_shared<AssimpAnimation>(std::move(channels), std::move(chains),
+                                                        std::move(anchor_chains), ticks_per_second);
   model.static_mesh.check(path);
   for (const Mesh& part : model.parts) part.check(path);
   return model;
@@ -436,13 +448,15 @@ GltfNodeContent gltf_cameras_and_lights(const nlohmann::json& j) try {
       for (int i = 0; i < 16; ++i) e(i % 4, i / 4) = n["matrix"][size_t(i)].get<double>();  // column-major
       return Eigen::Affine3d(e);
     }
-    if (n.contains("translation")) m.translate(Eigen::Vector3d(n["translation"][0], n["translation"][1], n["translation"][2]));
+    if (n.contains("translation"))
+      m.translate(Eigen::Vector3d(n["translation"][0], n["translation"][1], n["translation"][2]));
     if (n.contains("rotation"))  // x, y, z, w
       m.rotate(Eigen::Quaterniond(n["rotation"][3], n["rotation"][0], n["rotation"][1], n["rotation"][2]).normalized());
     if (n.contains("scale")) m.scale(Eigen::Vector3d(n["scale"][0], n["scale"][1], n["scale"][2]));
     return m;
   };
-  std::function<void(size_t, const Eigen::Affine3d&, int)> visit = [&](size_t index, const Eigen::Affine3d& parent, int depth) {
+  std::function<void(size_t, const Eigen::Affine3d&, int)> visit = [&](size_t index, const Eigen::Affine3d& parent,
+                                                                       int depth) {
     if (index >= nodes.size() || depth > 256) return;
     const auto& n = nodes[index];
     const Eigen::Affine3d frame = parent * local(n);
@@ -455,7 +469,8 @@ GltfNodeContent gltf_cameras_and_lights(const nlohmann::json& j) try {
       if (camera.name.empty() && c < cameras.size()) camera.name = cameras[c].value("name", std::string());
       if (camera.name.empty()) camera.name = "camera" + std::to_string(c);
       camera.anchor.frame = frame;
-      if (c < cameras.size() && cameras[c].value("type", std::string()) == "perspective" && cameras[c].contains("perspective"))
+      if (c < cameras.size() && cameras[c].value("type", std::string()) == "perspective" &&
+          cameras[c].contains("perspective"))
         camera.fov_rad = cameras[c]["perspective"].value("yfov", 0.0);
       out.cameras.push_back(std::move(camera));
       out.camera_nodes.push_back(assimp_name);
@@ -469,8 +484,9 @@ GltfNodeContent gltf_cameras_and_lights(const nlohmann::json& j) try {
         if (light.name.empty()) light.name = d.value("name", std::string());
         if (light.name.empty()) light.name = "light" + std::to_string(l);
         const std::string type = d.value("type", std::string("point"));
-        light.type = type == "spot" ? ModelLight::Type::spot
-                     : type == "directional" ? ModelLight::Type::directional : ModelLight::Type::point;
+        light.type = type == "spot"          ? ModelLight::Type::spot
+                     : type == "directional" ? ModelLight::Type::directional
+                                             : ModelLight::Type::point;
         light.anchor.frame = frame;
         light.intensity = d.value("intensity", 1.0);
         if (light.type == ModelLight::Type::spot) {
@@ -547,7 +563,8 @@ Model load_assimp_model(const std::string& path) {
     model.notes = unused_content(scene, true, true);
     // A camera or light under an animated node rides on it: the node itself is its frame.
     auto anchor = [&](ModelAnchor& a, const std::string& node) {
-      if (auto it = anchor_of.find(node); it != anchor_of.end()) a = ModelAnchor{Eigen::Affine3d::Identity(), it->second};
+      if (auto it = anchor_of.find(node); it != anchor_of.end())
+        a = ModelAnchor{Eigen::Affine3d::Identity(), it->second};
     };
     for (size_t i = 0; i < content.cameras.size(); ++i) anchor(content.cameras[i].anchor, content.camera_nodes[i]);
     for (size_t i = 0; i < content.lights.size(); ++i) anchor(content.lights[i].anchor, content.light_nodes[i]);
@@ -565,16 +582,18 @@ Mesh load_with_assimp(const std::string& path, std::vector<std::string>* notes) 
   if (notes) {
     const std::string ext = to_lower(std::filesystem::path(path).extension().string());
     *notes = unused_content(scene, false, ext == ".gltf" || ext == ".glb");
-    const char* marker = ext == ".dae" ? "<library_animations" : ext == ".fbx" ? "AnimationCurveNode"
-                         : ext == ".x3d" ? "Interpolator" : nullptr;
+    const char* marker = ext == ".dae"   ? "<library_animations"
+                         : ext == ".fbx" ? "AnimationCurveNode"
+                         : ext == ".x3d" ? "Interpolator"
+                                         : nullptr;
     if (marker) {
       std::string bytes;
       try {
         bytes = read_file_bytes(path);
-      } catch (const std::exception&) {
-      }
+      } catch (const std::exception&) {}
       if (bytes.find(marker) != std::string::npos)
-        notes->push_back("the file's animations are not played (only glTF animations are): its nodes stay at their file poses");
+        notes->push_back(
+            "the file's animations are not played (only glTF animations are): its nodes stay at their file poses");
     }
   }
   Mesh mesh = materials_of(scene, path);

@@ -52,9 +52,7 @@ double env_number(const char* name, double fallback, double min) {
   return v;
 }
 
-double physical_memory_mb() {
-  return double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE)) / (1 << 20);
-}
+double physical_memory_mb() { return double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE)) / (1 << 20); }
 
 #ifndef TOF_SANITIZED
 // The process's current address-space size, from /proc/self/statm (pages).
@@ -105,7 +103,7 @@ InputError decode_error(const std::string& text) {
   for (int signal : {SIGINT, SIGTERM, SIGSEGV, SIGBUS, SIGABRT, SIGFPE, SIGILL}) std::signal(signal, SIG_DFL);
   const rlimit no_core{0, 0};
   ::setrlimit(RLIMIT_CORE, &no_core);  // a crash is reported, not dumped
-#ifndef TOF_SANITIZED  // sanitizers reserve terabytes of address space
+#ifndef TOF_SANITIZED                  // sanitizers reserve terabytes of address space
   if (limits.memory_mb > 0) {
     const rlim_t bytes = rlim_t((address_space_mb() + limits.memory_mb) * (1 << 20));
     const rlimit memory{bytes, bytes};
@@ -233,7 +231,7 @@ Model import_isolated(const std::string& path, const std::string& importer_name,
   if (::pipe2(channel, O_CLOEXEC) != 0) throw RuntimeError(fmt::format("model import: pipe: {}", std::strerror(errno)));
   Fd from_child{channel[0]};
   ::fcntl(channel[1], F_SETPIPE_SZ, 1 << 20);  // fewer wake-ups for a large mesh
-  std::fflush(nullptr);  // nothing buffered is written twice
+  std::fflush(nullptr);                        // nothing buffered is written twice
   const pid_t pid = ::fork();
   if (pid < 0) {
     ::close(channel[1]);
@@ -248,8 +246,7 @@ Model import_isolated(const std::string& path, const std::string& importer_name,
   auto stop_child = [&] {
     if (reaped) return;
     ::kill(pid, SIGKILL);
-    while (::waitpid(pid, nullptr, 0) < 0 && errno == EINTR) {
-    }
+    while (::waitpid(pid, nullptr, 0) < 0 && errno == EINTR) {}
     reaped = true;
   };
   struct Reap {
@@ -259,8 +256,9 @@ Model import_isolated(const std::string& path, const std::string& importer_name,
 
   screen();  // on the other core while the child reads; throws (and reaps) on a finding
 
-  const auto deadline = std::chrono::steady_clock::now() +
-                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(limits.timeout_s));
+  const auto deadline =
+      std::chrono::steady_clock::now() +
+      std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(limits.timeout_s));
   ChildStream stream(from_child.fd, deadline, [&] {
     stop_child();
     if (stop_requested()) throw Cancelled();
@@ -271,17 +269,17 @@ Model import_isolated(const std::string& path, const std::string& importer_name,
   // The child's exit status, once the stream ended before its result was whole.
   auto failure = [&]() -> InputError {
     int status = 0;
-    while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-    }
+    while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {}
     reaped = true;
     if (stop_requested()) throw Cancelled();
     if (WIFSIGNALED(status)) {
       const int signal = WTERMSIG(status);
-      return InputError(SourceLoc{path},
-                        fmt::format("the {} reader crashed on this file ({}: {}); it is malformed or uses something "
-                                    "the reader cannot handle",
-                                    importer_name, sigabbrev_np(signal) ? fmt::format("SIG{}", sigabbrev_np(signal)) : "signal",
-                                    strsignal(signal)));
+      return InputError(
+          SourceLoc{path},
+          fmt::format("the {} reader crashed on this file ({}: {}); it is malformed or uses something "
+                      "the reader cannot handle",
+                      importer_name, sigabbrev_np(signal) ? fmt::format("SIG{}", sigabbrev_np(signal)) : "signal",
+                      strsignal(signal)));
     }
     return InputError(SourceLoc{path}, fmt::format("the {} reader stopped without a result (exit status {}); the file "
                                                    "is probably malformed",
@@ -309,7 +307,8 @@ Model import_isolated(const std::string& path, const std::string& importer_name,
         finished();
         return import();  // the child read it through: safe here
       }
-      default: break;
+      default:
+        break;
     }
   } catch (const ChildStream::Ended&) {
     throw failure();
@@ -319,13 +318,16 @@ Model import_isolated(const std::string& path, const std::string& importer_name,
   body.pop_back();
   finished();
   switch (Outcome(outcome)) {
-    case kInputError: throw decode_error(body);
+    case kInputError:
+      throw decode_error(body);
     case kOutOfMemory:
       throw InputError(SourceLoc{path}, fmt::format("reading the file needs more than {:.0f} MB of memory "
                                                     "(TOFSIM_IMPORT_MEMORY_MB)",
                                                     limits.memory_mb));
-    case kFailure: throw RuntimeError(fmt::format("{}: {}", path, body));
-    default: break;
+    case kFailure:
+      throw RuntimeError(fmt::format("{}: {}", path, body));
+    default:
+      break;
   }
   throw InputError(SourceLoc{path}, "the model importer's result is damaged");
 }

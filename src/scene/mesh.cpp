@@ -77,7 +77,8 @@ void Mesh::append_geometry(Mesh other, const Eigen::Affine3d& transform) {
   positions.insert(positions.end(), other.positions.begin(), other.positions.end());
   normals.insert(normals.end(), other.normals.begin(), other.normals.end());
   triangles.reserve(triangles.size() + other.triangles.size());
-  for (const auto& t : other.triangles) triangles.push_back({t[0] + vertex_base, t[1] + vertex_base, t[2] + vertex_base});
+  for (const auto& t : other.triangles)
+    triangles.push_back({t[0] + vertex_base, t[1] + vertex_base, t[2] + vertex_base});
 }
 
 Eigen::Vector3f Mesh::face_normal(size_t i) const {
@@ -111,11 +112,13 @@ void Mesh::check(const std::string& what) const {
   if (!uvs.empty() && uvs.size() != n)
     throw RuntimeError(fmt::format("{}: {} texture coordinates for {} vertices", what, uvs.size(), n));
   if (!triangle_part.empty() && triangle_part.size() != triangles.size())
-    throw RuntimeError(fmt::format("{}: {} part indices for {} triangles", what, triangle_part.size(), triangles.size()));
+    throw RuntimeError(
+        fmt::format("{}: {} part indices for {} triangles", what, triangle_part.size(), triangles.size()));
   for (const Material& m : materials) {
     if (m.texture < -1 || m.texture >= int32_t(textures.size()))
       throw RuntimeError(fmt::format("{}: texture index {} out of range", what, m.texture));
-    if (m.texture >= 0 && uvs.empty()) throw RuntimeError(fmt::format("{}: a texture without texture coordinates", what));
+    if (m.texture >= 0 && uvs.empty())
+      throw RuntimeError(fmt::format("{}: a texture without texture coordinates", what));
   }
   for (const Texture& t : textures)
     if (t.width < 1 || t.height < 1 || t.reflectivity.size() != size_t(t.width) * size_t(t.height))
@@ -133,14 +136,16 @@ namespace {
 // Texel index along one axis for a coordinate in texels (texel centres at i + 1/2), wrapped.
 int wrap_index(int i, int n, TextureWrap wrap) {
   switch (wrap) {
-    case TextureWrap::clamp: return std::clamp(i, 0, n - 1);
+    case TextureWrap::clamp:
+      return std::clamp(i, 0, n - 1);
     case TextureWrap::mirror: {
       const int period = 2 * n;
       int k = i % period;
       if (k < 0) k += period;
       return k < n ? k : period - 1 - k;
     }
-    case TextureWrap::repeat: break;
+    case TextureWrap::repeat:
+      break;
   }
   int k = i % n;
   return k < 0 ? k + n : k;

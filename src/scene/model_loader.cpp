@@ -68,14 +68,15 @@ Model load_model(const std::string& path) {
   const ImportLimits limits = import_limits();
   if (is_vrml(path))
     return with_notes_printed(
-        path, import_isolated(path, "Coin3D VRML", [&] { return as_input_error(path, [&] { return load_vrml_model(path); }); },
-                              [&] { screen_model_file(path); }, limits));
+        path, import_isolated(
+                  path, "Coin3D VRML", [&] { return as_input_error(path, [&] { return load_vrml_model(path); }); },
+                  [&] { screen_model_file(path); }, limits));
   // The screen runs while the child reads; a finding stops the child (a cut-off PLY header
   // makes Assimp spin for ever).
-  return with_notes_printed(path, import_isolated(
-                                      path, "Assimp",
-                                      [&] { return as_input_error(path, [&] { return load_assimp_model(path); }); },
-                                      [&] { screen_model_file(path); }, limits));
+  return with_notes_printed(
+      path, import_isolated(
+                path, "Assimp", [&] { return as_input_error(path, [&] { return load_assimp_model(path); }); },
+                [&] { screen_model_file(path); }, limits));
 }
 
 Mesh load_mesh(const std::string& path) {

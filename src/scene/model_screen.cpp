@@ -45,10 +45,10 @@ std::string head_of(const std::string& path, size_t bytes) {
 // --- PLY -----------------------------------------------------------------------------------
 
 size_t ply_type_size(std::string_view type) {
-  static const std::map<std::string_view, size_t> sizes = {
-      {"char", 1},  {"uchar", 1},  {"int8", 1},   {"uint8", 1},   {"short", 2},   {"ushort", 2},
-      {"int16", 2}, {"uint16", 2}, {"int", 4},    {"uint", 4},    {"int32", 4},   {"uint32", 4},
-      {"float", 4}, {"float32", 4}, {"double", 8}, {"float64", 8}};
+  static const std::map<std::string_view, size_t> sizes = {{"char", 1},  {"uchar", 1},   {"int8", 1},   {"uint8", 1},
+                                                           {"short", 2}, {"ushort", 2},  {"int16", 2},  {"uint16", 2},
+                                                           {"int", 4},   {"uint", 4},    {"int32", 4},  {"uint32", 4},
+                                                           {"float", 4}, {"float32", 4}, {"double", 8}, {"float64", 8}};
   auto it = sizes.find(type);
   return it == sizes.end() ? 0 : it->second;
 }
@@ -109,10 +109,11 @@ void screen_ply(const std::string& path) {
         throw fail(1, list ? "expected 'property list COUNT_TYPE ITEM_TYPE NAME'" : "expected 'property TYPE NAME'");
       for (size_t i = list ? 2 : 1; i + 1 < expected; ++i)
         if (!ply_type_size(words[i]))
-          throw fail(int(text.find(words[i], text.find(' ')) + 1),
-                     fmt::format("unknown PLY property type '{}' (char, uchar, short, ushort, int, uint, float, double, "
-                                 "int8 ... float64)",
-                                 words[i]));
+          throw fail(
+              int(text.find(words[i], text.find(' ')) + 1),
+              fmt::format("unknown PLY property type '{}' (char, uchar, short, ushort, int, uint, float, double, "
+                          "int8 ... float64)",
+                          words[i]));
       elements.back().min_row_bytes += ply_type_size(words[list ? 2 : 1]);
       elements.back().properties += 1;
       continue;
@@ -131,9 +132,9 @@ void screen_ply(const std::string& path) {
     needed += e.count * row;
   }
   if (needed > body + 1)
-    throw InputError(SourceLoc{path, line, 1},
-                     fmt::format("the elements need at least {} bytes, but the file holds {} after its header", needed,
-                                 body));
+    throw InputError(
+        SourceLoc{path, line, 1},
+        fmt::format("the elements need at least {} bytes, but the file holds {} after its header", needed, body));
 }
 
 // --- OFF -----------------------------------------------------------------------------------
@@ -277,8 +278,10 @@ class VrmlScreen {
       t.line = line_;
       t.column = int(pos_ - line_start_) + 1;
       if (k == 2) {
-        t.kind = c == '{' ? Kind::open_brace : c == '}' ? Kind::close_brace : c == '[' ? Kind::open_bracket
-                                                                                   : Kind::close_bracket;
+        t.kind = c == '{'   ? Kind::open_brace
+                 : c == '}' ? Kind::close_brace
+                 : c == '[' ? Kind::open_bracket
+                            : Kind::close_bracket;
         t.text = text_.substr(pos_, 1);
         ++pos_;
         return t;
@@ -286,7 +289,8 @@ class VrmlScreen {
       if (k == 3) {
         const size_t start = ++pos_;
         while (pos_ < text_.size() && text_[pos_] != '"') {
-          if (text_[pos_] == '\\') ++pos_;
+          if (text_[pos_] == '\\')
+            ++pos_;
           else if (text_[pos_] == '\n') {
             ++line_;
             line_start_ = pos_ + 1;
@@ -356,7 +360,8 @@ class VrmlScreen {
             throw error(t, fmt::format("nested more than {} levels deep", kMaxVrmlNesting));
           Frame f;
           if (t.kind == Kind::open_bracket) {
-            if (url_pending) f.role = Role::url_list;
+            if (url_pending)
+              f.role = Role::url_list;
             else if (is_word(prev) && is_word(prev2, "PROTO")) {
               f.role = Role::proto_interface;
               f.proto = std::string(prev.text);
@@ -384,7 +389,8 @@ class VrmlScreen {
           if (open_.back().role == Role::proto_interface) body_of = open_.back().proto;
           open_.pop_back();
           break;
-        case Kind::end: break;
+        case Kind::end:
+          break;
       }
     }
   }
@@ -425,8 +431,8 @@ class VrmlScreen {
           if (state[used] == 1) {
             std::string through;
             for (const auto& c : chain) through += c + " -> ";
-            throw error(where, fmt::format("recursive PROTO: {}{} (a PROTO's body must not instantiate it)", through,
-                                           used));
+            throw error(where,
+                        fmt::format("recursive PROTO: {}{} (a PROTO's body must not instantiate it)", through, used));
           }
           if (state[used] == 0) visit(used);
         }

@@ -9,9 +9,9 @@
 
 namespace tof {
 
-constexpr int kMaxVrmlNesting = 512;       // { and [ levels
+constexpr int kMaxVrmlNesting = 512;         // { and [ levels
 constexpr size_t kMaxVrmlNameLength = 1000;  // characters of a node, field or DEF name
-constexpr int kMaxInlineDepth = 32;        // Inline within Inline
+constexpr int kMaxInlineDepth = 32;          // Inline within Inline
 
 // Screens `path` by its format (by extension or content); files of other formats pass.
 void screen_model_file(const std::string& path);

@@ -16,7 +16,8 @@ namespace {
 
 // A member added to Mesh or Material must be added here too (the sizes below catch it).
 static_assert(sizeof(Mesh) == 9 * sizeof(std::vector<int>), "serialize every Mesh member");
-static_assert(sizeof(Material) == (sizeof(std::string) + 8 * sizeof(float) + 7) / 8 * 8, "serialize every Material member");
+static_assert(sizeof(Material) == (sizeof(std::string) + 8 * sizeof(float) + 7) / 8 * 8,
+              "serialize every Material member");
 constexpr uint32_t kMagic = 0x544F464D;  // "TOFM"
 
 class Writer {
@@ -55,7 +56,8 @@ class Writer {
     while (ok_ && n) {
       const ssize_t w = ::write(fd_, data, n);
       if (w < 0 && errno == EINTR) continue;
-      if (w <= 0) ok_ = false;
+      if (w <= 0)
+        ok_ = false;
       else {
         data += w;
         n -= size_t(w);

@@ -32,7 +32,8 @@ namespace {
 Eigen::Affine3d world_frame(const std::vector<SceneObject>& objects, const AnchoredPose& a, double time_s) {
   const SceneObject& object = objects.at(a.object);
   Eigen::Affine3d frame = object.track.at(time_s).matrix();
-  if (a.anchor.animated >= 0) frame = frame * object.model->animation->anchor_frames(time_s).at(size_t(a.anchor.animated));
+  if (a.anchor.animated >= 0)
+    frame = frame * object.model->animation->anchor_frames(time_s).at(size_t(a.anchor.animated));
   return frame * a.anchor.frame;
 }
 
@@ -48,7 +49,9 @@ Pose unscaled(const Eigen::Affine3d& frame) {
 
 }  // namespace
 
-Pose Scene::pose_of(const AnchoredPose& anchored, double time_s) const { return unscaled(world_frame(objects, anchored, time_s)); }
+Pose Scene::pose_of(const AnchoredPose& anchored, double time_s) const {
+  return unscaled(world_frame(objects, anchored, time_s));
+}
 
 std::shared_ptr<const Model> load_object_model(const SceneDesc& desc, size_t object_index) {
   const ObjectDesc& o = desc.objects.at(object_index);
@@ -58,10 +61,14 @@ std::shared_ptr<const Model> load_object_model(const SceneDesc& desc, size_t obj
     return model;
   };
   switch (o.shape) {
-    case BuiltinShape::plane: return shape(make_plane(o.size[0], o.size[1]));
-    case BuiltinShape::box: return shape(make_box(o.size[0], o.size[1], o.size[2]));
-    case BuiltinShape::sphere: return shape(make_sphere(o.radius));
-    case BuiltinShape::none: break;
+    case BuiltinShape::plane:
+      return shape(make_plane(o.size[0], o.size[1]));
+    case BuiltinShape::box:
+      return shape(make_box(o.size[0], o.size[1], o.size[2]));
+    case BuiltinShape::sphere:
+      return shape(make_sphere(o.radius));
+    case BuiltinShape::none:
+      break;
   }
   try {
     return std::make_shared<Model>(load_model(o.resolved_file));
@@ -130,8 +137,9 @@ void check_reach(const SceneDesc& desc, size_t object_index, const Model& model)
   constexpr double kMaxReach_m = 1e6;
   if (!(reach <= kMaxReach_m)) {
     const bool from_file = o.shape == BuiltinShape::none;
-    const std::string key = fmt::format("object.{}.{}", object_index, desc.locations.count(
-                                            fmt::format("object.{}.scale", object_index)) ? "scale" : (from_file ? "file" : "size"));
+    const std::string key = fmt::format(
+        "object.{}.{}", object_index,
+        desc.locations.count(fmt::format("object.{}.scale", object_index)) ? "scale" : (from_file ? "file" : "size"));
     throw InputError(desc.loc(key), fmt::format("object '{}' reaches {:g} m from its origin (its {} times scale {:g}); "
                                                 "at most {:g} m can be traced",
                                                 o.name, reach, from_file ? "model" : "shape", scale, kMaxReach_m));
@@ -167,10 +175,11 @@ void place_camera_from_model(Scene& scene, std::set<const void*>& taken) {
     }
   const SourceLoc where = desc.loc(from.name.empty() ? "camera.from_model.object" : "camera.from_model.name");
   if (!camera)
-    throw InputError(where, model.cameras.empty()
-                                ? fmt::format("camera.from_model: {} defines no camera", desc.objects[index].file)
-                                : fmt::format("camera.from_model: no camera '{}' in {} (it has: {}){}", from.name,
-                                              desc.objects[index].file, fmt::join(names, ", "), did_you_mean(from.name, names)));
+    throw InputError(
+        where, model.cameras.empty()
+                   ? fmt::format("camera.from_model: {} defines no camera", desc.objects[index].file)
+                   : fmt::format("camera.from_model: no camera '{}' in {} (it has: {}){}", from.name,
+                                 desc.objects[index].file, fmt::join(names, ", "), did_you_mean(from.name, names)));
   taken.insert(camera);
   scene.camera_anchor = AnchoredPose{index, camera->anchor};
   const Pose at_start = scene.pose_of(*scene.camera_anchor, 0.0);
@@ -179,8 +188,8 @@ void place_camera_from_model(Scene& scene, std::set<const void*>& taken) {
   desc.camera.orientation = AxisAngle{{axis_angle.axis().x(), axis_angle.axis().y(), axis_angle.axis().z()},
                                       axis_angle.angle() * 180.0 / M_PI};
   SensorDesc& s = desc.sensor;
-  const bool optics_given = !s.preset.empty() || desc.locations.count("sensor.fov_deg") || desc.locations.count("sensor.fx") ||
-                            desc.locations.count("sensor.focal_length_mm");
+  const bool optics_given = !s.preset.empty() || desc.locations.count("sensor.fov_deg") ||
+                            desc.locations.count("sensor.fx") || desc.locations.count("sensor.focal_length_mm");
   if (camera->fov_rad > 0 && !optics_given) {
     // The focal length in pixels that gives the camera's angle over its axis of the image.
     const bool vertical = camera->fov_is_smaller ? s.height <= s.width : camera->fov_vertical;
@@ -214,7 +223,8 @@ void set_spot_emission(const ModelLight& m, LightDesc& l) {
     const int steps = 32;
     for (int i = inner_deg > 0 ? 0 : 1; i <= steps; ++i) {
       const double theta_deg = inner_deg + (outer_deg - inner_deg) * i / steps;
-      const double ramp = std::clamp((std::cos(theta_deg * M_PI / 180) - cos_outer) / (cos_inner - cos_outer), 0.0, 1.0);
+      const double ramp =
+          std::clamp((std::cos(theta_deg * M_PI / 180) - cos_outer) / (cos_inner - cos_outer), 0.0, 1.0);
       l.profile_theta_deg.push_back(theta_deg);
       l.profile_values.push_back(ramp * ramp);
     }
@@ -244,25 +254,28 @@ void place_lights_from_models(Scene& scene, std::set<const void*>& taken) {
     std::vector<const ModelLight*> chosen;
     for (const ModelLight& m : model.lights) {
       if (!from.name.empty() && m.name != from.name) continue;
-      const char* unusable = m.type == ModelLight::Type::directional ? "a directional light (tofsim's illuminators are point sources)"
-                             : !m.on                                 ? "switched off (on FALSE)"
-                                                                     : nullptr;
+      const char* unusable = m.type == ModelLight::Type::directional
+                                 ? "a directional light (tofsim's illuminators are point sources)"
+                             : !m.on ? "switched off (on FALSE)"
+                                     : nullptr;
       if (unusable && !from.name.empty())
-        throw InputError(desc.loc(key + ".name"), fmt::format("{}: light '{}' in {} is {}", key, m.name, file, unusable));
+        throw InputError(desc.loc(key + ".name"),
+                         fmt::format("{}: light '{}' in {} is {}", key, m.name, file, unusable));
       if (!unusable) chosen.push_back(&m);
     }
     if (chosen.empty())
       throw InputError(desc.loc(from.name.empty() ? key + ".object" : key + ".name"),
                        model.lights.empty() ? fmt::format("{}: {} defines no light", key, file)
                        : from.name.empty()  ? fmt::format("{}: {} has no light tofsim can use", key, file)
-                                            : fmt::format("{}: no light '{}' in {} (it has: {}){}", key, from.name, file,
-                                                          fmt::join(names, ", "), did_you_mean(from.name, names)));
+                                           : fmt::format("{}: no light '{}' in {} (it has: {}){}", key, from.name, file,
+                                                         fmt::join(names, ", "), did_you_mean(from.name, names)));
     for (const ModelLight* m : chosen) {
       taken.insert(m);
       if (lights.size() >= kMaxLights)
-        throw InputError(desc.loc(key + ".object"), fmt::format("{}: the file's lights make more than {} illuminators, the most "
-                                                                "the renderer traces; name one with name = \"...\"",
-                                                                key, kMaxLights));
+        throw InputError(desc.loc(key + ".object"),
+                         fmt::format("{}: the file's lights make more than {} illuminators, the most "
+                                     "the renderer traces; name one with name = \"...\"",
+                                     key, kMaxLights));
       LightDesc l = table;
       l.from_model_light = m->name;
       if (table.power_w_per_intensity) l.power_w = *table.power_w_per_intensity * m->intensity;
@@ -295,9 +308,10 @@ void note_cameras_and_lights_not_taken(const Scene& scene, const std::set<const 
       if (!taken.count(&c)) cameras.push_back(fmt::format("'{}'", c.name));
     for (const ModelLight& l : model->lights)
       if (!taken.count(&l))
-        lights.push_back(fmt::format("'{}'{}", l.name, l.type == ModelLight::Type::directional ? " (directional: not a point source)"
-                                                       : !l.on                                 ? " (switched off)"
-                                                                                               : ""));
+        lights.push_back(fmt::format("'{}'{}", l.name,
+                                     l.type == ModelLight::Type::directional ? " (directional: not a point source)"
+                                     : !l.on                                 ? " (switched off)"
+                                                                             : ""));
     auto listed = [](const std::vector<std::string>& names) {
       const size_t shown = std::min<size_t>(names.size(), 5);
       std::string out = fmt::format("{}", fmt::join(names.begin(), names.begin() + long(shown), ", "));
@@ -305,11 +319,12 @@ void note_cameras_and_lights_not_taken(const Scene& scene, const std::set<const 
       return out;
     };
     if (!cameras.empty())
-      spdlog::warn("{}: note: {} camera{} not used ({}): [camera] from_model = {{ object = \"{}\", name = ... }} takes one", file,
-                   cameras.size(), cameras.size() == 1 ? "" : "s", listed(cameras), scene.desc.objects[i].name);
+      spdlog::warn(
+          "{}: note: {} camera{} not used ({}): [camera] from_model = {{ object = \"{}\", name = ... }} takes one",
+          file, cameras.size(), cameras.size() == 1 ? "" : "s", listed(cameras), scene.desc.objects[i].name);
     if (!lights.empty())
-      spdlog::warn("{}: note: {} light{} not used ({}): a [[light]] with from_model = {{ object = \"{}\" }} takes them", file,
-                   lights.size(), lights.size() == 1 ? "" : "s", listed(lights), scene.desc.objects[i].name);
+      spdlog::warn("{}: note: {} light{} not used ({}): a [[light]] with from_model = {{ object = \"{}\" }} takes them",
+                   file, lights.size(), lights.size() == 1 ? "" : "s", listed(lights), scene.desc.objects[i].name);
   }
 }
 

@@ -103,13 +103,14 @@ void apply_override(toml::table& root, const Override& o) {
         table->insert(parts[i], std::move(lights));
         child = table->get(parts[i]);
       } else {
-        throw InputError(SourceLoc{origin}, fmt::format("the scene has no [[{}]] tables, so {}.{} matches nothing{}",
-                                                        parts[i], parts[i], parts[i + 1],
-                                                        parts[i] == "light" ? " (its one default light is light.0)" : ""));
+        throw InputError(SourceLoc{origin},
+                         fmt::format("the scene has no [[{}]] tables, so {}.{} matches nothing{}", parts[i], parts[i],
+                                     parts[i + 1], parts[i] == "light" ? " (its one default light is light.0)" : ""));
       }
     }
     if (!child && o.remove)
-      throw InputError(SourceLoc{origin}, fmt::format("the scene has no {}", fmt::join(parts.begin(), parts.begin() + long(i) + 1, ".")));
+      throw InputError(SourceLoc{origin},
+                       fmt::format("the scene has no {}", fmt::join(parts.begin(), parts.begin() + long(i) + 1, ".")));
     if (!child) {
       table->insert(parts[i], toml::table{});
       child = table->get(parts[i]);
@@ -134,13 +135,15 @@ void apply_override(toml::table& root, const Override& o) {
       bool match = is_index ? (k == std::stoul(selector))
                             : (t->get("name") && t->get("name")->value_or(std::string()) == selector);
       if (match) element = t;
-      if (!is_index && parts[i - 1] == "pipeline" && t->get("stage") && t->get("stage")->value_or(std::string()) == selector)
+      if (!is_index && parts[i - 1] == "pipeline" && t->get("stage") &&
+          t->get("stage")->value_or(std::string()) == selector)
         by_stage.push_back(t);
     }
     if (!element && by_stage.size() > 1)
-      throw InputError(SourceLoc{origin}, fmt::format("pipeline.{} is ambiguous: {} entries run that stage (give them names, "
-                                                      "or use an index from 0)",
-                                                      selector, by_stage.size()));
+      throw InputError(SourceLoc{origin},
+                       fmt::format("pipeline.{} is ambiguous: {} entries run that stage (give them names, "
+                                   "or use an index from 0)",
+                                   selector, by_stage.size()));
     if (!element && by_stage.size() == 1) element = by_stage[0];
     if (!element)
       throw InputError(SourceLoc{origin},
@@ -180,7 +183,8 @@ std::optional<Vec3d> read_scale(TableReader& r) {
   if (auto s = number_of(*n)) {
     require_finite(*s, loc_of(*n), r.path("scale"));
     if (!Range::extent().contains(*s))
-      throw InputError(loc_of(*n), fmt::format("{} must be {}, got {:g}", r.path("scale"), Range::extent().describe(), *s));
+      throw InputError(loc_of(*n),
+                       fmt::format("{} must be {}, got {:g}", r.path("scale"), Range::extent().describe(), *s));
     return Vec3d{*s, *s, *s};
   }
   return to_vec3(r.numbers("scale", 3, Range::extent()));
@@ -233,8 +237,8 @@ std::vector<PoseKey> read_keys(TableReader& owner, KeyOwner who, std::map<std::s
     }
     r.finish();
     if (!keys.empty() && !(key.time_s > keys.back().time_s))
-      throw InputError(r.loc("time_s"), fmt::format("{}.time_s must be greater than the previous key's ({:g})",
-                                                    path, keys.back().time_s));
+      throw InputError(r.loc("time_s"), fmt::format("{}.time_s must be greater than the previous key's ({:g})", path,
+                                                    keys.back().time_s));
     keys.push_back(key);
   }
   return keys;
@@ -250,7 +254,8 @@ std::vector<double> read_finite_list(TableReader& r, const std::string& key) {
   if (!list) return out;
   for (size_t i = 0; i < list->size(); ++i) {
     auto v = number_of(*list->get(i));
-    if (!v || !std::isfinite(*v)) throw InputError(loc_of(*list->get(i)), fmt::format("{}[{}] must be a finite number", r.path(key), i));
+    if (!v || !std::isfinite(*v))
+      throw InputError(loc_of(*list->get(i)), fmt::format("{}[{}] must be a finite number", r.path(key), i));
     out.push_back(*v);
   }
   return out;
@@ -287,7 +292,8 @@ void read_sensor_keys(TableReader& r, SensorDesc& s) {
   if (auto d = r.optional_numbers("distortion", 5))
     for (int i = 0; i < 5; ++i) s.distortion[i] = (*d)[i];
   s.modulation_frequency_hz = r.number("modulation_frequency_hz", s.modulation_frequency_hz, Range::positive());
-  if (r.has("modulation_frequencies_hz")) s.modulation_frequencies_hz = read_frequency_list(r, "modulation_frequencies_hz");
+  if (r.has("modulation_frequencies_hz"))
+    s.modulation_frequencies_hz = read_frequency_list(r, "modulation_frequencies_hz");
   s.phases = static_cast<int>(r.integer("phases", s.phases, 3, 64));
   s.frame_rate_hz = r.number("frame_rate_hz", s.frame_rate_hz, Range::positive());
   s.exposure_time_s = r.number("exposure_time_s", s.exposure_time_s, Range::positive());
@@ -303,7 +309,8 @@ void read_sensor_keys(TableReader& r, SensorDesc& s) {
     for (size_t i = 0; i < table->size(); ++i) {
       auto v = number_of(*table->get(i));
       if (!v || !std::isfinite(*v))
-        throw InputError(loc_of(*table->get(i)), fmt::format("sensor.correlation_table[{}] must be a finite number", i));
+        throw InputError(loc_of(*table->get(i)),
+                         fmt::format("sensor.correlation_table[{}] must be a finite number", i));
       s.correlation_table.push_back(*v);
     }
     const auto [lo, hi] = std::minmax_element(s.correlation_table.begin(), s.correlation_table.end());
@@ -313,11 +320,13 @@ void read_sensor_keys(TableReader& r, SensorDesc& s) {
   }
   if (r.has("correlation_harmonics")) {
     if (s.correlation != "harmonics")
-      throw InputError(r.loc("correlation_harmonics"), "sensor.correlation_harmonics needs correlation = \"harmonics\"");
+      throw InputError(r.loc("correlation_harmonics"),
+                       "sensor.correlation_harmonics needs correlation = \"harmonics\"");
     s.correlation_harmonics = read_finite_list(r, "correlation_harmonics");
     if (s.correlation_harmonics.empty() || s.correlation_harmonics.size() > 1024)
-      throw InputError(r.loc("correlation_harmonics"), fmt::format("sensor.correlation_harmonics needs 1 to 1024 values, got {}",
-                                                                   s.correlation_harmonics.size()));
+      throw InputError(
+          r.loc("correlation_harmonics"),
+          fmt::format("sensor.correlation_harmonics needs 1 to 1024 values, got {}", s.correlation_harmonics.size()));
     if (std::all_of(s.correlation_harmonics.begin(), s.correlation_harmonics.end(), [](double h) { return h == 0; }))
       throw InputError(r.loc("correlation_harmonics"), "sensor.correlation_harmonics must not all be 0");
   } else if (s.correlation == "harmonics" && s.correlation_harmonics.empty()) {
@@ -325,7 +334,8 @@ void read_sensor_keys(TableReader& r, SensorDesc& s) {
   }
   for (const char* key : {"light_duty_cycle", "light_rise_time_s", "light_fall_time_s"})
     if (r.has(key) && s.correlation != "square")
-      throw InputError(r.loc(key), fmt::format("sensor.{} shapes square-wave light: it needs correlation = \"square\"", key));
+      throw InputError(r.loc(key),
+                       fmt::format("sensor.{} shapes square-wave light: it needs correlation = \"square\"", key));
   s.light_duty_cycle = r.number("light_duty_cycle", s.light_duty_cycle, {0.0, 1.0, true, true});
   s.light_rise_time_s = r.number("light_rise_time_s", s.light_rise_time_s, Range::non_negative());
   s.light_fall_time_s = r.number("light_fall_time_s", s.light_fall_time_s, Range::non_negative());
@@ -366,12 +376,15 @@ void derive_ambient(TableReader& r, SensorDesc& s, const std::function<SourceLoc
   if (!table && !blackbody) return;
   const std::string key = table ? "ambient_spectrum_nm" : "ambient_blackbody_k";
   if (table && blackbody)
-    throw InputError(where("ambient_blackbody_k"), "give ambient light either as a table (ambient_spectrum_nm) or a blackbody, not both");
+    throw InputError(where("ambient_blackbody_k"),
+                     "give ambient light either as a table (ambient_spectrum_nm) or a blackbody, not both");
   if (r.has("ambient_w_m2"))
-    throw InputError(r.loc("ambient_w_m2"), "sensor.ambient_w_m2 is derived from the ambient spectrum here: give one or the other");
+    throw InputError(r.loc("ambient_w_m2"),
+                     "sensor.ambient_w_m2 is derived from the ambient spectrum here: give one or the other");
   if (!(s.bandpass_width_nm > 0))
-    throw InputError(where(key), "an ambient spectrum needs the sensor's bandpass: sensor.bandpass_width_nm (and "
-                                 "bandpass_centre_nm, else the illumination's wavelength)");
+    throw InputError(where(key),
+                     "an ambient spectrum needs the sensor's bandpass: sensor.bandpass_width_nm (and "
+                     "bandpass_centre_nm, else the illumination's wavelength)");
   const double centre = s.bandpass_centre_nm > 0 ? s.bandpass_centre_nm : s.wavelength_nm;
   const double lo = centre - s.bandpass_width_nm / 2, hi = centre + s.bandpass_width_nm / 2;
   if (lo <= 0) throw InputError(where("bandpass_width_nm"), "the bandpass reaches below 0 nm");
@@ -381,9 +394,11 @@ void derive_ambient(TableReader& r, SensorDesc& s, const std::function<SourceLoc
     const auto& y = s.ambient_spectrum_w_m2_nm;
     if (x.size() != y.size() || x.size() < 2)
       throw InputError(where(key), fmt::format("sensor.ambient_spectrum_nm and ambient_spectrum_w_m2_nm need the same "
-                                               "number of values, at least 2 (got {} and {})", x.size(), y.size()));
+                                               "number of values, at least 2 (got {} and {})",
+                                               x.size(), y.size()));
     for (size_t i = 0; i < x.size(); ++i) {
-      if (i > 0 && !(x[i] > x[i - 1])) throw InputError(where("ambient_spectrum_nm"), "sensor.ambient_spectrum_nm must increase");
+      if (i > 0 && !(x[i] > x[i - 1]))
+        throw InputError(where("ambient_spectrum_nm"), "sensor.ambient_spectrum_nm must increase");
       if (y[i] < 0) throw InputError(where("ambient_spectrum_w_m2_nm"), "sensor.ambient_spectrum_w_m2_nm must be >= 0");
     }
     // The piecewise-linear spectrum integrated exactly over [lo, hi] (zero outside the table).
@@ -401,8 +416,9 @@ void derive_ambient(TableReader& r, SensorDesc& s, const std::function<SourceLoc
       if (knots[i] > knots[i - 1]) in_band += 0.5 * (value(knots[i - 1]) + value(knots[i])) * (knots[i] - knots[i - 1]);
   } else {
     if (!(s.ambient_blackbody_k > 0) || !r.has("ambient_total_w_m2"))
-      throw InputError(where(key), "a blackbody ambient needs sensor.ambient_blackbody_k and ambient_total_w_m2 (its "
-                                   "irradiance over all wavelengths)");
+      throw InputError(where(key),
+                       "a blackbody ambient needs sensor.ambient_blackbody_k and ambient_total_w_m2 (its "
+                       "irradiance over all wavelengths)");
     // Its share in the band: the band's integral over the whole spectrum's, sigma T^4 in shape
     // (the integral of Planck's law, 2 pi^4 k^4 T^4 / (15 h^3 c^2), here in the same units).
     const double c2 = kPlanck_J_s * kSpeedOfLight_m_s / 1.380649e-23;
@@ -448,7 +464,9 @@ void read_sensor(TableReader& r, SensorDesc& s) {
   read_sensor_keys(r, s);
   r.finish();
   const auto given = [&](const std::string& key) { return r.has(key) || preset_keys.count(key) > 0; };
-  const auto where = [&](const std::string& key) { return r.has(key) || !r.has("preset") ? r.loc(key) : r.loc("preset"); };
+  const auto where = [&](const std::string& key) {
+    return r.has(key) || !r.has("preset") ? r.loc(key) : r.loc("preset");
+  };
   if (given("fx") != given("fy"))
     throw InputError(where(given("fx") ? "fx" : "fy"), "sensor.fx and sensor.fy must be given together");
   if (given("fx") && given("fov_deg"))
@@ -474,11 +492,12 @@ void read_sensor(TableReader& r, SensorDesc& s) {
     if (focal_given) {
       for (const double f : {fx, fy})
         if (std::abs(from_focal - f) > 0.01 * f)
-          throw InputError(where("focal_length_mm"),
-                           fmt::format("sensor.focal_length_mm / sensor.pixel_pitch_um give a focal length of {:.1f} px, "
-                                       "but sensor.{} gives {:.1f} px: they must agree within 1% (or give only one "
-                                       "of them)",
-                                       from_focal, s.fx ? "fx" : "fov_deg", f));
+          throw InputError(
+              where("focal_length_mm"),
+              fmt::format("sensor.focal_length_mm / sensor.pixel_pitch_um give a focal length of {:.1f} px, "
+                          "but sensor.{} gives {:.1f} px: they must agree within 1% (or give only one "
+                          "of them)",
+                          from_focal, s.fx ? "fx" : "fov_deg", f));
     } else {
       s.focal_length_mm = std::sqrt(fx * fy) * pitch_m * 1e3;
     }
@@ -509,10 +528,11 @@ void check_light_edges(const SceneDesc& scene) {
   for (const double f : frequencies) {
     const double edges = 0.5 * (s.light_rise_time_s + s.light_fall_time_s) * f;  // in periods
     if (edges > std::min(s.light_duty_cycle, 1 - s.light_duty_cycle) * (1 + 1e-12))
-      throw InputError(scene.loc(s.light_rise_time_s > 0 ? "sensor.light_rise_time_s" : "sensor.light_fall_time_s"),
-                       fmt::format("the light's edges ({:g} s rise, {:g} s fall) do not fit its on and off times at {:g} "
-                                   "Hz (duty cycle {:g}): (rise + fall) / 2 must be at most min(duty, 1 - duty) / f",
-                                   s.light_rise_time_s, s.light_fall_time_s, f, s.light_duty_cycle));
+      throw InputError(
+          scene.loc(s.light_rise_time_s > 0 ? "sensor.light_rise_time_s" : "sensor.light_fall_time_s"),
+          fmt::format("the light's edges ({:g} s rise, {:g} s fall) do not fit its on and off times at {:g} "
+                      "Hz (duty cycle {:g}): (rise + fall) / 2 must be at most min(duty, 1 - duty) / f",
+                      s.light_rise_time_s, s.light_fall_time_s, f, s.light_duty_cycle));
   }
 }
 
@@ -520,8 +540,9 @@ void check_light_edges(const SceneDesc& scene) {
 // Vogel spiral (point i at radius R sqrt((i + 1/2) / N), turned by the golden angle), each with
 // 1/N of the power and the light's own direction, profile and keys (shifted with it).
 std::vector<LightDesc> emitter_points(const LightDesc& light, int table_index) {
-  const Eigen::Vector3d axis = light.direction ? Eigen::Vector3d((*light.direction)[0], (*light.direction)[1], (*light.direction)[2])
-                                               : Eigen::Vector3d(0, 0, -1);
+  const Eigen::Vector3d axis =
+      light.direction ? Eigen::Vector3d((*light.direction)[0], (*light.direction)[1], (*light.direction)[2])
+                      : Eigen::Vector3d(0, 0, -1);
   const Eigen::Vector3d helper = std::abs(axis.y()) < 0.9 ? Eigen::Vector3d(0, 1, 0) : Eigen::Vector3d(1, 0, 0);
   const Eigen::Vector3d u = axis.cross(helper).normalized(), v = axis.cross(u);
   const int n = light.emitter_points;
@@ -535,7 +556,8 @@ std::vector<LightDesc> emitter_points(const LightDesc& light, int table_index) {
     p.emitter_of = table_index;
     p.offset = {light.offset[0] + shift.x(), light.offset[1] + shift.y(), light.offset[2] + shift.z()};
     for (PoseKey& k : p.keys)
-      if (k.position) *k.position = {(*k.position)[0] + shift.x(), (*k.position)[1] + shift.y(), (*k.position)[2] + shift.z()};
+      if (k.position)
+        *k.position = {(*k.position)[0] + shift.x(), (*k.position)[1] + shift.y(), (*k.position)[2] + shift.z()};
     out.push_back(std::move(p));
   }
   return out;
@@ -565,23 +587,28 @@ void read_sampling(TableReader& r, SamplingDesc& s) {
     throw InputError(r.loc("lens"), fmt::format("sampling: spatial^2 x lens^2 = {} rays per pixel is more than 4096",
                                                 s.spatial * s.spatial * s.lens * s.lens));
   std::string weights = r.string("weights", "box", {"box", "gaussian", "matrix"});
-  s.weights = weights == "box" ? SampleWeights::box : weights == "gaussian" ? SampleWeights::gaussian : SampleWeights::matrix;
+  s.weights = weights == "box"        ? SampleWeights::box
+              : weights == "gaussian" ? SampleWeights::gaussian
+                                      : SampleWeights::matrix;
   s.gaussian_sigma_px = r.number("gaussian_sigma_px", s.gaussian_sigma_px, Range::positive());
   if (const toml::array* rows = r.optional_array("weight_matrix")) {
     if (s.weights != SampleWeights::matrix)
       throw InputError(r.loc("weight_matrix"), "sampling.weight_matrix needs weights = \"matrix\"");
     if (int(rows->size()) != s.spatial)
-      throw InputError(r.loc("weight_matrix"), fmt::format("sampling.weight_matrix needs {} rows (sampling.spatial), got {}",
-                                                           s.spatial, rows->size()));
+      throw InputError(
+          r.loc("weight_matrix"),
+          fmt::format("sampling.weight_matrix needs {} rows (sampling.spatial), got {}", s.spatial, rows->size()));
     for (size_t j = 0; j < rows->size(); ++j) {
       const toml::node& row = *rows->get(j);
       auto a = row.as_array();
       if (!a || int(a->size()) != s.spatial)
-        throw InputError(loc_of(row), fmt::format("sampling.weight_matrix[{}] must be an array of {} numbers", j, s.spatial));
+        throw InputError(loc_of(row),
+                         fmt::format("sampling.weight_matrix[{}] must be an array of {} numbers", j, s.spatial));
       for (size_t i = 0; i < a->size(); ++i) {
         auto v = number_of(*a->get(i));
         if (!v || !std::isfinite(*v) || *v < 0)
-          throw InputError(loc_of(*a->get(i)), fmt::format("sampling.weight_matrix[{}][{}] must be a finite number >= 0", j, i));
+          throw InputError(loc_of(*a->get(i)),
+                           fmt::format("sampling.weight_matrix[{}][{}] must be a finite number >= 0", j, i));
         s.weight_matrix.push_back(*v);
       }
     }
@@ -616,8 +643,8 @@ void read_material(TableReader& r, ObjectDesc& o) {
   if (o.material == kMaterialFromModel) {
     for (const char* key : {"specular", "roughness"})
       if (r.has(key))
-        throw InputError(r.loc(key), fmt::format("object '{}': material \"model\" takes {} from the model file", o.name,
-                                                 key));
+        throw InputError(r.loc(key),
+                         fmt::format("object '{}': material \"model\" takes {} from the model file", o.name, key));
     if (o.shape != BuiltinShape::none)
       throw InputError(r.loc("material"), fmt::format("object '{}': material \"model\" needs a model file", o.name));
     return;
@@ -647,12 +674,15 @@ void read_material(TableReader& r, ObjectDesc& o) {
 FromModel read_from_model(TableReader& r, const std::string& owner, std::map<std::string, SourceLoc>& locs) {
   const toml::node* n = r.node("from_model");
   const toml::table* t = n->as_table();
-  if (!t) throw InputError(loc_of(*n), fmt::format("{}.from_model must be a table {{ object = \"...\", name = \"...\" }}", owner));
+  if (!t)
+    throw InputError(loc_of(*n),
+                     fmt::format("{}.from_model must be a table {{ object = \"...\", name = \"...\" }}", owner));
   TableReader fr(*t, owner + ".from_model", loc_of(*n), locs);
   FromModel from;
   from.object = fr.string("object", "");
   if (from.object.empty())
-    throw InputError(loc_of(*n), fmt::format("{}.from_model needs object = \"...\" (an [[object]] with a file)", owner));
+    throw InputError(loc_of(*n),
+                     fmt::format("{}.from_model needs object = \"...\" (an [[object]] with a file)", owner));
   from.name = fr.string("name", "");
   fr.finish();
   return from;
@@ -663,7 +693,8 @@ void read_camera(TableReader& r, CameraDesc& c, std::map<std::string, SourceLoc>
     const FromModel from = read_from_model(r, "camera", locs);
     for (const char* key : {"position", "look_at", "orientation", "keys"})
       if (r.has(key))
-        throw InputError(r.loc(key), fmt::format("camera.{} and camera.from_model both place the camera: give one", key));
+        throw InputError(r.loc(key),
+                         fmt::format("camera.{} and camera.from_model both place the camera: give one", key));
     c.from_model = from;
   }
   if (auto p = r.optional_numbers("position", 3, Range::coordinate())) c.position = to_vec3(*p);
@@ -712,18 +743,21 @@ std::vector<double> read_profile_values(TableReader& r, size_t& columns) {
     const toml::node& n = *list->get(i);
     if (const toml::array* row = n.as_array()) {
       if (i > 0 && columns != row->size())
-        throw InputError(loc_of(n), fmt::format("{}[{}] has {} values, the first row {}", r.path("profile"), i, row->size(), columns));
+        throw InputError(loc_of(n), fmt::format("{}[{}] has {} values, the first row {}", r.path("profile"), i,
+                                                row->size(), columns));
       columns = row->size();
       for (size_t j = 0; j < row->size(); ++j) {
         auto v = number_of(*row->get(j));
         if (!v || !std::isfinite(*v))
-          throw InputError(loc_of(*row->get(j)), fmt::format("{}[{}][{}] must be a finite number", r.path("profile"), i, j));
+          throw InputError(loc_of(*row->get(j)),
+                           fmt::format("{}[{}][{}] must be a finite number", r.path("profile"), i, j));
         out.push_back(*v);
       }
     } else {
       auto v = number_of(n);
       if (!v || !std::isfinite(*v) || columns > 0)
-        throw InputError(loc_of(n), fmt::format("{}[{}] must be a number (or every entry a row of numbers)", r.path("profile"), i));
+        throw InputError(
+            loc_of(n), fmt::format("{}[{}] must be a number (or every entry a row of numbers)", r.path("profile"), i));
       out.push_back(*v);
     }
   }
@@ -736,16 +770,18 @@ LightDesc read_light_from_model(TableReader& r, std::map<std::string, SourceLoc>
   l.from_model = read_from_model(r, r.prefix(), locs);
   l.world = true;
   if (r.has("power_w") && r.has("power_w_per_intensity"))
-    throw InputError(r.loc("power_w_per_intensity"), "give a light from a model either power_w or power_w_per_intensity");
+    throw InputError(r.loc("power_w_per_intensity"),
+                     "give a light from a model either power_w or power_w_per_intensity");
   l.power_w = r.number("power_w", l.power_w, Range::non_negative());
   l.power_w_per_intensity = r.optional_number("power_w_per_intensity", Range::non_negative());
-  for (const char* key : {"frame", "position", "offset", "direction", "up", "cone_deg", "profile", "profile_theta_deg",
-                          "profile_phi_deg", "profile_file", "emitter_radius_m", "emitter_points", "keys", "interpolation",
-                          "loop"})
+  for (const char* key :
+       {"frame", "position", "offset", "direction", "up", "cone_deg", "profile", "profile_theta_deg", "profile_phi_deg",
+        "profile_file", "emitter_radius_m", "emitter_points", "keys", "interpolation", "loop"})
     if (r.has(key))
-      throw InputError(r.loc(key), fmt::format("{}: a light from a model file takes its place, axis, cone and motion from "
-                                               "the file (and its object); only power_w or power_w_per_intensity go with it",
-                                               r.path(key)));
+      throw InputError(r.loc(key),
+                       fmt::format("{}: a light from a model file takes its place, axis, cone and motion from "
+                                   "the file (and its object); only power_w or power_w_per_intensity go with it",
+                                   r.path(key)));
   r.finish();
   return l;
 }
@@ -756,10 +792,14 @@ LightDesc read_light(TableReader& r, const std::string& directory, std::map<std:
   l.world = r.string("frame", "rig", {"rig", "world"}) == "world";
   if (l.world) {
     if (r.has("offset")) throw InputError(r.loc("offset"), "a light with frame = \"world\" takes position, not offset");
-    if (auto p = r.optional_numbers("position", 3, Range::coordinate())) l.offset = to_vec3(*p);
-    else throw InputError(r.table_loc(), "a light with frame = \"world\" needs position = [x, y, z] (metres, world)");
+    if (auto p = r.optional_numbers("position", 3, Range::coordinate()))
+      l.offset = to_vec3(*p);
+    else
+      throw InputError(r.table_loc(), "a light with frame = \"world\" needs position = [x, y, z] (metres, world)");
   } else {
-    if (r.has("position")) throw InputError(r.loc("position"), "a light on the rig takes offset (rig frame); position is for frame = \"world\"");
+    if (r.has("position"))
+      throw InputError(r.loc("position"),
+                       "a light on the rig takes offset (rig frame); position is for frame = \"world\"");
     if (auto p = r.optional_numbers("offset", 3, Range::coordinate())) l.offset = to_vec3(*p);
   }
   l.power_w = r.number("power_w", l.power_w, Range::non_negative());
@@ -780,7 +820,8 @@ LightDesc read_light(TableReader& r, const std::string& directory, std::map<std:
   size_t columns = 0;
   l.profile_values = read_profile_values(r, columns);
   if (auto file = r.optional_string("profile_file")) {
-    if (r.has("profile")) throw InputError(r.loc("profile_file"), "give either light.profile or light.profile_file, not both");
+    if (r.has("profile"))
+      throw InputError(r.loc("profile_file"), "give either light.profile or light.profile_file, not both");
     l.profile_file = *file;
     fs::path path(*file);
     if (path.is_relative()) path = fs::path(directory) / path;
@@ -801,13 +842,17 @@ LightDesc read_light(TableReader& r, const std::string& directory, std::map<std:
   }
   const bool has_profile = !l.profile_values.empty() || r.has("profile_theta_deg") || r.has("profile_phi_deg");
   if (has_profile) {
-    const std::string where = r.has("profile_file") ? "profile_file" : r.has("profile") ? "profile" : "profile_theta_deg";
+    const std::string where = r.has("profile_file") ? "profile_file"
+                              : r.has("profile")    ? "profile"
+                                                    : "profile_theta_deg";
     if (l.cone_deg) throw InputError(r.loc("cone_deg"), "give a light either cone_deg or a profile, not both");
-    if (l.profile_theta_deg.empty()) throw InputError(r.loc(where), "a light's profile needs profile_theta_deg (polar angles from its axis)");
-    if (l.profile_values.empty()) throw InputError(r.loc(where), "a light's profile needs profile (or profile_file): its relative intensities");
+    if (l.profile_theta_deg.empty())
+      throw InputError(r.loc(where), "a light's profile needs profile_theta_deg (polar angles from its axis)");
+    if (l.profile_values.empty())
+      throw InputError(r.loc(where), "a light's profile needs profile (or profile_file): its relative intensities");
     if (columns > 0 && l.profile_phi_deg.size() != columns)
-      throw InputError(r.loc(where), fmt::format("the profile has {} azimuth columns, profile_phi_deg lists {}", columns,
-                                                 l.profile_phi_deg.size()));
+      throw InputError(r.loc(where), fmt::format("the profile has {} azimuth columns, profile_phi_deg lists {}",
+                                                 columns, l.profile_phi_deg.size()));
     if (columns == 0 && !l.profile_phi_deg.empty())
       throw InputError(r.loc("profile_phi_deg"), "profile_phi_deg needs a profile of rows (one value per azimuth)");
     try {
@@ -888,8 +933,8 @@ void read_parameters(const toml::table& t, SceneDesc& scene) {
     std::string key(k.str());
     auto value = scalar_value(v);
     if (!value)
-      throw InputError(loc_of(v), fmt::format("parameters.{} must be a number, boolean or string, got {}", key,
-                                              describe_type(v)));
+      throw InputError(loc_of(v),
+                       fmt::format("parameters.{} must be a number, boolean or string, got {}", key, describe_type(v)));
     if (auto d = std::get_if<double>(&*value)) require_finite(*d, loc_of(v), "parameters." + key);
     scene.parameters[key] = *value;
     scene.locations["parameters." + key] = loc_of(v);
@@ -904,8 +949,8 @@ StageDesc read_stage(const toml::table& t, size_t index, SceneDesc& scene) {
     std::string key(k.str());
     auto value = scalar_value(v);
     if (!value)
-      throw InputError(loc_of(v), fmt::format("{}.{} must be a number, boolean or string, got {}", prefix, key,
-                                              describe_type(v)));
+      throw InputError(loc_of(v),
+                       fmt::format("{}.{} must be a number, boolean or string, got {}", prefix, key, describe_type(v)));
     if (auto d = std::get_if<double>(&*value)) require_finite(*d, loc_of(v), prefix + "." + key);
     scene.locations[prefix + "." + key] = loc_of(v);
     if (key == "stage") {
@@ -956,8 +1001,7 @@ SceneDesc read_scene(toml::table& root, const std::string& path, const std::vect
   const toml::node* format = r.node("format");
   if (!format) throw InputError(file_loc, "the scene needs `format = 1` (the scene-file format version)");
   auto f = format->as_integer();
-  if (!f || f->get() != 1)
-    throw InputError(loc_of(*format), "unsupported format: this tofsim reads format = 1");
+  if (!f || f->get() != 1) throw InputError(loc_of(*format), "unsupported format: this tofsim reads format = 1");
 
   auto section = [&](const std::string& key) -> std::optional<TableReader> {
     const toml::table* t = r.optional_table(key);
@@ -993,12 +1037,13 @@ SceneDesc read_scene(toml::table& root, const std::string& path, const std::vect
       const std::vector<LightDesc> points = emitter_points(light, int(i));
       if (scene.lights.size() + points.size() > kMaxLights)
         throw InputError(lr.loc("emitter_points"),
-                         fmt::format("light {}'s {} emitter points make {} illuminators: the renderer traces up to {}", i,
-                                     points.size(), scene.lights.size() + points.size(), kMaxLights));
+                         fmt::format("light {}'s {} emitter points make {} illuminators: the renderer traces up to {}",
+                                     i, points.size(), scene.lights.size() + points.size(), kMaxLights));
       scene.lights.insert(scene.lights.end(), points.begin(), points.end());
     } else {
       if (scene.lights.size() >= kMaxLights)
-        throw InputError(loc_of(t), fmt::format("at most {} illuminators: the renderer traces up to {}", kMaxLights, kMaxLights));
+        throw InputError(loc_of(t),
+                         fmt::format("at most {} illuminators: the renderer traces up to {}", kMaxLights, kMaxLights));
       scene.lights.push_back(std::move(light));
     }
   });
@@ -1014,15 +1059,17 @@ SceneDesc read_scene(toml::table& root, const std::string& path, const std::vect
   if (scene.objects.empty()) throw InputError(file_loc, "the scene needs at least one [[object]]");
   // A from_model names an object with a file (what the file holds is known when it loads).
   auto check_from_model = [&](const FromModel& from, const std::string& owner, const char* what) {
-    const auto it = std::find_if(scene.objects.begin(), scene.objects.end(), [&](const ObjectDesc& o) { return o.name == from.object; });
+    const auto it = std::find_if(scene.objects.begin(), scene.objects.end(),
+                                 [&](const ObjectDesc& o) { return o.name == from.object; });
     std::vector<std::string> names;
     for (const auto& o : scene.objects) names.push_back(o.name);
     const SourceLoc where = scene.loc(owner + ".from_model.object");
     if (it == scene.objects.end())
-      throw InputError(where, fmt::format("{}.from_model: no object named '{}'{}", owner, from.object, did_you_mean(from.object, names)));
+      throw InputError(where, fmt::format("{}.from_model: no object named '{}'{}", owner, from.object,
+                                          did_you_mean(from.object, names)));
     if (it->shape != BuiltinShape::none)
-      throw InputError(where, fmt::format("{}.from_model: object '{}' is a built-in shape; {} come from model files", owner,
-                                          from.object, what));
+      throw InputError(where, fmt::format("{}.from_model: object '{}' is a built-in shape; {} come from model files",
+                                          owner, from.object, what));
   };
   if (scene.camera.from_model) check_from_model(*scene.camera.from_model, "camera", "cameras");
   for (const LightDesc& l : scene.lights)
@@ -1041,15 +1088,17 @@ SceneDesc read_scene(toml::table& root, const std::string& path, const std::vect
     er.finish();
     const double period = 1.0 / scene.sensor.frame_rate_hz;
     if (e.start_s + e.duration_s > period * (1 + 1e-12))
-      throw InputError(er.table_loc(), fmt::format("exposure {} ends at {:g} s, after the frame period 1 / frame_rate_hz = "
-                                                   "{:g} s",
-                                                   i, e.start_s + e.duration_s, period));
+      throw InputError(er.table_loc(),
+                       fmt::format("exposure {} ends at {:g} s, after the frame period 1 / frame_rate_hz = "
+                                   "{:g} s",
+                                   i, e.start_s + e.duration_s, period));
     if (!scene.exposures.empty()) {
       const ExposureDesc& prev = scene.exposures.back();
       if (e.start_s < prev.start_s + prev.duration_s * (1 - 1e-12))
-        throw InputError(er.loc("start_s"), fmt::format("exposure {} starts at {:g} s, before exposure {} ends ({:g} s): a "
-                                                        "pixel integrates one exposure at a time, in order",
-                                                        i, e.start_s, i - 1, prev.start_s + prev.duration_s));
+        throw InputError(er.loc("start_s"),
+                         fmt::format("exposure {} starts at {:g} s, before exposure {} ends ({:g} s): a "
+                                     "pixel integrates one exposure at a time, in order",
+                                     i, e.start_s, i - 1, prev.start_s + prev.duration_s));
     }
     scene.exposures.push_back(e);
   });
@@ -1074,7 +1123,8 @@ SceneDesc read_scene(toml::table& root, const std::string& path, const std::vect
     scene.transient.emplace();
     read_transient(*s, *scene.transient);
   }
-  for_each_table(r, "pipeline", [&](const toml::table& t, size_t i) { scene.pipeline.push_back(read_stage(t, i, scene)); });
+  for_each_table(r, "pipeline",
+                 [&](const toml::table& t, size_t i) { scene.pipeline.push_back(read_stage(t, i, scene)); });
   scene.default_pipeline = r.boolean("default_pipeline", true);
   if (auto p = r.optional_table("parameters")) read_parameters(*p, scene);
   r.finish();

@@ -44,30 +44,30 @@ const char* const kLeftRadiometry =
 
 std::vector<SensorPreset> make_presets() {
   std::vector<SensorPreset> p;
-  p.push_back({"kinect_v2",
-               "Microsoft Kinect v2 (Kinect for Xbox One / Kinect for Windows v2), depth camera",
-               "resolution = [512, 424]\n"
-               "fov_deg = 70.6\n"
-               "pixel_pitch_um = 10.0\n"
-               "frame_rate_hz = 30.0\n"
-               "modulation_frequencies_hz = [80e6, 16e6, 120e6]\n"
-               "phases = 3\n",
-               {"C. S. Bamji et al., \"A 0.13 um CMOS system-on-chip for a 512 x 424 time-of-flight image sensor with "
-                "multi-frequency photo-demodulation up to 130 MHz and 2 GS/s ADC\", IEEE Journal of Solid-State Circuits "
-                "50(1), 2015",
-                "Microsoft, Kinect for Windows v2 sensor specifications (depth 512 x 424, 70.6 x 60 degrees, 30 fps)",
-                "OpenKinect libfreenect2, depth packet processors (src/*depth_packet_processor*): 9 raw images per depth "
-                "frame, 3 modulation frequencies in the ratio 80 : 16 : 120 MHz with 3 phases each (0, 120, 240 "
-                "degrees); F. Jaremo Lawin, P.-E. Forssen, H. Ovren, \"Efficient multi-frequency phase unwrapping using "
-                "kernel density estimation\", ECCV 2016"},
-               {"resolution and 10 um pixel pitch: Bamji et al. 2015",
-                "fov_deg 70.6 (horizontal) and 30 fps: Microsoft's specifications; the vertical angle follows from "
-                "square pixels (60.7 degrees against the documented 60)",
-                "modulation_frequencies_hz and phases: libfreenect2's decoding of the raw stream (frequency order as it "
-                "reads them: 80, 16, 120 MHz)",
-                "exposure time per raw image: not published; tofsim's default (1 ms) is kept",
-                "wavelength: not in the cited documents; tofsim's default (850 nm) is kept",
-                kLeftRadiometry}});
+  p.push_back(
+      {"kinect_v2",
+       "Microsoft Kinect v2 (Kinect for Xbox One / Kinect for Windows v2), depth camera",
+       "resolution = [512, 424]\n"
+       "fov_deg = 70.6\n"
+       "pixel_pitch_um = 10.0\n"
+       "frame_rate_hz = 30.0\n"
+       "modulation_frequencies_hz = [80e6, 16e6, 120e6]\n"
+       "phases = 3\n",
+       {"C. S. Bamji et al., \"A 0.13 um CMOS system-on-chip for a 512 x 424 time-of-flight image sensor with "
+        "multi-frequency photo-demodulation up to 130 MHz and 2 GS/s ADC\", IEEE Journal of Solid-State Circuits "
+        "50(1), 2015",
+        "Microsoft, Kinect for Windows v2 sensor specifications (depth 512 x 424, 70.6 x 60 degrees, 30 fps)",
+        "OpenKinect libfreenect2, depth packet processors (src/*depth_packet_processor*): 9 raw images per depth "
+        "frame, 3 modulation frequencies in the ratio 80 : 16 : 120 MHz with 3 phases each (0, 120, 240 "
+        "degrees); F. Jaremo Lawin, P.-E. Forssen, H. Ovren, \"Efficient multi-frequency phase unwrapping using "
+        "kernel density estimation\", ECCV 2016"},
+       {"resolution and 10 um pixel pitch: Bamji et al. 2015",
+        "fov_deg 70.6 (horizontal) and 30 fps: Microsoft's specifications; the vertical angle follows from "
+        "square pixels (60.7 degrees against the documented 60)",
+        "modulation_frequencies_hz and phases: libfreenect2's decoding of the raw stream (frequency order as it "
+        "reads them: 80, 16, 120 MHz)",
+        "exposure time per raw image: not published; tofsim's default (1 ms) is kept",
+        "wavelength: not in the cited documents; tofsim's default (850 nm) is kept", kLeftRadiometry}});
   p.push_back({"azure_kinect_nfov_unbinned",
                "Microsoft Azure Kinect DK, depth mode NFOV unbinned",
                "resolution = [640, 576]\n"
@@ -79,19 +79,19 @@ std::vector<SensorPreset> make_presets() {
                {"resolution, field of interest 75 x 65 degrees, 30 fps, exposure 12.8 ms: the hardware specifications",
                 kAzureFoI, "pixel_pitch_um 3.5: the depth camera page", kAzureExposureSplit, kAzureFrequencies,
                 "wavelength: not in the cited documents; tofsim's default (850 nm) is kept", kLeftRadiometry}});
-  p.push_back({"azure_kinect_nfov_binned",
-               "Microsoft Azure Kinect DK, depth mode NFOV 2x2 binned (binned in software)",
-               "resolution = [320, 288]\n"
-               "fov_deg = 75.0\n"
-               "pixel_pitch_um = 7.0\n"
-               "frame_rate_hz = 30.0\n"
-               "exposure_time_s = 3.2e-3\n",
-               {kAzureHardware, kAzureDepth, kAzureChip},
-               {"resolution, field of interest 75 x 65 degrees, 30 fps, exposure 12.8 ms: the hardware specifications",
-                kAzureFoI,
-                "pixel_pitch_um 7.0: 2 x 2 of the 3.5 um pixels (one binned pixel collects the light of four)",
-                kAzureExposureSplit, kAzureFrequencies,
-                "wavelength: not in the cited documents; tofsim's default (850 nm) is kept", kLeftRadiometry}});
+  p.push_back(
+      {"azure_kinect_nfov_binned",
+       "Microsoft Azure Kinect DK, depth mode NFOV 2x2 binned (binned in software)",
+       "resolution = [320, 288]\n"
+       "fov_deg = 75.0\n"
+       "pixel_pitch_um = 7.0\n"
+       "frame_rate_hz = 30.0\n"
+       "exposure_time_s = 3.2e-3\n",
+       {kAzureHardware, kAzureDepth, kAzureChip},
+       {"resolution, field of interest 75 x 65 degrees, 30 fps, exposure 12.8 ms: the hardware specifications",
+        kAzureFoI, "pixel_pitch_um 7.0: 2 x 2 of the 3.5 um pixels (one binned pixel collects the light of four)",
+        kAzureExposureSplit, kAzureFrequencies,
+        "wavelength: not in the cited documents; tofsim's default (850 nm) is kept", kLeftRadiometry}});
   p.push_back({"azure_kinect_wfov_binned",
                "Microsoft Azure Kinect DK, depth mode WFOV 2x2 binned",
                "resolution = [512, 512]\n"
@@ -167,30 +167,31 @@ std::vector<SensorPreset> make_presets() {
                 "modulation frequencies and exposure: depend on the use case and are not listed; tofsim's defaults "
                 "(20 MHz, 4 phase images, 1 ms) are kept",
                 kLeftRadiometry}});
-  p.push_back({"adi_adtf3175",
-               "Analog Devices ADTF3175 time-of-flight module (ADSD3100 imager)",
-               "resolution = [1024, 1024]\n"
-               "fov_deg = 75.0\n"
-               "pixel_pitch_um = 3.5\n"
-               "wavelength_nm = 940.0\n",
-               {"Analog Devices, ADTF3175 data sheet (1024 x 1024 px, 75 x 75 degrees field of view, 940 nm VCSEL "
-                "illumination, ADSD3100 imager with 3.5 um pixels)"},
-               {"resolution, fov_deg 75, 940 nm and the 3.5 um pixel: the data sheet",
-                "frame rate, modulation frequencies and exposure: depend on the chosen mode; tofsim's defaults (30 fps, "
-                "20 MHz, 4 phase images, 1 ms) are kept",
-                kLeftRadiometry}});
-  p.push_back({"melexis_mlx75027",
-               "Melexis MLX75027 VGA time-of-flight sensor (the chip; the lens is yours)",
-               "resolution = [640, 480]\n"
-               "pixel_pitch_um = 10.0\n",
-               {"Melexis, MLX75027 data sheet (640 x 480 px, 10 um pixel pitch, modulation up to 100 MHz)"},
-               {"resolution and pixel_pitch_um: the data sheet",
-                "field of view: the lens is not part of the sensor; tofsim's default (60 degrees) is kept, set fov_deg "
-                "or focal_length_mm for your lens",
-                "modulation frequencies (the chip takes up to 100 MHz), frame rate and exposure: set by the system; "
-                "tofsim's defaults (20 MHz, 4 phase images, 30 fps, 1 ms) are kept",
-                "wavelength: the chip is used at 850 nm and 940 nm; tofsim's default (850 nm) is kept",
-                kLeftRadiometry}});
+  p.push_back(
+      {"adi_adtf3175",
+       "Analog Devices ADTF3175 time-of-flight module (ADSD3100 imager)",
+       "resolution = [1024, 1024]\n"
+       "fov_deg = 75.0\n"
+       "pixel_pitch_um = 3.5\n"
+       "wavelength_nm = 940.0\n",
+       {"Analog Devices, ADTF3175 data sheet (1024 x 1024 px, 75 x 75 degrees field of view, 940 nm VCSEL "
+        "illumination, ADSD3100 imager with 3.5 um pixels)"},
+       {"resolution, fov_deg 75, 940 nm and the 3.5 um pixel: the data sheet",
+        "frame rate, modulation frequencies and exposure: depend on the chosen mode; tofsim's defaults (30 fps, "
+        "20 MHz, 4 phase images, 1 ms) are kept",
+        kLeftRadiometry}});
+  p.push_back(
+      {"melexis_mlx75027",
+       "Melexis MLX75027 VGA time-of-flight sensor (the chip; the lens is yours)",
+       "resolution = [640, 480]\n"
+       "pixel_pitch_um = 10.0\n",
+       {"Melexis, MLX75027 data sheet (640 x 480 px, 10 um pixel pitch, modulation up to 100 MHz)"},
+       {"resolution and pixel_pitch_um: the data sheet",
+        "field of view: the lens is not part of the sensor; tofsim's default (60 degrees) is kept, set fov_deg "
+        "or focal_length_mm for your lens",
+        "modulation frequencies (the chip takes up to 100 MHz), frame rate and exposure: set by the system; "
+        "tofsim's defaults (20 MHz, 4 phase images, 30 fps, 1 ms) are kept",
+        "wavelength: the chip is used at 850 nm and 940 nm; tofsim's default (850 nm) is kept", kLeftRadiometry}});
   return p;
 }
 
@@ -237,8 +238,9 @@ std::string describe_sensor_presets_text() {
     out += fmt::format("{}  {}x{}  {}\n", p.name, res->get(0)->value_or<int64_t>(0), res->get(1)->value_or<int64_t>(0),
                        p.camera);
   }
-  out += "\nUse one with [sensor] preset = \"NAME\"; keys given in the scene override it. Sources and the meaning of "
-         "each value: tofsim presets --markdown (docs/presets.md).\n";
+  out +=
+      "\nUse one with [sensor] preset = \"NAME\"; keys given in the scene override it. Sources and the meaning of "
+      "each value: tofsim presets --markdown (docs/presets.md).\n";
   return out;
 }
 
@@ -266,7 +268,8 @@ std::string describe_sensor_presets_markdown() {
       "edit by hand.\n\n"
       "`[sensor] preset = \"NAME\"` starts the sensor from a real camera; every key the scene gives overrides the "
       "preset's. The optics are one group: a scene that gives any of `fov_deg`, `fx`/`fy`, `focal_length_mm` "
-      "replaces all of the preset's optics keys, and a scene that gives `modulation_frequency_hz` replaces the preset's "
+      "replaces all of the preset's optics keys, and a scene that gives `modulation_frequency_hz` replaces the "
+      "preset's "
       "`modulation_frequencies_hz` (and the other way round). `[[exposure]]` tables replace the preset's schedule.\n\n"
       "Each value below was transcribed from the public document named with it. Where a document does not give a "
       "value, the preset leaves tofsim's default and says so: a preset is a camera's geometry and schedule, not a "

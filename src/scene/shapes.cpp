@@ -25,8 +25,10 @@ void add_disc(Mesh& m, double radius, double y, bool up) {
   for (int i = 0; i < kCircleSegments; ++i) {
     uint32_t a = first + i, b = first + (i + 1) % kCircleSegments;
     // Angle a runs from +z towards +x: (a, b) around the centre faces +y.
-    if (up) m.triangles.push_back({centre, a, b});
-    else m.triangles.push_back({centre, b, a});
+    if (up)
+      m.triangles.push_back({centre, a, b});
+    else
+      m.triangles.push_back({centre, b, a});
   }
 }
 
@@ -41,7 +43,8 @@ void assign_single_material(Mesh& mesh, const Material& material) {
 Mesh make_plane(double width_m, double height_m) {
   Mesh m;
   double w = width_m / 2, h = height_m / 2;
-  m.positions = {{float(-w), float(-h), 0}, {float(w), float(-h), 0}, {float(w), float(h), 0}, {float(-w), float(h), 0}};
+  m.positions = {
+      {float(-w), float(-h), 0}, {float(w), float(-h), 0}, {float(w), float(h), 0}, {float(-w), float(h), 0}};
   m.triangles = {{0, 1, 2}, {0, 2, 3}};
   assign_single_material(m, Material{"default"});
   return m;

@@ -29,8 +29,7 @@ bool Range::contains(double v) const {
 
 std::string Range::describe() const {
   bool has_min = min > -1e299, has_max = max < 1e299;
-  if (has_min && has_max)
-    return fmt::format("in {}{:g}, {:g}{}", min_open ? "(" : "[", min, max, max_open ? ")" : "]");
+  if (has_min && has_max) return fmt::format("in {}{:g}, {:g}{}", min_open ? "(" : "[", min, max, max_open ? ")" : "]");
   if (has_min) return fmt::format("{} {:g}", min_open ? ">" : ">=", min);
   if (has_max) return fmt::format("{} {:g}", max_open ? "<" : "<=", max);
   return "any number";
@@ -38,16 +37,24 @@ std::string Range::describe() const {
 
 std::string describe_type(const toml::node& n) {
   switch (n.type()) {
-    case toml::node_type::string: return "a string";
-    case toml::node_type::integer: return "an integer";
-    case toml::node_type::floating_point: return "a number";
-    case toml::node_type::boolean: return "a boolean";
-    case toml::node_type::array: return "an array";
-    case toml::node_type::table: return "a table";
+    case toml::node_type::string:
+      return "a string";
+    case toml::node_type::integer:
+      return "an integer";
+    case toml::node_type::floating_point:
+      return "a number";
+    case toml::node_type::boolean:
+      return "a boolean";
+    case toml::node_type::array:
+      return "an array";
+    case toml::node_type::table:
+      return "a table";
     case toml::node_type::date:
     case toml::node_type::time:
-    case toml::node_type::date_time: return "a date/time";
-    default: return "nothing";
+    case toml::node_type::date_time:
+      return "a date/time";
+    default:
+      return "nothing";
   }
 }
 
@@ -66,9 +73,7 @@ TableReader::TableReader(const toml::table& table, std::string prefix, SourceLoc
                          std::map<std::string, SourceLoc>& locations)
     : table_(table), prefix_(std::move(prefix)), table_loc_(std::move(table_loc)), locations_(locations) {}
 
-std::string TableReader::path(const std::string& key) const {
-  return prefix_.empty() ? key : prefix_ + "." + key;
-}
+std::string TableReader::path(const std::string& key) const { return prefix_.empty() ? key : prefix_ + "." + key; }
 
 SourceLoc TableReader::loc(const std::string& key) const {
   if (auto n = table_.get(key)) return loc_of(*n);
@@ -81,9 +86,7 @@ void TableReader::accept(const std::string& key) {
   if (std::find(known_.begin(), known_.end(), key) == known_.end()) known_.push_back(key);
 }
 
-void TableReader::remember(const std::string& key, const toml::node& n) {
-  locations_[path(key)] = loc_of(n);
-}
+void TableReader::remember(const std::string& key, const toml::node& n) { locations_[path(key)] = loc_of(n); }
 
 const toml::node* TableReader::node(const std::string& key) {
   accept(key);
@@ -160,8 +163,8 @@ std::optional<std::string> TableReader::optional_string(const std::string& key,
   if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
     std::string list;
     for (const auto& a : allowed) list += (list.empty() ? "'" : ", '") + a + "'";
-    throw InputError(loc_of(*n), fmt::format("{} must be one of {}, got '{}'{}", path(key), list, v,
-                                             did_you_mean(v, allowed)));
+    throw InputError(loc_of(*n),
+                     fmt::format("{} must be one of {}, got '{}'{}", path(key), list, v, did_you_mean(v, allowed)));
   }
   return v;
 }
@@ -172,8 +175,7 @@ std::vector<double> TableReader::numbers(const std::string& key, size_t count, R
   return *v;
 }
 
-std::optional<std::vector<double>> TableReader::optional_numbers(const std::string& key, size_t count,
-                                                                 Range range) {
+std::optional<std::vector<double>> TableReader::optional_numbers(const std::string& key, size_t count, Range range) {
   const toml::node* n = node(key);
   if (!n) return std::nullopt;
   auto a = n->as_array();
@@ -184,8 +186,7 @@ std::optional<std::vector<double>> TableReader::optional_numbers(const std::stri
   for (size_t i = 0; i < count; ++i) {
     const toml::node& e = *a->get(i);
     auto v = number_of(e);
-    if (!v)
-      throw InputError(loc_of(e), fmt::format("{}[{}] must be a number, got {}", path(key), i, describe_type(e)));
+    if (!v) throw InputError(loc_of(e), fmt::format("{}[{}] must be a number, got {}", path(key), i, describe_type(e)));
     require_finite(*v, loc_of(e), fmt::format("{}[{}]", path(key), i));
     if (!range.contains(*v))
       throw InputError(loc_of(e), fmt::format("{}[{}] must be {}, got {:g}", path(key), i, range.describe(), *v));

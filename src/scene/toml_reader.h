@@ -48,17 +48,14 @@ class TableReader {
   long long integer(const std::string& key, long long fallback, long long min, long long max);
   bool boolean(const std::string& key, bool fallback);
   std::optional<bool> optional_boolean(const std::string& key);
-  std::string string(const std::string& key, const std::string& fallback,
-                     const std::vector<std::string>& allowed = {});
-  std::optional<std::string> optional_string(const std::string& key,
-                                             const std::vector<std::string>& allowed = {});
+  std::string string(const std::string& key, const std::string& fallback, const std::vector<std::string>& allowed = {});
+  std::optional<std::string> optional_string(const std::string& key, const std::vector<std::string>& allowed = {});
   // A fixed-length array of numbers.
   std::vector<double> numbers(const std::string& key, size_t count, Range range = {});
   // A fixed-length array of integers.
-  std::optional<std::vector<long long>> optional_integers(const std::string& key, size_t count,
-                                                          long long min, long long max);
-  std::optional<std::vector<double>> optional_numbers(const std::string& key, size_t count,
-                                                      Range range = {});
+  std::optional<std::vector<long long>> optional_integers(const std::string& key, size_t count, long long min,
+                                                          long long max);
+  std::optional<std::vector<double>> optional_numbers(const std::string& key, size_t count, Range range = {});
   const toml::table* optional_table(const std::string& key);
   const toml::array* optional_array(const std::string& key);
 

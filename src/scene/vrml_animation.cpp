@@ -125,16 +125,19 @@ std::vector<TransformDriver> take_over_transform_animation(SoNode* root, std::ve
       field->disconnect();
       if (matches && evaluable(source)) {
         TransformDriver d{t, field, source, {}, {}};
-        if (position) d.file_vector = static_cast<SoSFVec3f*>(field)->getValue();
-        else d.file_rotation = static_cast<SoSFRotation*>(field)->getValue();
+        if (position)
+          d.file_vector = static_cast<SoSFVec3f*>(field)->getValue();
+        else
+          d.file_rotation = static_cast<SoSFRotation*>(field)->getValue();
         drivers.push_back(d);
       } else {
         SbName name;
         t->getFieldName(field, name);
-        ignored.push_back(fmt::format("Transform {}.{} is driven by {}, which tofsim does not evaluate; it keeps its "
-                                      "file value",
-                                      t->getName().getLength() ? t->getName().getString() : "(unnamed)",
-                                      name.getString(), source ? source->getTypeId().getName().getString() : "a field"));
+        ignored.push_back(
+            fmt::format("Transform {}.{} is driven by {}, which tofsim does not evaluate; it keeps its "
+                        "file value",
+                        t->getName().getLength() ? t->getName().getString() : "(unnamed)", name.getString(),
+                        source ? source->getTypeId().getName().getString() : "a field"));
       }
     }
   }
@@ -147,8 +150,10 @@ void apply_animation(const std::vector<TransformDriver>& drivers, double time_s)
     const bool position = d.interpolator->isOfType(SoVRMLPositionInterpolator::getClassTypeId());
     if (f < 0) {
       // Nothing has fired by this time: the file value stands (whatever was evaluated before).
-      if (position) static_cast<SoSFVec3f*>(d.field)->setValue(d.file_vector);
-      else static_cast<SoSFRotation*>(d.field)->setValue(d.file_rotation);
+      if (position)
+        static_cast<SoSFVec3f*>(d.field)->setValue(d.file_vector);
+      else
+        static_cast<SoSFRotation*>(d.field)->setValue(d.file_rotation);
       continue;
     }
     if (position) {

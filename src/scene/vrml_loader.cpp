@@ -125,7 +125,7 @@ void on_error(const SoError* error, void* data) {
 struct PartBuild {
   Mesh mesh;
   std::map<std::tuple<std::string, float, float, float, float, float, int32_t>, uint32_t> material_index;
-  std::map<int, int32_t> texture_index;  // Traversal::textures -> mesh.textures
+  std::map<int, int32_t> texture_index;                         // Traversal::textures -> mesh.textures
   Eigen::Affine3d inverse_frame = Eigen::Affine3d::Identity();  // file root -> part frame, at load
   SoPath* prefix = nullptr;  // root .. the animated Transform (ref'd); null for the static part
 };
@@ -143,10 +143,10 @@ struct Traversal {
   std::vector<Texture> textures;
   std::map<const SoNode*, int> texture_of_node;
   int current_texture = -1;
-  std::string directory;  // the top file's folder
+  std::string directory;                                             // the top file's folder
   std::map<const SoNode*, std::filesystem::path> texture_directory;  // ImageTexture urls are relative to these
-  std::vector<ModelCamera> cameras;  // the file's Viewpoints
-  std::vector<ModelLight> lights;    // its PointLights, SpotLights and DirectionalLights
+  std::vector<ModelCamera> cameras;                                  // the file's Viewpoints
+  std::vector<ModelLight> lights;  // its PointLights, SpotLights and DirectionalLights
   // Root .. the animated Transform that carries a Viewpoint or light (ref'd): ModelAnchor::animated.
   std::vector<SoPath*> anchor_prefixes;
   std::map<std::vector<int>, int> anchor_by_path;
@@ -205,8 +205,8 @@ ModelAnchor anchor_here(Traversal& t, SoCallbackAction* action, const Eigen::Aff
 }
 
 uint32_t intern_material(PartBuild& part, const Material& m) {
-  auto key = std::make_tuple(m.name, m.diffuse_rgb[0], m.diffuse_rgb[1], m.diffuse_rgb[2], m.specular, m.roughness,
-                             m.texture);
+  auto key =
+      std::make_tuple(m.name, m.diffuse_rgb[0], m.diffuse_rgb[1], m.diffuse_rgb[2], m.specular, m.roughness, m.texture);
   auto it = part.material_index.find(key);
   if (it != part.material_index.end()) return it->second;
   uint32_t index = static_cast<uint32_t>(part.mesh.materials.size());
@@ -320,8 +320,7 @@ Eigen::Affine3d light_frame(const SbVec3f& location, const SbVec3f& direction) {
   Eigen::Affine3d frame = Eigen::Affine3d::Identity();
   frame.translate(Eigen::Vector3d(location[0], location[1], location[2]));
   Eigen::Vector3d axis(direction[0], direction[1], direction[2]);
-  if (axis.norm() > 0)
-    frame.rotate(Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d(0, 0, -1), axis.normalized()));
+  if (axis.norm() > 0) frame.rotate(Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d(0, 0, -1), axis.normalized()));
   return frame;
 }
 
@@ -421,7 +420,8 @@ SoCallbackAction::Response on_texture(void* data, SoCallbackAction*, const SoNod
       // SFImage lists its rows bottom first; a texture's row 0 is the top.
       std::vector<uint8_t> rows(size_t(size[0]) * size[1] * components);
       const size_t stride = size_t(size[0]) * components;
-      for (int y = 0; y < size[1]; ++y) std::copy_n(bytes + size_t(y) * stride, stride, rows.data() + size_t(size[1] - 1 - y) * stride);
+      for (int y = 0; y < size[1]; ++y)
+        std::copy_n(bytes + size_t(y) * stride, stride, rows.data() + size_t(size[1] - 1 - y) * stride);
       texture = texture_from_srgb8(size[0], size[1], components, rows.data(), white);
     }
   } catch (const std::exception& e) {
@@ -477,7 +477,8 @@ void triangulate(const std::vector<int>& polygon, const std::vector<Eigen::Vecto
       for (int k : remaining) {
         if (k == ia || k == ib || k == ic) continue;
         Eigen::Vector2f p = p2(k);
-        if (orientation * cross(a, b, p) >= 0 && orientation * cross(b, c, p) >= 0 && orientation * cross(c, a, p) >= 0) {
+        if (orientation * cross(a, b, p) >= 0 && orientation * cross(b, c, p) >= 0 &&
+            orientation * cross(c, a, p) >= 0) {
           contains = true;
           break;
         }
@@ -501,7 +502,8 @@ SoCallbackAction::Response on_indexed_face_set(void* data, SoCallbackAction* act
   const int point_count = coord->point.getNum();
   const SbVec3f* raw_points = coord->point.getValues(0);
   std::vector<Eigen::Vector3f> points(point_count);
-  for (int i = 0; i < point_count; ++i) points[i] = Eigen::Vector3f(raw_points[i][0], raw_points[i][1], raw_points[i][2]);
+  for (int i = 0; i < point_count; ++i)
+    points[i] = Eigen::Vector3f(raw_points[i][0], raw_points[i][1], raw_points[i][2]);
 
   auto* normal_node = dynamic_cast<SoVRMLNormal*>(ifs->normal.getValue());
   auto* color_node = dynamic_cast<SoVRMLColor*>(ifs->color.getValue());
@@ -578,7 +580,8 @@ SoCallbackAction::Response on_indexed_face_set(void* data, SoCallbackAction* act
     for (const auto& c : triangles)
       for (const Corner& corner : c) {
         if (tc_count > 0) {
-          const int k = tc_index ? (corner.slot < ifs->texCoordIndex.getNum() ? tc_index[corner.slot] : -1) : corner.point;
+          const int k =
+              tc_index ? (corner.slot < ifs->texCoordIndex.getNum() ? tc_index[corner.slot] : -1) : corner.point;
           if (k >= 0 && k < tc_count) {
             const SbVec2f& uv = tc->point[k];
             corner_uv.push_back({uv[0], uv[1]});
@@ -627,7 +630,8 @@ SoCallbackAction::Response on_indexed_face_set(void* data, SoCallbackAction* act
     // Flat: share the file's vertices.
     part.positions.reserve(points.size());
     for (const auto& p : points) part.positions.push_back({p.x(), p.y(), p.z()});
-    for (const auto& c : triangles) part.triangles.push_back({uint32_t(c[0].point), uint32_t(c[1].point), uint32_t(c[2].point)});
+    for (const auto& c : triangles)
+      part.triangles.push_back({uint32_t(c[0].point), uint32_t(c[1].point), uint32_t(c[2].point)});
   } else {
     std::vector<Eigen::Vector3f> face_normals(triangles.size());
     for (size_t i = 0; i < triangles.size(); ++i) {
@@ -777,7 +781,6 @@ InputError read_error(const std::string& path, const std::vector<std::string>& e
   return InputError(loc, "cannot read VRML: " + flat);
 }
 
-
 CoinGraph::~CoinGraph() {
   const CoinLock lock;
   for (SoPath* p : prefixes) p->unref();
@@ -825,8 +828,10 @@ Model load_vrml_model(const std::string& path) {
   SoInput::addDirectoryFirst(directory.c_str());
   SoInput input;
   bool opened = true;
-  if (gzipped) input.setBuffer(text.data(), text.size());
-  else opened = input.openFile(std::filesystem::absolute(path).c_str());
+  if (gzipped)
+    input.setBuffer(text.data(), text.size());
+  else
+    opened = input.openFile(std::filesystem::absolute(path).c_str());
   if (!opened) {
     SoInput::removeDirectory(directory.c_str());
     SoReadError::setHandlerCallback(nullptr, nullptr);
@@ -861,8 +866,7 @@ Model load_vrml_model(const std::string& path) {
     auto* node = static_cast<SoVRMLInline*>(inlines[i]->getTail());
     if (node->getChildData() == nullptr) {
       std::string url = node->url.getNum() ? node->url[0].getString() : "";
-      throw InputError(SourceLoc{path}, fmt::format("Inline url \"{}\" cannot be read (looked next to {})", url,
-                                                    path));
+      throw InputError(SourceLoc{path}, fmt::format("Inline url \"{}\" cannot be read (looked next to {})", url, path));
     }
   }
 
@@ -891,7 +895,8 @@ Model load_vrml_model(const std::string& path) {
     find.apply(root);
     const int n = find.getPaths().getLength();
     if (n > 0)
-      notes.push_back(fmt::format("{} {} node{} not used ({})", n, std::string(type_name).substr(4), n == 1 ? "" : "s", why));
+      notes.push_back(
+          fmt::format("{} {} node{} not used ({})", n, std::string(type_name).substr(4), n == 1 ? "" : "s", why));
   }
 
   Traversal traversal;

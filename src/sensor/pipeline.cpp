@@ -30,7 +30,8 @@ StageParams resolve(const StageInfo& info, const SceneDesc& scene, const StageDe
     declared.push_back(p.name);
     double v = p.default_value;
     SourceLoc where{scene.path};
-    if (auto it = scene.parameters.find(p.name); it != scene.parameters.end() && std::holds_alternative<double>(it->second)) {
+    if (auto it = scene.parameters.find(p.name);
+        it != scene.parameters.end() && std::holds_alternative<double>(it->second)) {
       v = std::get<double>(it->second);
       where = scene.loc("parameters." + p.name);
     }
@@ -82,8 +83,8 @@ StageParams resolve(const StageInfo& info, const SceneDesc& scene, const StageDe
     for (const auto& [key, value] : desc->values)
       if (std::find(declared.begin(), declared.end(), key) == declared.end() &&
           !(info.takes_any_number && std::holds_alternative<double>(value)))
-        throw InputError(desc->value_locations.at(key),
-                         fmt::format("stage '{}' has no parameter '{}'{}", info.name, key, did_you_mean(key, declared)));
+        throw InputError(desc->value_locations.at(key), fmt::format("stage '{}' has no parameter '{}'{}", info.name,
+                                                                    key, did_you_mean(key, declared)));
   return params;
 }
 
@@ -138,9 +139,10 @@ Pipeline::Pipeline(const SceneDesc& scene, StageRegistry& registry) {
     if (used.count(i)) continue;
     // A stage that must run before another goes just before it (pixel_delay before correlation).
     const StageInfo* info = registry.find(scene.pipeline[i].stage);
-    auto before = info && !info->runs_before.empty() && scene.default_pipeline
-                      ? std::find_if(order.begin(), order.end(), [&](const auto& o) { return o.first == info->runs_before; })
-                      : order.end();
+    auto before =
+        info && !info->runs_before.empty() && scene.default_pipeline
+            ? std::find_if(order.begin(), order.end(), [&](const auto& o) { return o.first == info->runs_before; })
+            : order.end();
     order.insert(before, {scene.pipeline[i].stage, &scene.pipeline[i]});
   }
   // [transient] adds its stage after the last sample stage (unless a table places it).
@@ -153,10 +155,9 @@ Pipeline::Pipeline(const SceneDesc& scene, StageRegistry& registry) {
   }
 
   // Wiring: what the gathering stage provides per sample, then what stages add.
-  std::set<std::string> sample_values = {"hit",       "distance_m",       "depth_m",   "cos_axis",
-                                         "position",  "normal",           "weight",    "object_id",
-                                         "material_id", "reflectivity",   "light_distance_m", "light_cos",
-                                         "light_visible", "returns"};
+  std::set<std::string> sample_values = {
+      "hit",       "distance_m",  "depth_m",      "cos_axis",         "position",  "normal",        "weight",
+      "object_id", "material_id", "reflectivity", "light_distance_m", "light_cos", "light_visible", "returns"};
   std::set<std::string> channels(ground_truth_channels().begin(), ground_truth_channels().end());
   auto record_channel = [&](const std::string& c) {
     if (std::find(written_channels_.begin(), written_channels_.end(), c) == written_channels_.end())
@@ -167,8 +168,9 @@ Pipeline::Pipeline(const SceneDesc& scene, StageRegistry& registry) {
     const size_t index = desc ? size_t(desc - scene.pipeline.data()) : 0;
     const StageInfo* info = registry.find(name);
     if (!info)
-      throw InputError(desc ? desc->loc : SourceLoc{scene.path},
-                       fmt::format("unknown stage '{}'{}; `tofsim stages` lists them", name, did_you_mean(name, known)));
+      throw InputError(
+          desc ? desc->loc : SourceLoc{scene.path},
+          fmt::format("unknown stage '{}'{}; `tofsim stages` lists them", name, did_you_mean(name, known)));
     const StageParams params = resolve(*info, scene, desc, index);
     if (!info->runs_before.empty() && std::find(names_.begin(), names_.end(), info->runs_before) != names_.end())
       throw InputError(desc ? desc->loc : SourceLoc{scene.path},

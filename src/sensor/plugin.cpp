@@ -26,7 +26,8 @@ void load_stage_plugin(const std::string& path, const SourceLoc& where, StageReg
   using Entry = void (*)(StageRegistry&);
   auto entry = reinterpret_cast<Entry>(dlsym(handle, "tofsim_register_stages"));
   if (!entry)
-    throw InputError(where, fmt::format("plugin '{}' does not export tofsim_register_stages(tof::StageRegistry&)", path));
+    throw InputError(where,
+                     fmt::format("plugin '{}' does not export tofsim_register_stages(tof::StageRegistry&)", path));
   entry(registry);
   loaded.insert(canonical);
 }

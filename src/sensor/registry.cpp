@@ -61,13 +61,15 @@ std::unique_ptr<PixelStage> StageRegistry::make_pixel(const std::string& name, c
 std::string describe_stages(const StageRegistry& registry, bool markdown) {
   std::string out;
   if (markdown)
-    out += "# Pipeline stages\n\nGenerated from the stages' own declarations (`tofsim stages --markdown`); do not "
-           "edit by hand.\n";
+    out +=
+        "# Pipeline stages\n\nGenerated from the stages' own declarations (`tofsim stages --markdown`); do not "
+        "edit by hand.\n";
   for (const StageInfo* s : registry.all()) {
     const char* kind = s->kind == StageKind::sample ? "sample stage" : "pixel stage";
     if (markdown) {
       out += fmt::format("\n## `{}` ({})\n\n{}\n\n", s->name, kind, s->summary);
-      out += fmt::format("- reads: {}\n- writes: {}\n", s->reads.empty() ? "-" : fmt::format("`{}`", fmt::join(s->reads, "`, `")),
+      out += fmt::format("- reads: {}\n- writes: {}\n",
+                         s->reads.empty() ? "-" : fmt::format("`{}`", fmt::join(s->reads, "`, `")),
                          s->writes.empty() ? "-" : fmt::format("`{}`", fmt::join(s->writes, "`, `")));
       if (!s->parameters.empty()) {
         out += "\n| parameter | unit | default | range | meaning |\n|---|---|---|---|---|\n";
@@ -75,19 +77,22 @@ std::string describe_stages(const StageRegistry& registry, bool markdown) {
           out += fmt::format("| `{}` | {} | {:g} | [{:g}, {:g}] | {} |\n", p.name, p.unit.empty() ? "-" : p.unit,
                              p.default_value, p.min, p.max, p.meaning);
       }
-      for (const auto& [name, meaning] : s->text_parameters) out += fmt::format("- `{}` (text, required): {}\n", name, meaning);
+      for (const auto& [name, meaning] : s->text_parameters)
+        out += fmt::format("- `{}` (text, required): {}\n", name, meaning);
       for (const auto& [name, meaning] : s->optional_text_parameters)
         out += fmt::format("- `{}` (text, optional): {}\n", name, meaning);
       if (s->takes_any_number) out += "- any other number in the table or in `[parameters]` is available by name\n";
       if (!s->example.empty()) out += fmt::format("\n```toml\n{}\n```\n", s->example);
     } else {
       out += fmt::format("{} ({})\n  {}\n", s->name, kind, s->summary);
-      out += fmt::format("  reads: {}\n  writes: {}\n", s->reads.empty() ? "-" : fmt::format("{}", fmt::join(s->reads, ", ")),
+      out += fmt::format("  reads: {}\n  writes: {}\n",
+                         s->reads.empty() ? "-" : fmt::format("{}", fmt::join(s->reads, ", ")),
                          s->writes.empty() ? "-" : fmt::format("{}", fmt::join(s->writes, ", ")));
       for (const auto& p : s->parameters)
         out += fmt::format("  {} [{}] = {:g}  (range {:g} .. {:g})  {}\n", p.name, p.unit.empty() ? "-" : p.unit,
                            p.default_value, p.min, p.max, p.meaning);
-      for (const auto& [name, meaning] : s->text_parameters) out += fmt::format("  {} (text, required)  {}\n", name, meaning);
+      for (const auto& [name, meaning] : s->text_parameters)
+        out += fmt::format("  {} (text, required)  {}\n", name, meaning);
       for (const auto& [name, meaning] : s->optional_text_parameters)
         out += fmt::format("  {} (text, optional)  {}\n", name, meaning);
       out += "\n";

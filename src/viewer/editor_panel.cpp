@@ -101,8 +101,8 @@ bool EditorPanel::stages(const Simulator& sim, SceneEdits& edits) {
             value = std::get<double>(it->second);
         // A stage without its own table takes [parameters]: the edit goes there.
         const std::string key = table >= 0 ? fmt::format("pipeline.{}.{}", table, p.name) : "parameters." + p.name;
-        changed |= text_field(p.unit.empty() ? p.name : fmt::format("{} ({})", p.name, p.unit), key,
-                              toml_number(value), edits);
+        changed |= text_field(p.unit.empty() ? p.name : fmt::format("{} ({})", p.name, p.unit), key, toml_number(value),
+                              edits);
       }
     ImGui::PopID();
   }

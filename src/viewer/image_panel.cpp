@@ -92,7 +92,8 @@ void ImagePanel::update_texture(const Frame& frame, uint64_t version) {
       const float x = (values_.values[p] - low_) * scale;
       c = colour_map_ == 0 ? turbo(x) : colour_map_ == 1 ? grey(x) : diverging(x);
     }
-    for (int k = 0; k < 3; ++k) rgba[4 * p + size_t(k)] = uint8_t(std::lround(std::clamp(c[size_t(k)], 0.0f, 1.0f) * 255));
+    for (int k = 0; k < 3; ++k)
+      rgba[4 * p + size_t(k)] = uint8_t(std::lround(std::clamp(c[size_t(k)], 0.0f, 1.0f) * 255));
   }
   if (!texture_) glGenTextures(1, &texture_);
   glBindTexture(GL_TEXTURE_2D, texture_);
@@ -143,8 +144,8 @@ void ImagePanel::draw(const Frame* frame, uint64_t version, int id, float width_
     if (u >= 0 && v >= 0 && u < values_.width && v < values_.height) {
       const size_t p = size_t(v) * values_.width + size_t(u);
       if (values_.components == 3)
-        readout = fmt::format("({}, {}): ({:.3f}, {:.3f}, {:.3f})", u, v, values_.values[3 * p], values_.values[3 * p + 1],
-                              values_.values[3 * p + 2]);
+        readout = fmt::format("({}, {}): ({:.3f}, {:.3f}, {:.3f})", u, v, values_.values[3 * p],
+                              values_.values[3 * p + 1], values_.values[3 * p + 2]);
       else
         readout = fmt::format("({}, {}): {:.6g} {}", u, v, values_.values[p], values_.unit);
     }
@@ -157,7 +158,8 @@ void ImagePanel::draw(const Frame* frame, uint64_t version, int id, float width_
     for (int i = 0; i < 64; ++i) {
       const float x = (i + 0.5f) / 64;
       const auto c = colour_map_ == 0 ? turbo(x) : colour_map_ == 1 ? grey(x) : diverging(x);
-      draw->AddRectFilled(ImVec2(bar.x + width_px * i / 64, bar.y), ImVec2(bar.x + width_px * (i + 1) / 64, bar.y + bar_h),
+      draw->AddRectFilled(ImVec2(bar.x + width_px * i / 64, bar.y),
+                          ImVec2(bar.x + width_px * (i + 1) / 64, bar.y + bar_h),
                           ImGui::ColorConvertFloat4ToU32(ImVec4(c[0], c[1], c[2], 1)));
     }
     ImGui::Dummy(ImVec2(width_px, bar_h));

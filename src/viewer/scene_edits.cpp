@@ -47,9 +47,12 @@ std::string toml_axis_angle(const AxisAngle& a) {
 }
 
 std::string toml_keys_with(std::vector<PoseKey> keys, const PoseKey& key) {
-  auto same = std::find_if(keys.begin(), keys.end(), [&](const PoseKey& k) { return std::fabs(k.time_s - key.time_s) < 1e-12; });
-  if (same != keys.end()) *same = key;
-  else keys.push_back(key);
+  auto same = std::find_if(keys.begin(), keys.end(),
+                           [&](const PoseKey& k) { return std::fabs(k.time_s - key.time_s) < 1e-12; });
+  if (same != keys.end())
+    *same = key;
+  else
+    keys.push_back(key);
   std::sort(keys.begin(), keys.end(), [](const PoseKey& a, const PoseKey& b) { return a.time_s < b.time_s; });
   std::vector<std::string> items;
   for (const PoseKey& k : keys) {

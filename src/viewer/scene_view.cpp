@@ -66,8 +66,8 @@ void SceneView::draw(const Simulator& sim, double time_s, float width_px, float 
     distance_ *= std::pow(0.9, double(ImGui::GetIO().MouseWheel));
 
   // Eye on a sphere around the target, y up; perspective 50 degrees.
-  const Eigen::Vector3d eye =
-      target_ + distance_ * Eigen::Vector3d(std::cos(pitch_) * std::sin(yaw_), std::sin(pitch_), std::cos(pitch_) * std::cos(yaw_));
+  const Eigen::Vector3d eye = target_ + distance_ * Eigen::Vector3d(std::cos(pitch_) * std::sin(yaw_), std::sin(pitch_),
+                                                                    std::cos(pitch_) * std::cos(yaw_));
   const Eigen::Vector3d forward = (target_ - eye).normalized();
   const Eigen::Vector3d right = forward.cross(Eigen::Vector3d::UnitY()).normalized();
   const Eigen::Vector3d up = right.cross(forward);

@@ -184,7 +184,8 @@ class ViewerState {
 }  // namespace
 
 int run_viewer(const ViewerOptions& options) {
-  glfwSetErrorCallback([](int code, const char* text) { std::fprintf(stderr, "tofsim view: GLFW %d: %s\n", code, text); });
+  glfwSetErrorCallback(
+      [](int code, const char* text) { std::fprintf(stderr, "tofsim view: GLFW %d: %s\n", code, text); });
   if (!glfwInit()) {
     std::fprintf(stderr, "error: cannot open a window (no display? under a headless machine use xvfb-run)\n");
     return 1;

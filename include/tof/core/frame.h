@@ -18,18 +18,30 @@ namespace tof {
 #ifdef TOF_SYSTEM_ALLOCATOR
 // ThreadSanitizer builds: memory that tbbmalloc recycles between threads looks like a race to
 // a sanitizer that cannot see inside it.
-template <class T> using FrameVector = std::vector<T>;
+template <class T>
+using FrameVector = std::vector<T>;
 #else
-template <class T> using FrameVector = std::vector<T, tbb::scalable_allocator<T>>;
+template <class T>
+using FrameVector = std::vector<T, tbb::scalable_allocator<T> >;
 #endif
 
 enum class DType : uint8_t { f32, i32, u8 };
 
 constexpr size_t dtype_size(DType t) { return t == DType::u8 ? 1 : 4; }
-template <class T> constexpr DType dtype_of();
-template <> constexpr DType dtype_of<float>() { return DType::f32; }
-template <> constexpr DType dtype_of<int32_t>() { return DType::i32; }
-template <> constexpr DType dtype_of<uint8_t>() { return DType::u8; }
+template <class T>
+constexpr DType dtype_of();
+template <>
+constexpr DType dtype_of<float>() {
+  return DType::f32;
+}
+template <>
+constexpr DType dtype_of<int32_t>() {
+  return DType::i32;
+}
+template <>
+constexpr DType dtype_of<uint8_t>() {
+  return DType::u8;
+}
 
 struct Channel {
   DType dtype = DType::f32;
@@ -43,17 +55,20 @@ struct Channel {
 
   size_t element_count() const { return size_t(width) * height * components; }
 
-  template <class T> T* data() {
+  template <class T>
+  T* data() {
     check<T>();
     return reinterpret_cast<T*>(bytes.data());
   }
-  template <class T> const T* data() const {
+  template <class T>
+  const T* data() const {
     check<T>();
     return reinterpret_cast<const T*>(bytes.data());
   }
 
  private:
-  template <class T> void check() const {
+  template <class T>
+  void check() const {
     if (dtype_of<T>() != dtype) throw std::logic_error("channel accessed with the wrong element type");
   }
 };

@@ -16,8 +16,8 @@ namespace tof {
 
 // Where and when a frame was taken, for formats whose files stand alone (EXR headers).
 struct FrameCamera {
-  double start_time_s = 0;     // the frame's first exposure
-  double gt_time_s = 0;        // the ground truth's time (the middle of the acquisition)
+  double start_time_s = 0;  // the frame's first exposure
+  double gt_time_s = 0;     // the ground truth's time (the middle of the acquisition)
   Eigen::Matrix4d camera_to_world = Eigen::Matrix4d::Identity();  // OpenCV camera frame (x right, y down, z forward)
 };
 

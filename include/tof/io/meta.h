@@ -12,7 +12,7 @@ namespace tof {
 
 struct RunInfo {
   uint64_t seed = 0;
-  std::vector<std::string> channels;  // the channels written
+  std::vector<std::string> channels;     // the channels written
   std::string phase_unit = "electrons";  // "DN" when an ADC stage ran
   std::vector<std::string> formats = {"npy"};
 };

@@ -19,7 +19,6 @@ struct Intrinsics {
   // From fov_deg (horizontal, fx = fy) or explicit fx/fy; principal point ((W-1)/2, (H-1)/2)
   // unless given.
   static Intrinsics from_sensor(const SensorDesc& sensor);
-
 };
 
 // OpenCV camera frame (x right, y down, z forward) -> rig frame (x right, y up, -z forward).

@@ -18,7 +18,7 @@ struct Tile;
 struct TileSamples {
   // Per sample (pixel by pixel, row by row; each pixel's pattern samples consecutive), padded
   // with zeros to `padded` entries.
-  std::vector<float> x, y;        // undistorted image-plane point, z = 1
+  std::vector<float> x, y;          // undistorted image-plane point, z = 1
   std::vector<uint8_t> off_centre;  // per pattern sample: a thin-lens ray away from the lens centre
   std::vector<float> area_scale;    // with distortion only (else empty): Lens::area_scale per sample
 };

@@ -16,16 +16,16 @@ namespace tof {
 
 // The per-surface values a material reads: the object's keys and the hit's reflectivity.
 struct SurfaceParams {
-  float albedo = 0.8f;    // diffuse reflectance (nir_reflectivity)
-  float specular = 0.04f; // reflectance at normal incidence (Schlick's F0)
-  float roughness = 0.2f; // GGX alpha
+  float albedo = 0.8f;     // diffuse reflectance (nir_reflectivity)
+  float specular = 0.04f;  // reflectance at normal incidence (Schlick's F0)
+  float roughness = 0.2f;  // GGX alpha
 };
 
 struct MaterialSample {
-  Eigen::Vector3f wi;    // the sampled direction, away from the surface
-  float weight = 0;      // f_r cos(theta_i) / pdf: what the path's throughput is multiplied by
-  float pdf = 0;         // solid-angle density (1 for a delta direction)
-  bool delta = false;    // a perfect specular direction: eval() and pdf() cannot reach it
+  Eigen::Vector3f wi;  // the sampled direction, away from the surface
+  float weight = 0;    // f_r cos(theta_i) / pdf: what the path's throughput is multiplied by
+  float pdf = 0;       // solid-angle density (1 for a delta direction)
+  bool delta = false;  // a perfect specular direction: eval() and pdf() cannot reach it
 };
 
 class MaterialModel {

@@ -10,8 +10,8 @@
 namespace tof {
 
 struct PixelSample {
-  double du = 0, dv = 0;                        // offset from the pixel centre, pixels
-  double weight = 1;                            // sums to 1 over the pattern
+  double du = 0, dv = 0;                           // offset from the pixel centre, pixels
+  double weight = 1;                               // sums to 1 over the pattern
   Eigen::Vector2d lens = Eigen::Vector2d::Zero();  // point on the unit disc (0 = lens centre)
 };
 

@@ -24,9 +24,9 @@ struct Tile {
 
 struct LightPlacement {
   Eigen::Vector3d position_world = Eigen::Vector3d::Zero();
-  bool at_optical_centre = true;  // co-located with the lens: it sees what the camera sees
+  bool at_optical_centre = true;                           // co-located with the lens: it sees what the camera sees
   Eigen::Vector3d axis_world = Eigen::Vector3d(0, 0, -1);  // its emission axis (a cone's, a profile's)
-  double cone_cos = -2.0;  // cosine of a cone light's half angle; -2: isotropic
+  double cone_cos = -2.0;                                  // cosine of a cone light's half angle; -2: isotropic
   // A profile I(theta, phi) about axis_world (null: none); phi from x_world (= axis x y) towards y_world.
   std::shared_ptr<const LightProfile> profile;
   Eigen::Vector3d x_world = Eigen::Vector3d(1, 0, 0), y_world = Eigen::Vector3d(0, 1, 0);

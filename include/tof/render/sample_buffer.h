@@ -23,8 +23,8 @@ enum class SampleField : uint32_t {
   object_id = 1u << 5,
   material_id = 1u << 6,
   reflectivity = 1u << 7,
-  lights = 1u << 8,  // light_distance_m, light_cos and light_visible
-  returns = 1u << 9, // return_begin and returns: light beyond the direct Lambertian path
+  lights = 1u << 8,   // light_distance_m, light_cos and light_visible
+  returns = 1u << 9,  // return_begin and returns: light beyond the direct Lambertian path
   part_id = 1u << 10,
 };
 
@@ -67,26 +67,26 @@ struct SampleBuffer {
   // loops may write every lane; entries past `count` mean nothing.
   static constexpr int kPadding = 16;
 
-  int count = 0;   // samples in use
-  int lights = 0;  // illuminators per sample
+  int count = 0;                              // samples in use
+  int lights = 0;                             // illuminators per sample
   SampleFields fields = SampleFields::all();  // which of the members below are filled
 
-  std::vector<int32_t> pixel;      // image pixel index v * W + u
-  std::vector<uint16_t> sample;    // index into the SamplePattern
-  std::vector<float> weight;       // the pattern's weight of this sample (sums to 1 per pixel)
-  std::vector<uint8_t> hit;        // 1 when the ray hit a surface; the rest is then valid
-  std::vector<float> cos_axis;     // cosine between the pixel's chief ray and the optical axis
+  std::vector<int32_t> pixel;           // image pixel index v * W + u
+  std::vector<uint16_t> sample;         // index into the SamplePattern
+  std::vector<float> weight;            // the pattern's weight of this sample (sums to 1 per pixel)
+  std::vector<uint8_t> hit;             // 1 when the ray hit a surface; the rest is then valid
+  std::vector<float> cos_axis;          // cosine between the pixel's chief ray and the optical axis
   std::vector<float> pixel_area_scale;  // under lens distortion (else empty): the undistorted
                                         // image-plane area per unit pixel area at the sample,
                                         // 1 / det(J); the pixel's solid angle scales with it
-  std::vector<float> distance_m;   // radial distance from the optical centre (thin lens: the
-                                   // equal-optical-path distance, see docs/physics.md)
-  std::vector<float> depth_m;      // z of the hit in the OpenCV camera frame
-  std::vector<Vec3f> position;     // hit point
-  std::vector<Vec3f> normal;       // shading normal
+  std::vector<float> distance_m;        // radial distance from the optical centre (thin lens: the
+                                        // equal-optical-path distance, see docs/physics.md)
+  std::vector<float> depth_m;           // z of the hit in the OpenCV camera frame
+  std::vector<Vec3f> position;          // hit point
+  std::vector<Vec3f> normal;            // shading normal
   std::vector<Vec3f> geometric_normal;
-  std::vector<int32_t> object_id;  // -1 for no hit
-  std::vector<int32_t> part_id;    // the model file's shape hit (Mesh::triangle_part); -1 for no hit
+  std::vector<int32_t> object_id;     // -1 for no hit
+  std::vector<int32_t> part_id;       // the model file's shape hit (Mesh::triangle_part); -1 for no hit
   std::vector<uint32_t> material_id;  // index into the object's mesh materials
   std::vector<float> reflectivity;    // NIR reflectivity at the hit
   // Per sample and illuminator, at [sample * lights + light]:

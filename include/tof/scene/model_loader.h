@@ -38,8 +38,8 @@ struct ModelAnchor {
 struct ModelCamera {
   std::string name;
   ModelAnchor anchor;
-  double fov_rad = 0;         // 0: the file gives none
-  bool fov_vertical = true;   // glTF's yfov; a VRML fieldOfView is the smaller of the two angles
+  double fov_rad = 0;        // 0: the file gives none
+  bool fov_vertical = true;  // glTF's yfov; a VRML fieldOfView is the smaller of the two angles
   bool fov_is_smaller = false;
 };
 
@@ -49,13 +49,13 @@ struct ModelLight {
   enum class Type : uint8_t { point, spot, directional };
   std::string name;
   Type type = Type::point;
-  ModelAnchor anchor;  // a spot or directional light emits along its frame's -z
+  ModelAnchor anchor;      // a spot or directional light emits along its frame's -z
   double intensity = 1.0;  // in the file's units: glTF candela, VRML97's 0..1
   // A spot's half angles: full intensity inside `inner_rad`, none beyond `outer_rad`, and in
   // between the format's fall-off (glTF: the square of a ramp in cos; VRML97: linear in angle).
   double inner_rad = 0, outer_rad = 0;
   bool falloff_in_cos_squared = false;  // glTF's fall-off, else VRML97's
-  bool on = true;  // VRML97's `on`
+  bool on = true;                       // VRML97's `on`
 };
 
 // A loaded model: its static geometry in the file's frame, and animated parts, each in its
@@ -64,8 +64,8 @@ struct Model {
   Mesh static_mesh;
   std::vector<Mesh> parts;
   std::shared_ptr<const ModelAnimation> animation;  // null when `parts` is empty
-  std::vector<ModelCamera> cameras;  // [camera] from_model takes one
-  std::vector<ModelLight> lights;    // [[light]] from_model takes them
+  std::vector<ModelCamera> cameras;                 // [camera] from_model takes one
+  std::vector<ModelLight> lights;                   // [[light]] from_model takes them
   // What the file holds that tofsim does not use, one line per kind ("3 cameras not used ..."),
   // printed once when the model is loaded: nothing is dropped silently.
   std::vector<std::string> notes;

@@ -16,8 +16,8 @@ namespace tof {
 
 struct SceneObject {
   std::string name;
-  std::shared_ptr<const Model> model;  // shared between objects that use the same file
-  PoseTrack track;  // object -> world over time
+  std::shared_ptr<const Model> model;     // shared between objects that use the same file
+  PoseTrack track;                        // object -> world over time
   std::optional<float> nir_reflectivity;  // overrides the mesh's per-triangle values
 };
 
@@ -30,8 +30,8 @@ struct AnchoredPose {
 
 struct Scene {
   SceneDesc desc;
-  std::vector<SceneObject> objects;  // in file order; object_id is the index
-  std::optional<AnchoredPose> camera_anchor;              // [camera] from_model
+  std::vector<SceneObject> objects;                        // in file order; object_id is the index
+  std::optional<AnchoredPose> camera_anchor;               // [camera] from_model
   std::vector<std::optional<AnchoredPose>> light_anchors;  // per desc.lights: [[light]] from_model
 
   size_t triangle_count() const;

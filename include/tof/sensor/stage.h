@@ -22,9 +22,9 @@ enum class StageKind { sample, pixel };
 
 struct StageParameter {
   std::string name;
-  std::string unit;      // "" for dimensionless
+  std::string unit;  // "" for dimensionless
   double default_value;
-  double min, max;       // inclusive range
+  double min, max;  // inclusive range
   std::string meaning;
 };
 
@@ -44,7 +44,7 @@ struct TapModel {
 struct TapChain {
   double gain = 1.0, offset = 0.0;  // output = gain x electrons + offset
   bool digitised = false;
-  double quantisation_variance = 0.0;  // output units^2 per tap (1/12 when rounded to whole units)
+  double quantisation_variance = 0.0;                     // output units^2 per tap (1/12 when rounded to whole units)
   double variance_per_electron = 0.0, variance_e2 = 0.0;  // added in electrons, before the gain
   // The variance of one tap difference A - B in output units, for a tap sum `tap_sum` (output units).
   double difference_variance(double tap_sum) const {
@@ -59,7 +59,7 @@ struct StageInfo {
   StageKind kind = StageKind::pixel;
   std::string summary;
   std::vector<StageParameter> parameters;
-  std::vector<std::string> reads;   // channels (pixel stages) or sample values (sample stages)
+  std::vector<std::string> reads;  // channels (pixel stages) or sample values (sample stages)
   std::vector<std::string> writes;
   std::string example;  // a [[pipeline]] table
   // Text parameters (name -> meaning), all required; and whether any other number in the
@@ -117,13 +117,13 @@ struct StageContext {
 
 // Per-sample values that sample stages hand to each other within one tile.
 struct SampleValues {
-  std::vector<float> light_signal_e;  // [sample * lights + light]: modulated photo-electrons
-  std::vector<float> ambient_e;       // [sample]: unmodulated photo-electrons
-  std::vector<float> return_signal_e; // [return]: modulated photo-electrons of each of the
-                                      // samples' returns (SampleBuffer::returns)
-  std::vector<float> scratch;         // [sample]: free for a stage's own use within one call
-  std::vector<float> path_delay_m;    // [sample]: extra path length the pixel's delay adds to every
-                                      // light path (pixel_delay); empty: none
+  std::vector<float> light_signal_e;   // [sample * lights + light]: modulated photo-electrons
+  std::vector<float> ambient_e;        // [sample]: unmodulated photo-electrons
+  std::vector<float> return_signal_e;  // [return]: modulated photo-electrons of each of the
+                                       // samples' returns (SampleBuffer::returns)
+  std::vector<float> scratch;          // [sample]: free for a stage's own use within one call
+  std::vector<float> path_delay_m;     // [sample]: extra path length the pixel's delay adds to every
+                                       // light path (pixel_delay); empty: none
 };
 
 // Per-exposure tap sums of the frame, [exposure][pixel].

@@ -37,8 +37,8 @@ struct SimulationResult {
   std::shared_ptr<const Simulator> simulator;  // the one that rendered it (or the last good one)
   std::vector<Override> overrides;             // the edits it was made with
   std::string error;                           // empty on success; FILE:LINE:COL: error: ... for a bad edit
-  int passes = 1;            // sets of light paths averaged into `image`
-  int paths_per_sample = 0;  // passes x sampling.indirect_samples; 0 without multipath
+  int passes = 1;                              // sets of light paths averaged into `image`
+  int paths_per_sample = 0;                    // passes x sampling.indirect_samples; 0 without multipath
 };
 
 class SimulationWorker {

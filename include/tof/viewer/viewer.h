@@ -13,10 +13,10 @@ struct ViewerOptions {
   std::string scene;
   std::vector<Override> overrides;  // --set
   uint64_t seed = 0;
-  int frame = 0;                     // the frame shown first
-  std::string screenshot;            // when set: draw the UI for `frame` once, save it as PNG, exit
-  std::vector<Override> edits;       // applied as UI edits once the scene is shown (--edit)
-  int width = 1600, height = 950;    // window size
+  int frame = 0;                   // the frame shown first
+  std::string screenshot;          // when set: draw the UI for `frame` once, save it as PNG, exit
+  std::vector<Override> edits;     // applied as UI edits once the scene is shown (--edit)
+  int width = 1600, height = 950;  // window size
   // The scene with `overrides`, already built (and so known to load); optional.
   std::shared_ptr<const class Simulator> simulator;
 };

@@ -95,10 +95,12 @@ class Exr final : public OutputFormat {
       header.insert("tofsim.cx", Imf::DoubleAttribute(k.cx));
       header.insert("tofsim.cy", Imf::DoubleAttribute(k.cy));
       static const char* kNames[] = {"k1", "k2", "p1", "p2", "k3"};
-      for (int i = 0; i < 5; ++i) header.insert(std::string("tofsim.") + kNames[i], Imf::DoubleAttribute(k.distortion[size_t(i)]));
-      header.insert("tofsim.units", Imf::StringAttribute("distances and depths in metres, times in seconds, focal "
-                                                        "lengths and principal point in pixels (pixel centres at "
-                                                        "integer coordinates), camera frame x right, y down, z forward"));
+      for (int i = 0; i < 5; ++i)
+        header.insert(std::string("tofsim.") + kNames[i], Imf::DoubleAttribute(k.distortion[size_t(i)]));
+      header.insert("tofsim.units",
+                    Imf::StringAttribute("distances and depths in metres, times in seconds, focal "
+                                         "lengths and principal point in pixels (pixel centres at "
+                                         "integer coordinates), camera frame x right, y down, z forward"));
     }
     if (c_.frame_rate_hz > 0) Imf::addFramesPerSecond(header, Imf::guessExactFps(c_.frame_rate_hz));
     if (!c_.camera_of) return;
@@ -127,7 +129,9 @@ class Exr final : public OutputFormat {
 }  // namespace
 
 FormatInfo exr_format() {
-  return {"exr", "OUTDIR/exr/<frame>.exr: every selected channel as a float channel of the same name (name.X/.Y/.Z; not the transient)",
+  return {"exr",
+          "OUTDIR/exr/<frame>.exr: every selected channel as a float channel of the same name (name.X/.Y/.Z; not the "
+          "transient)",
           [](const ExportContext& c) { return std::make_unique<Exr>(c); }};
 }
 

@@ -62,9 +62,10 @@ FormatInfo ply_format() {
           [](const ExportContext& c) {
             for (const char* name : {"distance", "amplitude", "valid"})
               if (std::find(c.available.begin(), c.available.end(), name) == c.available.end())
-                throw InputError(fmt::format("--format ply needs the {} channel, which this scene's pipeline does "
-                                             "not write",
-                                             name));
+                throw InputError(
+                    fmt::format("--format ply needs the {} channel, which this scene's pipeline does "
+                                "not write",
+                                name));
             return std::make_unique<Ply>(c);
           }};
 }

@@ -53,9 +53,10 @@ FormatInfo png16_format() {
             for (const char* name : {"distance", "depth"})
               if (std::find(c.channels.begin(), c.channels.end(), name) != c.channels.end()) channels.push_back(name);
             if (channels.empty())
-              throw InputError(fmt::format("--format png16 writes the distance and depth channels, and --channels "
-                                           "selects neither ({})",
-                                           fmt::join(c.channels, ",")));
+              throw InputError(
+                  fmt::format("--format png16 writes the distance and depth channels, and --channels "
+                              "selects neither ({})",
+                              fmt::join(c.channels, ",")));
             return std::make_unique<Png16>(c, channels);
           }};
 }

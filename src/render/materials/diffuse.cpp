@@ -33,8 +33,9 @@ class Diffuse final : public MaterialModel {
 }  // namespace
 
 void register_diffuse(MaterialRegistry& r) {
-  r.add(MaterialInfo{"diffuse", "Lambertian: f_r = nir_reflectivity / pi; the default", true, std::nullopt, std::nullopt},
-        [] { return std::make_unique<Diffuse>(); });
+  r.add(
+      MaterialInfo{"diffuse", "Lambertian: f_r = nir_reflectivity / pi; the default", true, std::nullopt, std::nullopt},
+      [] { return std::make_unique<Diffuse>(); });
 }
 
 }  // namespace tof

@@ -40,8 +40,8 @@ class Glossy final : public MaterialModel {
     const float cos_h = std::max(0.0f, n.dot(h));
     const float g2 = 1.0f / (1.0f + smith_lambda(alpha2, cos_o) + smith_lambda(alpha2, cos_i));
     const float specular = ggx_d(alpha2, cos_h) * g2 * schlick_fresnel(s.specular, wo.dot(h)) / (4 * cos_o * cos_i);
-    const float base = s.albedo * float(M_1_PI) * (1 - schlick_fresnel(s.specular, cos_o)) *
-                       (1 - schlick_fresnel(s.specular, cos_i));
+    const float base =
+        s.albedo * float(M_1_PI) * (1 - schlick_fresnel(s.specular, cos_o)) * (1 - schlick_fresnel(s.specular, cos_i));
     return specular + base;
   }
 
@@ -52,8 +52,8 @@ class Glossy final : public MaterialModel {
     const float alpha2 = s.roughness * s.roughness;
     const Eigen::Vector3f h = (wo + wi).normalized();
     const float p = specular_probability(s, cos_o);
-    const float specular_pdf = ggx_d(alpha2, std::max(0.0f, n.dot(h))) * std::max(0.0f, n.dot(h)) /
-                               (4 * std::max(wo.dot(h), 1e-12f));
+    const float specular_pdf =
+        ggx_d(alpha2, std::max(0.0f, n.dot(h))) * std::max(0.0f, n.dot(h)) / (4 * std::max(wo.dot(h), 1e-12f));
     return p * specular_pdf + (1 - p) * cos_i * float(M_1_PI);
   }
 

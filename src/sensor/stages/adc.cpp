@@ -35,19 +35,21 @@ class Adc final : public PixelStage {
 }  // namespace
 
 void register_adc(StageRegistry& r) {
-  StageInfo info{"adc",
-                  StageKind::pixel,
-                  "Converts each tap to digital numbers: DN = round(gain x electrons + offset), clipped to [0, 2^bits - "
-                  "1] (no rounding when sensor.noise = false); a tap at 0 or 2^bits - 1 marks its pixel saturated (and "
-                  "invalid). Not in the default pipeline; with it, phase images, "
-                  "intensity and amplitude are in DN (meta.json's phase_unit says so). Put it before demodulation: "
-                  "default_pipeline = false and list the stages.",
-                  {{"gain_dn_per_e", "DN/e-", 0.01, 1e-9, 1e9, "conversion gain"},
-                   {"offset_dn", "DN", 0.0, -1e9, 1e9, "black level"},
-                   {"bits", "bit", 12.0, 1.0, 32.0, "resolution"}},
-                  {"tap_a_<i>", "tap_b_<i>"},
-                  {"tap_a_<i>", "tap_b_<i>", "saturated"},
-                  "[[pipeline]]\nstage = \"adc\"\ngain_dn_per_e = 0.02\nbits = 12.0"};
+  StageInfo info{
+      .name = "adc",
+      .kind = StageKind::pixel,
+      .summary =
+          "Converts each tap to digital numbers: DN = round(gain x electrons + offset), clipped to [0, 2^bits - "
+          "1] (no rounding when sensor.noise = false); a tap at 0 or 2^bits - 1 marks its pixel saturated (and "
+          "invalid). Not in the default pipeline; with it, phase images, "
+          "intensity and amplitude are in DN (meta.json's phase_unit says so). Put it before demodulation: "
+          "default_pipeline = false and list the stages.",
+      .parameters = {{"gain_dn_per_e", "DN/e-", 0.01, 1e-9, 1e9, "conversion gain"},
+                     {"offset_dn", "DN", 0.0, -1e9, 1e9, "black level"},
+                     {"bits", "bit", 12.0, 1.0, 32.0, "resolution"}},
+      .reads = {"tap_a_<i>", "tap_b_<i>"},
+      .writes = {"tap_a_<i>", "tap_b_<i>", "saturated"},
+      .example = "[[pipeline]]\nstage = \"adc\"\ngain_dn_per_e = 0.02\nbits = 12.0"};
   info.tap_model = [](const StageParams& p, const SceneDesc& scene) {
     TapModel m;
     m.gain = p.number("gain_dn_per_e");

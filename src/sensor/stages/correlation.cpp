@@ -30,9 +30,9 @@ double triangle(double x) {
 double parabola(double x) {
   double y = std::fmod(x, 2 * M_PI);
   if (y < 0) y += 2 * M_PI;
-  if (y > M_PI) y = 2 * M_PI - y;                        // even
+  if (y > M_PI) y = 2 * M_PI - y;  // even
   if (y <= M_PI / 2) return 1 - 4 * y * y / (M_PI * M_PI);
-  const double z = M_PI - y;                            // odd about pi / 2
+  const double z = M_PI - y;  // odd about pi / 2
   return -(1 - 4 * z * z / (M_PI * M_PI));
 }
 
@@ -43,7 +43,8 @@ class CorrelationTable {
  public:
   static constexpr int kTableSize = 4096;
   // `a[k]`, `b[k]` for k = 1 .. a.size() - 1 (index 0 unused); scaled to peak 1 when asked.
-  CorrelationTable(const std::vector<double>& a, const std::vector<double>& b, bool unit_peak) : values_(kTableSize + 1) {
+  CorrelationTable(const std::vector<double>& a, const std::vector<double>& b, bool unit_peak)
+      : values_(kTableSize + 1) {
     double peak = 0;
     for (int i = 0; i <= kTableSize; ++i) {
       const double x = 2 * M_PI * i / kTableSize;
@@ -151,10 +152,14 @@ Model model_named(const SensorDesc& s) {
 // The correlation function c of the sensor's model at phase x (not the sinusoidal fast path).
 double correlation_of(Model model, double x, const CorrelationTable* table) {
   switch (model) {
-    case Model::square: return triangle(x);
-    case Model::triangle: return parabola(x);
-    case Model::table: return (*table)(x);
-    case Model::sinusoidal: break;
+    case Model::square:
+      return triangle(x);
+    case Model::triangle:
+      return parabola(x);
+    case Model::table:
+      return (*table)(x);
+    case Model::sinusoidal:
+      break;
   }
   return std::cos(x);
 }
@@ -163,9 +168,8 @@ double correlation_of(Model model, double x, const CorrelationTable* table) {
 // the compiler vectorises. The path in cycles stays below a few cycles, where float resolves
 // 1e-6 m; it is reduced to [-1/2, 1/2] and the cosine is its Taylor series to degree 16
 // (error below 1.5e-7 over the range).
-TOF_TARGET_CLONES void cos_of_paths(
-    const float* __restrict light_distance, const float* __restrict distance, float cycles_per_metre,
-    float offset_cycles, float* __restrict out, int n) {
+TOF_TARGET_CLONES void cos_of_paths(const float* __restrict light_distance, const float* __restrict distance,
+                                    float cycles_per_metre, float offset_cycles, float* __restrict out, int n) {
   for (int i = 0; i < n; ++i) {
     const float cycles = cycles_per_metre * (light_distance[i] + distance[i]) + offset_cycles;
     out[i] = cos_two_pi(cycles - std::nearbyint(cycles));
@@ -173,9 +177,9 @@ TOF_TARGET_CLONES void cos_of_paths(
 }
 
 // The same with each sample's pixel delay added to its path (pixel_delay).
-TOF_TARGET_CLONES void cos_of_delayed_paths(
-    const float* __restrict light_distance, const float* __restrict distance, const float* __restrict delay,
-    float cycles_per_metre, float offset_cycles, float* __restrict out, int n) {
+TOF_TARGET_CLONES void cos_of_delayed_paths(const float* __restrict light_distance, const float* __restrict distance,
+                                            const float* __restrict delay, float cycles_per_metre, float offset_cycles,
+                                            float* __restrict out, int n) {
   for (int i = 0; i < n; ++i) {
     const float cycles = cycles_per_metre * (light_distance[i] + distance[i] + delay[i]) + offset_cycles;
     out[i] = cos_two_pi(cycles - std::nearbyint(cycles));
@@ -192,10 +196,10 @@ TOF_TARGET_CLONES void cos_of_returns(const PathReturn* __restrict returns, floa
 }
 
 // Each sample's share of taps A and B, weighted (zero for a miss), for a tile at once.
-TOF_TARGET_CLONES void tap_shares(
-    int n, const uint8_t* __restrict hit, const float* __restrict weight, const float* __restrict ambient,
-    const float* __restrict signal, const float* __restrict cosine, float time_weight, float contrast,
-    float* __restrict share_a, float* __restrict share_b) {
+TOF_TARGET_CLONES void tap_shares(int n, const uint8_t* __restrict hit, const float* __restrict weight,
+                                  const float* __restrict ambient, const float* __restrict signal,
+                                  const float* __restrict cosine, float time_weight, float contrast,
+                                  float* __restrict share_a, float* __restrict share_b) {
   for (int i = 0; i < n; ++i) {
     const float w = weight[i] * time_weight;
     const float sum = ambient[i] + signal[i], difference = contrast * signal[i] * cosine[i];
@@ -247,8 +251,8 @@ class Correlation final : public SampleStage {
       const double offset = e.phase_offset_rad / (2 * M_PI);
       if (delayed)
         cos_of_delayed_paths(b.light_distance_m.data(), b.distance_m.data(), values.path_delay_m.data(),
-                             float(e.modulation_frequency_hz / kSpeedOfLight_m_s), float(offset - std::floor(offset)), c,
-                             b.count);
+                             float(e.modulation_frequency_hz / kSpeedOfLight_m_s), float(offset - std::floor(offset)),
+                             c, b.count);
       else
         cos_of_paths(b.light_distance_m.data(), b.distance_m.data(),
                      float(e.modulation_frequency_hz / kSpeedOfLight_m_s), float(offset - std::floor(offset)), c,
@@ -307,8 +311,8 @@ class Correlation final : public SampleStage {
   // pixel that sees several paths, never the taps of an averaged path).
   // (The cosines of a tile's returns in one vector pass, as for the direct light; `scratch` is
   // this call's own.)
-  static void add_returns(const SampleBuffer& b, SampleValues& values, const Exposure& e, double contrast,
-                          Model model, const CorrelationTable* table, float time_weight, float* a, float* bb) {
+  static void add_returns(const SampleBuffer& b, SampleValues& values, const Exposure& e, double contrast, Model model,
+                          const CorrelationTable* table, float time_weight, float* a, float* bb) {
     const bool sinusoidal = model == Model::sinusoidal;
     const double k = 2 * M_PI * e.modulation_frequency_hz / kSpeedOfLight_m_s;
     std::vector<float>& cosine = values.scratch;
@@ -328,7 +332,8 @@ class Correlation final : public SampleStage {
         sum += signal;
         const double path_m = double(b.returns[r].path_m) + (delayed ? double(values.path_delay_m[size_t(i)]) : 0.0);
         difference += contrast * signal *
-                      (sinusoidal && !delayed ? double(cosine[r]) : correlation_of(model, k * path_m + e.phase_offset_rad, table));
+                      (sinusoidal && !delayed ? double(cosine[r])
+                                              : correlation_of(model, k * path_m + e.phase_offset_rad, table));
       }
       const double w = double(b.weight[i]) * time_weight;
       a[b.pixel[i]] += float(w * 0.5 * (sum + difference));
@@ -340,19 +345,24 @@ class Correlation final : public SampleStage {
 }  // namespace
 
 void register_correlation(StageRegistry& r) {
-  r.add(StageInfo{"correlation",
-                  StageKind::sample,
-                  "Splits each sample's electrons between the pixel's taps: A = N/2 (1 + C_d c(phi + tau)) + N_amb/2, "
-                  "B = N/2 (1 - C_d c(phi + tau)) + N_amb/2, phi = 2 pi f (|L - P| + |P - C|) / c, summed over samples "
-                  "with their weights, and each further light path (return_signal_e, when an earlier stage wrote it) the same way at its own length. c is cos for sensor.correlation = \"sinusoidal\"; for \"square\" (square-wave light and "
-                  "gating) the triangle sum of odd n of (8/pi^2) cos(n x)/n^2; for \"triangle\" (triangle-wave light, "
-                  "square gating) the parabola (32/pi^3) sum of odd n of (-1)^((n-1)/2) cos(n x)/n^3; for \"table\" "
-                  "the measured sensor.correlation_table, Fourier-interpolated.",
-                  {},
-                  {"light_signal_e", "ambient_e", "distance_m", "light_distance_m", "weight"},
-                  {"tap_a_<i>", "tap_b_<i>"},
-                  ""},
-        StageRegistry::SampleFactory([](const StageParams&) { return std::make_unique<Correlation>(); }));
+  r.add(
+      StageInfo{
+          .name = "correlation",
+          .kind = StageKind::sample,
+          .summary =
+              "Splits each sample's electrons between the pixel's taps: A = N/2 (1 + C_d c(phi + tau)) + N_amb/2, "
+              "B = N/2 (1 - C_d c(phi + tau)) + N_amb/2, phi = 2 pi f (|L - P| + |P - C|) / c, summed over samples "
+              "with their weights, and each further light path (return_signal_e, when an earlier stage wrote it) the "
+              "same way at its own length. c is cos for sensor.correlation = \"sinusoidal\"; for \"square\" "
+              "(square-wave light and "
+              "gating) the triangle sum of odd n of (8/pi^2) cos(n x)/n^2; for \"triangle\" (triangle-wave light, "
+              "square gating) the parabola (32/pi^3) sum of odd n of (-1)^((n-1)/2) cos(n x)/n^3; for \"table\" "
+              "the measured sensor.correlation_table, Fourier-interpolated.",
+          .parameters = {},
+          .reads = {"light_signal_e", "ambient_e", "distance_m", "light_distance_m", "weight"},
+          .writes = {"tap_a_<i>", "tap_b_<i>"},
+          .example = ""},
+      StageRegistry::SampleFactory([](const StageParams&) { return std::make_unique<Correlation>(); }));
 }
 
 }  // namespace tof

@@ -44,17 +44,19 @@ class Crosstalk final : public PixelStage {
 }  // namespace
 
 void register_crosstalk(StageRegistry& r) {
-  StageInfo info{"crosstalk",
-                 StageKind::pixel,
-                 "Each pixel passes `share` of every tap's charge to each of its four neighbours and keeps the rest "
-                 "(charge that would leave the image stays), conserving each tap image's sum. Runs before shot_noise.",
-                 {{"share", "", 0.02, 0.0, 0.25, "fraction of a pixel's charge given to each neighbour"}},
-                 {"tap_a_<i>", "tap_b_<i>"},
-                 {"tap_a_<i>", "tap_b_<i>"},
-                 "[[pipeline]]\nstage = \"crosstalk\"\nshare = 0.03"};
+  StageInfo info{
+      .name = "crosstalk",
+      .kind = StageKind::pixel,
+      .summary =
+          "Each pixel passes `share` of every tap's charge to each of its four neighbours and keeps the rest "
+          "(charge that would leave the image stays), conserving each tap image's sum. Runs before shot_noise.",
+      .parameters = {{"share", "", 0.02, 0.0, 0.25, "fraction of a pixel's charge given to each neighbour"}},
+      .reads = {"tap_a_<i>", "tap_b_<i>"},
+      .writes = {"tap_a_<i>", "tap_b_<i>"},
+      .example = "[[pipeline]]\nstage = \"crosstalk\"\nshare = 0.03"};
   info.runs_before = "shot_noise";
-  r.add(std::move(info),
-        StageRegistry::PixelFactory([](const StageParams& p) { return std::make_unique<Crosstalk>(p.number("share")); }));
+  r.add(std::move(info), StageRegistry::PixelFactory(
+                             [](const StageParams& p) { return std::make_unique<Crosstalk>(p.number("share")); }));
 }
 
 }  // namespace tof

@@ -74,9 +74,9 @@ class Demodulation final : public PixelStage {
     for (const auto& g : groups) frequencies.push_back(g.frequency_hz);
     const double range_m = groups.size() == 1 ? groups[0].range_m : unambiguous_range_m(frequencies);
     // Multi-frequency: candidates are the finest frequency's distance plus its wraps.
-    const size_t finest = size_t(std::min_element(groups.begin(), groups.end(), [](auto& a, auto& b) {
-                                   return a.range_m < b.range_m;
-                                 }) - groups.begin());
+    const size_t finest =
+        size_t(std::min_element(groups.begin(), groups.end(), [](auto& a, auto& b) { return a.range_m < b.range_m; }) -
+               groups.begin());
     const int wraps = int(std::llround(range_m / groups[finest].range_m));
     std::vector<const float*> a(n), b(n);
     std::vector<float*> phase(n);
@@ -211,8 +211,10 @@ class Demodulation final : public PixelStage {
         const double r = nearest(g, candidate) - candidate;
         cost += weight(g) * r * r;
       }
-      if (cost < best_cost) second_cost = best_cost, best_cost = cost, best = candidate;
-      else if (cost < second_cost) second_cost = cost;
+      if (cost < best_cost)
+        second_cost = best_cost, best_cost = cost, best = candidate;
+      else if (cost < second_cost)
+        second_cost = cost;
     }
     double sum = 0, total = 0;
     for (size_t g = 0; g < groups.size(); ++g) {
@@ -239,30 +241,34 @@ class Demodulation final : public PixelStage {
 }  // namespace
 
 void register_demodulation(StageRegistry& r) {
-  StageInfo info{"demodulation",
-                  StageKind::pixel,
-                  "phase_i = A_i - B_i; phi = atan2(-sum D_i sin tau_i, sum D_i cos tau_i) in [0, 2 pi); amplitude = "
-                  "(2/N) |sum D_i exp(-j tau_i)|; intensity = mean(A_i + B_i); distance = c phi / (4 pi f), wrapped "
-                  "into [0, c / (2 f)); depth = distance x the pixel ray's z; valid where not saturated and the "
-                  "amplitude exceeds both min_amplitude_e and min_snr x sigma, sigma^2 = (2/N) mean Var(A_i - B_i) the "
-                  "noise of one quadrature from what the earlier stages declare (shot noise: the tap sum; read noise: "
-                  "2 sigma_r^2; an ADC's gain and 1/6 DN^2 of rounding). Several modulation frequencies (each with 3 "
-                  "or more phase images) are demodulated apart and unwrapped together into [0, c / (2 gcd(f))): the "
-                  "finest frequency's wraps are scored by the others' residuals weighted by their inverse distance "
-                  "variance (2 pi A / (R sigma))^2; amplitude is then the mean over the frequencies, every one must "
-                  "pass the thresholds, and a pixel whose frequencies disagree (chi^2 above max_unwrap_chi2) or whose "
-                  "second-best wrap fits within min_unwrap_margin of chi^2 is not valid.",
-                  {{"min_amplitude_e", "e-", 1e-3, 0.0, 1e12,
-                    "smallest amplitude of a valid pixel, in electrons (converted by a digitising stage's gain)"},
-                   {"min_snr", "", 5.0, 0.0, 1e6,
-                    "a valid pixel's amplitude exceeds this many standard deviations of the noise the stages add"},
-                   {"max_unwrap_chi2", "", 16.0, 0.0, 1e12,
-                    "several frequencies: the most chi^2 = sum w r^2 of their disagreement for a valid pixel"},
-                   {"min_unwrap_margin", "", 9.0, 0.0, 1e12,
-                    "several frequencies: how much worse (in chi^2) the second-best wrap must fit for a valid pixel"}},
-                  {"tap_a_<i>", "tap_b_<i>"},  // and `saturated` when a saturation stage ran
-                  {"phase_<i>", "intensity", "amplitude", "distance", "depth", "valid"},
-                  "[[pipeline]]\nstage = \"demodulation\"\nmin_amplitude_e = 20.0"};
+  StageInfo info{
+      .name = "demodulation",
+      .kind = StageKind::pixel,
+      .summary =
+          "phase_i = A_i - B_i; phi = atan2(-sum D_i sin tau_i, sum D_i cos tau_i) in [0, 2 pi); amplitude = "
+          "(2/N) |sum D_i exp(-j tau_i)|; intensity = mean(A_i + B_i); distance = c phi / (4 pi f), wrapped "
+          "into [0, c / (2 f)); depth = distance x the pixel ray's z; valid where not saturated and the "
+          "amplitude exceeds both min_amplitude_e and min_snr x sigma, sigma^2 = (2/N) mean Var(A_i - B_i) the "
+          "noise of one quadrature from what the earlier stages declare (shot noise: the tap sum; read noise: "
+          "2 sigma_r^2; an ADC's gain and 1/6 DN^2 of rounding). Several modulation frequencies (each with 3 "
+          "or more phase images) are demodulated apart and unwrapped together into [0, c / (2 gcd(f))): the "
+          "finest frequency's wraps are scored by the others' residuals weighted by their inverse distance "
+          "variance (2 pi A / (R sigma))^2; amplitude is then the mean over the frequencies, every one must "
+          "pass the thresholds, and a pixel whose frequencies disagree (chi^2 above max_unwrap_chi2) or whose "
+          "second-best wrap fits within min_unwrap_margin of chi^2 is not valid.",
+      .parameters =
+          {{"min_amplitude_e", "e-", 1e-3, 0.0, 1e12,
+            "smallest amplitude of a valid pixel, in electrons (converted by a digitising stage's gain)"},
+           {"min_snr", "", 5.0, 0.0, 1e6,
+            "a valid pixel's amplitude exceeds this many standard deviations of the noise the stages add"},
+           {"max_unwrap_chi2", "", 16.0, 0.0, 1e12,
+            "several frequencies: the most chi^2 = sum w r^2 of their disagreement for a valid pixel"},
+           {"min_unwrap_margin", "", 9.0, 0.0, 1e12,
+            "several frequencies: how much worse (in chi^2) the second-best wrap must fit for a valid pixel"}},
+      .reads = {"tap_a_<i>", "tap_b_<i>"},
+      .writes =  // and `saturated` when a saturation stage ran
+      {"phase_<i>", "intensity", "amplitude", "distance", "depth", "valid"},
+      .example = "[[pipeline]]\nstage = \"demodulation\"\nmin_amplitude_e = 20.0"};
   info.check = [](const SceneDesc& scene, const SourceLoc&) {
     if (scene.exposures.empty()) return;  // the sensor's `phases` images of one frequency
     std::map<double, int> per_frequency;
@@ -282,16 +288,16 @@ void register_demodulation(StageRegistry& r) {
       finest_range_m = std::min(finest_range_m, kSpeedOfLight_m_s / (2 * f));
     }
     if (frequencies.size() > 1 && unambiguous_range_m(frequencies) / finest_range_m > 10000)
-      throw InputError(scene.loc("exposure.0.modulation_frequency_hz"),
-                       fmt::format("these modulation frequencies repeat together only every {:.4g} m ({:.0f} wraps of "
-                                   "the finest); choose frequencies with a larger common divisor",
-                                   unambiguous_range_m(frequencies), unambiguous_range_m(frequencies) / finest_range_m));
+      throw InputError(
+          scene.loc("exposure.0.modulation_frequency_hz"),
+          fmt::format("these modulation frequencies repeat together only every {:.4g} m ({:.0f} wraps of "
+                      "the finest); choose frequencies with a larger common divisor",
+                      unambiguous_range_m(frequencies), unambiguous_range_m(frequencies) / finest_range_m));
   };
-  r.add(std::move(info), StageRegistry::PixelFactory(
-            [](const StageParams& p) {
-              return std::make_unique<Demodulation>(p.number("min_amplitude_e"), p.number("min_snr"),
-                                                    p.number("max_unwrap_chi2"), p.number("min_unwrap_margin"));
-            }));
+  r.add(std::move(info), StageRegistry::PixelFactory([](const StageParams& p) {
+          return std::make_unique<Demodulation>(p.number("min_amplitude_e"), p.number("min_snr"),
+                                                p.number("max_unwrap_chi2"), p.number("min_unwrap_margin"));
+        }));
 }
 
 }  // namespace tof

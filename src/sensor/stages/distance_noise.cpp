@@ -42,19 +42,23 @@ class DistanceNoise final : public PixelStage {
 }  // namespace
 
 void register_distance_noise(StageRegistry& r) {
-  r.add(StageInfo{"distance_noise",
-                  StageKind::pixel,
-                  "distance = gt_distance + Normal(0, (k0 + k1 d + k2 d^2)^2), depth from it; the cheap model of the "
-                  "related work. Use it alone: default_pipeline = false.",
-                  {{"k0_m", "m", 0.005, 0.0, 10.0, "constant term"},
-                   {"k1", "", 0.0, 0.0, 10.0, "linear term (m per m)"},
-                   {"k2_per_m", "1/m", 0.0, 0.0, 10.0, "quadratic term"}},
-                  {"gt_distance"},
-                  {"distance", "depth", "valid"},
-                  "default_pipeline = false\n[[pipeline]]\nstage = \"distance_noise\"\nk0_m = 0.002\nk2_per_m = 0.001"},
-        StageRegistry::PixelFactory([](const StageParams& p) {
-          return std::make_unique<DistanceNoise>(p.number("k0_m"), p.number("k1"), p.number("k2_per_m"));
-        }));
+  r.add(
+      StageInfo{
+          .name = "distance_noise",
+          .kind = StageKind::pixel,
+          .summary =
+              "distance = gt_distance + Normal(0, (k0 + k1 d + k2 d^2)^2), depth from it; the cheap model of the "
+              "related work. Use it alone: default_pipeline = false.",
+          .parameters = {{"k0_m", "m", 0.005, 0.0, 10.0, "constant term"},
+                         {"k1", "", 0.0, 0.0, 10.0, "linear term (m per m)"},
+                         {"k2_per_m", "1/m", 0.0, 0.0, 10.0, "quadratic term"}},
+          .reads = {"gt_distance"},
+          .writes = {"distance", "depth", "valid"},
+          .example =
+              "default_pipeline = false\n[[pipeline]]\nstage = \"distance_noise\"\nk0_m = 0.002\nk2_per_m = 0.001"},
+      StageRegistry::PixelFactory([](const StageParams& p) {
+        return std::make_unique<DistanceNoise>(p.number("k0_m"), p.number("k1"), p.number("k2_per_m"));
+      }));
 }
 
 }  // namespace tof

@@ -51,8 +51,9 @@ class Expression final : public PixelStage {
       const Channel& c = it->second;
       std::vector<double> values(n);
       for (size_t p = 0; p < n; ++p)
-        values[p] = c.dtype == DType::f32 ? c.data<float>()[p] : c.dtype == DType::i32 ? c.data<int32_t>()[p]
-                                                                                        : c.data<uint8_t>()[p];
+        values[p] = c.dtype == DType::f32   ? c.data<float>()[p]
+                    : c.dtype == DType::i32 ? c.data<int32_t>()[p]
+                                            : c.data<uint8_t>()[p];
       inputs.push_back(std::move(values));
       parser.DefineVar(name, inputs.back().data());
     }
@@ -76,9 +77,10 @@ class Expression final : public PixelStage {
       }
     if (not_finite) {
       if (!warned_.exchange(true))
-        spdlog::warn("{}: expression \"{}\" gave inf or NaN at {} pixel(s) of frame {}; they are stored as 0 and marked "
-                     "not valid (said once)",
-                     params_.loc.str(), params_.text("expression"), not_finite, frame.index);
+        spdlog::warn(
+            "{}: expression \"{}\" gave inf or NaN at {} pixel(s) of frame {}; they are stored as 0 and marked "
+            "not valid (said once)",
+            params_.loc.str(), params_.text("expression"), not_finite, frame.index);
     }
     const std::string& output = params_.text("output");
     auto existing = frame.channels.find(output);
@@ -108,21 +110,25 @@ class Expression final : public PixelStage {
 }  // namespace
 
 void register_expression(StageRegistry& r) {
-  StageInfo info{"expression",
-                 StageKind::pixel,
-                 "Sets a channel per pixel from a formula over channels and parameters (muParser syntax: + - * / ^, "
-                 "sin, cos, sqrt, exp, log, abs, min, max, a ? b : c, ...). Channels are read by name (distance, "
-                 "amplitude, gt_distance, phase_0, ...); numbers of the stage's own table and of [parameters] are "
-                 "constants. The output is float32, or stays a 0/1 mask when it is one (valid).",
-                 {},
-                 {},
-                 {},
-                 "[[pipeline]]\nstage = \"expression\"\noutput = \"distance\"\nexpression = \"distance + bias_m\"\nbias_m "
-                 "= 0.01"};
+  StageInfo info{
+      .name = "expression",
+      .kind = StageKind::pixel,
+      .summary =
+          "Sets a channel per pixel from a formula over channels and parameters (muParser syntax: + - * / ^, "
+          "sin, cos, sqrt, exp, log, abs, min, max, a ? b : c, ...). Channels are read by name (distance, "
+          "amplitude, gt_distance, phase_0, ...); numbers of the stage's own table and of [parameters] are "
+          "constants. The output is float32, or stays a 0/1 mask when it is one (valid).",
+      .parameters = {},
+      .reads = {},
+      .writes = {},
+      .example =
+          "[[pipeline]]\nstage = \"expression\"\noutput = \"distance\"\nexpression = \"distance + bias_m\"\nbias_m "
+          "= 0.01"};
   info.text_parameters = {{"output", "the channel to write"}, {"expression", "the formula"}};
   info.takes_any_number = true;
   info.writes_of = [](const StageParams& p) { return std::vector<std::string>{p.text("output")}; };
-  r.add(std::move(info), StageRegistry::PixelFactory([](const StageParams& p) { return std::make_unique<Expression>(p); }));
+  r.add(std::move(info),
+        StageRegistry::PixelFactory([](const StageParams& p) { return std::make_unique<Expression>(p); }));
 }
 
 }  // namespace tof

@@ -32,19 +32,23 @@ class FixedPattern final : public PixelStage {
 }  // namespace
 
 void register_fixed_pattern(StageRegistry& r) {
-  r.add(StageInfo{"fixed_pattern",
-                  StageKind::pixel,
-                  "Photo-response (PRNU: gain 1 + prnu z) and dark-signal (DSNU: offset dsnu_e z) non-uniformity per "
-                  "pixel and tap, z standard normal, fixed by the seed and the same in every frame. Not in the default "
-                  "pipeline: add it with default_pipeline = false where your chip model needs it (usually before shot_noise). Off when sensor.noise "
-                  "= false.",
-                  {{"prnu", "", 0.0, 0.0, 1.0, "relative standard deviation of the per-pixel gain"},
-                   {"dsnu_e", "e-", 0.0, 0.0, 1e9, "standard deviation of the per-pixel offset"}},
-                  {"tap_a_<i>", "tap_b_<i>"},
-                  {"tap_a_<i>", "tap_b_<i>"},
-                  "[[pipeline]]\nstage = \"fixed_pattern\"\nprnu = 0.01\ndsnu_e = 5.0"},
-        StageRegistry::PixelFactory(
-            [](const StageParams& p) { return std::make_unique<FixedPattern>(p.number("prnu"), p.number("dsnu_e")); }));
+  r.add(
+      StageInfo{
+          .name = "fixed_pattern",
+          .kind = StageKind::pixel,
+          .summary =
+              "Photo-response (PRNU: gain 1 + prnu z) and dark-signal (DSNU: offset dsnu_e z) non-uniformity per "
+              "pixel and tap, z standard normal, fixed by the seed and the same in every frame. Not in the default "
+              "pipeline: add it with default_pipeline = false where your chip model needs it (usually before "
+              "shot_noise). Off when sensor.noise "
+              "= false.",
+          .parameters = {{"prnu", "", 0.0, 0.0, 1.0, "relative standard deviation of the per-pixel gain"},
+                         {"dsnu_e", "e-", 0.0, 0.0, 1e9, "standard deviation of the per-pixel offset"}},
+          .reads = {"tap_a_<i>", "tap_b_<i>"},
+          .writes = {"tap_a_<i>", "tap_b_<i>"},
+          .example = "[[pipeline]]\nstage = \"fixed_pattern\"\nprnu = 0.01\ndsnu_e = 5.0"},
+      StageRegistry::PixelFactory(
+          [](const StageParams& p) { return std::make_unique<FixedPattern>(p.number("prnu"), p.number("dsnu_e")); }));
 }
 
 }  // namespace tof

@@ -62,17 +62,19 @@ class LensScatter final : public PixelStage {
 }  // namespace
 
 void register_lens_scatter(StageRegistry& r) {
-  StageInfo info{"lens_scatter",
-                 StageKind::pixel,
-                 "Spreads `share` of each tap image over the image with the point-spread function "
-                 "e^(-|dx|/scale_px) e^(-|dy|/scale_px) (normalised; recursive filtering, O(1) per pixel), keeping each "
-                 "tap image's sum: bright near objects' light reaches dim far pixels and pulls their distance "
-                 "towards them. Runs before shot_noise (scattering is optical).",
-                 {{"share", "", 0.05, 0.0, 1.0, "fraction of each pixel's light that is scattered"},
-                  {"scale_px", "px", 20.0, 0.01, 1e6, "decay length of the PSF's exponential tails"}},
-                 {"tap_a_<i>", "tap_b_<i>"},
-                 {"tap_a_<i>", "tap_b_<i>"},
-                 "[[pipeline]]\nstage = \"lens_scatter\"\nshare = 0.1\nscale_px = 40.0"};
+  StageInfo info{
+      .name = "lens_scatter",
+      .kind = StageKind::pixel,
+      .summary =
+          "Spreads `share` of each tap image over the image with the point-spread function "
+          "e^(-|dx|/scale_px) e^(-|dy|/scale_px) (normalised; recursive filtering, O(1) per pixel), keeping each "
+          "tap image's sum: bright near objects' light reaches dim far pixels and pulls their distance "
+          "towards them. Runs before shot_noise (scattering is optical).",
+      .parameters = {{"share", "", 0.05, 0.0, 1.0, "fraction of each pixel's light that is scattered"},
+                     {"scale_px", "px", 20.0, 0.01, 1e6, "decay length of the PSF's exponential tails"}},
+      .reads = {"tap_a_<i>", "tap_b_<i>"},
+      .writes = {"tap_a_<i>", "tap_b_<i>"},
+      .example = "[[pipeline]]\nstage = \"lens_scatter\"\nshare = 0.1\nscale_px = 40.0"};
   info.runs_before = "shot_noise";
   r.add(std::move(info), StageRegistry::PixelFactory([](const StageParams& p) {
           return std::make_unique<LensScatter>(p.number("share"), p.number("scale_px"));

@@ -40,13 +40,13 @@ std::vector<float> read_delay_map(const StageParams& p) {
     throw InputError(where, fmt::format("delay_map '{}': {}", path.string(), e.what()));
   }
   if (m.rows != p.height || m.columns != p.width)
-    throw InputError(where, fmt::format("delay_map '{}' is {} x {} (rows x columns), the sensor is {} x {}", path.string(),
-                                        m.rows, m.columns, p.height, p.width));
+    throw InputError(where, fmt::format("delay_map '{}' is {} x {} (rows x columns), the sensor is {} x {}",
+                                        path.string(), m.rows, m.columns, p.height, p.width));
   std::vector<float> map(m.values.size());
   for (size_t i = 0; i < map.size(); ++i) {
     if (!std::isfinite(m.values[i]) || std::abs(m.values[i]) > 1e9)
-      throw InputError(where, fmt::format("delay_map '{}': value {} (row {}, column {}) is not a delay in ps", path.string(),
-                                          m.values[i], i / size_t(m.columns), i % size_t(m.columns)));
+      throw InputError(where, fmt::format("delay_map '{}': value {} (row {}, column {}) is not a delay in ps",
+                                          path.string(), m.values[i], i / size_t(m.columns), i % size_t(m.columns)));
     map[i] = float(m.values[i]);
   }
   return map;
@@ -84,7 +84,8 @@ class PixelDelay final : public SampleStage {
           for (uint32_t r = b.return_begin[size_t(i)]; r < b.return_begin[size_t(i) + 1]; ++r)
             signal_e += values.return_signal_e[r];
         // Below one electron there is nothing to delay; clamp so that dark samples stay finite.
-        delay_m += metres_per_ps * t_.signal_ps_per_decade * std::log10(std::max(signal_e, 1.0) / t_.signal_reference_e);
+        delay_m +=
+            metres_per_ps * t_.signal_ps_per_decade * std::log10(std::max(signal_e, 1.0) / t_.signal_reference_e);
       }
       values.path_delay_m[size_t(i)] = float(delay_m);
     }
@@ -97,29 +98,32 @@ class PixelDelay final : public SampleStage {
 }  // namespace
 
 void register_pixel_delay(StageRegistry& r) {
-  StageInfo info{"pixel_delay",
-                  StageKind::sample,
-                  "Delays each pixel's demodulation against the light: every light path reads c x delay longer "
-                  "(distance + c delay / 2). delay_ps for all pixels, plus spread_ps x z per pixel (z standard normal, "
-                  "fixed by the seed: fixed-pattern phase noise), plus a measured per-pixel map (delay_map, an .npy "
-                  "file of H x W delays in ps), plus signal_delay_ps_per_decade x log10(N / signal_reference_e) for a "
-                  "sample of N signal electrons (the intensity-related error), plus drift_mm_per_k x warmup_k x (1 - "
-                  "exp(-t / warmup_time_s)) of distance at the exposure's start time t (a sensor warming up by "
-                  "warmup_k). Runs before correlation.",
-                  {{"delay_ps", "ps", 0.0, -1e9, 1e9, "delay of every pixel"},
-                   {"spread_ps", "ps", 0.0, 0.0, 1e9, "standard deviation of the per-pixel delay"},
-                   {"signal_delay_ps_per_decade", "ps", 0.0, -1e9, 1e9,
-                    "extra delay per decade of the sample's signal electrons"},
-                   {"signal_reference_e", "e", 1e4, 1.0, 1e12, "signal at which the signal-dependent delay is zero"},
-                   {"drift_mm_per_k", "mm/K", 0.0, -1e6, 1e6, "distance drift per kelvin of sensor temperature"},
-                   {"warmup_k", "K", 0.0, -1e3, 1e3, "temperature rise from the sequence's start to warm"},
-                   {"warmup_time_s", "s", 60.0, 0.0, 1e9, "time constant of the warm-up (0: warm from the start)"}},
-                  {"weight"},
-                  {"path_delay_m"},
-                  "[[pipeline]]\nstage = \"pixel_delay\"\ndelay_ps = 100.0"};
+  StageInfo info{
+      .name = "pixel_delay",
+      .kind = StageKind::sample,
+      .summary =
+          "Delays each pixel's demodulation against the light: every light path reads c x delay longer "
+          "(distance + c delay / 2). delay_ps for all pixels, plus spread_ps x z per pixel (z standard normal, "
+          "fixed by the seed: fixed-pattern phase noise), plus a measured per-pixel map (delay_map, an .npy "
+          "file of H x W delays in ps), plus signal_delay_ps_per_decade x log10(N / signal_reference_e) for a "
+          "sample of N signal electrons (the intensity-related error), plus drift_mm_per_k x warmup_k x (1 - "
+          "exp(-t / warmup_time_s)) of distance at the exposure's start time t (a sensor warming up by "
+          "warmup_k). Runs before correlation.",
+      .parameters = {{"delay_ps", "ps", 0.0, -1e9, 1e9, "delay of every pixel"},
+                     {"spread_ps", "ps", 0.0, 0.0, 1e9, "standard deviation of the per-pixel delay"},
+                     {"signal_delay_ps_per_decade", "ps", 0.0, -1e9, 1e9,
+                      "extra delay per decade of the sample's signal electrons"},
+                     {"signal_reference_e", "e", 1e4, 1.0, 1e12, "signal at which the signal-dependent delay is zero"},
+                     {"drift_mm_per_k", "mm/K", 0.0, -1e6, 1e6, "distance drift per kelvin of sensor temperature"},
+                     {"warmup_k", "K", 0.0, -1e3, 1e3, "temperature rise from the sequence's start to warm"},
+                     {"warmup_time_s", "s", 60.0, 0.0, 1e9, "time constant of the warm-up (0: warm from the start)"}},
+      .reads = {"weight"},
+      .writes = {"path_delay_m"},
+      .example = "[[pipeline]]\nstage = \"pixel_delay\"\ndelay_ps = 100.0"};
   info.optional_text_parameters = {
-      {"delay_map", "an .npy file (float32, float64 or int32, shape (H, W), ps; relative to the scene file) of each "
-                    "pixel's own delay, added to the others"}};
+      {"delay_map",
+       "an .npy file (float32, float64 or int32, shape (H, W), ps; relative to the scene file) of each "
+       "pixel's own delay, added to the others"}};
   info.runs_before = "correlation";
   r.add(std::move(info), StageRegistry::SampleFactory([](const StageParams& p) {
           DelayTerms t;

@@ -10,10 +10,10 @@ namespace tof {
 namespace {
 
 // The one-light case as a loop the compiler vectorises (selects instead of branches).
-TOF_TARGET_CLONES void one_light(
-    int n, const uint8_t* __restrict hit, const float* __restrict cos_axis, const float* __restrict reflectivity,
-    const float* __restrict distance, const float* __restrict light_cos, const uint8_t* __restrict visible,
-    float intensity, float scale, float ambient, float* __restrict signal, float* __restrict ambient_e) {
+TOF_TARGET_CLONES void one_light(int n, const uint8_t* __restrict hit, const float* __restrict cos_axis,
+                                 const float* __restrict reflectivity, const float* __restrict distance,
+                                 const float* __restrict light_cos, const uint8_t* __restrict visible, float intensity,
+                                 float scale, float ambient, float* __restrict signal, float* __restrict ambient_e) {
   // Every load is unconditional (the values of a miss are zeros, not garbage): a load under a
   // condition keeps GCC from vectorising the loop.
   for (int i = 0; i < n; ++i) {
@@ -47,7 +47,7 @@ class Radiometry final : public SampleStage {
     // A bandpass filter passes its transmission of the signal and of the ambient light alike.
     const double filter = s.bandpass_width_nm > 0 ? s.bandpass_transmission : 1.0;
     const double electrons_per_radiance = collection_m2_sr * s.fill_factor * duration_s * s.quantum_efficiency *
-                                            (s.wavelength_nm * 1e-9) / (kPlanck_J_s * kSpeedOfLight_m_s) * filter;
+                                          (s.wavelength_nm * 1e-9) / (kPlanck_J_s * kSpeedOfLight_m_s) * filter;
     // Radiant intensity of each light (W/sr).
     if (n_lights > 16) throw std::logic_error("at most 16 illuminators");
     double intensity[16];
@@ -99,8 +99,8 @@ class Radiometry final : public SampleStage {
     };
     if (n_lights == 1) {
       one_light(b.count, b.hit.data(), b.cos_axis.data(), b.reflectivity.data(), b.light_distance_m.data(),
-                b.light_cos.data(), b.light_visible.data(), light_intensity[0], per_irradiance_scale,
-                ambient, signal, ambient_e);
+                b.light_cos.data(), b.light_visible.data(), light_intensity[0], per_irradiance_scale, ambient, signal,
+                ambient_e);
       apply_area_scale();
       return;
     }
@@ -124,19 +124,23 @@ class Radiometry final : public SampleStage {
 }  // namespace
 
 void register_radiometry(StageRegistry& r) {
-  r.add(StageInfo{"radiometry",
-                  StageKind::sample,
-                  "Photo-electrons N = eta Q lambda / (h c) per sample and illuminator: radiant intensity P / (4 pi) "
-                  "(or P / (2 pi (1 - cos(cone/2))) inside a cone), inverse square, Lambert's cosine, NIR reflectivity "
-                  "rho / pi, the optics factor (pi/4)(D/f)^2 cos^4, pixel area, fill factor and exposure; ambient "
-                  "irradiance through the same chain; each further light path (a return: sampling.bounces, or a material other "
-                  "than diffuse) by its radiance per unit intensity through the same optics. Uses the [sensor] and "
-                  "[[light]] keys.",
-                  {},
-                  {"hit", "reflectivity", "cos_axis", "light_distance_m", "light_cos", "light_visible", "returns"},
-                  {"light_signal_e", "ambient_e", "return_signal_e"},
-                  ""},
-        StageRegistry::SampleFactory([](const StageParams&) { return std::make_unique<Radiometry>(); }));
+  r.add(
+      StageInfo{
+          .name = "radiometry",
+          .kind = StageKind::sample,
+          .summary =
+              "Photo-electrons N = eta Q lambda / (h c) per sample and illuminator: radiant intensity P / (4 pi) "
+              "(or P / (2 pi (1 - cos(cone/2))) inside a cone), inverse square, Lambert's cosine, NIR reflectivity "
+              "rho / pi, the optics factor (pi/4)(D/f)^2 cos^4, pixel area, fill factor and exposure; ambient "
+              "irradiance through the same chain; each further light path (a return: sampling.bounces, or a material "
+              "other "
+              "than diffuse) by its radiance per unit intensity through the same optics. Uses the [sensor] and "
+              "[[light]] keys.",
+          .parameters = {},
+          .reads = {"hit", "reflectivity", "cos_axis", "light_distance_m", "light_cos", "light_visible", "returns"},
+          .writes = {"light_signal_e", "ambient_e", "return_signal_e"},
+          .example = ""},
+      StageRegistry::SampleFactory([](const StageParams&) { return std::make_unique<Radiometry>(); }));
 }
 
 }  // namespace tof

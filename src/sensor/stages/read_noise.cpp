@@ -36,15 +36,17 @@ class ReadNoise final : public PixelStage {
 }  // namespace
 
 void register_read_noise(StageRegistry& r) {
-  StageInfo info{"read_noise",
-                  StageKind::pixel,
-                  "Adds Normal(0, sigma^2) electrons to every tap, sigma = read_noise_e (else sensor.read_noise_e). Off "
-                  "when sensor.noise = false.",
-                  {{"read_noise_e", "e-", -1.0, -1.0, 1e9,
-                    "standard deviation per tap; -1 (the default): sensor.read_noise_e"}},
-                  {"tap_a_<i>", "tap_b_<i>"},
-                  {"tap_a_<i>", "tap_b_<i>"},
-                  ""};
+  StageInfo info{
+      .name = "read_noise",
+      .kind = StageKind::pixel,
+      .summary =
+          "Adds Normal(0, sigma^2) electrons to every tap, sigma = read_noise_e (else sensor.read_noise_e). Off "
+          "when sensor.noise = false.",
+      .parameters = {{"read_noise_e", "e-", -1.0, -1.0, 1e9,
+                      "standard deviation per tap; -1 (the default): sensor.read_noise_e"}},
+      .reads = {"tap_a_<i>", "tap_b_<i>"},
+      .writes = {"tap_a_<i>", "tap_b_<i>"},
+      .example = ""};
   info.tap_model = [](const StageParams& p, const SceneDesc& scene) {
     TapModel m;
     const double sigma = read_noise_of(p, scene);

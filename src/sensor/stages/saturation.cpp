@@ -26,14 +26,15 @@ class Saturation final : public PixelStage {
 }  // namespace
 
 void register_saturation(StageRegistry& r) {
-  r.add(StageInfo{"saturation",
-                  StageKind::pixel,
-                  "Clips every tap at sensor.full_well_e; a pixel with any tap at or above it is marked saturated "
-                  "(and invalid).",
-                  {},
-                  {"tap_a_<i>", "tap_b_<i>"},
-                  {"tap_a_<i>", "tap_b_<i>", "saturated"},
-                  ""},
+  r.add(StageInfo{.name = "saturation",
+                  .kind = StageKind::pixel,
+                  .summary =
+                      "Clips every tap at sensor.full_well_e; a pixel with any tap at or above it is marked saturated "
+                      "(and invalid).",
+                  .parameters = {},
+                  .reads = {"tap_a_<i>", "tap_b_<i>"},
+                  .writes = {"tap_a_<i>", "tap_b_<i>", "saturated"},
+                  .example = ""},
         StageRegistry::PixelFactory([](const StageParams&) { return std::make_unique<Saturation>(); }));
 }
 

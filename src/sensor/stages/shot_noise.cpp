@@ -18,20 +18,20 @@ namespace {
 // compiler vectorises: two 24-bit uniforms from the counter hash, Box-Muller with a
 // polynomial log (atanh series on the mantissa, 1e-7 relative) and cosine (Taylor to degree
 // 16). Used by the normal approximation of large Poisson means, where 24 bits are plenty.
-TOF_TARGET_CLONES void normals(uint64_t prefix, size_t first, int n,
-                                                                          float* __restrict z) {
+TOF_TARGET_CLONES void normals(uint64_t prefix, size_t first, int n, float* __restrict z) {
   for (int i = 0; i < n; ++i) {
     const uint64_t p = first + uint64_t(i);
     const uint64_t a = mix64(prefix + ((p << 8) | 0) * 0x9E3779B97F4A7C15ull);
     const uint64_t b = mix64(prefix + ((p << 8) | 1) * 0x9E3779B97F4A7C15ull);
     const float u1 = (float(uint32_t(a >> 40)) + 0.5f) * 0x1p-24f;  // (0, 1)
-    const float u2 = float(uint32_t(b >> 40)) * 0x1p-24f - 0.5f;     // [-1/2, 1/2)
+    const float u2 = float(uint32_t(b >> 40)) * 0x1p-24f - 0.5f;    // [-1/2, 1/2)
     // log(u1) = e ln 2 + log(m), m in [1, 2): log(m) = 2 atanh((m - 1) / (m + 1)).
     const uint32_t bits = __builtin_bit_cast(uint32_t, u1);
     const float e = float(int((bits >> 23) & 0xff) - 127);
     const float m = __builtin_bit_cast(float, (bits & 0x7fffffu) | 0x3f800000u);
     const float t = (m - 1.0f) / (m + 1.0f), t2 = t * t;
-    const float log_m = 2.0f * t * (1.0f + t2 * (1.0f / 3 + t2 * (1.0f / 5 + t2 * (1.0f / 7 + t2 * (1.0f / 9 + t2 / 11)))));
+    const float log_m =
+        2.0f * t * (1.0f + t2 * (1.0f / 3 + t2 * (1.0f / 5 + t2 * (1.0f / 7 + t2 * (1.0f / 9 + t2 / 11)))));
     const float log_u1 = e * 0.69314718055994531f + log_m;
     // u2 uniform in [-1/2, 1/2): cos(2 pi u2) has the distribution Box-Muller needs.
     z[i] = std::sqrt(-2.0f * log_u1) * cos_two_pi(u2);
@@ -41,9 +41,8 @@ TOF_TARGET_CLONES void normals(uint64_t prefix, size_t first, int n,
 // The normal approximation of Poisson(mean) for every pixel of a block at once (variance
 // mean + 1/12, the Poisson one to 0.3% above a mean of 30), rounded to whole electrons;
 // `small` marks the pixels whose mean is below 30, which the exact method redoes.
-TOF_TARGET_CLONES void large_mean_counts(
-    int n, const float* __restrict tap, double dark_e, const float* __restrict z, float* __restrict count,
-    uint8_t* __restrict small) {
+TOF_TARGET_CLONES void large_mean_counts(int n, const float* __restrict tap, double dark_e, const float* __restrict z,
+                                         float* __restrict count, uint8_t* __restrict small) {
   for (int i = 0; i < n; ++i) {
     const double mean = double(tap[i]) + dark_e;
     const double x = mean + std::sqrt(std::max(mean, 0.0)) * double(z[i]);
@@ -92,23 +91,25 @@ class ShotNoise final : public PixelStage {
 }  // namespace
 
 void register_shot_noise(StageRegistry& r) {
-  StageInfo info{"shot_noise",
-                  StageKind::pixel,
-                  "Each tap of each phase image becomes Poisson(mean + dark current x exposure), from the "
-                  "counter-based generator keyed by (seed, frame, phase image, tap, pixel). Off when sensor.noise = "
-                  "false.",
-                  {{"dark_current_e_s", "e-/s", 0.0, 0.0, 1e12, "dark current per tap"}},
-                  {"tap_a_<i>", "tap_b_<i>"},
-                  {"tap_a_<i>", "tap_b_<i>"},
-                  "[[pipeline]]\nstage = \"shot_noise\"\ndark_current_e_s = 50.0"};
+  StageInfo info{.name = "shot_noise",
+                 .kind = StageKind::pixel,
+                 .summary =
+                     "Each tap of each phase image becomes Poisson(mean + dark current x exposure), from the "
+                     "counter-based generator keyed by (seed, frame, phase image, tap, pixel). Off when sensor.noise = "
+                     "false.",
+                 .parameters = {{"dark_current_e_s", "e-/s", 0.0, 0.0, 1e12, "dark current per tap"}},
+                 .reads = {"tap_a_<i>", "tap_b_<i>"},
+                 .writes = {"tap_a_<i>", "tap_b_<i>"},
+                 .example = "[[pipeline]]\nstage = \"shot_noise\"\ndark_current_e_s = 50.0"};
   // Poisson: the variance of a tap is its mean, which its value (with the dark electrons) estimates.
   info.tap_model = [](const StageParams&, const SceneDesc& scene) {
     TapModel m;
     if (scene.sensor.noise) m.variance_per_electron = 1.0;
     return m;
   };
-  r.add(std::move(info), StageRegistry::PixelFactory(
-            [](const StageParams& p) { return std::make_unique<ShotNoise>(p.number("dark_current_e_s")); }));
+  r.add(std::move(info), StageRegistry::PixelFactory([](const StageParams& p) {
+          return std::make_unique<ShotNoise>(p.number("dark_current_e_s"));
+        }));
 }
 
 }  // namespace tof

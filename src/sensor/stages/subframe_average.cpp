@@ -37,24 +37,26 @@ class SubframeAverageResult final : public PixelStage {
 }  // namespace
 
 void register_subframe_average(StageRegistry& r) {
-  r.add(StageInfo{"subframe_sum",
-                  StageKind::sample,
-                  "The paper's test SSU, first half: sums each pixel's hit distances over all samples of all phase "
-                  "images (into the tap arrays, which it therefore replaces: use with default_pipeline = false).",
-                  {},
-                  {"distance_m", "weight"},
-                  {"tap_a_<i>", "tap_b_<i>"},
-                  "default_pipeline = false\n[[pipeline]]\nstage = \"subframe_sum\"\n[[pipeline]]\nstage = "
-                  "\"subframe_average\""},
+  r.add(StageInfo{.name = "subframe_sum",
+                  .kind = StageKind::sample,
+                  .summary =
+                      "The paper's test SSU, first half: sums each pixel's hit distances over all samples of all phase "
+                      "images (into the tap arrays, which it therefore replaces: use with default_pipeline = false).",
+                  .parameters = {},
+                  .reads = {"distance_m", "weight"},
+                  .writes = {"tap_a_<i>", "tap_b_<i>"},
+                  .example = "default_pipeline = false\n[[pipeline]]\nstage = \"subframe_sum\"\n[[pipeline]]\nstage = "
+                             "\"subframe_average\""},
         StageRegistry::SampleFactory([](const StageParams&) { return std::make_unique<SubframeAverage>(); }));
-  r.add(StageInfo{"subframe_average",
-                  StageKind::pixel,
-                  "The paper's test SSU (Fig. 4), second half: subframe_distance = the mean of the sub-frames' "
-                  "distance images, where each phase image sees the scene at its own time.",
-                  {},
-                  {"tap_a_<i>", "tap_b_<i>"},
-                  {"subframe_distance"},
-                  ""},
+  r.add(StageInfo{.name = "subframe_average",
+                  .kind = StageKind::pixel,
+                  .summary =
+                      "The paper's test SSU (Fig. 4), second half: subframe_distance = the mean of the sub-frames' "
+                      "distance images, where each phase image sees the scene at its own time.",
+                  .parameters = {},
+                  .reads = {"tap_a_<i>", "tap_b_<i>"},
+                  .writes = {"subframe_distance"},
+                  .example = ""},
         StageRegistry::PixelFactory([](const StageParams&) { return std::make_unique<SubframeAverageResult>(); }));
 }
 

@@ -42,16 +42,19 @@ class Transient final : public SampleStage {
 }  // namespace
 
 void register_transient(StageRegistry& r) {
-  r.add(StageInfo{"transient",
-                  StageKind::sample,
-                  "The first exposure's signal electrons (no ambient light, before any noise) of every light path, "
-                  "binned by optical path length into channel `transient` (H, W, bins); the scene's [transient] table "
-                  "sets bins, bin_m and start_m and adds this stage after the other sample stages.",
-                  {},
-                  {"hit", "weight", "light_signal_e", "distance_m", "light_distance_m"},
-                  {"transient"},
-                  ""},
-        StageRegistry::SampleFactory([](const StageParams&) { return std::make_unique<Transient>(); }));
+  r.add(
+      StageInfo{
+          .name = "transient",
+          .kind = StageKind::sample,
+          .summary =
+              "The first exposure's signal electrons (no ambient light, before any noise) of every light path, "
+              "binned by optical path length into channel `transient` (H, W, bins); the scene's [transient] table "
+              "sets bins, bin_m and start_m and adds this stage after the other sample stages.",
+          .parameters = {},
+          .reads = {"hit", "weight", "light_signal_e", "distance_m", "light_distance_m"},
+          .writes = {"transient"},
+          .example = ""},
+      StageRegistry::SampleFactory([](const StageParams&) { return std::make_unique<Transient>(); }));
 }
 
 }  // namespace tof
