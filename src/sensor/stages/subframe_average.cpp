@@ -5,7 +5,7 @@
 namespace tof {
 namespace {
 
-class SubframeAverage final : public SampleStage {
+class SubframeSum final : public SampleStage {
  public:
   void run(const StageContext& ctx, int exposure, const SampleBuffer& b, SampleValues&, TapSums& taps,
            float time_weight) const override {
@@ -23,7 +23,7 @@ class SubframeAverage final : public SampleStage {
   }
 };
 
-class SubframeAverageResult final : public PixelStage {
+class SubframeAverage final : public PixelStage {
  public:
   void run(const StageContext& ctx, Frame& frame) const override {
     const int w = ctx.width, h = ctx.height;
@@ -47,7 +47,7 @@ void register_subframe_average(StageRegistry& r) {
                   .writes = {"tap_a_<i>", "tap_b_<i>"},
                   .example = "default_pipeline = false\n[[pipeline]]\nstage = \"subframe_sum\"\n[[pipeline]]\nstage = "
                              "\"subframe_average\""},
-        StageRegistry::SampleFactory([](const StageParams&) { return std::make_unique<SubframeAverage>(); }));
+        StageRegistry::SampleFactory([](const StageParams&) { return std::make_unique<SubframeSum>(); }));
   r.add(StageInfo{.name = "subframe_average",
                   .kind = StageKind::pixel,
                   .summary =
@@ -57,7 +57,7 @@ void register_subframe_average(StageRegistry& r) {
                   .reads = {"tap_a_<i>", "tap_b_<i>"},
                   .writes = {"subframe_distance"},
                   .example = ""},
-        StageRegistry::PixelFactory([](const StageParams&) { return std::make_unique<SubframeAverageResult>(); }));
+        StageRegistry::PixelFactory([](const StageParams&) { return std::make_unique<SubframeAverage>(); }));
 }
 
 }  // namespace tof
