@@ -73,7 +73,7 @@ struct Setup {
     sensor.width = width;
     sensor.height = height;
     k = Intrinsics::from_sensor(sensor);
-    lens = std::make_unique<Lens>(k, false, 0.005, 2.0);
+    lens = std::make_unique<Lens>(k, LensOptions{});
     SamplingDesc sampling;
     sampling.spatial = spatial;
     pattern = SamplePattern::from_scene(sampling, sensor);

@@ -21,7 +21,9 @@ namespace {
 // The lens of the sensor; a distortion it cannot invert is reported at sensor.distortion.
 Lens make_lens(const SceneDesc& desc, const Intrinsics& intrinsics) {
   try {
-    return Lens(intrinsics, desc.sensor.depth_of_field, desc.sensor.aperture_mm * 1e-3, desc.sensor.focus_distance_m);
+    return Lens(intrinsics, LensOptions{.depth_of_field = desc.sensor.depth_of_field,
+                                        .aperture_diameter_m = desc.sensor.aperture_mm * 1e-3,
+                                        .focus_distance_m = desc.sensor.focus_distance_m});
   } catch (const InputError& e) {
     if (!e.loc().empty()) throw;
     throw InputError(desc.loc("sensor.distortion"), e.message());

@@ -40,7 +40,7 @@ Intrinsics strong_barrel() {
 
 TEST(Lens, RayTableReprojectsBelowAMicroPixel) {
   const Intrinsics k = strong_barrel();
-  Lens lens(k, false, 0.005, 2.0);
+  Lens lens(k, LensOptions{});
   ASSERT_TRUE(lens.distorted());
   double worst = 0;
   for (int v = 0; v < k.height; ++v)
@@ -73,7 +73,7 @@ TEST(Lens, FivePointIterationWouldNotBeEnough) {
     y = (yd - dy) / radial;
   }
   const double opencv_error = (opencv_project(k, x, y) - Eigen::Vector2d(0, 0)).norm();
-  Lens lens(k, false, 0.005, 2.0);
+  Lens lens(k, LensOptions{});
   Eigen::Vector2d xy = lens.undistort_pixel(0, 0);
   const double table_error = (opencv_project(k, xy.x(), xy.y()) - Eigen::Vector2d(0, 0)).norm();
   EXPECT_GT(opencv_error, 1e-3);
@@ -83,7 +83,7 @@ TEST(Lens, FivePointIterationWouldNotBeEnough) {
 TEST(Lens, FoldingDistortionIsRefused) {
   Intrinsics k = strong_barrel();
   k.distortion = {-2.0, 0, 0, 0, 0};  // r (1 - 2 r^2) turns back at r = 0.41, inside the image
-  EXPECT_THAT(test::input_error_of([&] { Lens(k, false, 0.005, 2.0); }), ::testing::HasSubstr("cannot be inverted"));
+  EXPECT_THAT(test::input_error_of([&] { Lens(k, LensOptions{}); }), ::testing::HasSubstr("cannot be inverted"));
 }
 
 TEST(SamplePattern, CentreAndStrata) {

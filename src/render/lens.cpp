@@ -31,8 +31,11 @@ Eigen::Vector2d distort(const std::array<double, 5>& k, const Eigen::Vector2d& p
   return out;
 }
 
-Lens::Lens(const Intrinsics& intrinsics, bool thin_lens, double aperture_m, double focus_distance_m)
-    : k_(intrinsics), thin_lens_(thin_lens), aperture_radius_m_(aperture_m / 2), focus_distance_m_(focus_distance_m) {
+Lens::Lens(const Intrinsics& intrinsics, const LensOptions& options)
+    : k_(intrinsics),
+      thin_lens_(options.depth_of_field),
+      aperture_radius_m_(options.aperture_diameter_m / 2),
+      focus_distance_m_(options.focus_distance_m) {
   for (double c : k_.distortion) distorted_ |= c != 0.0;
   table_.resize(size_t(k_.width) * k_.height);
   for (int v = 0; v < k_.height; ++v) {

@@ -12,11 +12,18 @@ namespace tof {
 // OpenCV's forward model: undistorted normalised (x, y) to distorted normalised coordinates.
 Eigen::Vector2d distort(const std::array<double, 5>& k, const Eigen::Vector2d& undistorted);
 
+// The thin lens in front of the pinhole model (used when `depth_of_field` is on).
+struct LensOptions {
+  bool depth_of_field = false;     // a thin lens: rays from the whole aperture, sharp at the focus
+  double aperture_diameter_m = 0;  // the entrance pupil's diameter
+  double focus_distance_m = 2.0;   // the distance (along the axis) that is in focus
+};
+
 class Lens {
  public:
   // Precomputes the undistorted direction of every pixel centre (the ray table). Throws
   // InputError when the distortion cannot be inverted somewhere in the image.
-  Lens(const Intrinsics& intrinsics, bool thin_lens, double aperture_m, double focus_distance_m);
+  Lens(const Intrinsics& intrinsics, const LensOptions& options);
 
   const Intrinsics& intrinsics() const { return k_; }
   bool distorted() const { return distorted_; }
