@@ -19,9 +19,10 @@ add_library(tof
   scene/pose.cpp
   scene/scene.cpp
   anim/track.cpp
+  scene/tracks.cpp
   render/camera.cpp
   render/camera_rays.cpp
-  render/schedule.cpp
+  sensor/schedule.cpp
   render/embree_device.cpp
   render/embree_renderer.cpp
   render/gather.cpp

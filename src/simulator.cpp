@@ -12,6 +12,7 @@
 #include "tof/render/ground_truth.h"
 #include "tof/io/channels.h"
 #include "tof/sensor/pipeline.h"
+#include "tof/scene/tracks.h"
 
 #include <tbb/enumerable_thread_specific.h>
 

@@ -5,8 +5,9 @@
 #include <cmath>
 
 #include "test_util.h"
+#include "tof/scene/tracks.h"
 #include "tof/anim/track.h"
-#include "tof/render/schedule.h"
+#include "tof/sensor/schedule.h"
 #include "tof/simulator.h"
 
 using namespace tof;

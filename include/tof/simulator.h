@@ -12,7 +12,7 @@
 #include "tof/render/lens.h"
 #include "tof/render/pixel_samples.h"
 #include "tof/render/renderer.h"
-#include "tof/render/schedule.h"
+#include "tof/sensor/schedule.h"
 #include "tof/scene/scene.h"
 
 namespace tof {

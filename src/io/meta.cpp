@@ -12,7 +12,7 @@
 #include "tof/io/atomic_file.h"
 #include "tof/io/channels.h"
 #include "tof/io/run_identity.h"
-#include "tof/render/schedule.h"
+#include "tof/sensor/schedule.h"
 
 namespace tof {
 namespace {

@@ -4,14 +4,6 @@
 
 namespace tof {
 
-Eigen::Affine3d Pose::matrix() const {
-  Eigen::Affine3d m = Eigen::Affine3d::Identity();
-  m.translate(position);
-  m.rotate(orientation);
-  m.scale(scale);
-  return m;
-}
-
 Eigen::Quaterniond to_quaternion(const AxisAngle& aa) {
   return Eigen::Quaterniond(Eigen::AngleAxisd(aa.angle_deg * M_PI / 180.0, to_eigen(aa.axis).normalized()));
 }

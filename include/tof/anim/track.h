@@ -6,7 +6,7 @@
 
 #include <Eigen/Geometry>
 
-#include "tof/scene/pose.h"
+#include "tof/anim/pose.h"
 
 namespace tof {
 
@@ -46,13 +46,5 @@ Eigen::Vector3d catmull_rom(const std::vector<double>& times, const std::vector<
 Eigen::Quaterniond squad(const std::vector<Eigen::Quaterniond>& q, const std::vector<Eigen::Quaterniond>& controls,
                          size_t k, double s);
 std::vector<Eigen::Quaterniond> squad_controls(const std::vector<Eigen::Quaterniond>& q);
-
-// The object's track from the scene file: keys filled from the static pose.
-PoseTrack object_track(const ObjectDesc& object);
-// The camera rig's track. A key's orientation comes from its own look_at / orientation, else
-// from the static look_at point (the camera keeps looking at it) or static orientation.
-PoseTrack camera_track(const CameraDesc& camera);
-// An illuminator's offset in the rig frame over time (position only).
-PoseTrack light_track(const LightDesc& light);
 
 }  // namespace tof

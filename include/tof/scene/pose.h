@@ -1,19 +1,11 @@
 #pragma once
-// Rigid poses with scale, and the conversions from the scene file's descriptions.
+// Poses from the scene file's descriptions (Pose itself is in anim/pose.h).
 #include <Eigen/Geometry>
 
+#include "tof/anim/pose.h"
 #include "tof/scene/scene_desc.h"
 
 namespace tof {
-
-struct Pose {
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();
-  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();
-  Eigen::Vector3d scale = Eigen::Vector3d::Ones();
-
-  // object -> world: scale first, then rotate, then translate.
-  Eigen::Affine3d matrix() const;
-};
 
 Eigen::Quaterniond to_quaternion(const AxisAngle& aa);
 

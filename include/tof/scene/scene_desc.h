@@ -11,6 +11,7 @@
 #include <variant>
 #include <vector>
 
+#include "tof/anim/pose.h"  // Interpolation, RotationInterpolation
 #include "tof/core/source_loc.h"
 
 namespace tof {
@@ -133,9 +134,6 @@ struct PoseKey {
   std::optional<Vec3d> look_at;  // camera only
   std::optional<Vec3d> up;       // camera only
 };
-
-enum class Interpolation { linear, catmull_rom };
-enum class RotationInterpolation { slerp, squad };
 
 // `from_model = { object, name }`: a camera ([camera]) or lights ([[light]]) a model file
 // defines, placed by its object's pose; `name` empty: the file's first camera, or all its lights.

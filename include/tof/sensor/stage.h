@@ -13,7 +13,7 @@
 
 #include "tof/core/frame.h"
 #include "tof/render/renderer.h"
-#include "tof/render/schedule.h"
+#include "tof/sensor/schedule.h"
 #include "tof/scene/scene_desc.h"
 
 namespace tof {

@@ -1,4 +1,4 @@
-#include "tof/render/schedule.h"
+#include "tof/sensor/schedule.h"
 
 #include <algorithm>
 #include <cmath>
