@@ -3,6 +3,8 @@ add_library(tof
   core/text.cpp
   core/stop.cpp
   scene/scene_desc.cpp
+  scene/overrides.cpp
+  scene/scene_save.cpp
   scene/sensor_presets.cpp
   scene/texture_image.cpp
   scene/toml_reader.cpp

@@ -22,6 +22,7 @@
 #include "tof/scene/sensor_presets.h"
 #include "tof/io/npy.h"
 #include "tof/scene/texture_image.h"
+#include "scene_text.h"
 #include "toml_reader.h"
 
 namespace tof {
@@ -31,19 +32,6 @@ SourceLoc SceneDesc::loc(const std::string& dotted_key) const {
   auto it = locations.find(dotted_key);
   if (it != locations.end()) return it->second;
   return SourceLoc{path, 0, 0};
-}
-
-Override parse_override(const std::string& key_equals_value) {
-  auto eq = key_equals_value.find('=');
-  if (eq == std::string::npos || eq == 0)
-    throw InputError(fmt::format("--set expects KEY=VALUE, got '{}'", key_equals_value));
-  return {key_equals_value.substr(0, eq), key_equals_value.substr(eq + 1)};
-}
-
-Override removal_of(const std::string& key) {
-  if (key.empty() || key.find('=') != std::string::npos)
-    throw InputError(fmt::format("--unset expects a KEY (a dotted path, no value), got '{}'", key));
-  return {key, "", true};
 }
 
 namespace {
@@ -59,106 +47,6 @@ constexpr double kDefaultFNumber = 1.4;
 constexpr long long kMaxBounces = 16;
 constexpr long long kMaxIndirectSamples = 65536;
 constexpr long long kMaxTransientBins = 65536;
-
-std::vector<std::string> split(const std::string& s, char sep) {
-  std::vector<std::string> parts;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, sep)) parts.push_back(item);
-  return parts;
-}
-
-// The scene's arrays of tables ([[light]], [[object]], ...), addressed by index or name.
-bool is_table_array(const std::string& key) {
-  return key == "light" || key == "object" || key == "exposure" || key == "pipeline";
-}
-
-// Puts an override into the parsed document before it is read, so that it is checked exactly
-// like a value written in the file. Arrays of tables are addressed by index or by `name`:
-// object.0.nir_reflectivity or object.wall.nir_reflectivity.
-void apply_override(toml::table& root, const Override& o) {
-  const std::string origin = o.origin();
-  toml::table parsed;
-  if (!o.remove) {
-    try {
-      parsed = toml::parse("v = " + o.value, origin);
-    } catch (const toml::parse_error&) {
-      // A bare word such as `square` is a string.
-      parsed = toml::parse("v = \"\"", origin);
-      parsed.insert_or_assign("v", o.value);
-    }
-  }
-  std::vector<std::string> parts = split(o.key, '.');
-  if (parts.empty() || std::any_of(parts.begin(), parts.end(), [](auto& p) { return p.empty(); }))
-    throw InputError(SourceLoc{origin}, fmt::format("'{}' is not a dotted key path", o.key));
-
-  toml::table* table = &root;
-  for (size_t i = 0; i + 1 < parts.size(); ++i) {
-    toml::node* child = table->get(parts[i]);
-    if (!child && table == &root && is_table_array(parts[i]) && i + 2 < parts.size()) {
-      // A scene without [[light]] has one default light at the camera: light.0 addresses it.
-      if (parts[i] == "light" && parts[i + 1] == "0") {
-        toml::array lights;
-        lights.push_back(toml::table{});
-        table->insert(parts[i], std::move(lights));
-        child = table->get(parts[i]);
-      } else {
-        throw InputError(SourceLoc{origin},
-                         fmt::format("the scene has no [[{}]] tables, so {}.{} matches nothing{}", parts[i], parts[i],
-                                     parts[i + 1], parts[i] == "light" ? " (its one default light is light.0)" : ""));
-      }
-    }
-    if (!child && o.remove)
-      throw InputError(SourceLoc{origin},
-                       fmt::format("the scene has no {}", fmt::join(parts.begin(), parts.begin() + long(i) + 1, ".")));
-    if (!child) {
-      table->insert(parts[i], toml::table{});
-      child = table->get(parts[i]);
-    }
-    if (auto t = child->as_table()) {
-      table = t;
-      continue;
-    }
-    auto arr = child->as_array();
-    if (!arr) throw InputError(SourceLoc{origin}, fmt::format("'{}' is not a table", parts[i]));
-    if (i + 2 >= parts.size())
-      throw InputError(SourceLoc{origin}, fmt::format("{} is a list: address an element as {}.INDEX.KEY or {}.NAME.KEY",
-                                                      parts[i], parts[i], parts[i]));
-    const std::string& selector = parts[++i];
-    toml::table* element = nullptr;
-    bool is_index = !selector.empty() && std::all_of(selector.begin(), selector.end(), ::isdigit);
-    // By index, by `name`, or (pipeline entries) by the stage's name when one entry has it.
-    std::vector<toml::table*> by_stage;
-    for (size_t k = 0; k < arr->size(); ++k) {
-      auto t = arr->get(k)->as_table();
-      if (!t) continue;
-      bool match = is_index ? (k == std::stoul(selector))
-                            : (t->get("name") && t->get("name")->value_or(std::string()) == selector);
-      if (match) element = t;
-      if (!is_index && parts[i - 1] == "pipeline" && t->get("stage") &&
-          t->get("stage")->value_or(std::string()) == selector)
-        by_stage.push_back(t);
-    }
-    if (!element && by_stage.size() > 1)
-      throw InputError(SourceLoc{origin},
-                       fmt::format("pipeline.{} is ambiguous: {} entries run that stage (give them names, "
-                                   "or use an index from 0)",
-                                   selector, by_stage.size()));
-    if (!element && by_stage.size() == 1) element = by_stage[0];
-    if (!element)
-      throw InputError(SourceLoc{origin},
-                       fmt::format("{}.{} matches no element (use an index from 0 or a name{})", parts[i - 1], selector,
-                                   parts[i - 1] == "pipeline" ? ", or a stage's name" : ""));
-    table = element;
-  }
-  if (o.remove) {
-    if (!table->contains(parts.back()))
-      throw InputError(SourceLoc{origin}, fmt::format("the scene has no {} to remove", o.key));
-    table->erase(parts.back());
-    return;
-  }
-  table->insert_or_assign(parts.back(), std::move(*parsed.get("v")));
-}
 
 AxisAngle read_axis_angle(const toml::node& n, const std::string& path, std::map<std::string, SourceLoc>& locs) {
   auto t = n.as_table();
@@ -1147,8 +1035,6 @@ SceneDesc parse_scene_text(const std::string& text, const std::string& path, con
   return parse_toml(text, path, overrides);
 }
 
-namespace {
-
 std::string read_scene_text(const std::string& path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw InputError(SourceLoc{path}, "no such scene file");
@@ -1160,41 +1046,8 @@ std::string read_scene_text(const std::string& path) {
   return ss.str();
 }
 
-// A relative path written in a scene in `from` (a folder), as seen from folder `to`.
-std::string rebase(const std::string& path, const fs::path& from, const fs::path& to) {
-  if (fs::path(path).is_absolute()) return path;
-  const fs::path absolute = fs::absolute(from / path).lexically_normal();
-  const fs::path relative = absolute.lexically_relative(fs::absolute(to).lexically_normal());
-  return relative.empty() ? absolute.string() : relative.string();
-}
-
-void rebase_paths(toml::table& root, const char* array_key, const char* path_key, const fs::path& from,
-                  const fs::path& to) {
-  auto* arr = root[array_key].as_array();
-  if (!arr) return;
-  for (auto& element : *arr)
-    if (auto* t = element.as_table())
-      if (auto* value = t->get_as<std::string>(path_key)) t->insert_or_assign(path_key, rebase(value->get(), from, to));
-}
-
-}  // namespace
-
 SceneDesc parse_scene_file(const std::string& path, const std::vector<Override>& overrides) {
   return parse_toml(read_scene_text(path), path, overrides);
-}
-
-std::string edited_scene_text(const std::string& path, const std::vector<Override>& overrides,
-                              const std::string& target_directory) {
-  const SceneDesc checked = parse_scene_file(path, overrides);  // refuses what render would refuse
-  toml::table root = toml::parse(read_scene_text(path), path);
-  for (const auto& o : overrides) apply_override(root, o);
-  rebase_paths(root, "object", "file", checked.directory, target_directory);
-  rebase_paths(root, "pipeline", "plugin", checked.directory, target_directory);
-  rebase_paths(root, "pipeline", "delay_map", checked.directory, target_directory);
-  rebase_paths(root, "light", "profile_file", checked.directory, target_directory);
-  std::ostringstream out;
-  out << "# written by tofsim view from " << path << "\n" << root << "\n";
-  return out.str();
 }
 
 }  // namespace tof
