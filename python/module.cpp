@@ -16,6 +16,7 @@
 #include "tof/io/meta.h"
 #include "tof/io/output.h"
 #include "tof/sensor/registry.h"
+#include "tof/render_job.h"
 #include "tof/simulator.h"
 
 namespace py = pybind11;
@@ -201,14 +202,17 @@ A scene ready to simulate: Simulator(path, overrides=None, seed=0).
 
 path       the scene file (TOML, format = 1; see docs/scene-format.md)
 overrides  dict of dotted key -> value, like --set: {"sensor.noise": False,
-           "object.wall.nir_reflectivity": 0.3, "sensor.resolution": [320, 240]}
+           "object.wall.nir_reflectivity": 0.3, "sensor.resolution": [320, 240]};
+           numpy values are taken as Python ones, None removes a key (like --unset)
 seed       seed of every random process; the same seed gives the same bytes
 
 Raises SceneError (a ValueError) with FILE:LINE:COL for anything wrong in the scene.)doc")
       .def(py::init([](const std::string& path, const py::object& overrides, uint64_t seed) {
              std::vector<Override> o = overrides_of(overrides);
              py::gil_scoped_release release;
-             return std::make_shared<Simulator>(parse_scene_file(path, o), seed);
+             SceneDesc desc = parse_scene_file(path, o);
+             check_frame_fits_memory(desc);  // as tofsim render: before anything is loaded
+             return std::make_shared<Simulator>(std::move(desc), seed);
            }),
            py::arg("path"), py::arg("overrides") = py::none(), py::arg("seed") = 0)
       .def_property_readonly("frame_count", &Simulator::frame_count, "Frames of the sequence (sequence.frames).")
@@ -262,22 +266,17 @@ writing into it; removes temporary files a killed run left there.)doc")
           "write_frames",
           [](const Simulator& sim, const std::string& out_dir, const std::vector<int>& frames,
              const py::object& channels, const std::vector<std::string>& formats, bool resume) {
-            const auto selected = selected_channels(sim, channels);
-            OutputDirectory out = output_of(sim, out_dir, selected, formats);
-            const RunInfo run{sim.seed(), selected, sim.phase_unit(), formats};
-            std::vector<int> written;
-            py::gil_scoped_release release;
+            RenderJob job;
+            job.output = out_dir;
+            job.frames = frames;
+            job.channels = selected_channels(sim, channels);
+            job.formats = formats;
+            job.resume = resume;
             // Shared: the workers of one distributed run write side by side, but never beside a
             // render or into another run's folder.
-            const nlohmann::json head = make_meta(sim.desc(), sim.intrinsics(), run, false);
-            const FolderLock lock = out.claim(head, FolderLock::Mode::shared);
-            if (!out.has_meta()) out.write_meta(head, sim.desc(), sim.seed());
-            for (int f : frames) {
-              if (resume && out.frame_complete(f)) continue;
-              out.write_frame(sim.render(f));
-              written.push_back(f);
-            }
-            return written;
+            job.lock = FolderLock::Mode::shared;
+            py::gil_scoped_release release;
+            return run_render_job(sim, job).rendered;
           },
           py::arg("out_dir"), py::arg("frames"), py::arg("channels") = py::none(),
           py::arg("formats") = std::vector<std::string>{"npy"}, py::arg("resume") = true, R"doc(

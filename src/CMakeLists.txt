@@ -58,6 +58,7 @@ add_library(tof
   io/formats/ply_format.cpp
   io/formats/preview_format.cpp
   simulator.cpp
+  render_job.cpp
   sensor/registry.cpp
   sensor/pipeline.cpp
   sensor/plugin.cpp

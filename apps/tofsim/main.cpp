@@ -30,6 +30,7 @@
 #include "tof/scene/sensor_presets.h"
 #include "tof/sensor/plugin.h"
 #include "tof/sensor/registry.h"
+#include "tof/render_job.h"
 #include "tof/simulator.h"
 #include "tof/viewer/viewer.h"
 
@@ -117,36 +118,9 @@ std::vector<std::string> select_channels(const std::string& list, const tof::Sim
   }
 }
 
-// A frame's buffers must fit in memory, else it is bad input (exit 2),
-// found before any work rather than as an allocation failure halfway through.
-void check_frame_fits_memory(const tof::SceneDesc& scene) {
-  const double images = scene.exposures.empty() ? scene.sensor.phases : double(scene.exposures.size());
-  // Per pixel: the ground truth (28 bytes), the tap sums and their channels (2 x 2 x 4 bytes
-  // per phase image), the phase images (4 each), intensity, amplitude, distance, depth,
-  // valid, saturated (18), and one channel's encoded copy on its way to disk (12).
-  const double bytes_per_pixel = 28 + images * (16 + 4) + 18 + 12;
-  const double needed = double(scene.sensor.width) * scene.sensor.height * bytes_per_pixel;
-  const double physical = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE));
-  if (scene.transient) {
-    // Its histogram, the channel it becomes and that channel's encoded copy: 12 bytes a bin.
-    const double transient = double(scene.sensor.width) * scene.sensor.height * scene.transient->bins * 12.0;
-    if (physical > 0 && needed + transient > 0.75 * physical)
-      throw tof::InputError(scene.loc("transient.bins"),
-                            fmt::format("a {}x{} transient of {} bins needs {:.1f} GiB, more than this machine's "
-                                        "memory allows ({:.1f} GiB): fewer bins or a smaller resolution",
-                                        scene.sensor.width, scene.sensor.height, scene.transient->bins,
-                                        (needed + transient) / (1 << 30), physical / (1 << 30)));
-  }
-  if (physical > 0 && needed > 0.75 * physical)
-    throw tof::InputError(
-        scene.loc("sensor.resolution"),
-        fmt::format("a {}x{} frame needs {:.1f} GiB, more than this machine's memory allows ({:.1f} GiB)",
-                    scene.sensor.width, scene.sensor.height, needed / (1 << 30), physical / (1 << 30)));
-}
-
 int run_validate(const Options& o) {
   tof::SceneDesc desc = tof::parse_scene_file(o.scene, overrides_of(o));
-  check_frame_fits_memory(desc);
+  tof::check_frame_fits_memory(desc);
   tof::Simulator sim(std::move(desc));
   std::printf("%s: valid: %d object(s), %zu triangles, %dx%d, %d frame(s)\n", o.scene.c_str(),
               int(sim.scene().objects.size()), sim.scene().triangle_count(), sim.intrinsics().width,
@@ -179,54 +153,36 @@ int run_render(const Options& o) {
   const auto started = clock::now();
   // Everything that can be wrong with the input is checked before the first file is written.
   tof::SceneDesc desc = tof::parse_scene_file(o.scene, overrides_of(o));
-  const std::vector<int> asked = parse_frames(o.frames, desc.sequence.frames);
-  check_frame_fits_memory(desc);
+  tof::RenderJob job;
+  job.frames = parse_frames(o.frames, desc.sequence.frames);
+  tof::check_frame_fits_memory(desc);
   tof::Simulator sim(std::move(desc), o.seed);
-  std::vector<std::string> channels = select_channels(o.channels, sim);
-  tof::OutputDirectory out(sim.export_context(o.output, channels), split_list(o.formats));
-
-  tof::RunInfo run{o.seed, channels, sim.phase_unit(), split_list(o.formats)};
-  // One writer per folder, and never another run's folder (held until the last file is written).
-  const nlohmann::json meta_head = tof::make_meta(sim.desc(), sim.intrinsics(), run, false);
-  const tof::FolderLock lock = out.claim(meta_head, tof::FolderLock::Mode::exclusive);
-  out.write_meta(meta_head, sim.desc(), o.seed);
-  std::vector<int> todo;
-  for (int f : asked)
-    if (!(o.resume && out.frame_complete(f))) todo.push_back(f);
-  const int skipped = int(asked.size() - todo.size());
-
+  job.output = o.output;
+  job.channels = select_channels(o.channels, sim);
+  job.formats = split_list(o.formats);
+  job.resume = o.resume;
+  job.stop = [] { return g_stop_signal != 0; };
   std::optional<tof::Progress> progress;
-  if (!o.quiet) progress.emplace(int(todo.size()), ::isatty(STDERR_FILENO) == 1, stderr);
-  // Two writers: encoding (EXR, PNG) and the disk overlap the next frame's rendering.
-  tof::BackgroundWriter writer([&](const tof::Frame& frame) { out.write_frame(frame); }, 2, 2);
-  int rendered = 0;
-  for (int f : todo) {
-    if (g_stop_signal) break;
-    tof::Frame frame;
-    try {
-      frame = sim.render(f, [] { return g_stop_signal != 0; });  // stops between exposures
-    } catch (const tof::Cancelled&) {
-      break;  // the frame in flight is dropped
-    }
-    if (g_stop_signal) break;
-    writer.push(std::move(frame));
-    ++rendered;
+  job.starting = [&](int to_render) {
+    if (!o.quiet) progress.emplace(to_render, ::isatty(STDERR_FILENO) == 1, stderr);
+  };
+  job.frame_rendered = [&](int) {
     if (progress) progress->frame_done();
-  }
-  writer.finish();
+  };
+  const tof::RenderJobResult result = tof::run_render_job(sim, job);
   if (progress) progress->finish();
   if (g_stop_signal) {
     std::fprintf(stderr, "tofsim: stopped by %s after %d frame(s); every file written is complete\n",
-                 g_stop_signal == SIGINT ? "SIGINT" : "SIGTERM", writer.written());
+                 g_stop_signal == SIGINT ? "SIGINT" : "SIGTERM", result.written);
     return 128 + g_stop_signal;
   }
   const double seconds = std::chrono::duration<double>(clock::now() - started).count();
   if (!o.quiet)
     std::printf(
-        "tofsim: rendered %d frame(s)%s of %s (%dx%d, %zu objects, %zu triangles, %zu channels) into %s in %.2f s\n",
-        rendered, skipped ? fmt::format(", skipped {} complete", skipped).c_str() : "", o.scene.c_str(),
-        sim.intrinsics().width, sim.intrinsics().height, sim.scene().objects.size(), sim.scene().triangle_count(),
-        channels.size(), o.output.c_str(), seconds);
+        "tofsim: rendered %zu frame(s)%s of %s (%dx%d, %zu objects, %zu triangles, %zu channels) into %s in %.2f s\n",
+        result.rendered.size(), result.skipped ? fmt::format(", skipped {} complete", result.skipped).c_str() : "",
+        o.scene.c_str(), sim.intrinsics().width, sim.intrinsics().height, sim.scene().objects.size(),
+        sim.scene().triangle_count(), job.channels.size(), o.output.c_str(), seconds);
   return kExitOk;
 }
 
@@ -315,7 +271,7 @@ int main(int argc, char** argv) {
     if (*view) {
       // A bad scene is bad input on the terminal, before any window opens.
       tof::SceneDesc desc = tof::parse_scene_file(o.scene, overrides_of(o));
-      check_frame_fits_memory(desc);
+      tof::check_frame_fits_memory(desc);
       if (view_frame >= desc.sequence.frames)
         throw tof::InputError(
             fmt::format("--frame {}: the sequence has frames 0 .. {}", view_frame, desc.sequence.frames - 1));

@@ -236,6 +236,14 @@ bin_m = 0.1
         with self.assertRaisesRegex(tofsim.SceneError, r"--unset sensor.fovdeg: error: the scene has no sensor.fovdeg"):
             tofsim.Simulator(self.scene(), overrides={"sensor.fovdeg": None})
 
+    def test_a_frame_too_large_for_the_memory_is_a_scene_error(self):
+        with open("/proc/meminfo") as f:
+            total_bytes = int(f.readline().split()[1]) * 1024
+        if 16384 * 16384 * 126 <= 0.75 * total_bytes:
+            self.skipTest("this machine could hold the frame")
+        with self.assertRaisesRegex(tofsim.SceneError, r"frame needs .* GiB, more than this machine's memory allows"):
+            tofsim.Simulator(self.scene(), overrides={"sensor.resolution": [16384, 16384]})
+
     def test_help_is_useful(self):
         text = pydoc.render_doc(tofsim)
         for word in ["Simulator", "render", "register_stage", "SceneError", "render_on_dask", "frame_count", "meta",
