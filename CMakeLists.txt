@@ -37,6 +37,17 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers -Werror=return-type)
+# CI builds with warnings as errors (.ci/run sets TOF_WERROR in the environment); a user's
+# build with another compiler version does not fail on a new warning.
+if(DEFINED ENV{TOF_WERROR})
+  set(TOF_WERROR_DEFAULT ON)
+else()
+  set(TOF_WERROR_DEFAULT OFF)
+endif()
+option(TOF_WERROR "Treat compiler warnings as errors" ${TOF_WERROR_DEFAULT})
+if(TOF_WERROR)
+  add_compile_options(-Werror)
+endif()
 # sqrt without the errno branch, so that the lane loops vectorise; results are unchanged
 # (IEEE sqrt is exact either way, and nothing reads errno).
 add_compile_options(-fno-math-errno)

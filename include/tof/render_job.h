@@ -18,17 +18,17 @@ namespace tof {
 void check_frame_fits_memory(const SceneDesc& scene);
 
 struct RenderJob {
-  std::string output;                  // the output folder (created when missing)
-  std::vector<int> frames;             // what to render, in order
-  std::vector<std::string> channels;   // empty: the simulator's default channels
+  std::string output;                 // the output folder (created when missing)
+  std::vector<int> frames;            // what to render, in order
+  std::vector<std::string> channels;  // empty: the simulator's default channels
   std::vector<std::string> formats = {"npy"};
-  bool resume = false;                 // skip frames whose files are all complete
+  bool resume = false;  // skip frames whose files are all complete
   // exclusive: one render per folder (tofsim render); shared: several processes write
   // disjoint frames side by side (render_on_dask), and meta.json is written when missing.
   FolderLock::Mode lock = FolderLock::Mode::exclusive;
-  int writer_threads = 2;              // encoding and the disk overlap the next frame's rendering
+  int writer_threads = 2;  // encoding and the disk overlap the next frame's rendering
   int queued_frames = 2;
-  std::function<bool()> stop;          // asked between frames and exposures; true stops the job
+  std::function<bool()> stop;                     // asked between frames and exposures; true stops the job
   std::function<void(int frames)> starting;       // once the folder is claimed: how many frames will render
   std::function<void(int frame)> frame_rendered;  // after each frame is handed to the writers
 };

@@ -356,7 +356,7 @@ TOF_LANE_LOOP void light_lanes(Lanes& __restrict l, const float* __restrict ligh
     const bool in_cone = (same ? l.cos_axis[k] : emission_off) >= cone_cos;
     l.light_distance[k] = hit ? (same ? l.t[k] : d) : 0.0f;
     l.light_cos[k] = hit ? (same ? cos_ray : cos_off) : 0.0f;
-    l.light_visible[k] = hit & in_cone ? (same ? 1 : visible_off) : 0;
+    l.light_visible[k] = (hit & in_cone) ? (same ? 1 : visible_off) : 0;
   }
 }
 
