@@ -2,7 +2,7 @@
 # clang-tidy (.clang-tidy) over the library, the program and the viewer, from the build's
 # compile database (CMAKE_EXPORT_COMPILE_COMMANDS is on):
 #   ./scripts/tidy.sh [BUILD_DIR] [FILE...]
-# About 20 minutes for everything on two cores; name files to check a few.
+# Slow over everything (each file is compiled again with the checks): name files to check a few.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}

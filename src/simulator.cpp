@@ -224,14 +224,14 @@ std::vector<std::string> Simulator::available_channels() const {
 
 std::vector<std::string> Simulator::default_channels() const {
   const std::vector<std::string> available = available_channels();
+  const std::vector<std::string> standard = contract_channels(phase_images());
   std::vector<std::string> out;
-  for (const auto& c : contract_channels(phase_images()))
+  for (const auto& c : standard)
     if (std::find(available.begin(), available.end(), c) != available.end()) out.push_back(c);
   // A scene that asks for a transient gets it written.
   if (std::find(available.begin(), available.end(), "transient") != available.end()) out.push_back("transient");
   // So do the channels its stages add (an expression's output, a plugin's), but not the
   // intermediates every pipeline has (taps, the saturation mask) or part_id, which is asked for.
-  const std::vector<std::string> standard = contract_channels(phase_images());
   for (const auto& c : available) {
     const bool intermediate = c.rfind("tap_a_", 0) == 0 || c.rfind("tap_b_", 0) == 0 || c == "saturated" ||
                               c == "part_id" || c == "transient";

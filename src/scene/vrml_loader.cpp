@@ -164,24 +164,32 @@ Eigen::Affine3d matrix_of_path(SoPath* path) {
   return to_eigen(action.getMatrix());
 }
 
+// The deepest animated Transform on `path`: how many nodes lead to it (0: none) and the child
+// indices down to it (one key per DEF/USE instance).
+std::pair<int, std::vector<int>> deepest_animated(const Traversal& t, const SoPath* path) {
+  for (int i = path->getLength() - 1; i >= 0; --i) {
+    if (!t.animated.count(path->getNode(i))) continue;
+    std::vector<int> key;
+    for (int j = 1; j <= i; ++j) key.push_back(path->getIndex(j));
+    return {i + 1, std::move(key)};
+  }
+  return {0, {}};
+}
+
 // The part the shape being traversed belongs to.
 PartBuild& current_part(Traversal& t, SoCallbackAction* action) {
   const SoPath* path = action->getCurPath();
-  for (int i = path->getLength() - 1; i >= 0; --i) {
-    if (!t.animated.count(path->getNode(i))) continue;
-    std::vector<int> key;  // child indices down to the Transform: one per DEF/USE instance
-    for (int j = 1; j <= i; ++j) key.push_back(path->getIndex(j));
-    auto [it, inserted] = t.part_by_path.try_emplace(key, t.parts.size());
-    if (inserted) {
-      PartBuild part;
-      part.prefix = path->copy(0, i + 1);
-      part.prefix->ref();
-      part.inverse_frame = matrix_of_path(part.prefix).inverse();
-      t.parts.push_back(std::move(part));
-    }
-    return t.parts[it->second];
+  auto [length, key] = deepest_animated(t, path);
+  if (length == 0) return t.parts[0];
+  auto [it, inserted] = t.part_by_path.try_emplace(key, t.parts.size());
+  if (inserted) {
+    PartBuild part;
+    part.prefix = path->copy(0, length);
+    part.prefix->ref();
+    part.inverse_frame = matrix_of_path(part.prefix).inverse();
+    t.parts.push_back(std::move(part));
   }
-  return t.parts[0];
+  return t.parts[it->second];
 }
 
 // A Viewpoint or light at `local` under the current transforms: in the file's frame, or in the
@@ -189,19 +197,15 @@ PartBuild& current_part(Traversal& t, SoCallbackAction* action) {
 ModelAnchor anchor_here(Traversal& t, SoCallbackAction* action, const Eigen::Affine3d& local) {
   const Eigen::Affine3d in_file = to_eigen(action->getModelMatrix()) * local;
   const SoPath* path = action->getCurPath();
-  for (int i = path->getLength() - 1; i >= 0; --i) {
-    if (!t.animated.count(path->getNode(i))) continue;
-    std::vector<int> key;
-    for (int j = 1; j <= i; ++j) key.push_back(path->getIndex(j));
-    auto [it, inserted] = t.anchor_by_path.try_emplace(key, int(t.anchor_prefixes.size()));
-    if (inserted) {
-      SoPath* prefix = path->copy(0, i + 1);
-      prefix->ref();
-      t.anchor_prefixes.push_back(prefix);
-    }
-    return ModelAnchor{matrix_of_path(t.anchor_prefixes[size_t(it->second)]).inverse() * in_file, it->second};
+  auto [length, key] = deepest_animated(t, path);
+  if (length == 0) return ModelAnchor{in_file, -1};
+  auto [it, inserted] = t.anchor_by_path.try_emplace(key, int(t.anchor_prefixes.size()));
+  if (inserted) {
+    SoPath* prefix = path->copy(0, length);
+    prefix->ref();
+    t.anchor_prefixes.push_back(prefix);
   }
-  return ModelAnchor{in_file, -1};
+  return ModelAnchor{matrix_of_path(t.anchor_prefixes[size_t(it->second)]).inverse() * in_file, it->second};
 }
 
 uint32_t intern_material(PartBuild& part, const Material& m) {

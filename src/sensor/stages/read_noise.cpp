@@ -11,16 +11,13 @@ namespace tof {
 namespace {
 
 // The stage's own read_noise_e, else the sensor's (its table's default, -1, says "the sensor's").
-double read_noise_of(const StageParams& p, const SceneDesc& scene) {
-  const double own = p.number("read_noise_e");
-  return own >= 0 ? own : scene.sensor.read_noise_e;
-}
+double read_noise_of(double own_e, const SceneDesc& scene) { return own_e >= 0 ? own_e : scene.sensor.read_noise_e; }
 
 class ReadNoise final : public PixelStage {
  public:
   explicit ReadNoise(double sigma_e) : sigma_e_(sigma_e) {}
   void run(const StageContext& ctx, Frame& frame) const override {
-    const double sigma = sigma_e_ >= 0 ? sigma_e_ : ctx.scene->sensor.read_noise_e;
+    const double sigma = read_noise_of(sigma_e_, *ctx.scene);
     if (!ctx.scene->sensor.noise || sigma == 0) return;
     const size_t pixels = size_t(ctx.width) * ctx.height;
     for_each_tap(ctx, frame, [&](float* t, size_t image, int tap) {
@@ -49,7 +46,7 @@ void register_read_noise(StageRegistry& r) {
       .example = ""};
   info.tap_model = [](const StageParams& p, const SceneDesc& scene) {
     TapModel m;
-    const double sigma = read_noise_of(p, scene);
+    const double sigma = read_noise_of(p.number("read_noise_e"), scene);
     if (scene.sensor.noise) m.variance_e2 = sigma * sigma;
     return m;
   };
