@@ -18,3 +18,6 @@ set_target_properties(multipath_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJ
 add_executable(frame_bench frame_bench.cpp)
 target_link_libraries(frame_bench PRIVATE tof benchmark::benchmark embree TBB::tbb)
 set_target_properties(frame_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+add_executable(edit_bench edit_bench.cpp)
+target_link_libraries(edit_bench PRIVATE tof tof_viewer benchmark::benchmark)
+set_target_properties(edit_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)

@@ -15,6 +15,7 @@
 #include <fstream>
 #include <string>
 
+#include "grid_model.h"
 #include "tof/render/embree_renderer.h"
 #include "tof/scene/model_loader.h"
 #include "tof/scene/scene.h"
@@ -32,35 +33,15 @@ struct Files {
     ply = dir + "/grid.ply";
     wrl = dir + "/grid.wrl";
     const int n = kQuads + 1;
-    auto height = [](int i, int j) { return 0.05f * float(std::sin(i * 0.05) * std::cos(j * 0.07)); };
-    {
-      std::ofstream f(ply, std::ios::binary);
-      f << "ply\nformat binary_little_endian 1.0\nelement vertex " << n * n
-        << "\nproperty float x\nproperty float y\nproperty float z\nelement face " << 2 * kQuads * kQuads
-        << "\nproperty list uchar int vertex_indices\nend_header\n";
-      for (int j = 0; j < n; ++j)
-        for (int i = 0; i < n; ++i) {
-          float p[3] = {i / float(kQuads), j / float(kQuads), height(i, j)};
-          f.write(reinterpret_cast<char*>(p), sizeof p);
-        }
-      for (int j = 0; j < kQuads; ++j)
-        for (int i = 0; i < kQuads; ++i) {
-          int a = j * n + i, b = a + 1, c = a + n + 1, d = a + n;
-          unsigned char three = 3;
-          int t1[3] = {a, b, c}, t2[3] = {a, c, d};
-          f.write(reinterpret_cast<char*>(&three), 1);
-          f.write(reinterpret_cast<char*>(t1), sizeof t1);
-          f.write(reinterpret_cast<char*>(&three), 1);
-          f.write(reinterpret_cast<char*>(t2), sizeof t2);
-        }
-    }
+    tof_bench::write_grid_ply(ply, kQuads);
     {
       std::FILE* f = std::fopen(wrl.c_str(), "w");
       std::fprintf(f,
                    "#VRML V2.0 utf8\nShape {\n appearance Appearance { material Material { } }\n"
                    " geometry IndexedFaceSet {\n  coord Coordinate { point [\n");
       for (int j = 0; j < n; ++j)
-        for (int i = 0; i < n; ++i) std::fprintf(f, "%g %g %g,\n", i / float(kQuads), j / float(kQuads), height(i, j));
+        for (int i = 0; i < n; ++i)
+          std::fprintf(f, "%g %g %g,\n", i / float(kQuads), j / float(kQuads), tof_bench::grid_height(i, j));
       std::fprintf(f, "] }\n  coordIndex [\n");
       for (int j = 0; j < kQuads; ++j)
         for (int i = 0; i < kQuads; ++i) {

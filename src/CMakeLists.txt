@@ -27,6 +27,7 @@ add_library(tof
   sensor/schedule.cpp
   render/embree_device.cpp
   render/embree_renderer.cpp
+  render/mesh_bvh.cpp
   render/gather.cpp
   render/ground_truth.cpp
   render/lens.cpp

@@ -19,6 +19,7 @@ add_executable(tof_tests
   texture_test.cpp
   from_model_test.cpp
   static_frame_test.cpp
+  image_stats_test.cpp
   test_util.cpp
 )
 target_link_libraries(tof_tests PRIVATE tof tof_viewer GTest::gtest_main assimp::assimp ZLIB::ZLIB OpenEXR::OpenEXR)

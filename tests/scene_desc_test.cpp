@@ -289,6 +289,39 @@ TEST(SceneDesc, UnsetRemovesAKeySoAnotherCanReplaceIt) {
   EXPECT_THROW(removal_of("sensor.fx=3"), InputError);
 }
 
+// A pose value that every key replaces does nothing: by --set that is an error saying what
+// to edit, so an edit is never accepted and ignored. A key that leaves it out still uses it.
+TEST(SceneDesc, PoseEditsThatTheKeysReplaceAreRefusedWithWhatToEdit) {
+  const std::string keyed = R"(format = 1
+[camera]
+keys = [ { time_s = 0.0, position = [0.0, 0.0, 1.0] }, { time_s = 1.0, position = [0.0, 0.0, 2.0] } ]
+[[object]]
+name = "ball"
+shape = "sphere"
+keys = [ { time_s = 0.0, position = [0.0, 0.0, -2.0] }, { time_s = 1.0, position = [1.0, 0.0, -2.0] } ]
+)";
+  EXPECT_THAT(error_of(keyed, {parse_override("object.ball.position=[0, 1, -2]")}),
+              StartsWith("--set object.ball.position=[0, 1, -2]: error: object.0.position has no effect: each of "
+                         "the 2 keys in object.0.keys sets its own position; edit a key's (object.0.keys.K.position"));
+  EXPECT_THAT(error_of(keyed, {parse_override("camera.position=[0, 1, 0]")}),
+              StartsWith("--set camera.position=[0, 1, 0]: error: camera.position has no effect"));
+  // What the keys leave out comes from the static value, so editing it is taken.
+  const SceneDesc s =
+      parse(keyed, {parse_override("object.ball.orientation={ axis = [0, 1, 0], angle_deg = 30 }"),
+                    parse_override("object.ball.scale=2.0"), parse_override("camera.look_at=[0, 0, -5]")});
+  EXPECT_DOUBLE_EQ(s.objects[0].orientation.angle_deg, 30.0);
+  EXPECT_DOUBLE_EQ(s.objects[0].scale[0], 2.0);
+  // The keys' own values are edited by index.
+  EXPECT_NO_THROW(parse(keyed, {parse_override("object.ball.keys.1.position=[2, 0, -2]")}));
+  // A file that gives both is read (with a note).
+  EXPECT_NO_THROW(parse(R"(format = 1
+[[object]]
+shape = "sphere"
+position = [0.0, 0.0, -2.0]
+keys = [ { time_s = 0.0, position = [0.0, 0.0, -2.0] } ]
+)"));
+}
+
 TEST(SceneDesc, PipelineEntriesAreAddressedByIndexNameOrTheirOneStage) {
   const std::string scene =
       "format = 1\n[[object]]\nshape = \"plane\"\n[[pipeline]]\nstage = \"demodulation\"\n"

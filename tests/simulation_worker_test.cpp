@@ -158,3 +158,54 @@ orientation = { axis = [0.0, 1.0, 0.0], angle_deg = -90.0 }
 
 }  // namespace
 }  // namespace tof
+
+#include "../src/render/mesh_bvh.h"  // its build counter
+
+namespace tof {
+namespace {
+
+// An edit re-simulates without loading a model file again or building its BVH: the edited
+// scene's Simulator shares the loaded model and its BVH with the one the viewer holds. Its
+// frames are those of a Simulator built from nothing with the same edits.
+TEST(SimulationWorker, EditsLoadNoModelAndBuildNoBvh) {
+  tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+  test::TempDir dir;
+  dir.write("quad.obj", "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3\nf 1 3 4\n");
+  const std::string scene = dir.write("scene.toml", R"(format = 1
+[sensor]
+resolution = [16, 12]
+[[object]]
+name = "quad"
+file = "quad.obj"
+position = [0.0, 0.0, -2.0]
+)");
+  std::optional<SimulationWorker> worker(std::in_place);
+  std::optional<SimulationResult> first = wait_for(*worker, worker->request({scene, {}, 1, 0}));
+  ASSERT_TRUE(first->image) << first->error;
+  const size_t builds = mesh_bvh_builds();
+  const Model* model = first->simulator->scene().objects[0].model.get();
+  const std::vector<std::vector<Override>> edits = {
+      {{"object.quad.position", "[0.1, 0.0, -2.0]"}},
+      {{"object.quad.nir_reflectivity", "0.3"}},
+      {{"sensor.exposure_time_s", "2e-3"}},
+      {{"camera.position", "[0.0, 0.2, 0.0]"}},
+  };
+  for (const auto& edit : edits) {
+    const SimulationResult r = wait_for(*worker, worker->request({scene, edit, 1, 0}));
+    ASSERT_TRUE(r.image) << r.error;
+    EXPECT_NE(r.simulator, first->simulator) << edit[0].key;
+    EXPECT_EQ(r.simulator->scene().objects[0].model.get(), model) << edit[0].key << ": the model was loaded again";
+    EXPECT_EQ(mesh_bvh_builds(), builds) << edit[0].key << ": a BVH was built again";
+    const Frame expected = Simulator(parse_scene_file(scene, edit), 1).render(0);
+    for (const auto& [name, channel] : expected.channels)
+      EXPECT_EQ(r.image->channels.at(name).bytes, channel.bytes) << edit[0].key << ": " << name;
+  }
+  // Nothing is kept once nothing holds the scene: the next Simulator loads and builds anew.
+  first.reset();
+  worker.reset();
+  const Simulator fresh(parse_scene_file(scene), 1);
+  EXPECT_EQ(mesh_bvh_builds(), builds + 1);
+}
+
+}  // namespace
+}  // namespace tof

@@ -99,6 +99,31 @@ class Viewer(unittest.TestCase):
         refused = self.screenshot("--edit", "sampling.bounces=99")
         self.assertGreater(banner_pixels(refused), 5000)
 
+    def test_panes_and_ranges_are_chosen_from_the_command_line(self):
+        # One pane of gt_distance over a range the wall (about 3 m) lies below: every pixel of
+        # the image takes the colour map's lowest colour, turbo(0) = (35, 23, 27).
+        low = np.array([35, 23, 27])
+
+        def lowest_colour_pixels(rgb):
+            return int(np.sum(np.all(rgb.astype(int) == low, axis=-1)))
+
+        below = self.screenshot("--panes", "gt_distance", "--range", "gt_distance=50:60")
+        self.assertGreater(lowest_colour_pixels(below), 150000)  # a 640 x 480 image, less the 3D view's share
+        own = self.screenshot("--panes", "gt_distance")
+        self.assertLess(lowest_colour_pixels(own), 20000)
+        # Two panes: the layout follows the list.
+        two = self.screenshot("--panes", "distance,distance_error", "--range", "distance_error=-0.05:0.05")
+        self.assertGreater(np.any(two != own, axis=-1).sum(), 20000)
+        self.assertEqual(banner_pixels(two), 0)
+        for args, message in [(["--panes", "distanse"], "did you mean 'distance'"),
+                              (["--panes", "a,b,c,d,e"], "'a' is not an image"),
+                              (["--range", "distance=5:1"], "LOW < HIGH"),
+                              (["--panes", "amplitude", "--range", "distance=0:5"], "no pane shows distance")]:
+            r = subprocess.run([TOFSIM, "view", self.scene, "--screenshot", os.path.join(self.dir, "x.png"), *args],
+                               capture_output=True, text=True, timeout=60)
+            self.assertEqual(r.returncode, 2, args)
+            self.assertIn(message, r.stderr, args)
+
     def test_a_bad_scene_is_reported_on_the_terminal(self):
         bad = os.path.join(self.dir, "bad.toml")
         with open(bad, "w") as f:

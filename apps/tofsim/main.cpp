@@ -186,6 +186,37 @@ int run_render(const Options& o) {
   return kExitOk;
 }
 
+bool is_default_pane(const std::string& image) {
+  return image == "distance" || image == "amplitude" || image == "distance_error" || image == "gt_distance";
+}
+
+// --panes: 1 to 4 images a frame of `sim` has (its channels, and the error images when it has
+// what they are made from).
+std::vector<std::string> view_panes(const std::string& list, const tof::Simulator& sim) {
+  if (list.empty()) return {};
+  std::vector<std::string> known = sim.available_channels();
+  auto has = [&](const char* c) { return std::find(known.begin(), known.end(), c) != known.end(); };
+  const bool distance_error = has("distance") && has("gt_distance") && has("valid");
+  const bool depth_error = has("depth") && has("gt_depth") && has("valid");
+  if (distance_error) known.push_back("distance_error");
+  if (depth_error) known.push_back("depth_error");
+  std::vector<std::string> panes;
+  std::string name;
+  for (size_t i = 0; i <= list.size(); ++i) {
+    if (i < list.size() && list[i] != ',') {
+      name += list[i];
+      continue;
+    }
+    if (std::find(known.begin(), known.end(), name) == known.end())
+      throw tof::InputError(fmt::format("--panes {}: '{}' is not an image of this scene's frames{}", list, name,
+                                        tof::did_you_mean(name, known)));
+    panes.push_back(name);
+    name.clear();
+  }
+  if (panes.size() > 4) throw tof::InputError(fmt::format("--panes {}: at most 4 panes", list));
+  return panes;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -244,6 +275,14 @@ int main(int argc, char** argv) {
                    "apply an edit as the UI does once the scene is shown (a bad one is reported in the UI; for "
                    "scripted screenshots)")
       ->type_name("KEY=VALUE");
+  std::string panes;
+  std::vector<std::string> ranges;
+  view->add_option("--panes", panes,
+                   "the images shown, comma-separated: 1, 2 or up to 4 of the frame's channels, distance_error, "
+                   "depth_error (default distance,amplitude,distance_error,gt_distance)")
+      ->type_name("IMAGE,...");
+  view->add_option("--range", ranges, "a fixed colour range for the panes showing IMAGE (repeatable)")
+      ->type_name("IMAGE=LOW:HIGH");
   bool markdown = false;
   CLI::App* stages = app.add_subcommand("stages", "list every pipeline stage with its parameters, units and defaults");
   stages->add_flag("--markdown", markdown, "print docs/stages.md");
@@ -286,6 +325,13 @@ int main(int argc, char** argv) {
       v.frame = view_frame;
       v.screenshot = screenshot;
       for (const auto& e : edits) v.edits.push_back(tof::parse_override(e));
+      v.panes = view_panes(panes, *simulator);
+      for (const auto& r : ranges) {
+        v.ranges.push_back(tof::parse_pane_range(r));
+        if (std::find(v.panes.begin(), v.panes.end(), v.ranges.back().image) == v.panes.end() &&
+            !(v.panes.empty() && is_default_pane(v.ranges.back().image)))
+          throw tof::InputError(fmt::format("--range {}: no pane shows {}", r, v.ranges.back().image));
+      }
       return tof::run_viewer(v);
     }
     if (*presets) {

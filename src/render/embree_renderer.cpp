@@ -9,6 +9,7 @@
 #include <map>
 
 #include "embree_scene.h"
+#include "mesh_bvh.h"
 #include "path_tracer.h"
 #include "tof/core/error.h"
 #include "tof/render/camera_rays.h"
@@ -36,7 +37,7 @@ struct EmbreeRenderer::Impl {
   mutable std::atomic<uint64_t> camera_rays{0}, indirect_rays{0}, shadow_rays{0};
   std::vector<std::shared_ptr<const Model>> models;  // keeps meshes, tracks and animations alive
   std::vector<PoseTrack> tracks;
-  std::map<const Mesh*, RTCScene> mesh_scenes;
+  std::map<const Mesh*, std::shared_ptr<const MeshBvh>> mesh_bvhs;  // shared with other renderers of the same meshes
 
   template <class T>
   static std::optional<T> constant(const std::vector<T>& values) {
@@ -47,42 +48,7 @@ struct EmbreeRenderer::Impl {
   std::vector<Object> objects;
   std::shared_ptr<const EmbreePosedScene> static_scene;  // when nothing moves
 
-  ~Impl() {
-    static_scene.reset();
-    for (auto& [mesh, s] : mesh_scenes) rtcReleaseScene(s);
-  }
-
-  static void throw_if_failed(RTCDevice device, const char* what) {
-    if (RTCError e = rtcGetDeviceError(device); e != RTC_ERROR_NONE)
-      throw RuntimeError(e == RTC_ERROR_OUT_OF_MEMORY ? std::string("Embree ran out of memory building ") + what
-                                                      : std::string("Embree could not build ") + what + " (error " +
-                                                            std::to_string(int(e)) + ")");
-  }
-
-  RTCScene build_mesh_scene(const Mesh& mesh) {
-    RTCDevice device = embree_device();
-    RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
-    auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                                 sizeof(Vec3f), mesh.positions.size()));
-    auto* indices = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                                   3 * sizeof(uint32_t), mesh.triangles.size()));
-    if (!vertices || !indices) {
-      rtcReleaseGeometry(geometry);
-      throw RuntimeError("Embree could not allocate the geometry buffers (out of memory?)");
-    }
-    std::memcpy(vertices, mesh.positions.data(), mesh.positions.size() * sizeof(Vec3f));
-    std::memcpy(indices, mesh.triangles.data(), mesh.triangles.size() * 3 * sizeof(uint32_t));
-    rtcCommitGeometry(geometry);
-    RTCScene scene = rtcNewScene(device);
-    rtcAttachGeometryByID(scene, geometry, 0);
-    rtcReleaseGeometry(geometry);
-    rtcCommitScene(scene);
-    if (rtcGetDeviceError(device) != RTC_ERROR_NONE) {
-      rtcReleaseScene(scene);
-      throw_if_failed(device, "a mesh");
-    }
-    return scene;
-  }
+  ~Impl() { static_scene.reset(); }  // its instances before the BVHs they instance
 
   std::shared_ptr<const EmbreePosedScene> build_posed(double time_s) const {
     RTCDevice device = embree_device();
@@ -115,7 +81,7 @@ struct EmbreeRenderer::Impl {
       rtcReleaseGeometry(geometry);
     }
     rtcCommitScene(posed->top);
-    throw_if_failed(device, "the scene");
+    throw_if_embree_failed(device, "the scene");
     return posed;
   }
 };
@@ -193,8 +159,9 @@ EmbreeRenderer::EmbreeRenderer(const Scene& scene) : impl_(std::make_unique<Impl
     };
     auto add = [&](const Mesh& mesh, int part) {
       if (mesh.empty()) return;
-      RTCScene& mesh_scene = impl_->mesh_scenes[&mesh];
-      if (!mesh_scene) mesh_scene = impl_->build_mesh_scene(mesh);
+      std::shared_ptr<const MeshBvh>& bvh = impl_->mesh_bvhs[&mesh];
+      if (!bvh) bvh = shared_mesh_bvh(mesh, object.model);
+      RTCScene mesh_scene = bvh->scene();
       impl_->objects.push_back(
           {&mesh, mesh_scene, int32_t(id), track, part >= 0 ? object.model->animation.get() : nullptr, part,
            object.nir_reflectivity ? object.nir_reflectivity

@@ -11,6 +11,7 @@
 #include <Eigen/Geometry>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
+#include <spdlog/spdlog.h>
 #include <toml++/toml.h>
 
 #include "tof/core/constants.h"
@@ -130,6 +131,21 @@ std::vector<PoseKey> read_keys(TableReader& owner, KeyOwner who, std::map<std::s
     keys.push_back(key);
   }
   return keys;
+}
+
+// A static pose value that every key replaces has no effect. From --set that edit would be
+// accepted and change nothing, so it is an error that says what to edit instead; in the file
+// it is a note.
+template <class SetsIt>
+void check_not_replaced_by_keys(TableReader& r, const char* key, const std::vector<PoseKey>& keys, SetsIt sets_it) {
+  if (keys.empty() || !r.has(key) || !std::all_of(keys.begin(), keys.end(), sets_it)) return;
+  const SourceLoc where = r.loc(key);
+  const std::string message = fmt::format(
+      "{} has no effect: each of the {} key{} in {} sets its own {}; edit a key's ({}.K.{}, K from 0), or "
+      "remove the keys",
+      r.path(key), keys.size(), keys.size() == 1 ? "" : "s", r.path("keys"), key, r.path("keys"), key);
+  if (where.file.rfind("--set ", 0) == 0) throw InputError(where, message);
+  spdlog::warn("{}: note: {}", where.str(), message);
 }
 
 // The [sensor] keys that describe the optics: a scene that gives any of them replaces all of
@@ -596,6 +612,9 @@ void read_camera(TableReader& r, CameraDesc& c, std::map<std::string, SourceLoc>
   c.rotation_interpolation = read_rotation_interpolation(r);
   c.loop = r.boolean("loop", false);
   c.keys = read_keys(r, KeyOwner::camera, locs);
+  check_not_replaced_by_keys(r, "position", c.keys, [](const PoseKey& k) { return k.position.has_value(); });
+  check_not_replaced_by_keys(r, "look_at", c.keys,
+                             [](const PoseKey& k) { return k.look_at.has_value() || k.orientation.has_value(); });
   r.finish();
   // Every pose built from look_at must be well defined: the static one and each key's.
   auto check_view = [](const Vec3d& position, const Vec3d& look_at, const Vec3d& up, const SourceLoc& where,
@@ -759,6 +778,8 @@ LightDesc read_light(TableReader& r, const std::string& directory, std::map<std:
   l.interpolation = read_interpolation(r);
   l.loop = r.boolean("loop", false);
   l.keys = read_keys(r, l.world ? KeyOwner::world_light : KeyOwner::light, locs);
+  check_not_replaced_by_keys(r, l.world ? "position" : "offset", l.keys,
+                             [](const PoseKey& k) { return k.position.has_value(); });
   r.finish();
   return l;
 }
@@ -805,6 +826,9 @@ ObjectDesc read_object(TableReader& r, size_t index, const std::string& director
   o.rotation_interpolation = read_rotation_interpolation(r);
   o.loop = r.boolean("loop", false);
   o.keys = read_keys(r, KeyOwner::object, locs);
+  check_not_replaced_by_keys(r, "position", o.keys, [](const PoseKey& k) { return k.position.has_value(); });
+  check_not_replaced_by_keys(r, "orientation", o.keys, [](const PoseKey& k) { return k.orientation.has_value(); });
+  check_not_replaced_by_keys(r, "scale", o.keys, [](const PoseKey& k) { return k.scale.has_value(); });
   r.finish();
   return o;
 }

@@ -9,6 +9,8 @@ find_package(OpenGL REQUIRED)
 add_library(tof_viewer STATIC
   scene_edits.cpp
   simulation_worker.cpp
+  image_values.cpp
+  image_stats.cpp
   image_panel.cpp
   scene_view.cpp
   editor_panel.cpp

@@ -52,9 +52,15 @@ void SceneView::draw(const Simulator& sim, double time_s, float width_px, float 
   }
   const Pose camera = sim.camera_pose(time_s);
   box.extend(camera.position);
+  const std::vector<LightPlacement> lights = sim.lights_at(time_s);
+  for (const LightPlacement& l : lights) box.extend(l.position_world);
+  // Framing: the sphere around the box fits the narrower of the view's two angles.
+  const double half_fov_y = 25.0 * M_PI / 180.0;
+  const double half_fov_x = std::atan(std::tan(half_fov_y) * size.x / std::max(1.0f, size.y));
   if (!framed_ && !box.isEmpty()) {
     target_ = box.center();
-    distance_ = std::max(1.0, 0.9 * box.diagonal().norm());
+    const double radius = std::max(0.05, 0.5 * box.diagonal().norm());
+    distance_ = 1.05 * radius / std::sin(std::min(half_fov_x, half_fov_y));
     framed_ = true;
   }
   if (ImGui::IsItemActive() && ImGui::IsMouseDragging(ImGuiMouseButton_Left)) {
@@ -62,6 +68,7 @@ void SceneView::draw(const Simulator& sim, double time_s, float width_px, float 
     yaw_ -= d.x * 0.01;
     pitch_ = std::clamp(pitch_ + d.y * 0.01, -1.5, 1.5);
   }
+  if (ImGui::IsItemHovered() && ImGui::IsMouseDoubleClicked(ImGuiMouseButton_Left)) framed_ = false;  // next draw
   if (ImGui::IsItemHovered() && ImGui::GetIO().MouseWheel != 0)
     distance_ *= std::pow(0.9, double(ImGui::GetIO().MouseWheel));
 
@@ -112,16 +119,23 @@ void SceneView::draw(const Simulator& sim, double time_s, float width_px, float 
     line(corners[i], corners[(i + 1) % 4], camera_colour, 1.5f);
   }
   // The illuminators.
-  for (const LightPlacement& l : sim.lights_at(time_s)) {
+  for (const LightPlacement& l : lights) {
     ImVec2 at;
     if (project(l.position_world, at)) {
       draw->AddCircleFilled(at, 5.0f, IM_COL32(255, 210, 60, 255));
       draw->AddCircle(at, 9.0f, IM_COL32(255, 210, 60, 160));
     }
   }
+  // The legend, wrapped to the pane's width over a dark band so that it is never cut off.
+  const char* legend =
+      "3D view: drag to turn, wheel to zoom, double-click to frame the scene; camera blue, "
+      "illuminators yellow";
+  const float wrap = std::max(40.0f, size.x - 12);
+  const ImVec2 text = ImGui::CalcTextSize(legend, nullptr, false, wrap);
+  draw->AddRectFilled(p0, ImVec2(p0.x + size.x, p0.y + text.y + 8), IM_COL32(24, 26, 30, 220));
+  draw->AddText(ImGui::GetFont(), ImGui::GetFontSize(), ImVec2(p0.x + 6, p0.y + 4), IM_COL32(200, 200, 200, 255),
+                legend, nullptr, wrap);
   draw->PopClipRect();
-  draw->AddText(ImVec2(p0.x + 6, p0.y + 4), IM_COL32(200, 200, 200, 255),
-                "3D view: drag to turn, wheel to zoom; camera blue, illuminators yellow");
   ImGui::EndChild();
 }
 

@@ -8,6 +8,8 @@
 #include <backends/imgui_impl_opengl3.h>
 
 #include <chrono>
+#include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <memory>
 #include <thread>
@@ -17,6 +19,7 @@
 #include "editor_panel.h"
 #include "image_panel.h"
 #include "scene_view.h"
+#include "tof/core/error.h"
 #include "tof/io/atomic_file.h"
 #include "tof/io/png.h"
 #include "tof/viewer/scene_edits.h"
@@ -43,10 +46,14 @@ class ViewerState {
   explicit ViewerState(const ViewerOptions& o) : options_(o), edits_(o.scene, o.overrides) {
     good_overrides_ = edits_.overrides();
     frame_ = o.frame;
-    panels_.push_back(std::make_unique<ImagePanel>("distance"));
-    panels_.push_back(std::make_unique<ImagePanel>("amplitude"));
-    panels_.push_back(std::make_unique<ImagePanel>("distance_error"));
-    panels_.push_back(std::make_unique<ImagePanel>("gt_distance"));
+    std::vector<std::string> images = {"distance", "amplitude", "distance_error", "gt_distance"};
+    for (size_t i = 0; i < std::min<size_t>(4, o.panes.size()); ++i) images[i] = o.panes[i];
+    if (!o.panes.empty()) layout_ = o.panes.size() == 1 ? 0 : o.panes.size() == 2 ? 1 : 2;
+    for (const std::string& image : images) {
+      panels_.push_back(std::make_unique<ImagePanel>(image));
+      for (const PaneRange& r : o.ranges)
+        if (r.image == image) panels_.back()->set_range({r.low, r.high});
+    }
     // A screenshot shows the first pass of a multipath frame: the same picture every time.
     if (!o.screenshot.empty()) worker_.set_max_passes(1);
     if (o.simulator) worker_.adopt(o.simulator, {o.scene, edits_.overrides(), o.seed, 0});
@@ -115,10 +122,11 @@ class ViewerState {
     const float image_w = std::min((avail * 0.62f) / float(columns) - 12, count == 1 ? 640.0f : 420.0f);
     const Frame* frame = frame_image_.get();
     ImGui::BeginGroup();
+    SharedRange shared;  // set by the first pane that shares its range, in this UI frame
     for (int i = 0; i < count; ++i) {
       if (i % columns != 0) ImGui::SameLine();
       ImGui::BeginGroup();
-      panels_[size_t(i)]->draw(frame, version_, i, image_w);
+      panels_[size_t(i)]->draw(frame, version_, i, image_w, shared);
       ImGui::EndGroup();
     }
     ImGui::EndGroup();
@@ -182,6 +190,26 @@ class ViewerState {
 };
 
 }  // namespace
+
+PaneRange parse_pane_range(const std::string& text) {
+  const auto eq = text.find('=');
+  const auto colon = text.find(':', eq == std::string::npos ? 0 : eq);
+  PaneRange r;
+  bool ok = eq != std::string::npos && eq > 0 && colon != std::string::npos;
+  if (ok) {
+    r.image = text.substr(0, eq);
+    char* end = nullptr;
+    const std::string low = text.substr(eq + 1, colon - eq - 1), high = text.substr(colon + 1);
+    r.low = std::strtof(low.c_str(), &end);
+    ok = !low.empty() && *end == 0;
+    r.high = std::strtof(high.c_str(), &end);
+    ok = ok && !high.empty() && *end == 0 && std::isfinite(r.low) && std::isfinite(r.high) && r.high > r.low;
+  }
+  if (!ok)
+    throw InputError(
+        fmt::format("--range {}: expected IMAGE=LOW:HIGH with LOW < HIGH, e.g. distance_error=-0.05:0.05", text));
+  return r;
+}
 
 int run_viewer(const ViewerOptions& options) {
   glfwSetErrorCallback(

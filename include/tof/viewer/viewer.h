@@ -9,13 +9,23 @@
 
 namespace tof {
 
+// A fixed value range for the panes that show `image` (--range IMAGE=LOW:HIGH).
+struct PaneRange {
+  std::string image;
+  float low = 0, high = 1;
+};
+
 struct ViewerOptions {
   std::string scene;
   std::vector<Override> overrides;  // --set
   uint64_t seed = 0;
-  int frame = 0;                   // the frame shown first
-  std::string screenshot;          // when set: draw the UI for `frame` once, save it as PNG, exit
-  std::vector<Override> edits;     // applied as UI edits once the scene is shown (--edit)
+  int frame = 0;                // the frame shown first
+  std::string screenshot;       // when set: draw the UI for `frame` once, save it as PNG, exit
+  std::vector<Override> edits;  // applied as UI edits once the scene is shown (--edit)
+  // The images of the panes, in order (--panes): 1, 2 or up to 4 names pick the layout; empty:
+  // distance, amplitude, distance_error, gt_distance in four panes.
+  std::vector<std::string> panes;
+  std::vector<PaneRange> ranges;   // --range
   int width = 1600, height = 950;  // window size
   // The scene with `overrides`, already built (and so known to load); optional.
   std::shared_ptr<const class Simulator> simulator;
@@ -25,5 +35,8 @@ struct ViewerOptions {
 // cannot be written. The scene should already be known to load (bad input is the caller's
 // exit 2: pass the Simulator built to find out).
 int run_viewer(const ViewerOptions& options);
+
+// "IMAGE=LOW:HIGH" as a PaneRange. Throws InputError.
+PaneRange parse_pane_range(const std::string& text);
 
 }  // namespace tof

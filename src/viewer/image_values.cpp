@@ -1,0 +1,50 @@
+#include "image_values.h"
+
+#include <cmath>
+
+#include "tof/io/channels.h"
+
+namespace tof {
+
+std::vector<std::string> viewable_images(const Frame& frame) {
+  std::vector<std::string> out;
+  for (const auto& [name, channel] : frame.channels) out.push_back(name);
+  auto has = [&](const char* n) { return frame.channels.count(n) > 0; };
+  if (has("distance") && has("gt_distance") && has("valid")) out.push_back("distance_error");
+  if (has("depth") && has("gt_depth") && has("valid")) out.push_back("depth_error");
+  return out;
+}
+
+namespace {
+
+bool is_error_image(const std::string& name) { return name == "distance_error" || name == "depth_error"; }
+
+}  // namespace
+
+std::string source_channel(const std::string& image) {
+  return is_error_image(image) ? image.substr(0, image.find('_')) : image;
+}
+
+ImageValues image_values(const Frame& frame, const std::string& name) {
+  ImageValues v;
+  const std::string base = source_channel(name);
+  auto it = frame.channels.find(base);
+  if (it == frame.channels.end()) return v;
+  const Channel& c = it->second;
+  v.width = c.width, v.height = c.height, v.components = c.components;
+  v.values.resize(c.element_count());
+  for (size_t i = 0; i < v.values.size(); ++i)
+    v.values[i] = c.dtype == DType::f32   ? c.data<float>()[i]
+                  : c.dtype == DType::i32 ? float(c.data<int32_t>()[i])
+                                          : float(c.data<uint8_t>()[i]);
+  if (auto info = describe_channel(base)) v.unit = info->unit;
+  if (is_error_image(name)) {
+    const float* truth = frame.channels.at("gt_" + base).data<float>();
+    const uint8_t* valid = frame.channels.at("valid").data<uint8_t>();
+    for (size_t i = 0; i < v.values.size(); ++i)
+      v.values[i] = valid[i] && truth[i] > 0 ? v.values[i] - truth[i] : NAN;
+  }
+  return v;
+}
+
+}  // namespace tof
