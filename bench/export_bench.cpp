@@ -1,6 +1,7 @@
 // Export is never the bottleneck: frames/s of rendering alone against rendering with every
-// channel written (npy, or every format) by the background writers, 640 x 480 with 1 and 9
-// samples per pixel, the bundled example scene, into a folder under /tmp.
+// channel written (npy, npz, EXR with its options, or every format) by the render job's
+// background writers, 640 x 480 with 1 and 9 samples per pixel, the bundled example scene,
+// into a folder under /tmp; MB/frame is what the files take.
 //   ./build/bench/export_bench
 #include <benchmark/benchmark.h>
 
@@ -8,8 +9,7 @@
 #include <map>
 #include <memory>
 
-#include "tof/io/background_writer.h"
-#include "tof/io/output.h"
+#include "tof/render_job.h"
 #include "tof/simulator.h"
 
 namespace {
@@ -37,34 +37,51 @@ void BM_RenderOnly(benchmark::State& state) {
   state.counters["frames/s"] = benchmark::Counter(kFramesPerIteration, benchmark::Counter::kIsIterationInvariantRate);
 }
 
-// Render and hand every frame to two writer threads behind a queue of two frames (what
-// `tofsim render` does); an iteration ends when the last file is on disk.
-void render_and_export(benchmark::State& state, const std::vector<std::string>& formats) {
+// Render and write through the library's render job (what `tofsim render` and Python's
+// write_frames run): two writer threads behind a queue of two frames; an iteration ends when
+// the last file is on disk. Each iteration claims the folder and writes meta.json again.
+void render_and_export(benchmark::State& state, const std::vector<std::string>& formats,
+                       const std::vector<std::string>& format_options = {}) {
   tof::Simulator& sim = simulator(int(state.range(0)));
   const std::string root = std::filesystem::temp_directory_path() / "tofsim_export_bench";
   std::filesystem::remove_all(root);
-  const std::vector<std::string> channels = sim.available_channels();
-  tof::OutputDirectory out(sim.export_context(root, channels), formats);
-  out.prepare();
-  for (auto _ : state) {
-    tof::BackgroundWriter writer([&](const tof::Frame& frame) { out.write_frame(frame); }, 2, 2);
-    for (int f = 0; f < kFramesPerIteration; ++f) writer.push(sim.render(f));
-    writer.finish();
-  }
+  tof::RenderJob job;
+  job.output = root;
+  job.channels = sim.available_channels();
+  job.formats = formats;
+  job.format_options = format_options;
+  for (int f = 0; f < kFramesPerIteration; ++f) job.frames.push_back(f);
+  for (auto _ : state) tof::run_render_job(sim, job);
   state.counters["frames/s"] = benchmark::Counter(kFramesPerIteration, benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["channels"] = double(channels.size());
+  state.counters["channels"] = double(job.channels.size());
+  uint64_t bytes = 0;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(root))
+    if (entry.is_regular_file() && entry.path().filename() != "meta.json") bytes += entry.file_size();
+  state.counters["MB/frame"] = double(bytes) / 1e6 / kFramesPerIteration;
   std::filesystem::remove_all(root);
 }
 
 void BM_RenderAndExportNpy(benchmark::State& state) { render_and_export(state, {"npy"}); }
+void BM_RenderAndExportNpz(benchmark::State& state) { render_and_export(state, {"npz"}); }
+void BM_RenderAndExportNpz6(benchmark::State& state) { render_and_export(state, {"npz"}, {"npz.compression_level=6"}); }
+void BM_RenderAndExportExr(benchmark::State& state) { render_and_export(state, {"exr"}); }
+void BM_RenderAndExportExrHalf(benchmark::State& state) { render_and_export(state, {"exr"}, {"exr.pixel_type=half"}); }
+void BM_RenderAndExportExrHalfPiz(benchmark::State& state) {
+  render_and_export(state, {"exr"}, {"exr.pixel_type=half", "exr.compression=piz"});
+}
 void BM_RenderAndExportEveryFormat(benchmark::State& state) {
-  render_and_export(state, {"npy", "exr", "png16", "ply", "preview"});
+  render_and_export(state, {"npy", "npz", "exr", "png16", "ply", "preview"});
 }
 
 }  // namespace
 
 BENCHMARK(BM_RenderOnly)->ArgName("spatial")->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RenderAndExportNpy)->ArgName("spatial")->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RenderAndExportNpz)->ArgName("spatial")->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RenderAndExportNpz6)->ArgName("spatial")->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RenderAndExportExr)->ArgName("spatial")->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RenderAndExportExrHalf)->ArgName("spatial")->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RenderAndExportExrHalfPiz)->ArgName("spatial")->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RenderAndExportEveryFormat)
     ->ArgName("spatial")
     ->Arg(1)

@@ -98,9 +98,12 @@ std::vector<std::string> selected_channels(const Simulator& sim, const py::objec
   return sim.select_channels(channels.cast<std::vector<std::string>>());
 }
 
-OutputDirectory output_of(const Simulator& sim, const std::string& root, const std::vector<std::string>& channels,
-                          const std::vector<std::string>& formats) {
-  return OutputDirectory(sim.export_context(root, channels), formats);
+// format_options: a dict {"exr.pixel_type": "half", ...} as "KEY=VALUE" strings.
+std::vector<std::string> format_options_of(const py::dict& options) {
+  std::vector<std::string> out;
+  for (const auto& [key, value] : options)
+    out.push_back(py::str(key).cast<std::string>() + "=" + py::str(value).cast<std::string>());
+  return out;
 }
 
 // A stage written in Python: fn(channels, params) on whole frames.
@@ -248,29 +251,35 @@ them does. The GIL is released while the frame renders.)doc")
       .def(
           "write_meta",
           [](const Simulator& sim, const std::string& out_dir, const py::object& channels,
-             const std::vector<std::string>& formats) {
+             const std::vector<std::string>& formats, const py::dict& format_options) {
             const auto selected = selected_channels(sim, channels);
-            OutputDirectory out = output_of(sim, out_dir, selected, formats);
-            const RunInfo run{sim.seed(), selected, sim.phase_unit(), formats};
+            ExportContext context = sim.export_context(out_dir, selected);
+            context.format_options = format_options_of(format_options);
+            OutputDirectory out(context, formats);
+            const RunInfo run{sim.seed(), selected, sim.phase_unit(), formats,
+                              non_default_format_options(resolve_format_options(formats, context.format_options))};
             py::gil_scoped_release release;
             const nlohmann::json head = make_meta(sim.desc(), sim.intrinsics(), run, false);
             const FolderLock lock = out.claim(head, FolderLock::Mode::exclusive);
             out.write_meta(head, sim.desc(), sim.seed());
           },
           py::arg("out_dir"), py::arg("channels") = py::none(), py::arg("formats") = std::vector<std::string>{"npy"},
-          R"doc(
-Creates the output folders and writes meta.json as `tofsim render` does. Raises SceneError
+          py::arg("format_options") = py::dict(), R"doc(
+Creates the output folders and writes meta.json as `tofsim render` does (format_options as
+in write_frames). Raises SceneError
 when out_dir holds another run's output (naming the first difference) or a render is
 writing into it; removes temporary files a killed run left there.)doc")
       .def(
           "write_frames",
           [](const Simulator& sim, const std::string& out_dir, const std::vector<int>& frames,
-             const py::object& channels, const std::vector<std::string>& formats, bool resume) {
+             const py::object& channels, const std::vector<std::string>& formats, bool resume,
+             const py::dict& format_options) {
             RenderJob job;
             job.output = out_dir;
             job.frames = frames;
             job.channels = selected_channels(sim, channels);
             job.formats = formats;
+            job.format_options = format_options_of(format_options);
             job.resume = resume;
             // Shared: the workers of one distributed run write side by side, but never beside a
             // render or into another run's folder.
@@ -279,9 +288,11 @@ writing into it; removes temporary files a killed run left there.)doc")
             return run_render_job(sim, job).rendered;
           },
           py::arg("out_dir"), py::arg("frames"), py::arg("channels") = py::none(),
-          py::arg("formats") = std::vector<std::string>{"npy"}, py::arg("resume") = true, R"doc(
+          py::arg("formats") = std::vector<std::string>{"npy"}, py::arg("resume") = true,
+          py::arg("format_options") = py::dict(), R"doc(
 Renders `frames` into out_dir in the command line's layout and formats (the same bytes as
-`tofsim render`), each file atomically; with resume=True frames already complete are
+`tofsim render`), each file atomically; format_options are --format-option's, as a dict
+{"exr.pixel_type": "half", "npz.compression_level": 6}; with resume=True frames already complete are
 skipped. Returns the frames it rendered. Safe to run for disjoint frames in several processes
 at once (what tofsim.render_on_dask does). Raises SceneError, writing nothing, when out_dir
 holds another run's output or a render is writing into it; writes meta.json when the folder

@@ -54,6 +54,8 @@ add_library(tof
   io/colour_map.cpp
   io/formats/registration.cpp
   io/formats/npy_format.cpp
+  io/formats/npz_format.cpp
+  io/zip_archive.cpp
   io/formats/exr_format.cpp
   io/formats/png16_format.cpp
   io/formats/ply_format.cpp

@@ -37,8 +37,11 @@ void check_frame_fits_memory(const SceneDesc& scene) {
 RenderJobResult run_render_job(const Simulator& sim, const RenderJob& job) {
   check_frame_fits_memory(sim.desc());
   const std::vector<std::string> channels = job.channels.empty() ? sim.default_channels() : job.channels;
-  OutputDirectory out(sim.export_context(job.output, channels), job.formats);
-  const RunInfo run{sim.seed(), channels, sim.phase_unit(), job.formats};
+  ExportContext context = sim.export_context(job.output, channels);
+  context.format_options = job.format_options;
+  OutputDirectory out(context, job.formats);
+  const RunInfo run{sim.seed(), channels, sim.phase_unit(), job.formats,
+                    non_default_format_options(resolve_format_options(job.formats, job.format_options))};
   // One writer per folder, and never another run's folder (held until the last file is written).
   const nlohmann::json meta_head = make_meta(sim.desc(), sim.intrinsics(), run, false);
   const FolderLock lock = out.claim(meta_head, job.lock);

@@ -10,6 +10,7 @@ import subprocess
 import sys
 import tempfile
 import unittest
+import zipfile
 
 import numpy as np
 
@@ -385,6 +386,43 @@ position = [0.0, 0.0, -1.2]
         # exr exists (read back in the C++ tests with OpenEXR's own reader).
         self.assertTrue(os.path.getsize(os.path.join(out, "exr", "000001.exr")) > 1000)
         self.assertEqual(leftovers(out), [])
+
+    def test_npz_holds_every_channel_compressed_and_options_identify_the_run(self):
+        scene = self.write("plane.toml", PLANE)
+        out = os.path.join(self.dir, "out")
+        r = run("render", scene, "-o", out, "--format", "npy,npz", "--format-option", "npz.compression_level=6",
+                "--frames", "0:2")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        with open(os.path.join(out, "meta.json")) as f:
+            meta = json.load(f)
+        self.assertEqual(meta["run"]["format_options"], {"npz.compression_level": "6"})
+        path = os.path.join(out, "npz", "000001.npz")
+        # Python's own zip reader: every entry deflated and its CRC right.
+        with zipfile.ZipFile(path) as z:
+            self.assertIsNone(z.testzip())
+            self.assertEqual({i.compress_type for i in z.infolist()}, {zipfile.ZIP_DEFLATED})
+            self.assertEqual(sorted(z.namelist()), sorted(c + ".npy" for c in meta["channels"]))
+        # numpy's: the same arrays as the npy files, dtype and shape included.
+        with np.load(path) as archive:
+            for name in meta["channels"]:
+                npy = np.load(os.path.join(out, name, "000001.npy"))
+                self.assertEqual(archive[name].dtype, npy.dtype, name)
+                np.testing.assert_array_equal(archive[name], npy, name)
+        self.assertLess(os.path.getsize(path), sum(os.path.getsize(os.path.join(out, c, "000001.npy"))
+                                                   for c in meta["channels"]))
+        # The same run again gives the same bytes (a fixed time in the archive).
+        again = os.path.join(self.dir, "again")
+        self.assertEqual(run("render", scene, "-o", again, "--format", "npy,npz", "--format-option",
+                             "npz.compression_level=6", "--frames", "0:2").returncode, 0)
+        self.assertEqual(tree(os.path.join(out, "npz")), tree(os.path.join(again, "npz")))
+        # Other options change the files: resuming with them is refused, naming the option.
+        r = run("render", scene, "-o", out, "--format", "npy,npz", "--resume")
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("run.format_options", r.stderr)
+        r = run("render", scene, "-o", out, "--format", "npy,npz", "--format-option", "npz.compression_level=6",
+                "--resume")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("skipped 2 complete", r.stdout)
 
     def test_every_format_is_deterministic_for_any_thread_count(self):
         a, b = os.path.join(self.dir, "a"), os.path.join(self.dir, "b")

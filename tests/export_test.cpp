@@ -2,6 +2,7 @@
 // the progress line.
 #include <gtest/gtest.h>
 
+#include <Imath/half.h>
 #include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
@@ -13,6 +14,8 @@
 #include <OpenEXR/ImfStringAttribute.h>
 
 #include <atomic>
+#include <cmath>
+#include <map>
 #include <chrono>
 #include <filesystem>
 #include <thread>
@@ -95,6 +98,70 @@ TEST(Exr, EveryChannelReadsBackWithOpenExrsReader) {
     EXPECT_EQ(values["gt_normal.Y"][i], float(i) + 0.25f);
     EXPECT_EQ(values["gt_normal.Z"][i], float(i) + 0.5f);
   }
+}
+
+// pixel_type = half: float channels as 16-bit floats (each value the nearest half, so within
+// 2^-11 of it relatively), integer channels still exact 32-bit floats; the compression chosen.
+TEST(Exr, HalfPixelsAndTheChosenCompression) {
+  test::TempDir dir;
+  const std::vector<std::string> channels = {"distance", "object_id", "valid", "gt_normal"};
+  ExportContext context{dir.path(), channels, channels};
+  context.format_options = {"exr.pixel_type=half", "exr.compression=piz"};
+  OutputDirectory out(context, {"exr"});
+  out.prepare();
+  Frame frame = test_frame(2);
+  float* distance = frame.channels.at("distance").data<float>();
+  for (int i = 0; i < 12; ++i) distance[i] = 1.0f + 0.1f * float(i) + 1e-4f;  // not halves
+  out.write_frame(frame);
+  Imf::InputFile file((dir.path() + "/exr/000002.exr").c_str());
+  EXPECT_EQ(file.header().compression(), Imf::PIZ_COMPRESSION);
+  for (auto it = file.header().channels().begin(); it != file.header().channels().end(); ++it) {
+    const std::string name = it.name();
+    const bool integer = name == "object_id" || name == "valid";
+    EXPECT_EQ(it.channel().type, integer ? Imf::FLOAT : Imf::HALF) << name;
+  }
+  std::map<std::string, std::vector<float>> values;
+  Imf::FrameBuffer buffer;
+  for (const char* n : {"distance", "object_id", "gt_normal.Y"}) {
+    values[n].resize(12);
+    buffer.insert(n, Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(values[n].data()), sizeof(float),
+                                4 * sizeof(float)));  // OpenEXR converts half to float
+  }
+  file.setFrameBuffer(buffer);
+  file.readPixels(0, 2);
+  for (int i = 0; i < 12; ++i) {
+    EXPECT_EQ(values["distance"][i], float(Imath::half(distance[i])));
+    EXPECT_NEAR(values["distance"][i], distance[i], std::ldexp(distance[i], -11));
+    EXPECT_NE(values["distance"][i], distance[i]) << "the test values are not halves";
+    EXPECT_EQ(values["object_id"][i], float(i % 3 - 1));
+    EXPECT_EQ(values["gt_normal.Y"][i], float(i) + 0.25f);  // a half exactly
+  }
+}
+
+TEST(OutputDirectory, FormatOptionsAreCheckedAgainstTheFormatsDeclarations) {
+  auto error_of = [](const std::vector<std::string>& formats, const std::vector<std::string>& options) {
+    return test::input_error_of([&] { resolve_format_options(formats, options); });
+  };
+  EXPECT_EQ(resolve_format_options({"exr"}, {}).at("exr").at("pixel_type"), "float");
+  EXPECT_EQ(resolve_format_options({"exr", "npz"}, {"npz.compression_level=9"}).at("npz").at("compression_level"), "9");
+  EXPECT_EQ(
+      error_of({"exr"}, {"exr.pixel_typ=half"}),
+      "error: --format-option exr.pixel_typ=half: exr has no option 'pixel_typ' (did you mean 'pixel_type'?); it has: "
+      "pixel_type, compression, zip_level");
+  EXPECT_EQ(
+      error_of({"exr"}, {"exr.compression=zap"}),
+      "error: --format-option exr.compression=zap: exr.compression must be one of zip, none, rle, zips, piz, pxr24, "
+      "b44, b44a, dwaa, dwab (did you mean 'zip'?)");
+  EXPECT_EQ(error_of({"exr"}, {"exr.zip_level=0"}),
+            "error: --format-option exr.zip_level=0: exr.zip_level must be an integer in [1, 9]");
+  EXPECT_EQ(error_of({"npy"}, {"exr.pixel_type=half"}),
+            "error: --format-option exr.pixel_type=half: format exr is not written (add it to --format)");
+  EXPECT_EQ(error_of({"npy"}, {"npy.level=1"}), "error: --format-option npy.level=1: npy has no options");
+  EXPECT_EQ(error_of({"npy"}, {"pixel_type=half"}),
+            "error: --format-option pixel_type=half: expected FORMAT.KEY=VALUE, e.g. exr.pixel_type=half");
+  // Only what differs from the defaults identifies a run.
+  EXPECT_EQ(non_default_format_options(resolve_format_options({"exr"}, {"exr.compression=zip", "exr.zip_level=4"})),
+            (std::map<std::string, std::string>{{"exr.zip_level", "4"}}));
 }
 
 TEST(OutputDirectory, UnknownOrUnservableFormatsAreBadInput) {

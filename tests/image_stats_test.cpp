@@ -60,7 +60,7 @@ TEST(ImageStats, RegionStatisticsAndValidShare) {
   EXPECT_DOUBLE_EQ(s.mean, 11.0 / 3.0);
   // Sample variance of 2, 3, 6: ((5/3)^2 + (2/3)^2 + (7/3)^2) / 2 = 13/3.
   EXPECT_NEAR(s.sigma, std::sqrt(13.0 / 3.0), 1e-12);
-  EXPECT_DOUBLE_EQ(s.valid_share, 2.0 / 4.0);  // pixels 1 and 5 valid, 2 and 6 not
+  EXPECT_DOUBLE_EQ(s.valid_share, 2.0 / 4.0);                                     // pixels 1 and 5 valid, 2 and 6 not
   EXPECT_DOUBLE_EQ(region_stats(image, nullptr, region).valid_share, 3.0 / 4.0);  // without valid: finite
   // The whole image; a rectangle past the edges is clipped.
   EXPECT_EQ(region_stats(image, nullptr, PixelRect::spanning(-5, -5, 10, 10, 4, 3)).pixels, 12u);

@@ -10,6 +10,7 @@
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
 #include <tbb/global_control.h>
@@ -50,6 +51,7 @@ struct Options {
   std::vector<std::string> removals;
   std::string channels;
   std::string formats = "npy";
+  std::vector<std::string> format_options;
   bool resume = false;
   bool quiet = false;
 };
@@ -160,6 +162,7 @@ int run_render(const Options& o) {
   job.output = o.output;
   job.channels = select_channels(o.channels, sim);
   job.formats = split_list(o.formats);
+  job.format_options = o.format_options;
   job.resume = o.resume;
   job.stop = [] { return g_stop_signal != 0; };
   std::optional<tof::Progress> progress;
@@ -256,6 +259,14 @@ int main(int argc, char** argv) {
   std::string format_help = "comma-separated output formats (default npy):";
   for (const auto& f : tof::output_formats()) format_help += "\n  " + f.name + ": " + f.summary;
   render->add_option("--format", o.formats, format_help);
+  std::string option_help = "an option of a format (repeatable):";
+  for (const auto& f : tof::output_formats())
+    for (const auto& option : f.options)
+      option_help += fmt::format("\n  {}.{} = {} (default {}): {}", f.name, option.name,
+                                 option.values.empty() ? fmt::format("{}..{}", option.min, option.max)
+                                                       : fmt::format("{}", fmt::join(option.values, " | ")),
+                                 option.default_value, option.summary);
+  render->add_option("--format-option", o.format_options, option_help)->type_name("FORMAT.KEY=VALUE");
   render->add_flag("--resume", o.resume, "skip frames whose files are all complete");
   render->add_flag(
       "-q,--quiet", o.quiet,

@@ -22,7 +22,8 @@ struct RenderJob {
   std::vector<int> frames;            // what to render, in order
   std::vector<std::string> channels;  // empty: the simulator's default channels
   std::vector<std::string> formats = {"npy"};
-  bool resume = false;  // skip frames whose files are all complete
+  std::vector<std::string> format_options;  // "FORMAT.KEY=VALUE" (--format-option)
+  bool resume = false;                      // skip frames whose files are all complete
   // exclusive: one render per folder (tofsim render); shared: several processes write
   // disjoint frames side by side (render_on_dask), and meta.json is written when missing.
   FolderLock::Mode lock = FolderLock::Mode::exclusive;

@@ -9,18 +9,20 @@ cluster).
 """
 
 
-def _render_chunk(frames, scene, out_dir, overrides, seed, channels, formats, resume):
+def _render_chunk(frames, scene, out_dir, overrides, seed, channels, formats, resume, format_options):
     import tofsim  # in the worker process
 
     sim = tofsim.Simulator(scene, overrides=overrides, seed=seed)
-    return sim.write_frames(out_dir, frames, channels=channels, formats=formats, resume=resume)
+    return sim.write_frames(out_dir, frames, channels=channels, formats=formats, resume=resume,
+                            format_options=format_options)
 
 
 def render_on_dask(client, scene, out_dir, frames=None, chunk_size=8, overrides=None, seed=0, channels=None,
-                   formats=("npy",), resume=True):
+                   formats=("npy",), resume=True, format_options=None):
     """Renders `frames` (default: all) of `scene` into `out_dir` on the Dask cluster of
     `client` (a distributed.Client), `chunk_size` frames per task; returns the sorted list of
-    frames rendered (those already complete are skipped when resume is True).
+    frames rendered (those already complete are skipped when resume is True). `formats` and
+    `format_options` are those of Simulator.write_frames.
 
     The scene path and out_dir must mean the same on every worker: pass absolute paths on a
     shared file system. Works with any Dask cluster:
@@ -38,14 +40,16 @@ def render_on_dask(client, scene, out_dir, frames=None, chunk_size=8, overrides=
     out_dir = os.path.abspath(out_dir)
     formats = list(formats)
     sim = Simulator(scene, overrides=overrides, seed=seed)  # bad input fails here, before any task
-    sim.write_meta(out_dir, channels=channels, formats=formats)
+    format_options = dict(format_options or {})
+    sim.write_meta(out_dir, channels=channels, formats=formats, format_options=format_options)
     frames = list(range(sim.frame_count)) if frames is None else [int(f) for f in frames]
     for f in frames:
         if not 0 <= f < sim.frame_count:
             raise ValueError(f"frame {f} is outside the sequence (0 .. {sim.frame_count - 1})")
     chunks = [frames[i:i + chunk_size] for i in range(0, len(frames), chunk_size)]
     futures = client.map(_render_chunk, chunks, scene=scene, out_dir=out_dir, overrides=overrides, seed=seed,
-                         channels=channels, formats=formats, resume=resume, pure=False)
+                         channels=channels, formats=formats, resume=resume, format_options=format_options,
+                         pure=False)
     rendered = []
     for part in client.gather(futures):
         rendered.extend(part)

@@ -17,15 +17,17 @@ OutputDirectory::OutputDirectory(ExportContext context, const std::vector<std::s
   std::vector<std::string> known;
   for (const FormatInfo& f : output_formats()) known.push_back(f.name);
   if (formats.empty()) throw InputError("--format: the list is empty");
-  std::vector<std::string> seen;
-  for (const auto& name : formats) {
-    const FormatInfo* info = find_format(name);
-    if (!info)
+  for (const auto& name : formats)
+    if (!find_format(name))
       throw InputError(fmt::format("--format: unknown format '{}'{}; known: {}", name, did_you_mean(name, known),
                                    fmt::join(known, ", ")));
+  const auto options = resolve_format_options(formats, context_.format_options);
+  std::vector<std::string> seen;
+  for (const auto& name : formats) {
     if (std::find(seen.begin(), seen.end(), name) != seen.end()) continue;
     seen.push_back(name);
-    formats_.push_back(info->make(context_));
+    const auto own = options.find(name);
+    formats_.push_back(find_format(name)->make(context_, own == options.end() ? FormatOptions{} : own->second));
   }
 }
 

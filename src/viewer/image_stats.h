@@ -27,10 +27,10 @@ struct PixelRect {
 };
 
 struct RegionStats {
-  size_t pixels = 0;    // in the region
-  size_t finite = 0;    // of those, with a value (not NaN)
-  double mean = 0;      // of the finite values
-  double sigma = 0;     // their sample standard deviation (n - 1); 0 for fewer than two
+  size_t pixels = 0;       // in the region
+  size_t finite = 0;       // of those, with a value (not NaN)
+  double mean = 0;         // of the finite values
+  double sigma = 0;        // their sample standard deviation (n - 1); 0 for fewer than two
   double valid_share = 0;  // of the region's pixels: valid == 1 where `valid` is given, else finite
 };
 
@@ -39,7 +39,7 @@ struct RegionStats {
 RegionStats region_stats(const ImageValues& image, const uint8_t* valid, const PixelRect& region);
 
 struct Histogram {
-  std::vector<float> counts;  // finite values in each of the equal bins over [low, high]
+  std::vector<float> counts;    // finite values in each of the equal bins over [low, high]
   size_t below = 0, above = 0;  // finite values outside the range
 };
 

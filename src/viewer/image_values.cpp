@@ -41,8 +41,7 @@ ImageValues image_values(const Frame& frame, const std::string& name) {
   if (is_error_image(name)) {
     const float* truth = frame.channels.at("gt_" + base).data<float>();
     const uint8_t* valid = frame.channels.at("valid").data<uint8_t>();
-    for (size_t i = 0; i < v.values.size(); ++i)
-      v.values[i] = valid[i] && truth[i] > 0 ? v.values[i] - truth[i] : NAN;
+    for (size_t i = 0; i < v.values.size(); ++i) v.values[i] = valid[i] && truth[i] > 0 ? v.values[i] - truth[i] : NAN;
   }
   return v;
 }

@@ -3,6 +3,7 @@
 // and writes them, every file atomically. Add a format by adding a file under
 // src/io/formats/ and one line to its registration.cpp.
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -33,6 +34,9 @@ struct ExportContext {
   std::function<FrameCamera(int frame_index)> camera_of;
   std::string phase_unit = "electrons";
   double frame_rate_hz = 0;
+  // The formats' options as given, "FORMAT.KEY=VALUE" (--format-option); checked against the
+  // formats' declarations when the output directory is built.
+  std::vector<std::string> format_options;
 };
 
 class OutputFormat {
@@ -47,17 +51,40 @@ class OutputFormat {
   virtual void write(const Frame& frame) const = 0;
 };
 
+// An option a format declares (--format-option FORMAT.KEY=VALUE): a word from `values`, or
+// an integer in [min, max] when `values` is empty.
+struct FormatOption {
+  std::string name;
+  std::string default_value;
+  std::vector<std::string> values;
+  int min = 0, max = 0;
+  std::string summary;  // for --help and the docs
+};
+
+// One format's options, KEY -> VALUE, every declared option present (its default when not given).
+using FormatOptions = std::map<std::string, std::string>;
+
 struct FormatInfo {
   std::string name;
   std::string summary;  // for --help and the docs
   // Builds the format for a run; throws InputError when the run cannot give it what it needs
   // (e.g. ply without a distance channel).
-  std::function<std::unique_ptr<OutputFormat>(const ExportContext&)> make;
+  std::function<std::unique_ptr<OutputFormat>(const ExportContext&, const FormatOptions&)> make;
+  std::vector<FormatOption> options;
 };
 
 // Every format, in the order --help lists them.
 const std::vector<FormatInfo>& output_formats();
 const FormatInfo* find_format(const std::string& name);
+
+// The options of each of `formats` from `given` ("FORMAT.KEY=VALUE"), defaults filled in.
+// Throws InputError for an unknown format or key (with a did-you-mean), a format not among
+// `formats`, or a value the option does not take.
+std::map<std::string, FormatOptions> resolve_format_options(const std::vector<std::string>& formats,
+                                                            const std::vector<std::string>& given);
+// The resolved options that differ from their defaults, as "FORMAT.KEY" -> VALUE (what
+// meta.json records: a run with an explicit default is the same run as one without).
+std::map<std::string, std::string> non_default_format_options(const std::map<std::string, FormatOptions>& resolved);
 
 // "<folder>/<frame:06d>.<extension>" relative to the root.
 std::string frame_file(const std::string& folder, int frame_index, const std::string& extension);

@@ -1,5 +1,6 @@
 #pragma once
 // meta.json: what a dataset's reader needs to interpret its files without the scene.
+#include <map>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,8 @@ struct RunInfo {
   std::vector<std::string> channels;     // the channels written
   std::string phase_unit = "electrons";  // "DN" when an ADC stage ran
   std::vector<std::string> formats = {"npy"};
+  // The formats' options that differ from their defaults, "FORMAT.KEY" -> VALUE.
+  std::map<std::string, std::string> format_options;
 };
 
 // The resolved scene with every default filled in.

@@ -1,6 +1,7 @@
 // exr: one multi-channel OpenEXR file per frame, OUTDIR/exr/<frame:06d>.exr, every selected
-// channel as a 32-bit float channel of the npy name (vectors as name.X, name.Y, name.Z),
-// ZIP-compressed (lossless, zlib level 1).
+// channel as a float channel of the npy name (vectors as name.X, name.Y, name.Z). By default
+// 32-bit and ZIP-compressed (lossless, zlib level 1); options choose 16-bit floats and the
+// compression (docs/output.md).
 #include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfDoubleAttribute.h>
 #include <OpenEXR/ImfFramesPerSecond.h>
@@ -14,6 +15,8 @@
 
 #include <fmt/format.h>
 
+#include <map>
+
 #include "tof/core/error.h"
 #include "tof/io/atomic_file.h"
 #include "tof/io/channels.h"
@@ -22,9 +25,23 @@
 namespace tof {
 namespace {
 
+// OpenEXR's compressions by the names the option takes.
+const std::map<std::string, Imf::Compression>& compressions() {
+  static const std::map<std::string, Imf::Compression> by_name = {
+      {"none", Imf::NO_COMPRESSION},  {"rle", Imf::RLE_COMPRESSION},   {"zips", Imf::ZIPS_COMPRESSION},
+      {"zip", Imf::ZIP_COMPRESSION},  {"piz", Imf::PIZ_COMPRESSION},   {"pxr24", Imf::PXR24_COMPRESSION},
+      {"b44", Imf::B44_COMPRESSION},  {"b44a", Imf::B44A_COMPRESSION}, {"dwaa", Imf::DWAA_COMPRESSION},
+      {"dwab", Imf::DWAB_COMPRESSION}};
+  return by_name;
+}
+
 class Exr final : public OutputFormat {
  public:
-  explicit Exr(ExportContext context) : c_(std::move(context)) {}
+  Exr(ExportContext context, const FormatOptions& options)
+      : c_(std::move(context)),
+        half_(options.at("pixel_type") == "half"),
+        compression_(compressions().at(options.at("compression"))),
+        zip_level_(std::stoi(options.at("zip_level"))) {}
   std::vector<std::string> folders() const override { return {"exr"}; }
   std::vector<std::string> files(int frame_index) const override { return {frame_file("exr", frame_index, "exr")}; }
 
@@ -32,15 +49,19 @@ class Exr final : public OutputFormat {
     const Channel& first = frame.channels.at(c_.channels.front());
     const int w = first.width, h = first.height;
     Imf::Header header(w, h);
-    header.compression() = Imf::ZIP_COMPRESSION;
-    // zlib's fastest level: the files are ~10% larger than at the default level and written
-    // several times faster, so that export keeps up with rendering (docs/performance.md).
-    header.zipCompressionLevel() = 1;
+    header.compression() = compression_;
+    // zlib's fastest level by default: the files are ~10% larger than at the default level and
+    // written several times faster, so that export keeps up with rendering (docs/performance.md).
+    header.zipCompressionLevel() = zip_level_;
     describe_camera(header, frame.index);
     Imf::FrameBuffer buffer;
     // Integer channels (object_id, valid) become floats: exact for every value they take.
     std::vector<std::vector<float>> converted;
     converted.reserve(c_.channels.size());
+    // 16-bit floats (pixel_type = half) for the float channels; the integer ones stay 32-bit
+    // floats, exact for every id.
+    std::vector<std::vector<Imath::half>> halves;
+    halves.reserve(c_.channels.size());
     for (const auto& name : c_.channels) {
       const Channel& channel = frame.channels.at(name);
       // An image per component would be one layer per bin for a transient: it is left out of
@@ -55,13 +76,27 @@ class Exr final : public OutputFormat {
           f[i] = channel.dtype == DType::i32 ? float(channel.data<int32_t>()[i]) : float(channel.data<uint8_t>()[i]);
         values = f.data();
       }
+      const bool as_half = half_ && channel.dtype == DType::f32;
+      const Imath::half* half_values = nullptr;
+      if (as_half) {
+        auto& h = halves.emplace_back(channel.element_count());
+        for (size_t i = 0; i < h.size(); ++i) h[i] = Imath::half(values[i]);
+        half_values = h.data();
+      }
       static const char* kComponents[] = {".X", ".Y", ".Z"};
       for (int k = 0; k < channel.components; ++k) {
         const std::string exr_name = channel.components == 1 ? name : name + kComponents[k];
-        header.channels().insert(exr_name, Imf::Channel(Imf::FLOAT));
+        header.channels().insert(exr_name, Imf::Channel(as_half ? Imf::HALF : Imf::FLOAT));
         if (auto info = describe_channel(name)) {
           const std::string unit = info->unit == "electrons" ? c_.phase_unit : info->unit;
           if (!unit.empty()) header.insert("tofsim.unit." + exr_name, Imf::StringAttribute(unit));
+        }
+        if (as_half) {
+          const size_t x_stride = sizeof(Imath::half) * size_t(channel.components);
+          buffer.insert(exr_name,
+                        Imf::Slice(Imf::HALF, reinterpret_cast<char*>(const_cast<Imath::half*>(half_values + k)),
+                                   x_stride, x_stride * size_t(w)));
+          continue;
         }
         const size_t x_stride = sizeof(float) * size_t(channel.components);
         buffer.insert(exr_name, Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(const_cast<float*>(values + k)),
@@ -124,6 +159,9 @@ class Exr final : public OutputFormat {
   }
 
   ExportContext c_;
+  bool half_;
+  Imf::Compression compression_;
+  int zip_level_;
 };
 
 }  // namespace
@@ -132,7 +170,22 @@ FormatInfo exr_format() {
   return {"exr",
           "OUTDIR/exr/<frame>.exr: every selected channel as a float channel of the same name (name.X/.Y/.Z; not the "
           "transient)",
-          [](const ExportContext& c) { return std::make_unique<Exr>(c); }};
+          [](const ExportContext& c, const FormatOptions& options) { return std::make_unique<Exr>(c, options); },
+          {{.name = "pixel_type",
+            .default_value = "float",
+            .values = {"float", "half"},
+            .summary = "float: 32-bit; half: 16-bit floats for the float channels (11 significant bits: about 1 mm "
+                       "at 2 m, 4 mm at 8 m; ids and valid stay exact 32-bit)"},
+           {.name = "compression",
+            .default_value = "zip",
+            .values = {"zip", "none", "rle", "zips", "piz", "pxr24", "b44", "b44a", "dwaa", "dwab"},
+            .summary = "OpenEXR's compression; zip, zips, piz, rle and none are lossless, pxr24 (float to 24 bits), "
+                       "b44/b44a and dwaa/dwab (half channels) are lossy"},
+           {.name = "zip_level",
+            .default_value = "1",
+            .min = 1,
+            .max = 9,
+            .summary = "zlib level of zip and zips compression: 1 fastest, 9 smallest"}}};
 }
 
 }  // namespace tof

@@ -28,7 +28,7 @@ class Npy final : public OutputFormat {
 
 FormatInfo npy_format() {
   return {"npy", "OUTDIR/<channel>/<frame>.npy per selected channel (numpy's format; the default)",
-          [](const ExportContext& c) { return std::make_unique<Npy>(c); }};
+          [](const ExportContext& c, const FormatOptions&) { return std::make_unique<Npy>(c); }};
 }
 
 }  // namespace tof

@@ -59,7 +59,7 @@ class Ply final : public OutputFormat {
 
 FormatInfo ply_format() {
   return {"ply", "OUTDIR/points/<frame>.ply: valid pixels as points (x y z, m, OpenCV camera frame) with amplitude",
-          [](const ExportContext& c) {
+          [](const ExportContext& c, const FormatOptions&) {
             for (const char* name : {"distance", "amplitude", "valid"})
               if (std::find(c.available.begin(), c.available.end(), name) == c.available.end())
                 throw InputError(

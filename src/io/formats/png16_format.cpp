@@ -48,7 +48,7 @@ class Png16 final : public OutputFormat {
 
 FormatInfo png16_format() {
   return {"png16", "OUTDIR/distance/<frame>.png and OUTDIR/depth/<frame>.png: uint16 millimetres, 0 where not valid",
-          [](const ExportContext& c) {
+          [](const ExportContext& c, const FormatOptions&) {
             std::vector<std::string> channels;
             for (const char* name : {"distance", "depth"})
               if (std::find(c.channels.begin(), c.channels.end(), name) != c.channels.end()) channels.push_back(name);

@@ -102,7 +102,7 @@ class Preview final : public OutputFormat {
 FormatInfo preview_format() {
   return {"preview",
           "OUTDIR/preview/<channel>/<frame>.png: a colour-mapped (turbo) 8-bit picture of every selected channel",
-          [](const ExportContext& c) { return std::make_unique<Preview>(c); }};
+          [](const ExportContext& c, const FormatOptions&) { return std::make_unique<Preview>(c); }};
 }
 
 }  // namespace tof
