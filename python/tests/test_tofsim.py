@@ -280,6 +280,20 @@ bin_m = 0.1
                 tofsim.render_on_dask(client, scene, out, chunk_size=2, seed=4, formats=["npy", "ply"])
             self.assertEqual(tree(out), tree(cli))
 
+    def test_format_options_give_the_command_lines_files(self):
+        scene = self.scene()
+        cli = os.path.join(self.dir, "cli")
+        subprocess.run([TOFSIM, "render", scene, "-o", cli, "-q", "--format", "npz,exr", "--format-option",
+                        "exr.pixel_type=half", "--format-option", "npz.compression_level=4"], check=True)
+        out = os.path.join(self.dir, "out")
+        options = {"exr.pixel_type": "half", "npz.compression_level": 4}
+        sim = tofsim.Simulator(scene)
+        self.assertEqual(sim.write_frames(out, list(range(sim.frame_count)), formats=["npz", "exr"],
+                                         format_options=options), list(range(sim.frame_count)))
+        self.assertEqual(tree(out), tree(cli))
+        with self.assertRaisesRegex(tofsim.SceneError, "exr.pixel_type must be one of float, half"):
+            sim.write_frames(os.path.join(self.dir, "bad"), [0], formats=["exr"], format_options={"exr.pixel_type": 16})
+
     def test_write_frames_refuses_another_runs_folder_and_a_busy_one(self):
         scene = self.scene()
         out = os.path.join(self.dir, "out")
