@@ -35,6 +35,11 @@ find_package(PNG REQUIRED)
 # stb_image (Debian's libstb-dev: headers under stb/ and a compiled libstb) decodes textures.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+# Debian's /usr/bin/python3 (-DPython_EXECUTABLE) with numpy: the Python module, and the
+# interpreter the tofsim command embeds for Python stages.
+set(PYBIND11_FINDPYTHON ON)
+find_package(Python COMPONENTS Interpreter Development.Module Development.Embed REQUIRED)
+find_package(pybind11 CONFIG REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers -Werror=return-type)
 # CI builds with warnings as errors (.ci/run sets TOF_WERROR in the environment); a user's

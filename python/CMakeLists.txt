@@ -1,13 +1,16 @@
 # The Python module: tofsim._tofsim (pybind11) plus the pure-Python package, assembled in
 # build/python/tofsim so that PYTHONPATH=build/python imports it. Debian's /usr/bin/python3
 # (-DPython_EXECUTABLE) has numpy.
-set(PYBIND11_FINDPYTHON ON)
-find_package(Python COMPONENTS Interpreter Development.Module REQUIRED)
-find_package(pybind11 CONFIG REQUIRED)
+
+# Python stages (python_stage.h), for the module and for the tofsim command's embedded
+# interpreter: Python's headers only, no libpython (the module must not link it).
+add_library(tof_python_stage STATIC python_stage.cpp)
+target_link_libraries(tof_python_stage PUBLIC tof pybind11::headers Python::Module)
+target_include_directories(tof_python_stage PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
 pybind11_add_module(_tofsim module.cpp)
 # Every symbol of tof in the module, so that C++ stage plugins loaded from Python resolve them.
-target_link_libraries(_tofsim PRIVATE tof)
+target_link_libraries(_tofsim PRIVATE tof tof_python_stage)
 target_link_options(_tofsim PRIVATE -Wl,--whole-archive $<TARGET_FILE:tof> -Wl,--no-whole-archive)
 set_target_properties(_tofsim PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python/tofsim)
 

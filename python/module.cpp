@@ -16,7 +16,9 @@
 #include "tof/io/meta.h"
 #include "tof/io/output.h"
 #include "tof/sensor/registry.h"
+#include "python_stage.h"
 #include "tof/render_job.h"
+#include "tof/sensor/python_stages.h"
 #include "tof/simulator.h"
 
 namespace py = pybind11;
@@ -74,22 +76,6 @@ std::vector<Override> overrides_of(const py::object& overrides) {
   return out;
 }
 
-py::dtype dtype_of(DType t) {
-  return t == DType::f32   ? py::dtype::of<float>()
-         : t == DType::i32 ? py::dtype::of<int32_t>()
-                           : py::dtype::of<uint8_t>();
-}
-
-std::vector<py::ssize_t> shape_of(const Channel& c) {
-  if (c.components == 1) return {c.height, c.width};
-  return {c.height, c.width, c.components};
-}
-
-// A numpy array over a channel's memory; `base` keeps that memory alive.
-py::array view_of(Channel& c, const py::object& base) {
-  return py::array(dtype_of(c.dtype), shape_of(c), {}, c.bytes.data(), base);
-}
-
 py::object json_to_python(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
 
 // What `channels` selects (None: the default channels), checked like --channels.
@@ -104,85 +90,6 @@ std::vector<std::string> format_options_of(const py::dict& options) {
   for (const auto& [key, value] : options)
     out.push_back(py::str(key).cast<std::string>() + "=" + py::str(value).cast<std::string>());
   return out;
-}
-
-// A stage written in Python: fn(channels, params) on whole frames.
-class PythonStage final : public PixelStage {
- public:
-  PythonStage(std::shared_ptr<py::object> fn, std::string name, std::map<std::string, double> params)
-      : fn_(std::move(fn)), name_(std::move(name)), params_(std::move(params)) {}
-
-  void run(const StageContext&, Frame& frame) const override {
-    py::gil_scoped_acquire gil;
-    try {
-      // Views of the frame's channels: changed in place, they change the frame.
-      py::capsule no_owner(&frame, [](void*) {});
-      py::dict channels;
-      std::map<std::string, py::object> views;
-      for (auto& [name, channel] : frame.channels) {
-        py::array a = view_of(channel, no_owner);
-        views[name] = a;
-        channels[py::str(name)] = a;
-      }
-      py::dict params;
-      for (const auto& [k, v] : params_) params[py::str(k)] = v;
-      (*fn_)(channels, params);
-      // A channel the stage replaced or added is copied into the frame.
-      for (const auto& [key, value] : channels) {
-        const std::string name = key.cast<std::string>();
-        auto it = views.find(name);
-        if (it != views.end() && it->second.is(value)) continue;
-        store(frame, name, py::array::ensure(value));
-      }
-    } catch (py::error_already_set& e) {
-      throw RuntimeError(fmt::format("Python stage '{}': {}", name_, e.what()));
-    }
-  }
-
- private:
-  void store(Frame& frame, const std::string& name, py::array a) const {
-    if (!a) throw RuntimeError(fmt::format("Python stage '{}': channels['{}'] is not an array", name_, name));
-    const Channel& any = frame.channels.begin()->second;
-    const int h = any.height, w = any.width;
-    const bool vector = a.ndim() == 3 && a.shape(2) == 3;
-    if (!((a.ndim() == 2 || vector) && a.shape(0) == h && a.shape(1) == w))
-      throw RuntimeError(fmt::format("Python stage '{}': channels['{}'] must have shape ({}, {}) or ({}, {}, 3)", name_,
-                                     name, h, w, h, w));
-    DType type = DType::f32;
-    if (a.dtype().is(py::dtype::of<int32_t>()))
-      type = DType::i32;
-    else if (a.dtype().is(py::dtype::of<uint8_t>()) || a.dtype().is(py::dtype::of<bool>()))
-      type = DType::u8;
-    py::array converted = py::array(dtype_of(type), a.request().shape);
-    converted[py::slice(py::none(), py::none(), py::none())] = a;  // numpy converts and copies
-    Channel& c = frame.add(name, type, w, h, vector ? 3 : 1);
-    std::memcpy(c.bytes.data(), converted.data(), c.bytes.size());
-  }
-
-  std::shared_ptr<py::object> fn_;
-  std::string name_;
-  std::map<std::string, double> params_;
-};
-
-void register_stage(const std::string& name, py::function fn, const std::string& summary) {
-  StageRegistry& registry = StageRegistry::global();
-  static std::set<std::string> python_stages;
-  if (registry.find(name) && !python_stages.count(name))
-    throw py::value_error(fmt::format("'{}' is a built-in stage; choose another name", name));
-  python_stages.insert(name);
-  StageInfo info;
-  info.name = name;
-  info.summary = summary.empty() ? "A stage written in Python." : summary;
-  info.takes_any_number = true;          // its [[pipeline]] table's numbers over [parameters]
-  info.adds_undeclared_channels = true;  // whatever the function puts into the dict
-  // The function outlives every pipeline built from it; it is released with the GIL held.
-  auto shared = std::shared_ptr<py::object>(new py::object(std::move(fn)), [](py::object* o) {
-    py::gil_scoped_acquire gil;
-    delete o;
-  });
-  registry.add(std::move(info), StageRegistry::PixelFactory([shared, name](const StageParams& p) {
-                 return std::make_unique<PythonStage>(shared, name, p.values);
-               }));
 }
 
 }  // namespace
@@ -298,8 +205,18 @@ at once (what tofsim.render_on_dask does). Raises SceneError, writing nothing, w
 holds another run's output or a render is writing into it; writes meta.json when the folder
 has none.)doc");
 
-  m.def("register_stage", &register_stage, py::arg("name"), py::arg("fn"), py::arg("summary") = "", R"doc(
-Registers a stage written in Python, usable as [[pipeline]] stage = "name".
+  // Scenes built here may name Python functions themselves ([[pipeline]] python = "module:function").
+  set_python_stage_loader(&load_python_function_stage);
+
+  m.def(
+      "register_stage",
+      [](const std::string& name, py::function fn, const std::string& summary, std::vector<std::string> writes) {
+        register_python_stage(StageRegistry::global(), name, std::move(fn), summary, std::move(writes));
+      },
+      py::arg("name"), py::arg("fn"), py::arg("summary") = "", py::arg("writes") = std::vector<std::string>{},
+      R"doc(
+Registers a stage written in Python, usable as [[pipeline]] stage = "name" (a scene can also
+name a function itself: [[pipeline]] python = "module:function").
 
 fn(channels, params) is called for every frame after the stages before it: `channels` is a
 dict of numpy arrays over the frame's channels (change them in place, or assign a new array
@@ -307,5 +224,6 @@ of shape (H, W) / (H, W, 3) to replace or add a channel); `params` holds the num
 stage's own [[pipeline]] table over the scene's [parameters]. The arrays are valid during the
 call only (copy what you keep). Registering a built-in stage's name raises ValueError; a
 Python stage's name may be registered again (the new function is used by simulators built
-afterwards).)doc");
+afterwards). `writes` lists the channels fn adds: they are then written by default and can
+be read by later stages' declarations.)doc");
 }

@@ -63,6 +63,7 @@ add_library(tof
   simulator.cpp
   render_job.cpp
   sensor/registry.cpp
+  sensor/python_stages.cpp
   sensor/pipeline.cpp
   sensor/plugin.cpp
   sensor/stages/registration.cpp

@@ -1328,3 +1328,20 @@ TEST(Sensor, AnExtendedEmitterLightsTheNearFieldAsItsDiscDoes) {
 
 }  // namespace
 }  // namespace tof
+
+// A scene's Python stage needs a front end that runs Python (the tofsim command, the module);
+// this test program has none, and says so at the table's python key. Its stage and python
+// keys are one choice.
+TEST(Pipeline, APythonStageWithoutAnInterpreterIsBadInputAtItsKey) {
+  const std::string scene =
+      "format = 1\n[[object]]\nshape = \"plane\"\nposition = [0.0, 0.0, -2.0]\n"
+      "[[pipeline]]\npython = \"my_stages:add_bias\"\n";
+  const std::string error =
+      tof::test::input_error_of([&] { tof::Simulator(tof::parse_scene_text(scene, "scene.toml")); });
+  EXPECT_THAT(error, ::testing::StartsWith("scene.toml:6:10: error: python = \"my_stages:add_bias\": this program "
+                                           "cannot run Python stages"));
+  EXPECT_THAT(
+      tof::test::input_error_of([&] { tof::parse_scene_text(scene + "stage = \"demodulation\"\n", "scene.toml"); }),
+      ::testing::HasSubstr("give stage = \"NAME\" or python = \"module:function\", not both"));
+  EXPECT_EQ(tof::parse_scene_text(scene, "scene.toml").pipeline.at(0).stage, "python:my_stages:add_bias");
+}

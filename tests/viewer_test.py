@@ -124,6 +124,19 @@ class Viewer(unittest.TestCase):
             self.assertEqual(r.returncode, 2, args)
             self.assertIn(message, r.stderr, args)
 
+    def test_a_python_stage_runs_in_the_viewers_worker(self):
+        # The worker thread takes the embedded interpreter's lock for the stage's call.
+        with open(os.path.join(self.dir, "shift.py"), "w") as f:
+            f.write("def far(channels, params):\n    channels['distance'] += params['by_m']\n")
+        scene = os.path.join(self.dir, "python.toml")
+        with open(scene, "w") as f:
+            f.write(MOVING + '[[pipeline]]\npython = "shift:far"\nby_m = 0.0\n')
+        plain = self.screenshot("--panes", "distance", "--range", "distance=0:4", scene=scene)
+        shifted = self.screenshot("--panes", "distance", "--range", "distance=0:4", "--edit", "pipeline.0.by_m=1.5",
+                                  scene=scene)
+        self.assertEqual(banner_pixels(shifted), 0)
+        self.assertGreater(np.any(plain != shifted, axis=-1).sum(), 20000)
+
     def test_a_bad_scene_is_reported_on_the_terminal(self):
         bad = os.path.join(self.dir, "bad.toml")
         with open(bad, "w") as f:

@@ -21,6 +21,7 @@
 
 #include "tof/core/error.h"
 #include "tof/core/stop.h"
+#include "embedded_python.h"
 #include "tof/core/text.h"
 #include "tof/io/background_writer.h"
 #include "tof/io/channels.h"
@@ -226,6 +227,7 @@ int main(int argc, char** argv) {
   // Warnings go to stderr with the other messages, and read like them.
   spdlog::set_default_logger(spdlog::stderr_logger_mt("tofsim"));
   spdlog::set_pattern("tofsim: %l: %v");
+  tof::enable_embedded_python_stages();  // [[pipeline]] python = "module:function"
   CLI::App app{"tofsim " TOF_VERSION
                ": a simulator of time-of-flight (PMD / AMCW) cameras.\n"
                "Scene files and outputs: see README.md and docs/scene-format.md."};

@@ -280,6 +280,50 @@ bin_m = 0.1
                 tofsim.render_on_dask(client, scene, out, chunk_size=2, seed=4, formats=["npy", "ply"])
             self.assertEqual(tree(out), tree(cli))
 
+    def test_a_scene_names_a_python_function_and_the_command_line_runs_it(self):
+        with open(os.path.join(self.dir, "wall_stages.py"), "w") as f:
+            f.write(
+                "import numpy as np\n"
+                "def add_bias(channels, params):\n"
+                "    \"\"\"Adds bias_m to the distance.\"\"\"\n"
+                "    channels['distance'] += params['bias_m']\n"
+                "    channels['bias_map'] = np.full_like(channels['distance'], params['bias_m'])\n"
+                "add_bias.writes = ['bias_map']\n"
+                "def broken(channels, params):\n"
+                "    raise KeyError('no such channel')\n")
+        scene = self.scene(tables='[[pipeline]]\npython = "wall_stages:add_bias"\nbias_m = 0.125\n')
+        out = os.path.join(self.dir, "cli")
+        r = subprocess.run([TOFSIM, "render", scene, "-o", out, "-q"], capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        distance = np.load(os.path.join(out, "distance", "000002.npy"))
+        truth = np.load(os.path.join(out, "gt_distance", "000002.npy"))
+        valid = np.load(os.path.join(out, "valid", "000002.npy")) == 1
+        self.assertGreater(valid.sum(), 700)
+        # Noise off: the measured distance is the truth to float rounding, plus the bias.
+        np.testing.assert_allclose(distance[valid] - truth[valid], 0.125, atol=2e-5)
+        np.testing.assert_array_equal(np.load(os.path.join(out, "bias_map", "000002.npy")),
+                                      np.full(distance.shape, 0.125, np.float32))
+        # The module runs the same function to the same bytes.
+        module_out = os.path.join(self.dir, "module")
+        sim = tofsim.Simulator(scene)
+        sim.write_frames(module_out, list(range(sim.frame_count)))
+        self.assertEqual(tree(module_out), tree(out))
+        # What cannot run is bad input at the python key, before anything is written.
+        for spec, message in [("wall_stages:nope", "module 'wall_stages' .* has no 'nope'"),
+                              ("no_such_module:f", "cannot import module 'no_such_module': ModuleNotFoundError"),
+                              ("not a spec", "must name a module and one of its functions")]:
+            bad = os.path.join(self.dir, "bad")
+            r = subprocess.run([TOFSIM, "render", scene, "-o", bad, "--set", f"pipeline.0.python={spec}"],
+                               capture_output=True, text=True)
+            self.assertEqual(r.returncode, 2, spec)
+            self.assertRegex(r.stderr, r"--set pipeline.0.python=.*: error: python = \"" + ".*" + message)
+            self.assertFalse(os.path.exists(bad))
+        # A function that raises stops the render with Python's message (a run-time failure).
+        r = subprocess.run([TOFSIM, "render", scene, "-o", os.path.join(self.dir, "raises"), "--set",
+                            "pipeline.0.python=wall_stages:broken"], capture_output=True, text=True)
+        self.assertEqual(r.returncode, 1, r.stderr)
+        self.assertIn("Python stage 'python:wall_stages:broken': KeyError: 'no such channel'", r.stderr)
+
     def test_format_options_give_the_command_lines_files(self):
         scene = self.scene()
         cli = os.path.join(self.dir, "cli")

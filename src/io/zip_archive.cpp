@@ -22,7 +22,7 @@ void put32(std::string& out, uint32_t v) {
 }
 
 constexpr uint32_t kDosDate_1980_01_01 = (0u << 9) | (1u << 5) | 1u;  // years since 1980, month, day
-constexpr uint32_t kVersion = 20;                                      // 2.0: deflate
+constexpr uint32_t kVersion = 20;                                     // 2.0: deflate
 
 // Raw deflate (no zlib header), as ZIP's method 8 wants it.
 std::string deflated(const std::string& bytes, int level) {
@@ -48,7 +48,8 @@ std::string zip_archive(const std::vector<ZipEntry>& entries, int deflate_level)
   std::string archive, directory;
   for (const ZipEntry& e : entries) {
     if (e.bytes.size() >= kLimit)
-      throw RuntimeError(fmt::format("{}: {} bytes, more than a ZIP entry without ZIP64 holds", e.name, e.bytes.size()));
+      throw RuntimeError(
+          fmt::format("{}: {} bytes, more than a ZIP entry without ZIP64 holds", e.name, e.bytes.size()));
     const uint32_t crc = uint32_t(crc32(0L, reinterpret_cast<const Bytef*>(e.bytes.data()), uInt(e.bytes.size())));
     const bool stored = deflate_level == 0;
     const std::string data = stored ? e.bytes : deflated(e.bytes, deflate_level);

@@ -52,9 +52,19 @@ void apply_override(toml::table& root, const Override& o) {
     try {
       parsed = toml::parse("v = " + o.value, origin);
     } catch (const toml::parse_error&) {
-      // A bare word such as `square` is a string.
-      parsed = toml::parse("v = \"\"", origin);
-      parsed.insert_or_assign("v", o.value);
+      // A bare word such as `square` is a string, parsed as one so that it keeps its origin
+      // (an error about it then says which --set it came from).
+      std::string quoted = "\"";
+      for (char c : o.value) {
+        if (c == '"' || c == '\\') quoted += '\\';
+        quoted += c;
+      }
+      try {
+        parsed = toml::parse("v = " + quoted + "\"", origin);
+      } catch (const toml::parse_error&) {  // control characters: no source, the value stays as given
+        parsed = toml::parse("v = \"\"", origin);
+        parsed.insert_or_assign("v", o.value);
+      }
     }
   }
   std::vector<std::string> parts = split(o.key, '.');

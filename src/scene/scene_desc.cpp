@@ -21,6 +21,7 @@
 #include "tof/render/renderer_registry.h"
 #include "tof/render/light_profile.h"
 #include "tof/scene/sensor_presets.h"
+#include "tof/sensor/python_stages.h"
 #include "tof/io/npy.h"
 #include "tof/scene/texture_image.h"
 #include "scene_text.h"
@@ -878,7 +879,19 @@ StageDesc read_stage(const toml::table& t, size_t index, SceneDesc& scene) {
       stage.value_locations[key] = loc_of(v);
     }
   }
-  if (stage.stage.empty()) throw InputError(stage.loc, fmt::format("{} needs stage = \"NAME\"", prefix));
+  // A Python stage names its function; its stage is "python:module:function".
+  if (auto it = stage.values.find("python"); it != stage.values.end()) {
+    const auto* spec = std::get_if<std::string>(&it->second);
+    if (!spec)
+      throw InputError(stage.value_locations.at("python"),
+                       fmt::format("{}.python must be \"module:function\"", prefix));
+    if (!stage.stage.empty())
+      throw InputError(scene.locations[prefix + ".stage"],
+                       fmt::format("{}: give stage = \"NAME\" or python = \"module:function\", not both", prefix));
+    stage.stage = python_stage_name(*spec);
+  }
+  if (stage.stage.empty())
+    throw InputError(stage.loc, fmt::format("{} needs stage = \"NAME\" (or python = \"module:function\")", prefix));
   return stage;
 }
 

@@ -9,6 +9,7 @@
 #include "tof/core/text.h"
 #include "tof/io/channels.h"
 #include "tof/sensor/plugin.h"
+#include "tof/sensor/python_stages.h"
 
 #include <filesystem>
 
@@ -25,7 +26,7 @@ namespace {
 // Declared defaults, under the scene's [parameters], under the stage's own table.
 StageParams resolve(const StageInfo& info, const SceneDesc& scene, const StageDesc* desc, size_t index) {
   StageParams params;
-  std::vector<std::string> declared = {"plugin"};  // handled by the pipeline
+  std::vector<std::string> declared = {"plugin", "python"};  // handled by the pipeline
   for (const auto& p : info.parameters) {
     declared.push_back(p.name);
     double v = p.default_value;
@@ -108,7 +109,10 @@ int channel_components(const std::set<std::string>& channels, const std::string&
 }  // namespace
 
 Pipeline::Pipeline(const SceneDesc& scene, StageRegistry& registry) {
-  // Plugins first: their stages join the registry before any name is looked up.
+  // Plugins and Python stages first: their stages join the registry before any name is looked up.
+  for (const StageDesc& d : scene.pipeline)
+    if (auto it = d.values.find("python"); it != d.values.end())
+      load_python_stage(std::get<std::string>(it->second), scene.directory, d.value_locations.at("python"), registry);
   for (const StageDesc& d : scene.pipeline) {
     auto it = d.values.find("plugin");
     if (it == d.values.end()) continue;
