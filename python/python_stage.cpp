@@ -105,7 +105,7 @@ void register_python_stage(StageRegistry& registry, const std::string& name, py:
   StageInfo info;
   info.name = name;
   info.summary = summary.empty() ? "A stage written in Python." : summary;
-  info.takes_any_number = true;          // its [[pipeline]] table's numbers over [parameters]
+  info.takes_any_number = true;  // its [[pipeline]] table's numbers over [parameters]
   info.writes = std::move(writes);
   info.adds_undeclared_channels = true;  // whatever else the function puts into the dict
   // The function outlives every pipeline built from it; it is released with the GIL held.
@@ -118,7 +118,6 @@ void register_python_stage(StageRegistry& registry, const std::string& name, py:
                }));
 }
 
-
 void load_python_function_stage(const std::string& module, const std::string& function,
                                 const std::string& scene_directory, const SourceLoc& where, StageRegistry& registry) {
   py::gil_scoped_acquire gil;
@@ -129,9 +128,9 @@ void load_python_function_stage(const std::string& module, const std::string& fu
     if (!scene_directory.empty() && !path.contains(py::str(scene_directory))) path.insert(0, py::str(scene_directory));
     py::module_ m = py::module_::import(module.c_str());
     if (!py::hasattr(m, function.c_str()))
-      throw InputError(where, fmt::format("python = \"{}\": module '{}' ({}) has no '{}'", spec, module,
-                                          py::str(py::getattr(m, "__file__", py::str("built in"))).cast<std::string>(),
-                                          function));
+      throw InputError(
+          where, fmt::format("python = \"{}\": module '{}' ({}) has no '{}'", spec, module,
+                             py::str(py::getattr(m, "__file__", py::str("built in"))).cast<std::string>(), function));
     fn = m.attr(function.c_str());
   } catch (py::error_already_set& e) {
     throw InputError(where, fmt::format("python = \"{}\": cannot import module '{}': {}", spec, module, e.what()));
@@ -150,7 +149,8 @@ void load_python_function_stage(const std::string& module, const std::string& fu
     try {
       writes = fn.attr("writes").cast<std::vector<std::string>>();
     } catch (const py::cast_error&) {
-      throw InputError(where, fmt::format("python = \"{}\": {}.writes must be a list of channel names", spec, function));
+      throw InputError(where,
+                       fmt::format("python = \"{}\": {}.writes must be a list of channel names", spec, function));
     }
   }
   register_python_stage(registry, python_stage_name(spec), fn.cast<py::function>(), summary, std::move(writes));

@@ -1345,3 +1345,28 @@ TEST(Pipeline, APythonStageWithoutAnInterpreterIsBadInputAtItsKey) {
       ::testing::HasSubstr("give stage = \"NAME\" or python = \"module:function\", not both"));
   EXPECT_EQ(tof::parse_scene_text(scene, "scene.toml").pipeline.at(0).stage, "python:my_stages:add_bias");
 }
+
+// Every value the gathering provides can be declared by a sample stage (one list serves the
+// wiring, the renderer's fields and the docs), and the renderer then fills it.
+TEST(Pipeline, ASampleStageMayReadEveryGatheredValue) {
+  struct Reader final : tof::SampleStage {
+    void run(const tof::StageContext&, int, const tof::SampleBuffer& samples, tof::SampleValues&, tof::TapSums&,
+             float) const override {
+      // Filled: as many entries as samples (padded), for the two the old wiring list lacked.
+      if (samples.geometric_normal.size() < size_t(samples.count) || samples.part_id.size() < size_t(samples.count))
+        throw std::runtime_error("geometric_normal / part_id not filled");
+    }
+  };
+  tof::StageInfo info{.name = "test_reads_every_sample_value", .kind = tof::StageKind::sample, .summary = "test"};
+  for (const tof::SampleValueInfo& v : tof::gathered_sample_values()) info.reads.push_back(v.name);
+  tof::StageRegistry::global().add(
+      info, tof::StageRegistry::SampleFactory([](const tof::StageParams&) { return std::make_unique<Reader>(); }));
+  const tof::Simulator sim(
+      tof::parse_scene_text("format = 1\ndefault_pipeline = false\n[sensor]\nresolution = [8, 6]\n[[object]]\nshape = "
+                            "\"plane\"\nposition = [0.0, 0.0, -2.0]\n[[pipeline]]\nstage = "
+                            "\"test_reads_every_sample_value\"\n",
+                            "scene.toml"));
+  for (const tof::SampleValueInfo& v : tof::gathered_sample_values())
+    if (v.field) EXPECT_TRUE(sim.sample_fields().has(*v.field)) << v.name;
+  EXPECT_NO_THROW(sim.render(0));
+}

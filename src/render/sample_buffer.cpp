@@ -1,28 +1,36 @@
 #include "tof/render/sample_buffer.h"
 
-#include <map>
-
 namespace tof {
 
-std::optional<SampleField> SampleFields::named(const std::string& name) {
-  static const std::map<std::string, SampleField> fields = {
-      {"distance_m", SampleField::distance_m},
-      {"depth_m", SampleField::depth_m},
-      {"position", SampleField::position},
-      {"normal", SampleField::normal},
-      {"geometric_normal", SampleField::geometric_normal},
-      {"object_id", SampleField::object_id},
-      {"part_id", SampleField::part_id},
-      {"material_id", SampleField::material_id},
-      {"reflectivity", SampleField::reflectivity},
-      {"light_distance_m", SampleField::lights},
-      {"light_cos", SampleField::lights},
-      {"light_visible", SampleField::lights},
-      {"returns", SampleField::returns},
+const std::vector<SampleValueInfo>& gathered_sample_values() {
+  static const std::vector<SampleValueInfo> values = {
+      {"hit", std::nullopt, "", "1 when the sample's ray hit a surface; the values below are then valid"},
+      {"weight", std::nullopt, "", "the sample pattern's weight of the sample (they sum to 1 per pixel)"},
+      {"cos_axis", std::nullopt, "", "cosine between the pixel's chief ray and the optical axis"},
+      {"distance_m", SampleField::distance_m, "m", "radial distance of the hit from the optical centre"},
+      {"depth_m", SampleField::depth_m, "m", "z of the hit in the OpenCV camera frame"},
+      {"position", SampleField::position, "m", "the hit point, world frame"},
+      {"normal", SampleField::normal, "", "shading normal at the hit, world frame, facing the camera"},
+      {"geometric_normal", SampleField::geometric_normal, "",
+       "the hit triangle's normal, world frame, facing the camera"},
+      {"object_id", SampleField::object_id, "", "index of the [[object]] hit, -1 for none"},
+      {"part_id", SampleField::part_id, "", "the model file's shape hit, -1 for none"},
+      {"material_id", SampleField::material_id, "", "index into the hit object's mesh materials"},
+      {"reflectivity", SampleField::reflectivity, "", "NIR reflectivity at the hit"},
+      {"light_distance_m", SampleField::lights, "m", "per illuminator: distance from the hit to it"},
+      {"light_cos", SampleField::lights, "", "per illuminator: cosine between the normal and the direction to it"},
+      {"light_visible", SampleField::lights, "",
+       "per illuminator: 1 when nothing blocks it and the surface reflects it by Lambert's law"},
+      {"returns", SampleField::returns, "",
+       "further light paths to the hit (multipath, non-Lambertian materials): length and gain each"},
   };
-  auto it = fields.find(name);
-  if (it == fields.end()) return std::nullopt;
-  return it->second;
+  return values;
+}
+
+std::optional<SampleField> SampleFields::named(const std::string& name) {
+  for (const SampleValueInfo& v : gathered_sample_values())
+    if (v.name == name) return v.field;
+  return std::nullopt;
 }
 
 namespace {

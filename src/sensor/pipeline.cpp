@@ -8,6 +8,7 @@
 #include "tof/core/error.h"
 #include "tof/core/text.h"
 #include "tof/io/channels.h"
+#include "tof/render/sample_buffer.h"
 #include "tof/sensor/plugin.h"
 #include "tof/sensor/python_stages.h"
 
@@ -159,9 +160,8 @@ Pipeline::Pipeline(const SceneDesc& scene, StageRegistry& registry) {
   }
 
   // Wiring: what the gathering stage provides per sample, then what stages add.
-  std::set<std::string> sample_values = {
-      "hit",       "distance_m",  "depth_m",      "cos_axis",         "position",  "normal",        "weight",
-      "object_id", "material_id", "reflectivity", "light_distance_m", "light_cos", "light_visible", "returns"};
+  std::set<std::string> sample_values;
+  for (const SampleValueInfo& v : gathered_sample_values()) sample_values.insert(v.name);
   std::set<std::string> channels(ground_truth_channels().begin(), ground_truth_channels().end());
   auto record_channel = [&](const std::string& c) {
     if (std::find(written_channels_.begin(), written_channels_.end(), c) == written_channels_.end())

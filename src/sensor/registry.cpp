@@ -1,5 +1,7 @@
 #include "tof/sensor/registry.h"
 
+#include "tof/render/sample_buffer.h"
+
 #include <fmt/format.h>
 
 #include "tof/core/error.h"
@@ -97,6 +99,13 @@ std::string describe_stages(const StageRegistry& registry, bool markdown) {
         out += fmt::format("  {} (text, optional)  {}\n", name, meaning);
       out += "\n";
     }
+  }
+  if (markdown) {
+    out +=
+        "\n## Sample values\n\nWhat the gathering stage provides per sample to the sample stages (the names their "
+        "`reads` use); it fills only those the pipeline's stages read.\n\n| value | unit | meaning |\n|---|---|---|\n";
+    for (const SampleValueInfo& v : gathered_sample_values())
+      out += fmt::format("| `{}` | {} | {} |\n", v.name, v.unit.empty() ? "-" : v.unit, v.meaning);
   }
   return out;
 }

@@ -62,6 +62,17 @@ class SampleFields {
   uint32_t bits_;
 };
 
+// A value the gathering stage provides per sample, by the name sample stages declare in their
+// `reads`. The one list of them: the pipeline's wiring, SampleFields::named and
+// docs/stages.md come from it.
+struct SampleValueInfo {
+  std::string name;
+  std::optional<SampleField> field;  // what fills it; none: always filled
+  std::string unit;
+  std::string meaning;
+};
+const std::vector<SampleValueInfo>& gathered_sample_values();
+
 struct SampleBuffer {
   // Arrays are padded to whole packets of this many samples, so that the renderer's packet
   // loops may write every lane; entries past `count` mean nothing.

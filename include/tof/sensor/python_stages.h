@@ -18,9 +18,9 @@ std::string python_stage_name(const std::string& spec);
 
 // Imports `module` (looked for in `scene_directory` first, then Python's path), takes its
 // `function` and registers it as python_stage_name(spec); throws InputError at `where`.
-using PythonStageLoader = std::function<void(const std::string& module, const std::string& function,
-                                             const std::string& scene_directory, const SourceLoc& where,
-                                             StageRegistry& registry)>;
+using PythonStageLoader =
+    std::function<void(const std::string& module, const std::string& function, const std::string& scene_directory,
+                       const SourceLoc& where, StageRegistry& registry)>;
 void set_python_stage_loader(PythonStageLoader loader);
 
 // Registers the stage of `spec` ("module:function") through the installed loader, once per
