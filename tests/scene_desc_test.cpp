@@ -565,3 +565,58 @@ TEST(SceneDesc, AmbientLightFromASpectrumThroughTheBandpass) {
   EXPECT_THAT(error_of("format = 1\n[sensor]\nambient_blackbody_k = 5778.0\nbandpass_width_nm = 50.0\n" + object),
               HasSubstr("needs sensor.ambient_blackbody_k and ambient_total_w_m2"));
 }
+
+#include "../src/scene/sensor_schema.h"
+
+// Every plain [sensor] key of the one list is read into its member, checked against its
+// declared range, and written to meta.json under its name: the list is the reader and the
+// writer, not a description beside them.
+TEST(SensorKeys, EachPlainKeyIsReadCheckedAndWrittenUnderItsName) {
+  const SensorDesc defaults;
+  size_t plain = 0;
+  for (const SensorKey& k : sensor_keys()) {
+    if (!k.plain()) continue;
+    ++plain;
+    const std::string name = k.name();
+    // A value other than the default that the key accepts, and one it refuses.
+    std::string good, bad;
+    std::visit(
+        [&](auto member) {
+          using Member = decltype(member);
+          if constexpr (std::is_same_v<Member, double SensorDesc::*>) {
+            const double d = defaults.*member;
+            double v = d > 0 ? d * 0.5 : 1e-6;
+            if (!k.range.contains(v)) v = (k.range.min + std::min(k.range.max, k.range.min + 1.0)) / 2;
+            good = fmt::format("{:.17g}", v);
+            if (good.find_first_of(".e") == std::string::npos) good += ".0";
+            bad = k.range.min > -1e299 ? fmt::format("{:.17g}", k.range.min - 1.0) : "\"text\"";
+          } else if constexpr (std::is_same_v<Member, int SensorDesc::*>) {
+            good = std::to_string(defaults.*member < k.integer_max ? defaults.*member + 1 : defaults.*member - 1);
+            bad = std::to_string(k.integer_max + 1);
+          } else if constexpr (std::is_same_v<Member, bool SensorDesc::*>) {
+            good = defaults.*member ? "false" : "true";
+            bad = "3";
+          } else if constexpr (std::is_same_v<Member, std::string SensorDesc::*>) {
+            good = "\"square\"";
+            bad = "\"no_such_word\"";
+          }
+        },
+        k.member);
+    // What some keys need beside them (their own rules, checked elsewhere).
+    std::vector<Override> with;
+    if (name.rfind("light_", 0) == 0) with.push_back(parse_override("sensor.correlation=square"));
+    if (name == "depth_of_field") with.push_back(parse_override("sampling.lens=2"));
+    std::vector<Override> edit = with, refused = with;
+    edit.push_back(parse_override("sensor." + name + "=" + good));
+    refused.push_back(parse_override("sensor." + name + "=" + bad));
+    const SceneDesc s = parse(kMinimal, edit);
+    if (k.meta != SensorKey::Meta::by_hand) {
+      const nlohmann::json meta = scene_to_json(s)["sensor"];
+      ASSERT_TRUE(meta.contains(name)) << name << " is not in meta.json";
+      EXPECT_EQ(meta[name], nlohmann::json::parse(good)) << name;
+    }
+    EXPECT_THAT(error_of(kMinimal, refused), StartsWith("--set sensor." + name + "=" + bad + ": error: sensor." + name))
+        << name;
+  }
+  EXPECT_GE(plain, 20u);
+}

@@ -23,6 +23,7 @@
 #include "tof/core/stop.h"
 #include "embedded_python.h"
 #include "tof/core/text.h"
+#include "tof/scene/sensor_keys.h"
 #include "tof/io/background_writer.h"
 #include "tof/io/channels.h"
 #include "tof/io/format.h"
@@ -198,12 +199,7 @@ bool is_default_pane(const std::string& image) {
 // what they are made from).
 std::vector<std::string> view_panes(const std::string& list, const tof::Simulator& sim) {
   if (list.empty()) return {};
-  std::vector<std::string> known = sim.available_channels();
-  auto has = [&](const char* c) { return std::find(known.begin(), known.end(), c) != known.end(); };
-  const bool distance_error = has("distance") && has("gt_distance") && has("valid");
-  const bool depth_error = has("depth") && has("gt_depth") && has("valid");
-  if (distance_error) known.push_back("distance_error");
-  if (depth_error) known.push_back("depth_error");
+  const std::vector<std::string> known = tof::viewable_images(sim.available_channels());
   std::vector<std::string> panes;
   std::string name;
   for (size_t i = 0; i <= list.size(); ++i) {
@@ -302,6 +298,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> plugins;
   stages->add_option("--plugin", plugins, "also list the stages of this C++ plugin (a [[pipeline]] plugin = library)")
       ->type_name("LIB.so");
+  CLI::App* keys = app.add_subcommand("keys", "list the [sensor] keys with their units, defaults and ranges");
+  keys->add_flag("--markdown", markdown, "print the [sensor] table of docs/scene-format.md");
   bool json = false;
   CLI::App* presets =
       app.add_subcommand("presets", "list the real cameras that [sensor] preset = \"NAME\" starts from");
@@ -346,6 +344,10 @@ int main(int argc, char** argv) {
           throw tof::InputError(fmt::format("--range {}: no pane shows {}", r, v.ranges.back().image));
       }
       return tof::run_viewer(v);
+    }
+    if (*keys) {
+      std::fputs((markdown ? tof::describe_sensor_keys_markdown() : tof::describe_sensor_keys_text()).c_str(), stdout);
+      return kExitOk;
     }
     if (*presets) {
       std::fputs((json       ? tof::describe_sensor_presets_json()

@@ -1,5 +1,7 @@
 #include "tof/io/meta.h"
 
+#include "tof/scene/sensor_keys.h"
+
 #include <algorithm>
 #include <cerrno>
 #include <cstdio>
@@ -46,29 +48,8 @@ json value_json(const ParameterValue& v) {
 
 json scene_to_json(const SceneDesc& d) {
   const SensorDesc& s = d.sensor;
-  json sensor = {
-      {"resolution", {s.width, s.height}},
-      {"distortion", s.distortion},
-      {"modulation_frequency_hz", s.modulation_frequency_hz},
-      {"phases", s.phases},
-      {"frame_rate_hz", s.frame_rate_hz},
-      {"exposure_time_s", s.exposure_time_s},
-      {"readout_time_s", s.readout_time_s},
-      {"correlation", s.correlation},
-      {"noise", s.noise},
-      {"pixel_pitch_um", s.pixel_pitch_um},
-      {"fill_factor", s.fill_factor},
-      {"quantum_efficiency", s.quantum_efficiency},
-      {"wavelength_nm", s.wavelength_nm},
-      {"demodulation_contrast", s.demodulation_contrast},
-      {"full_well_e", s.full_well_e},
-      {"read_noise_e", s.read_noise_e},
-      {"aperture_mm", s.aperture_mm},
-      {"focal_length_mm", s.focal_length_mm},
-      {"depth_of_field", s.depth_of_field},
-      {"focus_distance_m", s.focus_distance_m},
-      {"ambient_w_m2", s.ambient_w_m2},
-  };
+  json sensor = {{"resolution", {s.width, s.height}}, {"distortion", s.distortion}};
+  write_plain_sensor_keys(s, sensor);  // the keys the sensor key list declares with their member
   if (s.fx) {
     sensor["fx"] = *s.fx;
     sensor["fy"] = *s.fy;
@@ -79,10 +60,8 @@ json scene_to_json(const SceneDesc& d) {
   if (!s.preset.empty()) sensor["preset"] = s.preset;
   // Keys a scene without them does not write (its meta.json bytes stay).
   if (!s.correlation_harmonics.empty()) sensor["correlation_harmonics"] = s.correlation_harmonics;
-  if (s.light_duty_cycle != 0.5) sensor["light_duty_cycle"] = s.light_duty_cycle;
   if (s.light_rise_time_s > 0) sensor["light_rise_time_s"] = s.light_rise_time_s;
   if (s.light_fall_time_s > 0) sensor["light_fall_time_s"] = s.light_fall_time_s;
-  if (s.demodulation_cutoff_hz > 0) sensor["demodulation_cutoff_hz"] = s.demodulation_cutoff_hz;
   if (s.bandpass_width_nm > 0) {
     sensor["bandpass_centre_nm"] = s.bandpass_centre_nm > 0 ? s.bandpass_centre_nm : s.wavelength_nm;
     sensor["bandpass_width_nm"] = s.bandpass_width_nm;

@@ -25,6 +25,7 @@
 #include "tof/io/npy.h"
 #include "tof/scene/texture_image.h"
 #include "scene_text.h"
+#include "sensor_schema.h"
 #include "toml_reader.h"
 
 namespace tof {
@@ -185,6 +186,7 @@ std::vector<double> read_frequency_list(TableReader& r, const std::string& key) 
 
 // Reads the keys present in `r` over the values already in `s` (a preset's, or the defaults).
 void read_sensor_keys(TableReader& r, SensorDesc& s) {
+  read_plain_sensor_keys(r, s);  // the keys sensor_schema.h declares with their member
   if (auto res = r.optional_integers("resolution", 2, 1, 16384)) {
     s.width = static_cast<int>((*res)[0]);
     s.height = static_cast<int>((*res)[1]);
@@ -196,14 +198,8 @@ void read_sensor_keys(TableReader& r, SensorDesc& s) {
   if (auto v = r.optional_number("cy")) s.cy = v;
   if (auto d = r.optional_numbers("distortion", 5))
     for (int i = 0; i < 5; ++i) s.distortion[i] = (*d)[i];
-  s.modulation_frequency_hz = r.number("modulation_frequency_hz", s.modulation_frequency_hz, Range::positive());
   if (r.has("modulation_frequencies_hz"))
     s.modulation_frequencies_hz = read_frequency_list(r, "modulation_frequencies_hz");
-  s.phases = static_cast<int>(r.integer("phases", s.phases, 3, 64));
-  s.frame_rate_hz = r.number("frame_rate_hz", s.frame_rate_hz, Range::positive());
-  s.exposure_time_s = r.number("exposure_time_s", s.exposure_time_s, Range::positive());
-  s.readout_time_s = r.number("readout_time_s", s.readout_time_s, Range::non_negative());
-  s.correlation = r.string("correlation", s.correlation, {"sinusoidal", "square", "triangle", "table", "harmonics"});
   if (const toml::array* table = r.optional_array("correlation_table")) {
     if (s.correlation != "table")
       throw InputError(r.loc("correlation_table"), "sensor.correlation_table needs correlation = \"table\"");
@@ -241,26 +237,8 @@ void read_sensor_keys(TableReader& r, SensorDesc& s) {
     if (r.has(key) && s.correlation != "square")
       throw InputError(r.loc(key),
                        fmt::format("sensor.{} shapes square-wave light: it needs correlation = \"square\"", key));
-  s.light_duty_cycle = r.number("light_duty_cycle", s.light_duty_cycle, {0.0, 1.0, true, true});
   s.light_rise_time_s = r.number("light_rise_time_s", s.light_rise_time_s, Range::non_negative());
   s.light_fall_time_s = r.number("light_fall_time_s", s.light_fall_time_s, Range::non_negative());
-  s.demodulation_cutoff_hz = r.number("demodulation_cutoff_hz", s.demodulation_cutoff_hz, Range::non_negative());
-  s.noise = r.boolean("noise", s.noise);
-  s.pixel_pitch_um = r.number("pixel_pitch_um", s.pixel_pitch_um, Range::positive());
-  s.fill_factor = r.number("fill_factor", s.fill_factor, {0.0, 1.0, true, false});
-  s.quantum_efficiency = r.number("quantum_efficiency", s.quantum_efficiency, {0.0, 1.0, true, false});
-  s.wavelength_nm = r.number("wavelength_nm", s.wavelength_nm, Range::positive());
-  s.demodulation_contrast = r.number("demodulation_contrast", s.demodulation_contrast, {0.0, 1.0, true, false});
-  s.full_well_e = r.number("full_well_e", s.full_well_e, Range::positive());
-  s.read_noise_e = r.number("read_noise_e", s.read_noise_e, Range::non_negative());
-  s.aperture_mm = r.number("aperture_mm", s.aperture_mm, Range::positive());
-  s.focal_length_mm = r.number("focal_length_mm", s.focal_length_mm, Range::positive());
-  s.depth_of_field = r.boolean("depth_of_field", s.depth_of_field);
-  s.focus_distance_m = r.number("focus_distance_m", s.focus_distance_m, Range::positive());
-  s.ambient_w_m2 = r.number("ambient_w_m2", s.ambient_w_m2, Range::non_negative());
-  s.bandpass_centre_nm = r.number("bandpass_centre_nm", s.bandpass_centre_nm, Range::positive());
-  s.bandpass_width_nm = r.number("bandpass_width_nm", s.bandpass_width_nm, Range::positive());
-  s.bandpass_transmission = r.number("bandpass_transmission", s.bandpass_transmission, {0.0, 1.0, false, false});
   if (r.has("ambient_spectrum_nm")) s.ambient_spectrum_nm = read_finite_list(r, "ambient_spectrum_nm");
   if (r.has("ambient_spectrum_w_m2_nm")) s.ambient_spectrum_w_m2_nm = read_finite_list(r, "ambient_spectrum_w_m2_nm");
   s.ambient_blackbody_k = r.number("ambient_blackbody_k", s.ambient_blackbody_k, Range::positive());

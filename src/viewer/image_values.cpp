@@ -1,18 +1,25 @@
 #include "image_values.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "tof/io/channels.h"
+#include "tof/viewer/viewer.h"
 
 namespace tof {
 
-std::vector<std::string> viewable_images(const Frame& frame) {
-  std::vector<std::string> out;
-  for (const auto& [name, channel] : frame.channels) out.push_back(name);
-  auto has = [&](const char* n) { return frame.channels.count(n) > 0; };
+std::vector<std::string> viewable_images(const std::vector<std::string>& channels) {
+  std::vector<std::string> out = channels;
+  auto has = [&](const char* n) { return std::find(channels.begin(), channels.end(), n) != channels.end(); };
   if (has("distance") && has("gt_distance") && has("valid")) out.push_back("distance_error");
   if (has("depth") && has("gt_depth") && has("valid")) out.push_back("depth_error");
   return out;
+}
+
+std::vector<std::string> viewable_images(const Frame& frame) {
+  std::vector<std::string> channels;
+  for (const auto& [name, channel] : frame.channels) channels.push_back(name);
+  return viewable_images(channels);
 }
 
 namespace {

@@ -36,6 +36,10 @@ struct ViewerOptions {
 // exit 2: pass the Simulator built to find out).
 int run_viewer(const ViewerOptions& options);
 
+// The images a pane can show for frames with these channels: the channels, then
+// distance_error and depth_error when the frames have what they are made from.
+std::vector<std::string> viewable_images(const std::vector<std::string>& channels);
+
 // "IMAGE=LOW:HIGH" as a PaneRange. Throws InputError.
 PaneRange parse_pane_range(const std::string& text);
 

@@ -1,0 +1,21 @@
+# Fails when the generated block of a document (between "<!-- generated: tofsim SUBCOMMAND
+# --markdown ..." and "<!-- end of generated -->") differs from `tofsim SUBCOMMAND --markdown`
+# (the [sensor] key table of docs/scene-format.md, from the list the reader uses).
+execute_process(COMMAND ${TOFSIM} ${SUBCOMMAND} --markdown OUTPUT_VARIABLE generated RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "tofsim ${SUBCOMMAND} --markdown failed")
+endif()
+file(READ ${DOC} committed)
+string(FIND "${committed}" "<!-- generated: tofsim ${SUBCOMMAND} --markdown" begin)
+string(FIND "${committed}" "<!-- end of generated -->" end)
+if(begin EQUAL -1 OR end EQUAL -1)
+  message(FATAL_ERROR "${DOC} has no generated block for tofsim ${SUBCOMMAND}")
+endif()
+string(SUBSTRING "${committed}" ${begin} -1 rest)
+string(FIND "${rest}" "\n" first_newline)
+math(EXPR body_begin "${begin} + ${first_newline} + 1")
+math(EXPR body_length "${end} - ${body_begin}")
+string(SUBSTRING "${committed}" ${body_begin} ${body_length} block)
+if(NOT generated STREQUAL block)
+  message(FATAL_ERROR "${DOC}'s generated block is out of date: paste ./build/tofsim ${SUBCOMMAND} --markdown into it")
+endif()
