@@ -13,6 +13,8 @@ add_library(tof
   scene/shapes.cpp
   scene/gzip.cpp
   scene/vrml_loader.cpp
+  scene/coin_setup.cpp
+  scene/polygon_triangulation.cpp
   scene/vrml_animation.cpp
   scene/assimp_loader.cpp
   scene/model_loader.cpp

@@ -375,3 +375,28 @@ TEST(VrmlLoader, BadFilesGiveClearErrors) {
   std::string truncated = dir.write("truncated.wrl", "#VRML V2.0 utf8\nTransform { children [ Shape { geometry Box {");
   EXPECT_THAT(test::input_error_of([&] { load_vrml(truncated); }), HasSubstr("truncated.wrl"));
 }
+
+#include "../src/scene/polygon_triangulation.h"
+
+// Ear clipping of a concave face: n - 2 triangles, turning the polygon's way, that cover
+// exactly its area (an L of three unit squares, given with its reflex corner first).
+TEST(PolygonTriangulation, AConcaveFaceIsCoveredByNMinusTwoTrianglesOfItsArea) {
+  const std::vector<Eigen::Vector3f> points = {{1, 1, 0}, {1, 2, 0}, {0, 2, 0}, {0, 0, 0}, {2, 0, 0}, {2, 1, 0}};
+  const std::vector<int> polygon = {0, 1, 2, 3, 4, 5};
+  std::vector<std::array<int, 3>> triangles;
+  tof::triangulate_polygon(polygon, points, false, triangles);
+  ASSERT_EQ(triangles.size(), 4u);
+  double area = 0;
+  for (const auto& t : triangles) {
+    const Eigen::Vector3f a = points[size_t(polygon[size_t(t[0])])], b = points[size_t(polygon[size_t(t[1])])],
+                          c = points[size_t(polygon[size_t(t[2])])];
+    const float z = (b - a).cross(c - a).z();
+    EXPECT_GT(z, 0.0f) << "every triangle turns the polygon's way (counter-clockwise here)";
+    area += 0.5 * std::abs(z);
+  }
+  EXPECT_NEAR(area, 3.0, 1e-6);
+  // Convex (or declared so): a fan from the first corner.
+  std::vector<std::array<int, 3>> fan;
+  tof::triangulate_polygon({0, 1, 2, 3}, {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}}, true, fan);
+  EXPECT_EQ(fan, (std::vector<std::array<int, 3>>{{0, 1, 2}, {0, 2, 3}}));
+}

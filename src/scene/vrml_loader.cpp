@@ -53,7 +53,9 @@
 #include "tof/scene/model_loader.h"
 #include "tof/scene/texture_image.h"
 #include "tof/scene/shapes.h"
+#include "coin_setup.h"
 #include "isolated_import.h"
+#include "polygon_triangulation.h"
 #include "vrml_animation.h"
 
 #include <pthread.h>
@@ -64,61 +66,6 @@
 
 namespace tof {
 namespace {
-
-// Coin keeps global state (type system, search directories, error handlers, the scene graphs
-// of animated models): one user at a time. Recursive, because a graph released while loading
-// (on an error) takes the lock again.
-std::recursive_mutex& coin_mutex() {
-  static std::recursive_mutex m;
-  return m;
-}
-
-// Holds the Coin lock; in the importer's child process (single-threaded, and the lock may
-// have been held by a parent thread at fork time) it takes nothing. A fork waits until no
-// thread is inside Coin, so the child's copy of Coin's state is whole.
-class CoinLock {
- public:
-  CoinLock() : held_(!in_import_child()) {
-    if (held_) coin_mutex().lock();
-  }
-  ~CoinLock() {
-    if (held_) coin_mutex().unlock();
-  }
-  CoinLock(const CoinLock&) = delete;
-  CoinLock& operator=(const CoinLock&) = delete;
-
- private:
-  bool held_;
-};
-
-[[maybe_unused]] const int g_coin_fork_guard = [] {
-  ::pthread_atfork([] { coin_mutex().lock(); }, [] { coin_mutex().unlock(); }, nullptr);
-  return 0;
-}();
-
-void init_coin() {
-  static std::once_flag once;
-  std::call_once(once, [] {
-    SoDB::init();
-    SoVRMLInline::setReadAsSoFile(TRUE);  // Inline children are read while parsing
-  });
-}
-
-Eigen::Affine3d to_eigen(const SbMatrix& m) {
-  // Coin multiplies row vectors (v' = v M): the translation sits in the last row.
-  Eigen::Affine3d a = Eigen::Affine3d::Identity();
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 4; ++c) a.matrix()(r, c) = m[c][r];
-  return a;
-}
-
-struct Collected {
-  std::vector<std::string> errors;
-};
-
-void on_error(const SoError* error, void* data) {
-  static_cast<Collected*>(data)->errors.emplace_back(error->getDebugString().getString());
-}
 
 // Geometry that moves together: the static rest of the file, or everything below one
 // animated Transform (the deepest on the shape's path), in that Transform's frame.
@@ -440,64 +387,6 @@ SoCallbackAction::Response on_texture(void* data, SoCallbackAction*, const SoNod
   return SoCallbackAction::CONTINUE;
 }
 
-// Splits a polygon (indices into `points`) into triangles. Convex polygons are fanned; others
-// are ear-clipped in their own plane.
-void triangulate(const std::vector<int>& polygon, const std::vector<Eigen::Vector3f>& points, bool convex,
-                 std::vector<std::array<int, 3>>& out) {
-  const size_t n = polygon.size();
-  if (n < 3) return;
-  if (convex || n == 3) {
-    for (size_t i = 1; i + 1 < n; ++i) out.push_back({0, int(i), int(i + 1)});
-    return;
-  }
-  // Newell normal, then project onto the dominant plane.
-  Eigen::Vector3f normal = Eigen::Vector3f::Zero();
-  for (size_t i = 0; i < n; ++i) {
-    const auto& a = points[polygon[i]];
-    const auto& b = points[polygon[(i + 1) % n]];
-    normal += Eigen::Vector3f((a.y() - b.y()) * (a.z() + b.z()), (a.z() - b.z()) * (a.x() + b.x()),
-                              (a.x() - b.x()) * (a.y() + b.y()));
-  }
-  int drop = 0;
-  normal.cwiseAbs().maxCoeff(&drop);
-  const int u = (drop + 1) % 3, v = (drop + 2) % 3;
-  const float orientation = normal[drop] >= 0 ? 1.0f : -1.0f;
-  auto p2 = [&](size_t k) { return Eigen::Vector2f(points[polygon[k]][u], points[polygon[k]][v]); };
-  auto cross = [](Eigen::Vector2f a, Eigen::Vector2f b, Eigen::Vector2f c) {
-    return (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
-  };
-  std::vector<int> remaining(n);
-  for (size_t i = 0; i < n; ++i) remaining[i] = int(i);
-  size_t guard = 0;
-  while (remaining.size() > 3 && guard < n * n) {
-    ++guard;
-    bool clipped = false;
-    for (size_t i = 0; i < remaining.size(); ++i) {
-      int ia = remaining[(i + remaining.size() - 1) % remaining.size()], ib = remaining[i],
-          ic = remaining[(i + 1) % remaining.size()];
-      Eigen::Vector2f a = p2(ia), b = p2(ib), c = p2(ic);
-      if (orientation * cross(a, b, c) <= 0) continue;  // reflex corner
-      bool contains = false;
-      for (int k : remaining) {
-        if (k == ia || k == ib || k == ic) continue;
-        Eigen::Vector2f p = p2(k);
-        if (orientation * cross(a, b, p) >= 0 && orientation * cross(b, c, p) >= 0 &&
-            orientation * cross(c, a, p) >= 0) {
-          contains = true;
-          break;
-        }
-      }
-      if (contains) continue;
-      out.push_back({ia, ib, ic});
-      remaining.erase(remaining.begin() + i);
-      clipped = true;
-      break;
-    }
-    if (!clipped) break;  // degenerate or self-intersecting: fan what is left
-  }
-  for (size_t i = 1; i + 1 < remaining.size(); ++i) out.push_back({remaining[0], remaining[i], remaining[i + 1]});
-}
-
 SoCallbackAction::Response on_indexed_face_set(void* data, SoCallbackAction* action, const SoNode* node) {
   auto& t = *static_cast<Traversal*>(data);
   auto* ifs = static_cast<const SoVRMLIndexedFaceSet*>(node);
@@ -547,7 +436,7 @@ SoCallbackAction::Response on_indexed_face_set(void* data, SoCallbackAction* act
     }
     if (polygon.size() >= 3) {
       local.clear();
-      triangulate(polygon, points, ifs->convex.getValue(), local);
+      triangulate_polygon(polygon, points, ifs->convex.getValue(), local);
       for (auto& tri : local) {
         std::array<Corner, 3> c{Corner{polygon[tri[0]], slots[tri[0]]}, Corner{polygon[tri[1]], slots[tri[1]]},
                                 Corner{polygon[tri[2]], slots[tri[2]]}};
@@ -767,22 +656,6 @@ SoCallbackAction::Response on_coin_shape_end(void* data, SoCallbackAction* actio
   add_part(t, std::move(t.coin_part), action);
   t.coin_part = Mesh{};
   return SoCallbackAction::CONTINUE;
-}
-
-// Coin reports "... Occurred at line 12 in foo.wrl": turn that into foo.wrl:12:1.
-InputError read_error(const std::string& path, const std::vector<std::string>& errors, const std::string& fallback) {
-  std::string message = errors.empty() ? fallback : errors.front();
-  SourceLoc loc{path};
-  std::smatch m;
-  if (std::regex_search(message, m, std::regex("line (\\d+)"))) {
-    loc.line = std::stoi(m[1]);
-    loc.column = 1;
-  }
-  // Coin's messages span lines; keep them on one.
-  std::string flat;
-  for (char ch : message) flat += (ch == '\n' || ch == '\r') ? ' ' : ch;
-  while (!flat.empty() && flat.back() == ' ') flat.pop_back();
-  return InputError(loc, "cannot read VRML: " + flat);
 }
 
 CoinGraph::~CoinGraph() {
