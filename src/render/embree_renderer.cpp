@@ -370,52 +370,272 @@ TOF_LANE_LOOP void store_light(const Lanes& __restrict l, int stride, float* __r
   }
 }
 
-}  // namespace
-
-void EmbreeRenderer::gather(const View& view, const Tile& tile, SampleBuffer& out) const {
-  set_tracing_float_mode();
-  const Lens& lens = *view.lens;
-  const SamplePattern& pattern = *view.pattern;
-  const int per_pixel = pattern.count();
-  const int light_count = int(view.lights.size());
-  const SampleFields fields = view.fields;
-  out.resize(tile.pixel_count() * per_pixel, light_count, fields);
-
-  const Eigen::Matrix3f rig_to_world = view.camera_to_world.orientation.toRotationMatrix().cast<float>();
-  const Eigen::Vector3f centre = view.camera_to_world.position.cast<float>();
-  // OpenCV camera frame -> world: flip y and z into the rig frame, then rotate.
-  Eigen::Matrix3f cv_to_world = rig_to_world;
-  cv_to_world.col(1) *= -1.0f;
-  cv_to_world.col(2) *= -1.0f;
-  const Eigen::Vector3f axis_world = cv_to_world.col(2);
-  const Eigen::Matrix<float, 3, 3, Eigen::RowMajor> cv_to_world_rows = cv_to_world;
-  const bool thin = lens.thin_lens();
-  if (!view.scene) throw std::logic_error("View without a posed scene");
-  const auto& impl = static_cast<const EmbreePosedScene&>(*view.scene);
-  if (light_count > 16) throw RuntimeError("at most 16 illuminators are supported");
+// What gathering a view needs for every packet, worked out once per tile: the camera frame,
+// the illuminators as float arrays, and which values to compute.
+struct ViewSetup {
+  Eigen::Matrix3f cv_to_world;  // OpenCV camera frame -> world
+  Eigen::Matrix<float, 3, 3, Eigen::RowMajor> cv_to_world_rows;
+  Eigen::Vector3f centre, axis_world;
+  int light_count = 0;
   Eigen::Vector3f light_positions[16], light_axes[16];
   float light_cone_cos[16];
   bool light_at_centre[16];
-  for (int l = 0; l < light_count; ++l) {
-    light_positions[l] = view.lights[l].position_world.cast<float>();
-    light_axes[l] = view.lights[l].axis_world.normalized().cast<float>();
-    light_cone_cos[l] = float(view.lights[l].cone_cos);
-    light_at_centre[l] = view.lights[l].at_optical_centre;
+  bool want_lights = false, want_returns = false, want_normals = false, want_points = false;
+};
+
+ViewSetup setup_of(const View& view, const EmbreePosedScene& scene) {
+  ViewSetup v;
+  const Eigen::Matrix3f rig_to_world = view.camera_to_world.orientation.toRotationMatrix().cast<float>();
+  v.centre = view.camera_to_world.position.cast<float>();
+  // OpenCV camera frame -> world: flip y and z into the rig frame, then rotate.
+  v.cv_to_world = rig_to_world;
+  v.cv_to_world.col(1) *= -1.0f;
+  v.cv_to_world.col(2) *= -1.0f;
+  v.axis_world = v.cv_to_world.col(2);
+  v.cv_to_world_rows = v.cv_to_world;
+  v.light_count = int(view.lights.size());
+  if (v.light_count > 16) throw RuntimeError("at most 16 illuminators are supported");
+  for (int l = 0; l < v.light_count; ++l) {
+    v.light_positions[l] = view.lights[l].position_world.cast<float>();
+    v.light_axes[l] = view.lights[l].axis_world.normalized().cast<float>();
+    v.light_cone_cos[l] = float(view.lights[l].cone_cos);
+    v.light_at_centre[l] = view.lights[l].at_optical_centre;
   }
+  const SampleFields fields = view.fields;
   // Light cosines use the shading normal, visibility the geometric one.
-  const bool want_lights = fields.has(SampleField::lights) && light_count > 0;
+  v.want_lights = fields.has(SampleField::lights) && v.light_count > 0;
   // Returns: light paths beyond the direct Lambertian one (path_tracer.h).
-  const bool want_returns =
-      fields.has(SampleField::returns) && light_count > 0 && (view.bounces > 0 || !impl.all_lambertian);
-  const bool want_normals =
-      want_lights || want_returns || fields.has(SampleField::normal) || fields.has(SampleField::geometric_normal);
-  const bool want_points =
-      want_lights || want_returns || fields.has(SampleField::position) || fields.has(SampleField::depth_m);
+  v.want_returns = fields.has(SampleField::returns) && v.light_count > 0 && (view.bounces > 0 || !scene.all_lambertian);
+  v.want_normals =
+      v.want_lights || v.want_returns || fields.has(SampleField::normal) || fields.has(SampleField::geometric_normal);
+  v.want_points =
+      v.want_lights || v.want_returns || fields.has(SampleField::position) || fields.has(SampleField::depth_m);
+  return v;
+}
+
+// The packet's samples off the lens centre (thin lens) get rays through their lens point
+// towards where the chief ray meets the plane of focus.
+void thin_lens_rays(const ViewSetup& v, const View& view, const SampleBuffer& out,
+                    const std::vector<uint8_t>& off_centre, int first, int n, Lanes& lanes, RTCRayHit16& packet) {
+  bool any_off = false;
+  for (int k = 0; k < kPacket; ++k) {
+    const bool off = k < n && off_centre[out.sample[size_t(first + k)]];
+    lanes.from_centre[k] = off ? 0 : 1;
+    any_off |= off;
+  }
+  if (!any_off) return;
+  for (int k = 0; k < n; ++k) {
+    if (lanes.from_centre[k]) continue;
+    const PixelSample& ps = (*view.pattern)[out.sample[size_t(first + k)]];
+    const ThinLensRay ray = thin_lens_ray(*view.lens, lanes.x[k], lanes.y[k], ps.lens);
+    const Eigen::Vector3f o = v.centre + v.cv_to_world * ray.origin, d = v.cv_to_world * ray.direction;
+    lanes.ox[k] = o.x(), lanes.oy[k] = o.y(), lanes.oz[k] = o.z();
+    lanes.dx[k] = d.x(), lanes.dy[k] = d.y(), lanes.dz[k] = d.z();
+    lanes.path_offset[k] = ray.path_offset_m;
+    packet.ray.org_x[k] = o.x(), packet.ray.org_y[k] = o.y(), packet.ray.org_z[k] = o.z();
+    packet.ray.dir_x[k] = d.x(), packet.ray.dir_y[k] = d.y(), packet.ray.dir_z[k] = d.z();
+  }
+}
+
+// What each lane's hit instance and triangle say: object, material, reflectivity, normals,
+// and (finish_lanes) the point, depth and axis cosine.
+void hit_attributes(const ViewSetup& v, const EmbreePosedScene& scene, const RTCRayHit16& packet, int n, Lanes& lanes) {
+  // Usually every hit of a packet lies on one instance (then its normal matrix is one value),
+  // whose triangles all share one reflectivity and material.
+  unsigned shared = RTC_INVALID_GEOMETRY_ID;
+  for (int k = 0; k < n && shared == RTC_INVALID_GEOMETRY_ID; ++k)
+    if (packet.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) shared = packet.hit.instID[0][k];
+  const bool uniform = shared == RTC_INVALID_GEOMETRY_ID || all_hits_on(packet, n, shared);
+  const EmbreePosedScene::Instance* only =
+      uniform && shared != RTC_INVALID_GEOMETRY_ID ? &scene.instances[shared] : nullptr;
+  if (only && only->reflectivity && only->material_id && only->mesh->normals.empty()) {
+    const Eigen::Matrix<float, 3, 3, Eigen::RowMajor> m = only->normal_to_world;
+    uniform_hits(lanes, packet, n, only->object_id, *only->reflectivity, *only->material_id, m.data());
+    if (v.want_normals || v.want_points) finish_lanes(lanes, v.axis_world.data(), v.centre.data());
+    return;
+  }
+  // Per lane (the per-triangle tables of big meshes miss the cache, so ask for every lane's
+  // entries first).
+  for (int k = 0; k < n; ++k) {
+    if (packet.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
+    const EmbreePosedScene::Instance& instance = scene.instances[packet.hit.instID[0][k]];
+    const unsigned prim = packet.hit.primID[k];
+    if (!instance.material_id) __builtin_prefetch(&instance.mesh->triangle_material[prim]);
+    if (!instance.reflectivity) __builtin_prefetch(&instance.mesh->triangle_reflectivity[prim]);
+    if (!instance.mesh->normals.empty()) __builtin_prefetch(&instance.mesh->triangles[prim]);
+  }
+  for (int k = 0; k < kPacket; ++k) {
+    const bool hit = k < n && packet.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+    lanes.hit[k] = hit ? 1 : 0;
+    if (!hit) {
+      for (auto& row : lanes.m) row[k] = 0.0f;
+      lanes.gx[k] = lanes.gy[k] = lanes.gz[k] = lanes.sx[k] = lanes.sy[k] = lanes.sz[k] = 0.0f;
+      lanes.t[k] = 0.0f;
+      lanes.object_id[k] = -1;
+      lanes.material_id[k] = 0;
+      lanes.reflectivity[k] = 0.0f;
+      continue;
+    }
+    const EmbreePosedScene::Instance& instance = scene.instances[packet.hit.instID[0][k]];
+    const Mesh& mesh = *instance.mesh;
+    const unsigned prim = packet.hit.primID[k];
+    lanes.t[k] = packet.ray.tfar[k];
+    lanes.object_id[k] = instance.object_id;
+    lanes.material_id[k] = instance.material_id ? *instance.material_id : mesh.triangle_material[prim];
+    lanes.reflectivity[k] =
+        instance.reflectivity ? *instance.reflectivity : mesh.reflectivity_at(prim, packet.hit.u[k], packet.hit.v[k]);
+    if (!v.want_normals) continue;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) lanes.m[3 * r + c][k] = instance.normal_to_world(r, c);
+    // Embree reports the normal in the instance's object space.
+    lanes.gx[k] = packet.hit.Ng_x[k], lanes.gy[k] = packet.hit.Ng_y[k], lanes.gz[k] = packet.hit.Ng_z[k];
+    if (mesh.normals.empty()) {
+      lanes.sx[k] = lanes.gx[k], lanes.sy[k] = lanes.gy[k], lanes.sz[k] = lanes.gz[k];
+    } else {
+      const auto& tri = mesh.triangles[prim];
+      const Vec3f &n0 = mesh.normals[tri[0]], &n1 = mesh.normals[tri[1]], &n2 = mesh.normals[tri[2]];
+      const float b1 = packet.hit.u[k], b2 = packet.hit.v[k], b0 = 1.0f - b1 - b2;
+      lanes.sx[k] = b0 * n0.x + b1 * n1.x + b2 * n2.x;
+      lanes.sy[k] = b0 * n0.y + b1 * n1.y + b2 * n2.y;
+      lanes.sz[k] = b0 * n0.z + b1 * n1.z + b2 * n2.z;
+    }
+  }
+  if (v.want_normals) normals_to_world(lanes);
+  if (v.want_normals || v.want_points) finish_lanes(lanes, v.axis_world.data(), v.centre.data());
+}
+
+// The packet's values into the buffer at sample `at`, those the view asks for.
+void store_samples(SampleFields fields, const EmbreePosedScene& scene, const RTCRayHit16& packet, int n,
+                   const Lanes& lanes, size_t at, SampleBuffer& out) {
+  store_flags(lanes.hit, &out.hit[at]);
+  store_floats(lanes.cos_axis, &out.cos_axis[at]);
+  if (fields.has(SampleField::distance_m))
+    for (int k = 0; k < kPacket; ++k) out.distance_m[at + k] = lanes.hit[k] ? lanes.t[k] + lanes.path_offset[k] : 0.0f;
+  if (fields.has(SampleField::depth_m)) store_floats(lanes.depth, &out.depth_m[at]);
+  if (fields.has(SampleField::position)) store_vectors(lanes.px, lanes.py, lanes.pz, &out.position[at]);
+  if (fields.has(SampleField::normal)) store_vectors(lanes.sx, lanes.sy, lanes.sz, &out.normal[at]);
+  if (fields.has(SampleField::geometric_normal)) store_vectors(lanes.gx, lanes.gy, lanes.gz, &out.geometric_normal[at]);
+  if (fields.has(SampleField::object_id)) std::memcpy(&out.object_id[at], lanes.object_id, sizeof lanes.object_id);
+  if (fields.has(SampleField::part_id))
+    for (int k = 0; k < kPacket; ++k) {
+      int32_t part = -1;
+      if (k < n && packet.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) {
+        const Mesh& mesh = *scene.instances[packet.hit.instID[0][k]].mesh;
+        part = mesh.triangle_part.empty() ? 0 : int32_t(mesh.triangle_part[packet.hit.primID[k]]);
+      }
+      out.part_id[at + size_t(k)] = part;
+    }
+  if (fields.has(SampleField::material_id))
+    std::memcpy(&out.material_id[at], lanes.material_id, sizeof lanes.material_id);
+  if (fields.has(SampleField::reflectivity)) store_floats(lanes.reflectivity, &out.reflectivity[at]);
+}
+
+// Each hit's further light paths (path_tracer.h) into out.returns.
+void trace_returns(PathTracer& tracer, const RTCRayHit16& packet, int n, const Lanes& lanes, size_t at,
+                   SampleBuffer& out) {
+  for (int k = 0; k < n; ++k) {
+    if (lanes.hit[k]) {
+      CameraHit hit;
+      hit.point = {lanes.px[k], lanes.py[k], lanes.pz[k]};
+      hit.geometric_normal = {lanes.gx[k], lanes.gy[k], lanes.gz[k]};
+      hit.shading_normal = {lanes.sx[k], lanes.sy[k], lanes.sz[k]};
+      hit.wo = -Eigen::Vector3f(lanes.dx[k], lanes.dy[k], lanes.dz[k]);
+      hit.instance = packet.hit.instID[0][k];
+      hit.prim = packet.hit.primID[k];
+      hit.reflectivity = lanes.reflectivity[k];
+      hit.camera_path_m = lanes.t[k] + lanes.path_offset[k];
+      hit.pixel = out.pixel[at + size_t(k)];
+      hit.sample = out.sample[at + size_t(k)];
+      tracer.trace(hit, out.returns);
+    }
+    out.return_begin[at + size_t(k) + 1] = uint32_t(out.returns.size());
+  }
+}
+
+// Each illuminator's distance, cosine (times its profile) and visibility per hit, with a
+// packet of shadow rays for an illuminator away from the optical centre. Returns the shadow
+// rays cast.
+uint64_t direct_light(const ViewSetup& v, const View& view, const EmbreePosedScene& scene, const RTCRayHit16& packet,
+                      int n, size_t at, Lanes& lanes, SampleBuffer& out) {
+  // Shadow rays fan out from the hit points: no coherence to promise. (Embree 3.13 hangs in
+  // rtcOccluded16 with the coherent flag on packets like these.)
+  RTCIntersectContext incoherent;
+  rtcInitIntersectContext(&incoherent);
+  alignas(64) RTCRay16 shadow;
+  alignas(64) int shadow_valid[kPacket];
+  uint64_t shadow_count = 0;
+  for (int l = 0; l < v.light_count; ++l) {
+    light_lanes(lanes, v.light_positions[l].data(), v.light_at_centre[l] ? 1 : 0, v.light_axes[l].data(),
+                v.light_cone_cos[l]);
+    // A profile scales the light towards each point (its cosine carries the factor into the
+    // radiometry) and lights nothing where it is zero.
+    if (view.lights[l].profile)
+      for (int k = 0; k < kPacket; ++k) {
+        if (!lanes.light_visible[k]) continue;
+        const Eigen::Vector3f p(lanes.px[k], lanes.py[k], lanes.pz[k]);
+        const Eigen::Vector3f towards = (p - v.light_positions[l]).normalized();
+        const float factor = view.lights[l].emission(towards);
+        lanes.light_cos[k] *= factor;
+        if (!(factor > 0)) lanes.light_visible[k] = 0;
+      }
+    if (view.shadows && !v.light_at_centre[l]) {
+      bool any = false;
+      for (int k = 0; k < kPacket; ++k) {
+        if (!lanes.light_visible[k]) {
+          shadow_valid[k] = 0;
+          continue;
+        }
+        any = true;
+        shadow_valid[k] = -1;
+        const float d = lanes.light_distance[k];
+        const Eigen::Vector3f p(lanes.px[k], lanes.py[k], lanes.pz[k]);
+        const Eigen::Vector3f dir = (v.light_positions[l] - p) / d;
+        // Leave the surface by a small distance that scales with the scene, along the normal.
+        const float offset = 1e-4f * std::max(1.0f, d);
+        shadow.org_x[k] = p.x() + lanes.gx[k] * offset;
+        shadow.org_y[k] = p.y() + lanes.gy[k] * offset;
+        shadow.org_z[k] = p.z() + lanes.gz[k] * offset;
+        shadow.dir_x[k] = dir.x();
+        shadow.dir_y[k] = dir.y();
+        shadow.dir_z[k] = dir.z();
+        shadow.tnear[k] = 0.0f;
+        shadow.tfar[k] = d * (1.0f - 1e-4f);
+        shadow.mask[k] = 0xFFFFFFFF;
+        shadow.time[k] = 0.0f;
+        shadow.flags[k] = 0;
+      }
+      if (any) {
+        rtcOccluded16(shadow_valid, scene.top, &incoherent, &shadow);
+        for (int k = 0; k < kPacket; ++k) shadow_count += shadow_valid[k] != 0;
+        for (int k = 0; k < kPacket; ++k)
+          if (shadow_valid[k] && shadow.tfar[k] == -std::numeric_limits<float>::infinity()) lanes.light_visible[k] = 0;
+      }
+    }
+    const size_t slot = at * size_t(v.light_count) + size_t(l);
+    store_light(lanes, v.light_count, &out.light_distance_m[slot], &out.light_cos[slot], &out.light_visible[slot]);
+  }
+  if (!scene.all_lambertian)  // other materials' direct light is a return, not Lambert's law
+    for (int k = 0; k < n; ++k)
+      if (lanes.hit[k] && !scene.instances[packet.hit.instID[0][k]].surface_of(packet.hit.primID[k]).lambertian)
+        std::fill_n(&out.light_visible[(at + size_t(k)) * size_t(v.light_count)], v.light_count, uint8_t(0));
+  return shadow_count;
+}
+
+}  // namespace
+
+// One tile: camera rays in packets of 16 (pinhole, or through the thin lens), then per packet
+// the hits' attributes, the stores, further light paths and the direct light.
+void EmbreeRenderer::gather(const View& view, const Tile& tile, SampleBuffer& out) const {
+  set_tracing_float_mode();
+  out.resize(tile.pixel_count() * view.pattern->count(), int(view.lights.size()), view.fields);
+  if (!view.scene) throw std::logic_error("View without a posed scene");
+  const auto& scene = static_cast<const EmbreePosedScene&>(*view.scene);
+  const ViewSetup v = setup_of(view, scene);
   std::optional<PathTracer> tracer;
-  if (want_returns) {
+  if (v.want_returns) {
     std::vector<PathLight> path_lights;
     for (const LightPlacement& light : view.lights) path_lights.push_back({light.position_world.cast<float>(), &light});
-    tracer.emplace(impl, std::move(path_lights),
+    tracer.emplace(scene, std::move(path_lights),
                    PathSettings{view.bounces, view.indirect_samples, view.path_key, view.temporal_index});
     out.return_begin.assign(size_t(out.count) + 1, 0u);
   }
@@ -423,218 +643,31 @@ void EmbreeRenderer::gather(const View& view, const Tile& tile, SampleBuffer& ou
   // Every sample's pixel, pattern index, weight and point on the z = 1 image plane, for the
   // whole tile, before any packet (the lens's part: camera_rays.h).
   thread_local TileSamples plane;
-  tile_samples(lens, pattern, tile, out.pixel.size(), out.pixel.data(), out.sample.data(), out.weight.data(), plane);
-  const std::vector<float>& plane_x = plane.x;
-  const std::vector<float>& plane_y = plane.y;
-  const std::vector<uint8_t>& off_centre = plane.off_centre;
+  tile_samples(*view.lens, *view.pattern, tile, out.pixel.size(), out.pixel.data(), out.sample.data(),
+               out.weight.data(), plane);
   if (!plane.area_scale.empty()) out.pixel_area_scale = plane.area_scale;
 
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;  // neighbouring samples of one tile
-  // Shadow rays fan out from the hit points: no coherence to promise. (Embree 3.13 hangs in
-  // rtcOccluded16 with the coherent flag on packets like these.)
-  RTCIntersectContext incoherent;
-  rtcInitIntersectContext(&incoherent);
   alignas(64) RTCRayHit16 packet;
-  alignas(64) RTCRay16 shadow;
   alignas(64) int valid[kPacket];
-  alignas(64) int shadow_valid[kPacket];
   Lanes lanes;
   for (int k = 0; k < kPacket; ++k) lanes.from_centre[k] = 1;
-
+  const bool thin = view.lens->thin_lens();
   const int total = out.count;
   uint64_t shadow_count = 0;
   for (int first = 0; first < total; first += kPacket) {
     const int n = std::min(kPacket, total - first);
-    pinhole_rays(lanes, packet, valid, n, &plane_x[size_t(first)], &plane_y[size_t(first)], cv_to_world_rows.data(),
-                 centre.data());
-    bool any_special = false;  // a lane off the lens centre
-    if (thin)
-      for (int k = 0; k < kPacket; ++k) {
-        const bool off = k < n && off_centre[out.sample[size_t(first + k)]];
-        lanes.from_centre[k] = off ? 0 : 1;
-        any_special |= off;
-      }
-    if (any_special) {
-      for (int k = 0; k < n; ++k) {
-        if (lanes.from_centre[k]) continue;
-        // Through the lens point towards where the chief ray meets the plane of focus.
-        const PixelSample& ps = pattern[out.sample[size_t(first + k)]];
-        const ThinLensRay ray = thin_lens_ray(lens, lanes.x[k], lanes.y[k], ps.lens);
-        const Eigen::Vector3f o = centre + cv_to_world * ray.origin, d = cv_to_world * ray.direction;
-        lanes.ox[k] = o.x(), lanes.oy[k] = o.y(), lanes.oz[k] = o.z();
-        lanes.dx[k] = d.x(), lanes.dy[k] = d.y(), lanes.dz[k] = d.z();
-        lanes.path_offset[k] = ray.path_offset_m;
-        packet.ray.org_x[k] = o.x(), packet.ray.org_y[k] = o.y(), packet.ray.org_z[k] = o.z();
-        packet.ray.dir_x[k] = d.x(), packet.ray.dir_y[k] = d.y(), packet.ray.dir_z[k] = d.z();
-      }
-    }
-    rtcIntersect16(valid, impl.top, &context, &packet);
-
-    // Usually every hit of a packet lies on one instance (then its normal matrix is one value),
-    // whose triangles all share one reflectivity and material.
-    unsigned shared = RTC_INVALID_GEOMETRY_ID;
-    for (int k = 0; k < n && shared == RTC_INVALID_GEOMETRY_ID; ++k)
-      if (packet.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) shared = packet.hit.instID[0][k];
-    const bool uniform = shared == RTC_INVALID_GEOMETRY_ID || all_hits_on(packet, n, shared);
-    const EmbreePosedScene::Instance* only =
-        uniform && shared != RTC_INVALID_GEOMETRY_ID ? &impl.instances[shared] : nullptr;
-    if (only && only->reflectivity && only->material_id && only->mesh->normals.empty()) {
-      const Eigen::Matrix<float, 3, 3, Eigen::RowMajor> m = only->normal_to_world;
-      uniform_hits(lanes, packet, n, only->object_id, *only->reflectivity, *only->material_id, m.data());
-      if (want_normals || want_points) finish_lanes(lanes, axis_world.data(), centre.data());
-    } else {
-      // Per lane: what the hit instance and triangle say (the per-triangle tables of big
-      // meshes miss the cache, so ask for every lane's entries first).
-      for (int k = 0; k < n; ++k) {
-        if (packet.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
-        const EmbreePosedScene::Instance& instance = impl.instances[packet.hit.instID[0][k]];
-        const unsigned prim = packet.hit.primID[k];
-        if (!instance.material_id) __builtin_prefetch(&instance.mesh->triangle_material[prim]);
-        if (!instance.reflectivity) __builtin_prefetch(&instance.mesh->triangle_reflectivity[prim]);
-        if (!instance.mesh->normals.empty()) __builtin_prefetch(&instance.mesh->triangles[prim]);
-      }
-      for (int k = 0; k < kPacket; ++k) {
-        const bool hit = k < n && packet.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
-        lanes.hit[k] = hit ? 1 : 0;
-        if (!hit) {
-          for (auto& row : lanes.m) row[k] = 0.0f;
-          lanes.gx[k] = lanes.gy[k] = lanes.gz[k] = lanes.sx[k] = lanes.sy[k] = lanes.sz[k] = 0.0f;
-          lanes.t[k] = 0.0f;
-          lanes.object_id[k] = -1;
-          lanes.material_id[k] = 0;
-          lanes.reflectivity[k] = 0.0f;
-          continue;
-        }
-        const EmbreePosedScene::Instance& instance = impl.instances[packet.hit.instID[0][k]];
-        const Mesh& mesh = *instance.mesh;
-        const unsigned prim = packet.hit.primID[k];
-        lanes.t[k] = packet.ray.tfar[k];
-        lanes.object_id[k] = instance.object_id;
-        lanes.material_id[k] = instance.material_id ? *instance.material_id : mesh.triangle_material[prim];
-        lanes.reflectivity[k] = instance.reflectivity ? *instance.reflectivity
-                                                      : mesh.reflectivity_at(prim, packet.hit.u[k], packet.hit.v[k]);
-        if (!want_normals) continue;
-        for (int r = 0; r < 3; ++r)
-          for (int c = 0; c < 3; ++c) lanes.m[3 * r + c][k] = instance.normal_to_world(r, c);
-        // Embree reports the normal in the instance's object space.
-        lanes.gx[k] = packet.hit.Ng_x[k], lanes.gy[k] = packet.hit.Ng_y[k], lanes.gz[k] = packet.hit.Ng_z[k];
-        if (mesh.normals.empty()) {
-          lanes.sx[k] = lanes.gx[k], lanes.sy[k] = lanes.gy[k], lanes.sz[k] = lanes.gz[k];
-        } else {
-          const auto& tri = mesh.triangles[prim];
-          const Vec3f &n0 = mesh.normals[tri[0]], &n1 = mesh.normals[tri[1]], &n2 = mesh.normals[tri[2]];
-          const float b1 = packet.hit.u[k], b2 = packet.hit.v[k], b0 = 1.0f - b1 - b2;
-          lanes.sx[k] = b0 * n0.x + b1 * n1.x + b2 * n2.x;
-          lanes.sy[k] = b0 * n0.y + b1 * n1.y + b2 * n2.y;
-          lanes.sz[k] = b0 * n0.z + b1 * n1.z + b2 * n2.z;
-        }
-      }
-      if (want_normals) normals_to_world(lanes);
-      if (want_normals || want_points) finish_lanes(lanes, axis_world.data(), centre.data());
-    }
-
+    pinhole_rays(lanes, packet, valid, n, &plane.x[size_t(first)], &plane.y[size_t(first)], v.cv_to_world_rows.data(),
+                 v.centre.data());
+    if (thin) thin_lens_rays(v, view, out, plane.off_centre, first, n, lanes, packet);
+    rtcIntersect16(valid, scene.top, &context, &packet);
+    hit_attributes(v, scene, packet, n, lanes);
     const size_t at = size_t(first);
-    store_flags(lanes.hit, &out.hit[at]);
-    store_floats(lanes.cos_axis, &out.cos_axis[at]);
-    if (fields.has(SampleField::distance_m))
-      for (int k = 0; k < kPacket; ++k)
-        out.distance_m[at + k] = lanes.hit[k] ? lanes.t[k] + lanes.path_offset[k] : 0.0f;
-    if (fields.has(SampleField::depth_m)) store_floats(lanes.depth, &out.depth_m[at]);
-    if (fields.has(SampleField::position)) store_vectors(lanes.px, lanes.py, lanes.pz, &out.position[at]);
-    if (fields.has(SampleField::normal)) store_vectors(lanes.sx, lanes.sy, lanes.sz, &out.normal[at]);
-    if (fields.has(SampleField::geometric_normal))
-      store_vectors(lanes.gx, lanes.gy, lanes.gz, &out.geometric_normal[at]);
-    if (fields.has(SampleField::object_id)) std::memcpy(&out.object_id[at], lanes.object_id, sizeof lanes.object_id);
-    if (fields.has(SampleField::part_id))
-      for (int k = 0; k < kPacket; ++k) {
-        int32_t part = -1;
-        if (k < n && packet.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) {
-          const Mesh& mesh = *impl.instances[packet.hit.instID[0][k]].mesh;
-          part = mesh.triangle_part.empty() ? 0 : int32_t(mesh.triangle_part[packet.hit.primID[k]]);
-        }
-        out.part_id[at + size_t(k)] = part;
-      }
-    if (fields.has(SampleField::material_id))
-      std::memcpy(&out.material_id[at], lanes.material_id, sizeof lanes.material_id);
-    if (fields.has(SampleField::reflectivity)) store_floats(lanes.reflectivity, &out.reflectivity[at]);
-    if (want_returns)
-      for (int k = 0; k < n; ++k) {
-        if (lanes.hit[k]) {
-          CameraHit hit;
-          hit.point = {lanes.px[k], lanes.py[k], lanes.pz[k]};
-          hit.geometric_normal = {lanes.gx[k], lanes.gy[k], lanes.gz[k]};
-          hit.shading_normal = {lanes.sx[k], lanes.sy[k], lanes.sz[k]};
-          hit.wo = -Eigen::Vector3f(lanes.dx[k], lanes.dy[k], lanes.dz[k]);
-          hit.instance = packet.hit.instID[0][k];
-          hit.prim = packet.hit.primID[k];
-          hit.reflectivity = lanes.reflectivity[k];
-          hit.camera_path_m = lanes.t[k] + lanes.path_offset[k];
-          hit.pixel = out.pixel[at + size_t(k)];
-          hit.sample = out.sample[at + size_t(k)];
-          tracer->trace(hit, out.returns);
-        }
-        out.return_begin[at + size_t(k) + 1] = uint32_t(out.returns.size());
-      }
-    if (!want_lights) continue;
-
-    for (int l = 0; l < light_count; ++l) {
-      light_lanes(lanes, light_positions[l].data(), light_at_centre[l] ? 1 : 0, light_axes[l].data(),
-                  light_cone_cos[l]);
-      // A profile scales the light towards each point (its cosine carries the factor into the
-      // radiometry) and lights nothing where it is zero.
-      if (view.lights[l].profile)
-        for (int k = 0; k < kPacket; ++k) {
-          if (!lanes.light_visible[k]) continue;
-          const Eigen::Vector3f p(lanes.px[k], lanes.py[k], lanes.pz[k]);
-          const Eigen::Vector3f towards = (p - light_positions[l]).normalized();
-          const float factor = view.lights[l].emission(towards);
-          lanes.light_cos[k] *= factor;
-          if (!(factor > 0)) lanes.light_visible[k] = 0;
-        }
-      // Shadow rays, for an illuminator away from the optical centre.
-      if (view.shadows && !light_at_centre[l]) {
-        bool any = false;
-        for (int k = 0; k < kPacket; ++k) {
-          if (!lanes.light_visible[k]) {
-            shadow_valid[k] = 0;
-            continue;
-          }
-          any = true;
-          shadow_valid[k] = -1;
-          const float d = lanes.light_distance[k];
-          const Eigen::Vector3f p(lanes.px[k], lanes.py[k], lanes.pz[k]);
-          const Eigen::Vector3f dir = (light_positions[l] - p) / d;
-          // Leave the surface by a small distance that scales with the scene, along the normal.
-          const float offset = 1e-4f * std::max(1.0f, d);
-          shadow.org_x[k] = p.x() + lanes.gx[k] * offset;
-          shadow.org_y[k] = p.y() + lanes.gy[k] * offset;
-          shadow.org_z[k] = p.z() + lanes.gz[k] * offset;
-          shadow.dir_x[k] = dir.x();
-          shadow.dir_y[k] = dir.y();
-          shadow.dir_z[k] = dir.z();
-          shadow.tnear[k] = 0.0f;
-          shadow.tfar[k] = d * (1.0f - 1e-4f);
-          shadow.mask[k] = 0xFFFFFFFF;
-          shadow.time[k] = 0.0f;
-          shadow.flags[k] = 0;
-        }
-        if (any) {
-          rtcOccluded16(shadow_valid, impl.top, &incoherent, &shadow);
-          for (int k = 0; k < kPacket; ++k) shadow_count += shadow_valid[k] != 0;
-          for (int k = 0; k < kPacket; ++k)
-            if (shadow_valid[k] && shadow.tfar[k] == -std::numeric_limits<float>::infinity())
-              lanes.light_visible[k] = 0;
-        }
-      }
-      const size_t slot = at * size_t(light_count) + size_t(l);
-      store_light(lanes, light_count, &out.light_distance_m[slot], &out.light_cos[slot], &out.light_visible[slot]);
-    }
-    if (!impl.all_lambertian)  // other materials' direct light is a return, not Lambert's law
-      for (int k = 0; k < n; ++k)
-        if (lanes.hit[k] && !impl.instances[packet.hit.instID[0][k]].surface_of(packet.hit.primID[k]).lambertian)
-          std::fill_n(&out.light_visible[(at + size_t(k)) * size_t(light_count)], light_count, uint8_t(0));
+    store_samples(view.fields, scene, packet, n, lanes, at, out);
+    if (tracer) trace_returns(*tracer, packet, n, lanes, at, out);
+    if (v.want_lights) shadow_count += direct_light(v, view, scene, packet, n, at, lanes, out);
   }
   impl_->camera_rays.fetch_add(uint64_t(total), std::memory_order_relaxed);
   impl_->shadow_rays.fetch_add(shadow_count + (tracer ? tracer->shadow_rays() : 0), std::memory_order_relaxed);
