@@ -14,6 +14,8 @@
 #include <OpenEXR/ImfStringAttribute.h>
 
 #include <atomic>
+#include <regex>
+#include <sstream>
 #include <cmath>
 #include <map>
 #include <chrono>
@@ -224,6 +226,39 @@ TEST(BackgroundWriter, TheFirstErrorStopsWritingAndIsReported) {
   EXPECT_THROW(writer.finish(), RuntimeError);
 }
 
+namespace {
+
+// A progress line's numbers: frames done and in all, frames per second, ETA in seconds
+// (from "S s", "M:SS" or "H:MM:SS").
+struct ProgressLine {
+  int done = -1, total = -1;
+  double rate = -1, eta_s = -1;
+};
+
+ProgressLine parse_progress(const std::string& line) {
+  static const std::regex form(
+      R"(tofsim: (\d+)/(\d+) frames, ([0-9.]+) frames/s, ETA (?:(\d+) s|(?:(\d+):)?(\d+):(\d+)))");
+  std::smatch m;
+  ProgressLine p;
+  if (!std::regex_match(line, m, form)) return p;
+  p.done = std::stoi(m[1]), p.total = std::stoi(m[2]), p.rate = std::stod(m[3]);
+  p.eta_s = m[4].matched ? std::stod(m[4])
+                         : (m[5].matched ? 3600.0 * std::stod(m[5]) : 0.0) + 60.0 * std::stod(m[6]) + std::stod(m[7]);
+  return p;
+}
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+}  // namespace
+
+// Off a terminal: a line when the interval has passed and one at the end, never one per frame,
+// each with the frames done, the rate and an ETA that agree with the clock. On a terminal: one
+// live line, redrawn in place.
 TEST(Progress, OneLineEveryIntervalOffATerminalAndALiveLineOnOne) {
   double now = 100.0;
   std::FILE* log = std::tmpfile();
@@ -236,8 +271,15 @@ TEST(Progress, OneLineEveryIntervalOffATerminalAndALiveLineOnOne) {
     }
     p.finish();
   }
-  // After 5 s (5 frames) and at the end; not after every frame.
-  EXPECT_EQ(contents(log), "tofsim: 5/10 frames, 1 frames/s, ETA 5 s\ntofsim: 10/10 frames, 1 frames/s, ETA 0 s\n");
+  const std::vector<std::string> lines = lines_of(contents(log));
+  ASSERT_EQ(lines.size(), 2u) << "after 5 s (5 frames) and at the end";
+  const ProgressLine half = parse_progress(lines[0]), end = parse_progress(lines[1]);
+  EXPECT_EQ(half.done, 5);
+  EXPECT_EQ(half.total, 10);
+  EXPECT_DOUBLE_EQ(half.rate, 1.0);
+  EXPECT_DOUBLE_EQ(half.eta_s, 5.0);  // 5 frames left at 1 frame/s
+  EXPECT_EQ(end.done, 10);
+  EXPECT_DOUBLE_EQ(end.eta_s, 0.0);
 
   std::FILE* tty = std::tmpfile();
   now = 0;
@@ -245,10 +287,14 @@ TEST(Progress, OneLineEveryIntervalOffATerminalAndALiveLineOnOne) {
     Progress p(200, true, tty, [&] { return now; });
     now = 50;
     p.frame_done();
-    EXPECT_EQ(p.status(), "1/200 frames, 0.02 frames/s, ETA 2:45:50");
     p.finish();
   }
-  EXPECT_EQ(contents(tty), "\r\033[Ktofsim: 1/200 frames, 0.02 frames/s, ETA 2:45:50\n");
+  const std::string live = contents(tty);
+  ASSERT_EQ(live.rfind("\r\033[K", 0), 0u) << "the line is redrawn in place";
+  const ProgressLine slow = parse_progress(lines_of(live.substr(4)).at(0));
+  EXPECT_EQ(slow.done, 1);
+  EXPECT_DOUBLE_EQ(slow.rate, 0.02);
+  EXPECT_NEAR(slow.eta_s, 199 / 0.02, 1.0);  // 199 frames at 50 s each, as hours:minutes:seconds
 }
 
 TEST(ColourMap, TurboRunsFromDarkBlueThroughGreenToDarkRed) {

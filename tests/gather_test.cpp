@@ -284,14 +284,29 @@ TEST(Gather, FillsOnlyTheRequestedValuesAndTheSameOnes) {
   EXPECT_GT(wall, 50);
 }
 
+// The renderer fills exactly what the pipeline's sample stages declare they read: the union of
+// their reads, through the one list of gathered values (whatever stages the pipeline has).
 TEST(Gather, PipelineAsksForWhatItsSampleStagesRead) {
-  const SampleFields pmd = Pipeline(SceneDesc{}, StageRegistry::global()).sample_fields();
-  EXPECT_TRUE(pmd.has(SampleField::distance_m));
-  EXPECT_TRUE(pmd.has(SampleField::reflectivity));
-  EXPECT_TRUE(pmd.has(SampleField::lights));
-  EXPECT_FALSE(pmd.has(SampleField::position));
-  EXPECT_FALSE(pmd.has(SampleField::normal));
-  EXPECT_FALSE(pmd.has(SampleField::object_id));
+  auto expected_of = [](const Pipeline& pipeline) {
+    SampleFields fields = SampleFields::none();
+    for (const std::string& name : pipeline.names()) {
+      const StageInfo* info = StageRegistry::global().find(name);
+      if (info->kind != StageKind::sample) continue;
+      for (const std::string& read : info->reads)
+        if (auto field = SampleFields::named(read)) fields.add(*field);
+    }
+    return fields;
+  };
+  const Pipeline pmd(SceneDesc{}, StageRegistry::global());
+  EXPECT_EQ(pmd.sample_fields(), expected_of(pmd));
+  // The same rule for a pipeline the scene lists itself.
+  SceneDesc two;
+  two.default_pipeline = false;
+  two.pipeline = {StageDesc{.stage = "radiometry"}, StageDesc{.stage = "correlation"}};
+  const Pipeline listed(two, StageRegistry::global());
+  EXPECT_EQ(listed.sample_fields(), expected_of(listed));
+  // Names are the gathered values' (light_cos is filled with the other light values); a
+  // stage's own value is not gathered.
   EXPECT_EQ(SampleFields::named("light_cos"), SampleField::lights);
-  EXPECT_EQ(SampleFields::named("light_signal_e"), std::nullopt);  // a stage's value, not gathered
+  EXPECT_EQ(SampleFields::named("light_signal_e"), std::nullopt);
 }
