@@ -18,19 +18,13 @@ TOFSIM = os.path.abspath(sys.argv[1]) if len(sys.argv) > 1 else "tofsim"
 SOURCE = os.path.abspath(sys.argv[2]) if len(sys.argv) > 2 else "."
 EXAMPLE = os.path.join(SOURCE, "examples", "default", "scene.toml")
 
-PLANE = """format = 1
-[sensor]
-resolution = [32, 24]
-fov_deg = 50.0
-[sequence]
-frames = 3
-[[object]]
-name = "wall"
-shape = "plane"
-size = [10.0, 10.0]
-position = [0.0, 0.0, -3.0]
-nir_reflectivity = 0.5
-"""
+def scene_text(name):
+    """A shared test scene (tests/scenes/NAME.toml) as text."""
+    with open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "scenes", name + ".toml")) as f:
+        return f.read()
+
+
+PLANE = scene_text("wall")
 
 
 def run(*args):

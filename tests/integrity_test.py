@@ -15,21 +15,11 @@ import tempfile
 import time
 import unittest
 
-from cli_test import leftovers, tree  # noqa: E402  (the command-line test's readers)
+from cli_test import leftovers, scene_text, tree  # noqa: E402  (the command-line test's readers)
 
 TOFSIM = os.path.abspath(sys.argv[1]) if len(sys.argv) > 1 else "tofsim"
 
-PLANE = """format = 1
-[sensor]
-resolution = [16, 12]
-[sequence]
-frames = 5
-[[object]]
-name = "wall"
-shape = "plane"
-size = [4.0, 4.0]
-position = [0.0, 0.0, -2.0]
-"""
+PLANE = scene_text("small_wall")
 
 MESH = """format = 1
 [sensor]

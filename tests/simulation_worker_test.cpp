@@ -13,22 +13,8 @@
 namespace tof {
 namespace {
 
-constexpr const char* kScene = R"(format = 1
-[sensor]
-resolution = [24, 18]
-[sequence]
-frames = 6
-[[object]]
-name = "wall"
-shape = "plane"
-size = [4.0, 4.0]
-position = [0.0, 0.0, -2.0]
-[[object]]
-name = "ball"
-shape = "sphere"
-radius = 0.3
-keys = [ { time_s = 0.0, position = [-0.5, 0.0, -1.5] }, { time_s = 0.2, position = [0.5, 0.0, -1.5] } ]
-)";
+// The shared moving ball (tests/scenes/moving_ball.toml): six frames, the ball in different places.
+const std::string kScene = std::string(TOF_SOURCE_DIR) + "/tests/scenes/moving_ball.toml";
 
 SimulationResult wait_for(SimulationWorker& worker, uint64_t id) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
@@ -44,8 +30,7 @@ TEST(SimulationWorker, RendersWhatTheSimulatorRendersAndTheNewestRequestWins) {
   // One TBB thread: ThreadSanitizer cannot see TBB's own synchronisation, and this test is
   // about the worker's.
   tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
-  test::TempDir dir;
-  const std::string scene = dir.write("scene.toml", kScene);
+  const std::string& scene = kScene;
   const Simulator direct(parse_scene_file(scene), 5);
   SimulationWorker worker;
   uint64_t last = 0;

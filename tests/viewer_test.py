@@ -12,30 +12,11 @@ import unittest
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from cli_test import png_decode  # noqa: E402  (the independent PNG reader)
+from cli_test import png_decode, scene_text  # noqa: E402  (the independent PNG reader)
 
 TOFSIM = os.path.abspath(sys.argv[1]) if len(sys.argv) > 1 else "tofsim"
 
-# A ball moving across a wall: frames 0 and 5 show it in different places.
-MOVING = """format = 1
-[sensor]
-resolution = [80, 60]
-fov_deg = 60.0
-[sequence]
-frames = 6
-[[object]]
-name = "wall"
-shape = "plane"
-size = [10.0, 10.0]
-position = [0.0, 0.0, -3.0]
-nir_reflectivity = 0.6
-[[object]]
-name = "ball"
-shape = "sphere"
-radius = 0.3
-position = [0.0, 0.0, -2.0]
-keys = [ { time_s = 0.0, position = [-0.8, 0.0, -2.0] }, { time_s = 0.2, position = [0.8, 0.0, -2.0] } ]
-"""
+MOVING = scene_text("moving_ball")
 
 BANNER = np.array([140, 13, 13])  # the error banner's colour, ImVec4(0.55, 0.05, 0.05)
 

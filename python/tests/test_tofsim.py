@@ -19,22 +19,12 @@ TOFSIM = os.environ.get("TOFSIM", "tofsim")
 SOURCE = os.environ.get("TOF_SOURCE_DIR", os.path.join(os.path.dirname(__file__), "..", ".."))
 EXAMPLE = os.path.abspath(os.path.join(SOURCE, "examples", "default", "scene.toml"))
 
-WALL = """format = 1
-{top}
-[sensor]
-resolution = [32, 24]
-fov_deg = 50.0
-noise = false
-[sequence]
-frames = 5
-[[object]]
-name = "wall"
-shape = "plane"
-size = [10.0, 10.0]
-position = [0.0, 0.0, -3.0]
-nir_reflectivity = 0.5
-{tables}
-"""
+# The shared wall (tests/scenes/wall.toml) without noise and with five frames; {top} takes
+# top-level keys, {tables} tables after the scene's.
+with open(os.path.join(SOURCE, "tests", "scenes", "wall.toml")) as _f:
+    WALL = (_f.read().replace("format = 1\n", "format = 1\n{top}\n", 1)
+            .replace("fov_deg = 50.0\n", "fov_deg = 50.0\nnoise = false\n", 1)
+            .replace("frames = 3", "frames = 5") + "{tables}\n")
 
 
 def tree(folder):
