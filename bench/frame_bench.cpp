@@ -24,6 +24,7 @@
 #include "tof/io/output.h"
 #include "tof/render/embree_device.h"
 #include "tof/render/embree_renderer.h"
+#include "tof/render_job.h"
 #include "tof/simulator.h"
 
 namespace {
@@ -92,19 +93,16 @@ void count_frames(benchmark::State& state) {
       benchmark::Counter(kFrames * 1e-3, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
-// Rendering and writing the default channels as npy, as `tofsim render` does.
+// Rendering and writing the default channels as npy through the render job `tofsim render`
+// runs (folder claim, meta.json, background writers).
 void render_and_write(benchmark::State& state, bool moving, bool apart) {
   tof::Simulator& sim = simulator(moving);
   sim.set_trace_each_exposure(apart);
-  const std::string root = (work_dir() / "out").string();
-  fs::remove_all(root);
-  tof::OutputDirectory out(sim.export_context(root, sim.default_channels()), {"npy"});
-  out.prepare();
-  for (auto _ : state) {
-    tof::BackgroundWriter writer([&](const tof::Frame& frame) { out.write_frame(frame); }, 2, 2);
-    for (int f = 0; f < kFrames; ++f) writer.push(sim.render(f));
-    writer.finish();
-  }
+  tof::RenderJob job;
+  job.output = (work_dir() / "out").string();
+  fs::remove_all(job.output);
+  for (int f = 0; f < kFrames; ++f) job.frames.push_back(f);
+  for (auto _ : state) tof::run_render_job(sim, job);
   sim.set_trace_each_exposure(false);
   count_frames(state);
 }
