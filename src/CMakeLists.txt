@@ -3,7 +3,7 @@ add_library(tof
   core/text.cpp
   core/stop.cpp
   scene/scene_desc.cpp
-  scene/sensor_schema.cpp
+  scene/scene_keys.cpp
   scene/overrides.cpp
   scene/scene_save.cpp
   scene/sensor_presets.cpp

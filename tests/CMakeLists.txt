@@ -44,9 +44,9 @@ add_test(NAME install_and_out_of_tree_plugin
 add_test(NAME stages_doc_in_sync
   COMMAND ${CMAKE_COMMAND} -DTOFSIM=$<TARGET_FILE:tofsim> -DSUBCOMMAND=stages -DDOC=${PROJECT_SOURCE_DIR}/docs/stages.md
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_generated_doc.cmake)
-add_test(NAME sensor_keys_doc_in_sync
-  COMMAND ${CMAKE_COMMAND} -DTOFSIM=$<TARGET_FILE:tofsim> -DSUBCOMMAND=keys -DDOC=${PROJECT_SOURCE_DIR}/docs/scene-format.md
-          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_generated_block.cmake)
+add_test(NAME scene_keys_doc_in_sync
+  COMMAND ${CMAKE_COMMAND} -DTOFSIM=$<TARGET_FILE:tofsim> "-DTABLES=sensor;sampling;sequence;transient"
+          -DDOC=${PROJECT_SOURCE_DIR}/docs/scene-format.md -P ${CMAKE_CURRENT_SOURCE_DIR}/check_generated_block.cmake)
 add_test(NAME presets_doc_in_sync
   COMMAND ${CMAKE_COMMAND} -DTOFSIM=$<TARGET_FILE:tofsim> -DSUBCOMMAND=presets -DDOC=${PROJECT_SOURCE_DIR}/docs/presets.md
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_generated_doc.cmake)

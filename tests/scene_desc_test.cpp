@@ -566,38 +566,40 @@ TEST(SceneDesc, AmbientLightFromASpectrumThroughTheBandpass) {
               HasSubstr("needs sensor.ambient_blackbody_k and ambient_total_w_m2"));
 }
 
-#include "../src/scene/sensor_schema.h"
+#include "../src/scene/key_schema.h"
 
-// Every plain [sensor] key of the one list is read into its member, checked against its
-// declared range, and written to meta.json under its name: the list is the reader and the
-// writer, not a description beside them.
-TEST(SensorKeys, EachPlainKeyIsReadCheckedAndWrittenUnderItsName) {
-  const SensorDesc defaults;
-  size_t plain = 0;
-  for (const SensorKey& k : sensor_keys()) {
+namespace {
+
+// Every plain key of a table's list is read into its member, checked against its declared
+// range, and written to meta.json under its name: the list is the reader and the writer, not
+// a description beside them.
+template <class Desc>
+void expect_list_reads_checks_and_writes(const std::string& table, const std::vector<KeyDecl<Desc>>& keys,
+                                         const std::string& scene) {
+  const Desc defaults;
+  for (const KeyDecl<Desc>& k : keys) {
     if (!k.plain()) continue;
-    ++plain;
     const std::string name = k.name();
     // A value other than the default that the key accepts, and one it refuses.
     std::string good, bad;
     std::visit(
         [&](auto member) {
           using Member = decltype(member);
-          if constexpr (std::is_same_v<Member, double SensorDesc::*>) {
+          if constexpr (std::is_same_v<Member, double Desc::*>) {
             const double d = defaults.*member;
             double v = d > 0 ? d * 0.5 : 1e-6;
             if (!k.range.contains(v)) v = (k.range.min + std::min(k.range.max, k.range.min + 1.0)) / 2;
             good = fmt::format("{:.17g}", v);
             if (good.find_first_of(".e") == std::string::npos) good += ".0";
             bad = k.range.min > -1e299 ? fmt::format("{:.17g}", k.range.min - 1.0) : "\"text\"";
-          } else if constexpr (std::is_same_v<Member, int SensorDesc::*>) {
+          } else if constexpr (std::is_same_v<Member, int Desc::*>) {
             good = std::to_string(defaults.*member < k.integer_max ? defaults.*member + 1 : defaults.*member - 1);
             bad = std::to_string(k.integer_max + 1);
-          } else if constexpr (std::is_same_v<Member, bool SensorDesc::*>) {
+          } else if constexpr (std::is_same_v<Member, bool Desc::*>) {
             good = defaults.*member ? "false" : "true";
             bad = "3";
-          } else if constexpr (std::is_same_v<Member, std::string SensorDesc::*>) {
-            good = "\"square\"";
+          } else if constexpr (std::is_same_v<Member, std::string Desc::*>) {
+            good = "\"" + k.words.at(1) + "\"";
             bad = "\"no_such_word\"";
           }
         },
@@ -606,17 +608,29 @@ TEST(SensorKeys, EachPlainKeyIsReadCheckedAndWrittenUnderItsName) {
     std::vector<Override> with;
     if (name.rfind("light_", 0) == 0) with.push_back(parse_override("sensor.correlation=square"));
     if (name == "depth_of_field") with.push_back(parse_override("sampling.lens=2"));
+    if (name == "correlation") with.push_back(parse_override("sensor.light_duty_cycle=0.5"));
     std::vector<Override> edit = with, refused = with;
-    edit.push_back(parse_override("sensor." + name + "=" + good));
-    refused.push_back(parse_override("sensor." + name + "=" + bad));
-    const SceneDesc s = parse(kMinimal, edit);
-    if (k.meta != SensorKey::Meta::by_hand) {
-      const nlohmann::json meta = scene_to_json(s)["sensor"];
-      ASSERT_TRUE(meta.contains(name)) << name << " is not in meta.json";
-      EXPECT_EQ(meta[name], nlohmann::json::parse(good)) << name;
+    const std::string key = table + "." + name;
+    edit.push_back(parse_override(key + "=" + good));
+    refused.push_back(parse_override(key + "=" + bad));
+    const SceneDesc s = parse(scene, edit);
+    if (k.meta != KeyMeta::by_hand) {
+      const nlohmann::json meta = scene_to_json(s)[table];
+      ASSERT_TRUE(meta.contains(name)) << key << " is not in meta.json";
+      EXPECT_EQ(meta[name], nlohmann::json::parse(good)) << key;
     }
-    EXPECT_THAT(error_of(kMinimal, refused), StartsWith("--set sensor." + name + "=" + bad + ": error: sensor." + name))
-        << name;
+    EXPECT_THAT(error_of(scene, refused), StartsWith("--set " + key + "=" + bad + ": error: " + key)) << key;
   }
+}
+
+}  // namespace
+
+TEST(SceneKeys, EachPlainKeyIsReadCheckedAndWrittenUnderItsName) {
+  expect_list_reads_checks_and_writes("sensor", sensor_keys(), kMinimal);
+  expect_list_reads_checks_and_writes("sampling", sampling_keys(), kMinimal);
+  expect_list_reads_checks_and_writes("sequence", sequence_keys(), kMinimal);
+  expect_list_reads_checks_and_writes("transient", transient_keys(), std::string(kMinimal) + "[transient]\n");
+  size_t plain = 0;
+  for (const auto& k : sensor_keys()) plain += k.plain();
   EXPECT_GE(plain, 20u);
 }

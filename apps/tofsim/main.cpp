@@ -23,7 +23,7 @@
 #include "tof/core/stop.h"
 #include "embedded_python.h"
 #include "tof/core/text.h"
-#include "tof/scene/sensor_keys.h"
+#include "tof/scene/scene_keys.h"
 #include "tof/io/background_writer.h"
 #include "tof/io/channels.h"
 #include "tof/io/format.h"
@@ -298,8 +298,11 @@ int main(int argc, char** argv) {
   std::vector<std::string> plugins;
   stages->add_option("--plugin", plugins, "also list the stages of this C++ plugin (a [[pipeline]] plugin = library)")
       ->type_name("LIB.so");
-  CLI::App* keys = app.add_subcommand("keys", "list the [sensor] keys with their units, defaults and ranges");
-  keys->add_flag("--markdown", markdown, "print the [sensor] table of docs/scene-format.md");
+  CLI::App* keys =
+      app.add_subcommand("keys", "list a scene table's keys with their units, defaults and ranges (default: all)");
+  std::string keys_table;
+  keys->add_option("table", keys_table, "sensor, sampling, sequence or transient");
+  keys->add_flag("--markdown", markdown, "print the table's key table of docs/scene-format.md");
   bool json = false;
   CLI::App* presets =
       app.add_subcommand("presets", "list the real cameras that [sensor] preset = \"NAME\" starts from");
@@ -346,7 +349,12 @@ int main(int argc, char** argv) {
       return tof::run_viewer(v);
     }
     if (*keys) {
-      std::fputs((markdown ? tof::describe_sensor_keys_markdown() : tof::describe_sensor_keys_text()).c_str(), stdout);
+      std::vector<std::string> tables = keys_table.empty() ? tof::described_tables() : std::vector{keys_table};
+      for (size_t i = 0; i < tables.size(); ++i) {
+        if (tables.size() > 1 && markdown) std::printf("%s## [%s]\n\n", i ? "\n" : "", tables[i].c_str());
+        std::fputs((markdown ? tof::describe_keys_markdown(tables[i]) : tof::describe_keys_text(tables[i])).c_str(),
+                   stdout);
+      }
       return kExitOk;
     }
     if (*presets) {

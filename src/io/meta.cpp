@@ -1,6 +1,6 @@
 #include "tof/io/meta.h"
 
-#include "tof/scene/sensor_keys.h"
+#include "tof/scene/scene_keys.h"
 
 #include <algorithm>
 #include <cerrno>
@@ -168,13 +168,8 @@ json scene_to_json(const SceneDesc& d) {
   const char* weights = d.sampling.weights == SampleWeights::box        ? "box"
                         : d.sampling.weights == SampleWeights::gaussian ? "gaussian"
                                                                         : "matrix";
-  json sampling = {{"spatial", d.sampling.spatial},
-                   {"temporal", d.sampling.temporal},
-                   {"lens", d.sampling.lens},
-                   {"weights", weights},
-                   {"gaussian_sigma_px", d.sampling.gaussian_sigma_px},
-                   {"shadows", d.sampling.shadows},
-                   {"jitter", d.sampling.jitter}};
+  json sampling = {{"weights", weights}};
+  write_plain_sampling_keys(d.sampling, sampling);
   if (!d.sampling.weight_matrix.empty()) sampling["weight_matrix"] = d.sampling.weight_matrix;
   if (d.sampling.bounces > 0) {  // as materials above: only where used
     sampling["bounces"] = d.sampling.bounces;
@@ -187,22 +182,22 @@ json scene_to_json(const SceneDesc& d) {
                          {"phase_offset_deg", e.phase_offset_deg},
                          {"start_s", e.start_s},
                          {"duration_s", e.duration_s}});
+  json sequence = json::object();
+  write_plain_sequence_keys(d.sequence, sequence);
   json parameters = json::object();
   for (const auto& [k, v] : d.parameters) parameters[k] = value_json(v);
 
-  json out = {{"format", d.format},
-              {"sensor", sensor},
-              {"sampling", sampling},
-              {"exposure", exposures},
-              {"sequence", {{"frames", d.sequence.frames}, {"start_time_s", d.sequence.start_time_s}}},
-              {"camera", camera},
-              {"light", lights},
-              {"object", objects},
-              {"pipeline", pipeline},
-              {"default_pipeline", d.default_pipeline},
+  json out = {{"format", d.format},      {"sensor", sensor},
+              {"sampling", sampling},    {"exposure", exposures},
+              {"sequence", sequence},    {"camera", camera},
+              {"light", lights},         {"object", objects},
+              {"pipeline", pipeline},    {"default_pipeline", d.default_pipeline},
               {"parameters", parameters}};
-  if (d.transient)
-    out["transient"] = {{"bins", d.transient->bins}, {"bin_m", d.transient->bin_m}, {"start_m", d.transient->start_m}};
+  if (d.transient) {
+    json transient = json::object();
+    write_plain_transient_keys(*d.transient, transient);
+    out["transient"] = transient;
+  }
   return out;
 }
 

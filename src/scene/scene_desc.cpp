@@ -25,7 +25,7 @@
 #include "tof/io/npy.h"
 #include "tof/scene/texture_image.h"
 #include "scene_text.h"
-#include "sensor_schema.h"
+#include "key_schema.h"
 #include "toml_reader.h"
 
 namespace tof {
@@ -39,17 +39,9 @@ SourceLoc SceneDesc::loc(const std::string& dotted_key) const {
 
 namespace {
 
-// The longest sequence: meta.json lists every frame (about 1 kB each with four phase images).
-// Longer recordings are split into scenes with consecutive sequence.start_time_s.
-constexpr long long kMaxFrames = 100000;
 // The default lens speed: the aperture's diameter is the focal length / 1.4 (ToF camera
 // lenses are fast, f/1.0 to f/1.6).
 constexpr double kDefaultFNumber = 1.4;
-
-// Light transport: reflections per path, paths per camera sample, bins of the transient.
-constexpr long long kMaxBounces = 16;
-constexpr long long kMaxIndirectSamples = 65536;
-constexpr long long kMaxTransientBins = 65536;
 
 AxisAngle read_axis_angle(const toml::node& n, const std::string& path, std::map<std::string, SourceLoc>& locs) {
   auto t = n.as_table();
@@ -186,7 +178,7 @@ std::vector<double> read_frequency_list(TableReader& r, const std::string& key) 
 
 // Reads the keys present in `r` over the values already in `s` (a preset's, or the defaults).
 void read_sensor_keys(TableReader& r, SensorDesc& s) {
-  read_plain_sensor_keys(r, s);  // the keys sensor_schema.h declares with their member
+  read_plain_keys(r, s, sensor_keys());  // the keys scene_keys.cpp declares with their member
   if (auto res = r.optional_integers("resolution", 2, 1, 16384)) {
     s.width = static_cast<int>((*res)[0]);
     s.height = static_cast<int>((*res)[1]);
@@ -463,9 +455,7 @@ std::vector<ExposureDesc> frequency_schedule(const SensorDesc& s) {
 }
 
 void read_sampling(TableReader& r, SamplingDesc& s) {
-  s.spatial = static_cast<int>(r.integer("spatial", 1, 1, 64));
-  s.temporal = static_cast<int>(r.integer("temporal", 1, 1, 1024));
-  s.lens = static_cast<int>(r.integer("lens", 1, 1, 16));
+  read_plain_keys(r, s, sampling_keys());  // the keys scene_keys.cpp declares with their member
   if (s.spatial * s.spatial * s.lens * s.lens > 4096)
     throw InputError(r.loc("lens"), fmt::format("sampling: spatial^2 x lens^2 = {} rays per pixel is more than 4096",
                                                 s.spatial * s.spatial * s.lens * s.lens));
@@ -473,7 +463,6 @@ void read_sampling(TableReader& r, SamplingDesc& s) {
   s.weights = weights == "box"        ? SampleWeights::box
               : weights == "gaussian" ? SampleWeights::gaussian
                                       : SampleWeights::matrix;
-  s.gaussian_sigma_px = r.number("gaussian_sigma_px", s.gaussian_sigma_px, Range::positive());
   if (const toml::array* rows = r.optional_array("weight_matrix")) {
     if (s.weights != SampleWeights::matrix)
       throw InputError(r.loc("weight_matrix"), "sampling.weight_matrix needs weights = \"matrix\"");
@@ -501,18 +490,12 @@ void read_sampling(TableReader& r, SamplingDesc& s) {
   } else if (s.weights == SampleWeights::matrix) {
     throw InputError(r.loc("weights"), "weights = \"matrix\" needs sampling.weight_matrix");
   }
-  s.shadows = r.boolean("shadows", true);
-  s.jitter = r.boolean("jitter", false);
-  s.bounces = static_cast<int>(r.integer("bounces", 0, 0, kMaxBounces));
-  s.indirect_samples = static_cast<int>(r.integer("indirect_samples", s.indirect_samples, 1, kMaxIndirectSamples));
   s.renderer = r.string("renderer", s.renderer, RendererRegistry::global().names());
   r.finish();
 }
 
 void read_transient(TableReader& r, TransientDesc& t) {
-  t.bins = static_cast<int>(r.integer("bins", t.bins, 1, kMaxTransientBins));
-  t.bin_m = r.number("bin_m", t.bin_m, {1e-6, 1e6, false, false});
-  t.start_m = r.number("start_m", t.start_m, {0.0, 1e6, false, false});
+  read_plain_keys(r, t, transient_keys());
   r.finish();
 }
 
@@ -924,8 +907,7 @@ SceneDesc read_scene(toml::table& root, const std::string& path, const std::vect
                      "depth_of_field needs several rays per pixel: set sampling.lens (aperture samples per "
                      "spatial sample) or sampling.spatial above 1");
   if (auto s = section("sequence")) {
-    scene.sequence.frames = static_cast<int>(s->integer("frames", 1, 1, kMaxFrames));
-    scene.sequence.start_time_s = s->number("start_time_s", 0.0);
+    read_plain_keys(*s, scene.sequence, sequence_keys());
     s->finish();
   }
   if (auto s = section("camera")) read_camera(*s, scene.camera, scene.locations);

@@ -1,13 +1,26 @@
-#include "sensor_schema.h"
-
 #include <fmt/format.h>
 
-#include "tof/scene/sensor_keys.h"
+#include "key_schema.h"
+#include "tof/core/constants.h"
+#include "tof/core/error.h"
+#include "tof/core/text.h"
+#include "tof/scene/scene_keys.h"
 
 namespace tof {
+namespace {
 
-const std::vector<SensorKey>& sensor_keys() {
-  static const std::vector<SensorKey> keys = {
+// The longest sequence: meta.json lists every frame (about 1 kB each with four phase images).
+// Longer recordings are split into scenes with consecutive sequence.start_time_s.
+constexpr int kMaxFrames = 100000;
+// Light transport: reflections per path, paths per camera sample, bins of the transient.
+constexpr int kMaxBounces = 16;
+constexpr int kMaxIndirectSamples = 65536;
+constexpr int kMaxTransientBins = 65536;
+
+}  // namespace
+
+const std::vector<KeyDecl<SensorDesc>>& sensor_keys() {
+  static const std::vector<KeyDecl<SensorDesc>> keys = {
       {.key = "`preset`",
        .unit = "–",
        .default_text = "none",
@@ -46,7 +59,7 @@ const std::vector<SensorKey>& sensor_keys() {
        .meaning = "modulation frequency",
        .member = &SensorDesc::modulation_frequency_hz,
        .range = Range::positive(),
-       .meta = SensorKey::Meta::always},
+       .meta = KeyMeta::always},
       {.key = "`modulation_frequencies_hz`",
        .unit = "Hz",
        .default_text = "none",
@@ -61,7 +74,7 @@ const std::vector<SensorKey>& sensor_keys() {
        .member = &SensorDesc::phases,
        .integer_min = 3,
        .integer_max = 64,
-       .meta = SensorKey::Meta::always},
+       .meta = KeyMeta::always},
       {.key = "`frame_rate_hz`",
        .unit = "Hz",
        .default_text = "`30.0`",
@@ -69,7 +82,7 @@ const std::vector<SensorKey>& sensor_keys() {
        .meaning = "frame k starts at `start_time_s + k / frame_rate_hz`",
        .member = &SensorDesc::frame_rate_hz,
        .range = Range::positive(),
-       .meta = SensorKey::Meta::always},
+       .meta = KeyMeta::always},
       {.key = "`exposure_time_s`",
        .unit = "s",
        .default_text = "`1e-3`",
@@ -77,7 +90,7 @@ const std::vector<SensorKey>& sensor_keys() {
        .meaning = "integration time of one phase image",
        .member = &SensorDesc::exposure_time_s,
        .range = Range::positive(),
-       .meta = SensorKey::Meta::always},
+       .meta = KeyMeta::always},
       {.key = "`readout_time_s`",
        .unit = "s",
        .default_text = "`0.0`",
@@ -85,7 +98,7 @@ const std::vector<SensorKey>& sensor_keys() {
        .meaning = "dead time after each phase image",
        .member = &SensorDesc::readout_time_s,
        .range = Range::non_negative(),
-       .meta = SensorKey::Meta::always},
+       .meta = KeyMeta::always},
       {.key = "`correlation`",
        .unit = "–",
        .default_text = "`\"sinusoidal\"`",
@@ -96,7 +109,7 @@ const std::vector<SensorKey>& sensor_keys() {
                   "measured one, `correlation_table`; `harmonics` its Fourier coefficients, `correlation_harmonics`",
        .member = &SensorDesc::correlation,
        .words = {"sinusoidal", "square", "triangle", "table", "harmonics"},
-       .meta = SensorKey::Meta::always},
+       .meta = KeyMeta::always},
       {.key = "`correlation_table`",
        .unit = "–",
        .default_text = "–",
@@ -117,7 +130,7 @@ const std::vector<SensorKey>& sensor_keys() {
        .meaning = "with `correlation = \"square\"`: the fraction of the period the light is on (at half amplitude)",
        .member = &SensorDesc::light_duty_cycle,
        .range = Range{0.0, 1.0, true, true},
-       .meta = SensorKey::Meta::when_not_default},
+       .meta = KeyMeta::when_not_default},
       {.key = "`light_rise_time_s`, `light_fall_time_s`",
        .unit = "s",
        .default_text = "`0.0`",
@@ -131,14 +144,14 @@ const std::vector<SensorKey>& sensor_keys() {
        .meaning = "the contrast falls as C_d / sqrt(1 + (f / f_c)^2) at each exposure's frequency",
        .member = &SensorDesc::demodulation_cutoff_hz,
        .range = Range::non_negative(),
-       .meta = SensorKey::Meta::when_not_default},
+       .meta = KeyMeta::when_not_default},
       {.key = "`noise`",
        .unit = "–",
        .default_text = "`true`",
        .range_text = "bool",
        .meaning = "false: ideal sensor (no noise stage runs, no ADC rounding)",
        .member = &SensorDesc::noise,
-       .meta = SensorKey::Meta::always},
+       .meta = KeyMeta::always},
       {.key = "`pixel_pitch_um`",
        .unit = "µm",
        .default_text = "`45.0`",
@@ -146,7 +159,7 @@ const std::vector<SensorKey>& sensor_keys() {
        .meaning = "pixel pitch",
        .member = &SensorDesc::pixel_pitch_um,
        .range = Range::positive(),
-       .meta = SensorKey::Meta::always},
+       .meta = KeyMeta::always},
       {.key = "`fill_factor`",
        .unit = "–",
        .default_text = "`1.0`",
@@ -154,7 +167,7 @@ const std::vector<SensorKey>& sensor_keys() {
        .meaning = "light-sensitive fraction of the pixel: spatial samples cover its central sqrt(ff) x sqrt(ff) square",
        .member = &SensorDesc::fill_factor,
        .range = Range{0.0, 1.0, true, false},
-       .meta = SensorKey::Meta::always},
+       .meta = KeyMeta::always},
       {.key = "`quantum_efficiency`",
        .unit = "–",
        .default_text = "`0.8`",
@@ -162,7 +175,7 @@ const std::vector<SensorKey>& sensor_keys() {
        .meaning = "electrons per photon",
        .member = &SensorDesc::quantum_efficiency,
        .range = Range{0.0, 1.0, true, false},
-       .meta = SensorKey::Meta::always},
+       .meta = KeyMeta::always},
       {.key = "`wavelength_nm`",
        .unit = "nm",
        .default_text = "`850.0`",
@@ -170,7 +183,7 @@ const std::vector<SensorKey>& sensor_keys() {
        .meaning = "illumination wavelength",
        .member = &SensorDesc::wavelength_nm,
        .range = Range::positive(),
-       .meta = SensorKey::Meta::always},
+       .meta = KeyMeta::always},
       {.key = "`demodulation_contrast`",
        .unit = "–",
        .default_text = "`2/pi` = 0.6366",
@@ -179,7 +192,7 @@ const std::vector<SensorKey>& sensor_keys() {
                   "that sine-modulated light gated by a square two-tap pixel reaches (real pixels: 0.3 to 0.8)",
        .member = &SensorDesc::demodulation_contrast,
        .range = Range{0.0, 1.0, true, false},
-       .meta = SensorKey::Meta::always},
+       .meta = KeyMeta::always},
       {.key = "`full_well_e`",
        .unit = "e⁻",
        .default_text = "`1e6`",
@@ -187,7 +200,7 @@ const std::vector<SensorKey>& sensor_keys() {
        .meaning = "a tap at or above this saturates",
        .member = &SensorDesc::full_well_e,
        .range = Range::positive(),
-       .meta = SensorKey::Meta::always},
+       .meta = KeyMeta::always},
       {.key = "`read_noise_e`",
        .unit = "e⁻",
        .default_text = "`0.0`",
@@ -195,7 +208,7 @@ const std::vector<SensorKey>& sensor_keys() {
        .meaning = "read noise standard deviation per tap",
        .member = &SensorDesc::read_noise_e,
        .range = Range::non_negative(),
-       .meta = SensorKey::Meta::always},
+       .meta = KeyMeta::always},
       {.key = "`aperture_mm`",
        .unit = "mm",
        .default_text = "focal_length_mm / 1.4 (4.9 for the defaults)",
@@ -204,7 +217,7 @@ const std::vector<SensorKey>& sensor_keys() {
                   "the centre)",
        .member = &SensorDesc::aperture_mm,
        .range = Range::positive(),
-       .meta = SensorKey::Meta::always},
+       .meta = KeyMeta::always},
       {.key = "`focal_length_mm`",
        .unit = "mm",
        .default_text = "fx x pitch (6.86 for the defaults)",
@@ -213,14 +226,14 @@ const std::vector<SensorKey>& sensor_keys() {
                   "pixel_pitch; with them it must agree within 1%",
        .member = &SensorDesc::focal_length_mm,
        .range = Range::positive(),
-       .meta = SensorKey::Meta::always},
+       .meta = KeyMeta::always},
       {.key = "`depth_of_field`",
        .unit = "–",
        .default_text = "`false`",
        .range_text = "bool",
        .meaning = "thin-lens rays through the aperture; needs `sampling.spatial` or `sampling.lens` > 1",
        .member = &SensorDesc::depth_of_field,
-       .meta = SensorKey::Meta::always},
+       .meta = KeyMeta::always},
       {.key = "`focus_distance_m`",
        .unit = "m",
        .default_text = "`2.0`",
@@ -228,7 +241,7 @@ const std::vector<SensorKey>& sensor_keys() {
        .meaning = "depth (z) of the plane in focus",
        .member = &SensorDesc::focus_distance_m,
        .range = Range::positive(),
-       .meta = SensorKey::Meta::always},
+       .meta = KeyMeta::always},
       {.key = "`ambient_w_m2`",
        .unit = "W/m²",
        .default_text = "`0.0`",
@@ -236,7 +249,7 @@ const std::vector<SensorKey>& sensor_keys() {
        .meaning = "unmodulated irradiance at every surface",
        .member = &SensorDesc::ambient_w_m2,
        .range = Range::non_negative(),
-       .meta = SensorKey::Meta::always},
+       .meta = KeyMeta::always},
       {.key = "`bandpass_width_nm`",
        .unit = "nm",
        .default_text = "`0` (no filter)",
@@ -245,7 +258,7 @@ const std::vector<SensorKey>& sensor_keys() {
                   "signal and of the ambient light, and the illumination's wavelength must lie inside it",
        .member = &SensorDesc::bandpass_width_nm,
        .range = Range::positive(),
-       .meta = SensorKey::Meta::by_hand},
+       .meta = KeyMeta::by_hand},
       {.key = "`bandpass_centre_nm`",
        .unit = "nm",
        .default_text = "`wavelength_nm`",
@@ -253,7 +266,7 @@ const std::vector<SensorKey>& sensor_keys() {
        .meaning = "its centre",
        .member = &SensorDesc::bandpass_centre_nm,
        .range = Range::positive(),
-       .meta = SensorKey::Meta::by_hand},
+       .meta = KeyMeta::by_hand},
       {.key = "`bandpass_transmission`",
        .unit = "–",
        .default_text = "`1.0`",
@@ -261,7 +274,7 @@ const std::vector<SensorKey>& sensor_keys() {
        .meaning = "its peak transmission",
        .member = &SensorDesc::bandpass_transmission,
        .range = Range{0.0, 1.0, false, false},
-       .meta = SensorKey::Meta::by_hand},
+       .meta = KeyMeta::by_hand},
       {.key = "`ambient_spectrum_nm`, `ambient_spectrum_w_m2_nm`",
        .unit = "nm, W/m²/nm",
        .default_text = "–",
@@ -280,63 +293,198 @@ const std::vector<SensorKey>& sensor_keys() {
   return keys;
 }
 
-std::string SensorKey::name() const {
-  // "`fov_deg`" -> "fov_deg"
-  return key.size() > 2 && key.front() == '`' && key.back() == '`' ? key.substr(1, key.size() - 2) : key;
+const std::vector<KeyDecl<SamplingDesc>>& sampling_keys() {
+  static const std::vector<KeyDecl<SamplingDesc>> keys = {
+      {.key = "`spatial`",
+       .unit = "–",
+       .default_text = "`1`",
+       .range_text = "1..64",
+       .meaning = "spatial x spatial samples per pixel on a stratified grid over the sensitive area; 1 is exactly the "
+                  "pixel centre",
+       .member = &SamplingDesc::spatial,
+       .integer_min = 1,
+       .integer_max = 64},
+      {.key = "`lens`",
+       .unit = "–",
+       .default_text = "`1`",
+       .range_text = "1..16",
+       .meaning = "lens x lens aperture samples per spatial sample (depth of field); spatial² x lens² <= 4096",
+       .member = &SamplingDesc::lens,
+       .integer_min = 1,
+       .integer_max = 16},
+      {.key = "`weights`",
+       .unit = "–",
+       .default_text = "`\"box\"`",
+       .range_text = "`box`, `gaussian`, `matrix`",
+       .meaning = "weight of each spatial sample in the pixel's sum"},
+      {.key = "`gaussian_sigma_px`",
+       .unit = "px",
+       .default_text = "`0.5`",
+       .range_text = "> 0",
+       .meaning = "standard deviation of the Gaussian weights around the pixel centre",
+       .member = &SamplingDesc::gaussian_sigma_px,
+       .range = Range::positive()},
+      {.key = "`weight_matrix`",
+       .unit = "–",
+       .default_text = "–",
+       .range_text = "spatial x spatial numbers >= 0, not all 0",
+       .meaning = "the weights, row 0 at the top; normalised to sum 1; needs `weights = \"matrix\"`"},
+      {.key = "`shadows`",
+       .unit = "–",
+       .default_text = "`true`",
+       .range_text = "bool",
+       .meaning = "shadow rays towards illuminators away from the lens (one at the lens never needs them)",
+       .member = &SamplingDesc::shadows},
+      {.key = "`temporal`",
+       .unit = "–",
+       .default_text = "`1`",
+       .range_text = "1..1024",
+       .meaning = "time samples per phase image, at (j + 0.5) / temporal of its exposure",
+       .member = &SamplingDesc::temporal,
+       .integer_min = 1,
+       .integer_max = 1024},
+      {.key = "`jitter`",
+       .unit = "–",
+       .default_text = "`false`",
+       .range_text = "bool",
+       .meaning = "temporal samples jittered inside their strata, from `--seed`, (seed, frame, exposure, sample)",
+       .member = &SamplingDesc::jitter},
+      {.key = "`bounces`",
+       .unit = "–",
+       .default_text = "`0`",
+       .range_text = "0..16",
+       .meaning = "reflections allowed between the illuminator and the surface a pixel sees (light -> x_k -> ... -> "
+                  "x_1 -> x_0 -> pixel); 0: direct light only, the same bytes as a scene without the key",
+       .member = &SamplingDesc::bounces,
+       .integer_min = 0,
+       .integer_max = kMaxBounces,
+       .meta = KeyMeta::by_hand},
+      {.key = "`indirect_samples`",
+       .unit = "–",
+       .default_text = "`16`",
+       .range_text = "1..65536",
+       .meaning = "light paths traced from each camera-ray hit (per spatial x lens x temporal sample); error falls as "
+                  "1 / sqrt(paths) or faster (measured in docs/physics.md, \"Light transport\")",
+       .member = &SamplingDesc::indirect_samples,
+       .integer_min = 1,
+       .integer_max = kMaxIndirectSamples,
+       .meta = KeyMeta::by_hand},
+      {.key = "`renderer`",
+       .unit = "–",
+       .default_text = "`\"embree\"`",
+       .range_text = "registered renderers",
+       .meaning = "the backend that traces the scene"},
+  };
+  return keys;
 }
 
-void read_plain_sensor_keys(TableReader& r, SensorDesc& s) {
-  for (const SensorKey& k : sensor_keys()) {
-    const std::string name = k.name();
-    std::visit(
-        [&](auto member) {
-          using Member = decltype(member);
-          if constexpr (std::is_same_v<Member, double SensorDesc::*>)
-            s.*member = r.number(name, s.*member, k.range);
-          else if constexpr (std::is_same_v<Member, int SensorDesc::*>)
-            s.*member = static_cast<int>(r.integer(name, s.*member, k.integer_min, k.integer_max));
-          else if constexpr (std::is_same_v<Member, bool SensorDesc::*>)
-            s.*member = r.boolean(name, s.*member);
-          else if constexpr (std::is_same_v<Member, std::string SensorDesc::*>)
-            s.*member = r.string(name, s.*member, k.words);
-        },
-        k.member);
-  }
+const std::vector<KeyDecl<SequenceDesc>>& sequence_keys() {
+  static const std::vector<KeyDecl<SequenceDesc>> keys = {
+      {.key = "`frames`",
+       .unit = "–",
+       .default_text = "`1`",
+       .range_text = "1..100000",
+       .meaning = "frames in the sequence",
+       .member = &SequenceDesc::frames,
+       .integer_min = 1,
+       .integer_max = kMaxFrames},
+      {.key = "`start_time_s`",
+       .unit = "s",
+       .default_text = "`0.0`",
+       .range_text = "finite",
+       .meaning = "start of frame 0",
+       .member = &SequenceDesc::start_time_s},
+  };
+  return keys;
 }
 
-void write_plain_sensor_keys(const SensorDesc& s, nlohmann::json& out) {
-  static const SensorDesc defaults;
-  for (const SensorKey& k : sensor_keys()) {
-    if (k.meta == SensorKey::Meta::by_hand) continue;
-    const std::string name = k.name();
-    std::visit(
-        [&](auto member) {
-          if constexpr (!std::is_same_v<decltype(member), std::monostate>)
-            if (k.meta == SensorKey::Meta::always || s.*member != defaults.*member) out[name] = s.*member;
-        },
-        k.member);
-  }
+const std::vector<KeyDecl<TransientDesc>>& transient_keys() {
+  static const std::vector<KeyDecl<TransientDesc>> keys = {
+      {.key = "`bins`",
+       .unit = "–",
+       .default_text = "`512`",
+       .range_text = "1..65536",
+       .meaning = "histogram bins per pixel",
+       .member = &TransientDesc::bins,
+       .integer_min = 1,
+       .integer_max = kMaxTransientBins},
+      {.key = "`bin_m`",
+       .unit = "m",
+       .default_text = "`0.02`",
+       .range_text = "[1e-6, 1e6]",
+       .meaning = "bin width in total optical path length (illuminator -> scene -> pixel)",
+       .member = &TransientDesc::bin_m,
+       .range = Range{1e-6, 1e6, false, false}},
+      {.key = "`start_m`",
+       .unit = "m",
+       .default_text = "`0.0`",
+       .range_text = "[0, 1e6]",
+       .meaning = "path length at the lower edge of bin 0",
+       .member = &TransientDesc::start_m,
+       .range = Range{0.0, 1e6, false, false}},
+  };
+  return keys;
 }
 
-std::string describe_sensor_keys_markdown() {
+const std::vector<std::string>& described_tables() {
+  static const std::vector<std::string> tables = {"sensor", "sampling", "sequence", "transient"};
+  return tables;
+}
+
+namespace {
+
+template <class Desc>
+std::string markdown_of(const std::vector<KeyDecl<Desc>>& keys) {
   std::string out = "| key | unit | default | range | status | meaning |\n|---|---|---|---|---|---|\n";
-  for (const SensorKey& k : sensor_keys())
+  for (const KeyDecl<Desc>& k : keys)
     out += fmt::format("| {} | {} | {} | {} | done | {} |\n", k.key, k.unit, k.default_text, k.range_text, k.meaning);
   return out;
 }
 
-std::string describe_sensor_keys_text() {
-  std::string out = "[sensor] keys (docs/scene-format.md):\n";
-  auto plain = [](std::string t) {  // the Markdown's backticks out
+template <class Desc>
+std::string text_of(const std::string& table, const std::vector<KeyDecl<Desc>>& keys) {
+  auto plain = [](const std::string& t) {  // the Markdown's backticks out
     std::string o;
     for (char c : t)
       if (c != '`') o += c;
     return o;
   };
-  for (const SensorKey& k : sensor_keys())
+  std::string out = fmt::format("[{}] keys (docs/scene-format.md):\n", table);
+  for (const KeyDecl<Desc>& k : keys)
     out += fmt::format("  {} [{}] = {}  ({})\n      {}\n", plain(k.key), k.unit, plain(k.default_text),
                        plain(k.range_text), plain(k.meaning));
   return out;
+}
+
+template <class Fn>
+std::string for_table(const std::string& table, Fn&& fn) {
+  if (table == "sensor") return fn(sensor_keys());
+  if (table == "sampling") return fn(sampling_keys());
+  if (table == "sequence") return fn(sequence_keys());
+  if (table == "transient") return fn(transient_keys());
+  throw InputError(fmt::format("no key list for [{}]; there are: {}{}", table, fmt::join(described_tables(), ", "),
+                               did_you_mean(table, described_tables())));
+}
+
+}  // namespace
+
+std::string describe_keys_markdown(const std::string& table) {
+  return for_table(table, [](const auto& keys) { return markdown_of(keys); });
+}
+
+std::string describe_keys_text(const std::string& table) {
+  return for_table(table, [&](const auto& keys) { return text_of(table, keys); });
+}
+
+void write_plain_sensor_keys(const SensorDesc& s, nlohmann::json& out) { write_plain_keys(s, out, sensor_keys()); }
+void write_plain_sampling_keys(const SamplingDesc& s, nlohmann::json& out) {
+  write_plain_keys(s, out, sampling_keys());
+}
+void write_plain_sequence_keys(const SequenceDesc& s, nlohmann::json& out) {
+  write_plain_keys(s, out, sequence_keys());
+}
+void write_plain_transient_keys(const TransientDesc& t, nlohmann::json& out) {
+  write_plain_keys(t, out, transient_keys());
 }
 
 }  // namespace tof

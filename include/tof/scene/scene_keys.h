@@ -1,0 +1,27 @@
+#pragma once
+// The scene tables' keys as documentation and as meta.json: `tofsim keys` and the key tables
+// of docs/scene-format.md, generated from the lists the reader uses ([sensor], [sampling],
+// [sequence], [transient]).
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "tof/scene/scene_desc.h"
+
+namespace tof {
+
+// The tables with a key list, in the docs' order.
+const std::vector<std::string>& described_tables();
+// One table's keys (`table` from described_tables(); throws InputError otherwise): plain text,
+// or the Markdown table of docs/scene-format.md.
+std::string describe_keys_text(const std::string& table);
+std::string describe_keys_markdown(const std::string& table);
+
+// The plain keys of each table into meta.json's scene object, as the lists say.
+void write_plain_sensor_keys(const SensorDesc& s, nlohmann::json& out);
+void write_plain_sampling_keys(const SamplingDesc& s, nlohmann::json& out);
+void write_plain_sequence_keys(const SequenceDesc& s, nlohmann::json& out);
+void write_plain_transient_keys(const TransientDesc& t, nlohmann::json& out);
+
+}  // namespace tof

@@ -1,0 +1,87 @@
+#pragma once
+// A scene table's keys, declared once (scene_keys.cpp has the lists): the reader reads the
+// plain ones from the list, meta.json writes them from it, and the key tables of
+// docs/scene-format.md are generated from it (`tofsim keys TABLE --markdown`, sync-tested).
+// Keys with more structure (resolution, the optics group, lists, tables) are read and written
+// by hand; their rows here carry the docs only.
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "tof/scene/scene_desc.h"
+#include "toml_reader.h"
+
+namespace tof {
+
+// meta.json: always, only when it differs from the default (keys added later, so that older
+// scenes keep their meta.json bytes), or by hand (it is written with others).
+enum class KeyMeta { always, when_not_default, by_hand };
+
+template <class Desc>
+struct KeyDecl {
+  // The docs' row: the key (or keys read together), unit, default, accepted values, meaning.
+  std::string key;
+  std::string unit;
+  std::string default_text;
+  std::string range_text;
+  std::string meaning;
+  // A plain key: the member it sets, and its check (a number's range, an integer's bounds, a
+  // word's choices). monostate: read and written by hand.
+  std::variant<std::monostate, double Desc::*, int Desc::*, bool Desc::*, std::string Desc::*> member;
+  Range range;
+  int integer_min = 0, integer_max = 0;
+  std::vector<std::string> words;
+  KeyMeta meta = KeyMeta::always;
+
+  bool plain() const { return member.index() != 0; }
+  // The key's name, for a row that names one key ("`fov_deg`" -> "fov_deg").
+  std::string name() const {
+    return key.size() > 2 && key.front() == '`' && key.back() == '`' ? key.substr(1, key.size() - 2) : key;
+  }
+};
+
+const std::vector<KeyDecl<SensorDesc>>& sensor_keys();
+const std::vector<KeyDecl<SamplingDesc>>& sampling_keys();
+const std::vector<KeyDecl<SequenceDesc>>& sequence_keys();
+const std::vector<KeyDecl<TransientDesc>>& transient_keys();
+
+// Reads the plain keys of `keys` present in `r` over the values already in `desc`.
+template <class Desc>
+void read_plain_keys(TableReader& r, Desc& desc, const std::vector<KeyDecl<Desc>>& keys) {
+  for (const KeyDecl<Desc>& k : keys) {
+    const std::string name = k.name();
+    std::visit(
+        [&](auto member) {
+          using Member = decltype(member);
+          if constexpr (std::is_same_v<Member, double Desc::*>)
+            desc.*member = r.number(name, desc.*member, k.range);
+          else if constexpr (std::is_same_v<Member, int Desc::*>)
+            desc.*member = static_cast<int>(r.integer(name, desc.*member, k.integer_min, k.integer_max));
+          else if constexpr (std::is_same_v<Member, bool Desc::*>)
+            desc.*member = r.boolean(name, desc.*member);
+          else if constexpr (std::is_same_v<Member, std::string Desc::*>)
+            desc.*member = r.string(name, desc.*member, k.words);
+        },
+        k.member);
+  }
+}
+
+// Writes the plain keys of `desc` into `out` as `keys` say (meta.json).
+template <class Desc>
+void write_plain_keys(const Desc& desc, nlohmann::json& out, const std::vector<KeyDecl<Desc>>& keys) {
+  static const Desc defaults;
+  for (const KeyDecl<Desc>& k : keys) {
+    if (k.meta == KeyMeta::by_hand) continue;
+    const std::string name = k.name();
+    std::visit(
+        [&](auto member) {
+          if constexpr (!std::is_same_v<decltype(member), std::monostate>)
+            if (k.meta == KeyMeta::always || desc.*member != defaults.*member) out[name] = desc.*member;
+        },
+        k.member);
+  }
+}
+
+}  // namespace tof
