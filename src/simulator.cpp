@@ -91,7 +91,14 @@ Frame Simulator::gather_taps(int frame_index, int path_pass, const std::function
   frame.index = frame_index;
   if (pipeline_->empty()) return frame;
 
-  StageContext context{&scene_.desc, &t, &lens_, seed_, intrinsics_.width, intrinsics_.height, &pipeline_->tap_chain()};
+  const StageContext context{.lights = &scene_.desc.lights,
+                             .transient = scene_.desc.transient ? &*scene_.desc.transient : nullptr,
+                             .timing = &t,
+                             .lens = &lens_,
+                             .seed = seed_,
+                             .width = intrinsics_.width,
+                             .height = intrinsics_.height,
+                             .tap_chain = &pipeline_->tap_chain()};
   // The sample stages add straight into the frame's (zeroed) tap channels.
   TapSums taps;
   const size_t pixels = size_t(intrinsics_.width) * intrinsics_.height;
@@ -151,7 +158,14 @@ Frame Simulator::gather_taps(int frame_index, int path_pass, const std::function
 void Simulator::run_pixel_stages(Frame& frame, const std::function<bool()>& cancelled) const {
   if (cancelled && cancelled()) throw Cancelled();
   const FrameTiming t = timing(frame.index);
-  StageContext context{&scene_.desc, &t, &lens_, seed_, intrinsics_.width, intrinsics_.height, &pipeline_->tap_chain()};
+  const StageContext context{.lights = &scene_.desc.lights,
+                             .transient = scene_.desc.transient ? &*scene_.desc.transient : nullptr,
+                             .timing = &t,
+                             .lens = &lens_,
+                             .seed = seed_,
+                             .width = intrinsics_.width,
+                             .height = intrinsics_.height,
+                             .tap_chain = &pipeline_->tap_chain()};
   for (const auto& stage : pipeline_->pixel_stages()) stage->run(context, frame);
 }
 

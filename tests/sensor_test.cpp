@@ -10,6 +10,7 @@
 #include <numeric>
 
 #include "test_util.h"
+#include "tof/scene/scene_keys.h"
 #include "tof/sensor/pipeline.h"
 #include "tof/simulator.h"
 #include "../src/sensor/stages/noise_util.h"  // the generator itself, for its distribution test
@@ -1369,4 +1370,41 @@ TEST(Pipeline, ASampleStageMayReadEveryGatheredValue) {
   for (const tof::SampleValueInfo& v : tof::gathered_sample_values())
     if (v.field) EXPECT_TRUE(sim.sample_fields().has(*v.field)) << v.name;
   EXPECT_NO_THROW(sim.render(0));
+}
+
+// A stage's declared [sensor] keys reach its factory: numbers and booleans by name, the whole
+// description for the rest; a key [sensor] does not have is an error when the pipeline is
+// built. Every built-in stage declares only keys [sensor] has.
+TEST(Pipeline, DeclaredSensorKeysReachTheStagesFactory) {
+  static std::map<std::string, double> seen;
+  static std::string correlation;
+  struct Nothing final : tof::PixelStage {
+    void run(const tof::StageContext&, tof::Frame&) const override {}
+  };
+  auto add = [](const std::string& name, std::vector<std::string> keys) {
+    tof::StageInfo info{.name = name, .kind = tof::StageKind::pixel, .summary = "test"};
+    info.sensor_keys = std::move(keys);
+    tof::StageRegistry::global().add(info, tof::StageRegistry::PixelFactory([](const tof::StageParams& p) {
+                                       seen = p.sensor;
+                                       correlation = p.sensor_desc->correlation;
+                                       return std::make_unique<Nothing>();
+                                     }));
+  };
+  add("test_declares_sensor_keys", {"full_well_e", "noise", "correlation"});
+  add("test_declares_no_such_key", {"full_well_electrons"});
+  const std::string scene =
+      "format = 1\n[sensor]\nresolution = [8, 6]\nfull_well_e = 12345.0\nnoise = false\n"
+      "[[object]]\nshape = \"plane\"\nposition = [0.0, 0.0, -2.0]\n[[pipeline]]\nstage = ";
+  tof::Simulator(tof::parse_scene_text(scene + "\"test_declares_sensor_keys\"\n", "scene.toml"));
+  EXPECT_EQ(seen, (std::map<std::string, double>{{"full_well_e", 12345.0}, {"noise", 0.0}}));
+  EXPECT_EQ(correlation, "sinusoidal");
+  EXPECT_THAT(tof::test::input_error_of([&] {
+                tof::Simulator(tof::parse_scene_text(scene + "\"test_declares_no_such_key\"\n", "scene.toml"));
+              }),
+              ::testing::HasSubstr("stage 'test_declares_no_such_key' declares sensor key 'full_well_electrons', "
+                                   "which [sensor] does not have"));
+  for (const tof::StageInfo* info : tof::StageRegistry::global().all())
+    if (info->name.rfind("test_", 0) != 0)  // the built-in ones, not this file's
+      for (const std::string& key : info->sensor_keys)
+        EXPECT_TRUE(tof::is_sensor_key(key)) << info->name << ": " << key;
 }

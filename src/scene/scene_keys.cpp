@@ -476,6 +476,30 @@ std::string describe_keys_text(const std::string& table) {
   return for_table(table, [&](const auto& keys) { return text_of(table, keys); });
 }
 
+bool is_sensor_key(const std::string& key) {
+  for (const KeyDecl<SensorDesc>& k : sensor_keys())  // a row may name several: "`fx`, `fy`"
+    if (k.key.find("`" + key + "`") != std::string::npos) return true;
+  return false;
+}
+
+std::optional<double> sensor_number(const SensorDesc& s, const std::string& key) {
+  for (const KeyDecl<SensorDesc>& k : sensor_keys()) {
+    if (!k.plain() || k.name() != key) continue;
+    return std::visit(
+        [&](auto member) -> std::optional<double> {
+          using Member = decltype(member);
+          if constexpr (std::is_same_v<Member, double SensorDesc::*> || std::is_same_v<Member, int SensorDesc::*>)
+            return double(s.*member);
+          else if constexpr (std::is_same_v<Member, bool SensorDesc::*>)
+            return s.*member ? 1.0 : 0.0;
+          else
+            return std::nullopt;
+        },
+        k.member);
+  }
+  return std::nullopt;
+}
+
 void write_plain_sensor_keys(const SensorDesc& s, nlohmann::json& out) { write_plain_keys(s, out, sensor_keys()); }
 void write_plain_sampling_keys(const SamplingDesc& s, nlohmann::json& out) {
   write_plain_keys(s, out, sampling_keys());

@@ -9,6 +9,7 @@
 #include "tof/core/text.h"
 #include "tof/io/channels.h"
 #include "tof/render/sample_buffer.h"
+#include "tof/scene/scene_keys.h"
 #include "tof/sensor/plugin.h"
 #include "tof/sensor/python_stages.h"
 
@@ -70,6 +71,15 @@ StageParams resolve(const StageInfo& info, const SceneDesc& scene, const StageDe
       throw InputError(desc->value_locations.at(name), fmt::format("{} of stage '{}' must be text", name, info.name));
     params.texts[name] = std::get<std::string>(it->second);
   }
+  for (const std::string& key : info.sensor_keys) {
+    if (!is_sensor_key(key))
+      throw InputError(desc ? desc->loc : SourceLoc{scene.path},
+                       fmt::format("stage '{}' declares sensor key '{}', which [sensor] does not have (tofsim keys "
+                                   "sensor lists them){}",
+                                   info.name, key, ""));
+    if (const auto value = sensor_number(scene.sensor, key)) params.sensor[key] = *value;
+  }
+  params.sensor_desc = &scene.sensor;
   params.scene_directory = scene.directory;
   params.width = scene.sensor.width;
   params.height = scene.sensor.height;

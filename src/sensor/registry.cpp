@@ -14,6 +14,12 @@ double StageParams::number(const std::string& name) const {
   return it->second;
 }
 
+double StageParams::sensor_value(const std::string& key) const {
+  auto it = sensor.find(key);
+  if (it == sensor.end()) throw std::logic_error("sensor key not declared by the stage: " + key);
+  return it->second;
+}
+
 const std::string& StageParams::text(const std::string& name) const {
   auto it = texts.find(name);
   if (it == texts.end()) throw std::logic_error("stage text parameter not declared: " + name);
@@ -73,6 +79,7 @@ std::string describe_stages(const StageRegistry& registry, bool markdown) {
       out += fmt::format("- reads: {}\n- writes: {}\n",
                          s->reads.empty() ? "-" : fmt::format("`{}`", fmt::join(s->reads, "`, `")),
                          s->writes.empty() ? "-" : fmt::format("`{}`", fmt::join(s->writes, "`, `")));
+      if (!s->sensor_keys.empty()) out += fmt::format("- sensor keys: `{}`\n", fmt::join(s->sensor_keys, "`, `"));
       if (!s->parameters.empty()) {
         out += "\n| parameter | unit | default | range | meaning |\n|---|---|---|---|---|\n";
         for (const auto& p : s->parameters)
@@ -90,6 +97,7 @@ std::string describe_stages(const StageRegistry& registry, bool markdown) {
       out += fmt::format("  reads: {}\n  writes: {}\n",
                          s->reads.empty() ? "-" : fmt::format("{}", fmt::join(s->reads, ", ")),
                          s->writes.empty() ? "-" : fmt::format("{}", fmt::join(s->writes, ", ")));
+      if (!s->sensor_keys.empty()) out += fmt::format("  sensor keys: {}\n", fmt::join(s->sensor_keys, ", "));
       for (const auto& p : s->parameters)
         out += fmt::format("  {} [{}] = {:g}  (range {:g} .. {:g})  {}\n", p.name, p.unit.empty() ? "-" : p.unit,
                            p.default_value, p.min, p.max, p.meaning);

@@ -2,6 +2,7 @@
 // The scene tables' keys as documentation and as meta.json: `tofsim keys` and the key tables
 // of docs/scene-format.md, generated from the lists the reader uses ([sensor], [sampling],
 // [sequence], [transient]).
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,12 @@ const std::vector<std::string>& described_tables();
 // or the Markdown table of docs/scene-format.md.
 std::string describe_keys_text(const std::string& table);
 std::string describe_keys_markdown(const std::string& table);
+
+// Whether `key` is a [sensor] key (of any kind).
+bool is_sensor_key(const std::string& key);
+// A plain [sensor] number, integer or boolean (as 0 or 1) by its key name; nothing for other
+// keys (words, lists, groups, unknown names).
+std::optional<double> sensor_number(const SensorDesc& s, const std::string& key);
 
 // The plain keys of each table into meta.json's scene object, as the lists say.
 void write_plain_sensor_keys(const SensorDesc& s, nlohmann::json& out);

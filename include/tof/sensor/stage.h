@@ -61,6 +61,10 @@ struct StageInfo {
   std::vector<StageParameter> parameters;
   std::vector<std::string> reads;  // channels (pixel stages) or sample values (sample stages)
   std::vector<std::string> writes;
+  // The [sensor] keys the stage uses (numbers and booleans of docs/scene-format.md): the
+  // pipeline hands their values to the factory (StageParams::sensor), so that a stage needs
+  // nothing else of the scene's description while it runs.
+  std::vector<std::string> sensor_keys;
   std::string example;  // a [[pipeline]] table
   // Text parameters (name -> meaning), all required; and whether any other number in the
   // stage's table or in [parameters] is passed on (as the expression stage's constants).
@@ -92,6 +96,12 @@ class StageParams {
   bool has_text(const std::string& name) const { return texts.count(name) > 0; }
   std::map<std::string, double> values;
   std::map<std::string, std::string> texts;
+  // The declared sensor keys' values: numbers, and booleans as 0 or 1.
+  std::map<std::string, double> sensor;
+  double sensor_value(const std::string& key) const;
+  // The whole [sensor] description, for a stage whose declared keys have structure (the
+  // correlation model's tables); valid while the pipeline is built (copy what is kept).
+  const SensorDesc* sensor_desc = nullptr;
   SourceLoc loc;  // the [[pipeline]] table, for errors found while running
   // Where and what the stage serves, for stages that read files or check their sizes.
   std::string scene_directory;
@@ -104,10 +114,12 @@ class StageParams {
   }
 };
 
-// Everything a stage may look at: the scene (sensor, sampling, lights), the frame's schedule,
-// the seed.
+// What a stage may look at while it runs: the frame's schedule, the lens, the seed, the
+// illuminators and the transient's bins. (The sensor keys it declared came with its
+// parameters.)
 struct StageContext {
-  const SceneDesc* scene = nullptr;
+  const std::vector<LightDesc>* lights = nullptr;
+  const TransientDesc* transient = nullptr;  // null without a [transient] table
   const FrameTiming* timing = nullptr;
   const Lens* lens = nullptr;
   uint64_t seed = 0;

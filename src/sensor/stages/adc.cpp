@@ -11,17 +11,17 @@ namespace {
 
 class Adc final : public PixelStage {
  public:
-  Adc(double gain, double offset, double bits) : gain_(gain), offset_(offset), max_(std::ldexp(1.0, int(bits)) - 1) {}
+  Adc(double gain, double offset, double bits, bool quantise)
+      : gain_(gain), offset_(offset), max_(std::ldexp(1.0, int(bits)) - 1), quantise_(quantise) {}
   void run(const StageContext& ctx, Frame& frame) const override {
     const size_t pixels = size_t(ctx.width) * ctx.height;
-    const bool quantise = ctx.scene->sensor.noise;  // an ideal sensor has no quantisation
     // A tap at either end of the converter's scale is clipped: its pixel is saturated.
     if (!frame.channels.count("saturated")) frame.add("saturated", DType::u8, ctx.width, ctx.height);
     uint8_t* saturated = frame.channels.at("saturated").data<uint8_t>();
     for_each_tap(ctx, frame, [&](float* t, size_t, int) {
       for (size_t p = 0; p < pixels; ++p) {
         double dn = gain_ * t[p] + offset_;
-        if (quantise) dn = std::round(dn);
+        if (quantise_) dn = std::round(dn);
         if (dn <= 0.0 || dn >= max_) saturated[p] = 1;
         t[p] = float(std::clamp(dn, 0.0, max_));
       }
@@ -30,6 +30,7 @@ class Adc final : public PixelStage {
 
  private:
   double gain_, offset_, max_;
+  bool quantise_;  // sensor.noise: an ideal sensor has no quantisation
 };
 
 }  // namespace
@@ -49,6 +50,7 @@ void register_adc(StageRegistry& r) {
                      {"bits", "bit", 12.0, 1.0, 32.0, "resolution"}},
       .reads = {"tap_a_<i>", "tap_b_<i>"},
       .writes = {"tap_a_<i>", "tap_b_<i>", "saturated"},
+      .sensor_keys = {"noise"},
       .example = "[[pipeline]]\nstage = \"adc\"\ngain_dn_per_e = 0.02\nbits = 12.0"};
   info.tap_model = [](const StageParams& p, const SceneDesc& scene) {
     TapModel m;
@@ -59,7 +61,8 @@ void register_adc(StageRegistry& r) {
     return m;
   };
   r.add(std::move(info), StageRegistry::PixelFactory([](const StageParams& p) {
-          return std::make_unique<Adc>(p.number("gain_dn_per_e"), p.number("offset_dn"), p.number("bits"));
+          return std::make_unique<Adc>(p.number("gain_dn_per_e"), p.number("offset_dn"), p.number("bits"),
+                                       p.sensor_value("noise") != 0);
         }));
 }
 

@@ -224,9 +224,11 @@ void accumulate(int n, const int32_t* __restrict pixel, const float* __restrict 
 
 class Correlation final : public SampleStage {
  public:
+  // The sensor's correlation model, its tables and the pixel's contrast (the declared keys).
+  explicit Correlation(const SensorDesc& sensor) : sensor_(sensor) {}
   void run(const StageContext& ctx, int exposure, const SampleBuffer& b, SampleValues& values, TapSums& taps,
            float time_weight) const override {
-    const SensorDesc& s = ctx.scene->sensor;
+    const SensorDesc& s = sensor_;
     const Exposure& e = ctx.timing->exposures[size_t(exposure)];
     const Model model = model_named(s);
     const bool sinusoidal = model == Model::sinusoidal;
@@ -304,6 +306,7 @@ class Correlation final : public SampleStage {
     tables_.emplace_back(key, std::move(t));
     return tables_.back().second.get();
   }
+  SensorDesc sensor_;
   mutable std::mutex tables_mutex_;
   mutable std::vector<std::pair<double, std::unique_ptr<CorrelationTable>>> tables_;
 
@@ -361,8 +364,10 @@ void register_correlation(StageRegistry& r) {
           .parameters = {},
           .reads = {"light_signal_e", "ambient_e", "distance_m", "light_distance_m", "weight"},
           .writes = {"tap_a_<i>", "tap_b_<i>"},
+          .sensor_keys = {"correlation", "correlation_table", "correlation_harmonics", "light_duty_cycle",
+                          "light_rise_time_s", "light_fall_time_s", "demodulation_contrast", "demodulation_cutoff_hz"},
           .example = ""},
-      StageRegistry::SampleFactory([](const StageParams&) { return std::make_unique<Correlation>(); }));
+      StageRegistry::SampleFactory([](const StageParams& p) { return std::make_unique<Correlation>(*p.sensor_desc); }));
 }
 
 }  // namespace tof

@@ -10,7 +10,7 @@ namespace {
 
 class DistanceNoise final : public PixelStage {
  public:
-  DistanceNoise(double k0, double k1, double k2) : k0_(k0), k1_(k1), k2_(k2) {}
+  DistanceNoise(double k0, double k1, double k2, bool noise) : k0_(k0), k1_(k1), k2_(k2), noise_(noise) {}
   void run(const StageContext& ctx, Frame& frame) const override {
     const int w = ctx.width, h = ctx.height;
     const float* truth = frame.channels.at("gt_distance").data<float>();
@@ -28,7 +28,7 @@ class DistanceNoise final : public PixelStage {
           continue;
         }
         const double sigma = k0_ + k1_ * d + k2_ * d * d;
-        const double noisy = ctx.scene->sensor.noise ? d + sigma * standard_normal(stream, p) : d;
+        const double noisy = noise_ ? d + sigma * standard_normal(stream, p) : d;
         distance[p] = float(noisy);
         depth[p] = float(noisy * ctx.lens->chief_ray(u, v).z());
         valid[p] = 1;
@@ -37,6 +37,7 @@ class DistanceNoise final : public PixelStage {
 
  private:
   double k0_, k1_, k2_;
+  bool noise_;  // sensor.noise
 };
 
 }  // namespace
@@ -54,10 +55,12 @@ void register_distance_noise(StageRegistry& r) {
                          {"k2_per_m", "1/m", 0.0, 0.0, 10.0, "quadratic term"}},
           .reads = {"gt_distance"},
           .writes = {"distance", "depth", "valid"},
+          .sensor_keys = {"noise"},
           .example =
               "default_pipeline = false\n[[pipeline]]\nstage = \"distance_noise\"\nk0_m = 0.002\nk2_per_m = 0.001"},
       StageRegistry::PixelFactory([](const StageParams& p) {
-        return std::make_unique<DistanceNoise>(p.number("k0_m"), p.number("k1"), p.number("k2_per_m"));
+        return std::make_unique<DistanceNoise>(p.number("k0_m"), p.number("k1"), p.number("k2_per_m"),
+                                               p.sensor_value("noise") != 0);
       }));
 }
 

@@ -11,9 +11,9 @@ namespace {
 
 class FixedPattern final : public PixelStage {
  public:
-  FixedPattern(double prnu, double dsnu_e) : prnu_(prnu), dsnu_e_(dsnu_e) {}
+  FixedPattern(double prnu, double dsnu_e, bool noise) : prnu_(prnu), dsnu_e_(dsnu_e), noise_(noise) {}
   void run(const StageContext& ctx, Frame& frame) const override {
-    if (!ctx.scene->sensor.noise || (prnu_ == 0 && dsnu_e_ == 0)) return;
+    if (!noise_ || (prnu_ == 0 && dsnu_e_ == 0)) return;
     const size_t pixels = size_t(ctx.width) * ctx.height;
     for_each_tap(ctx, frame, [&](float* t, size_t, int tap) {
       // Keyed without the frame or phase image: the pattern belongs to the chip.
@@ -27,6 +27,7 @@ class FixedPattern final : public PixelStage {
 
  private:
   double prnu_, dsnu_e_;
+  bool noise_;  // sensor.noise
 };
 
 }  // namespace
@@ -46,9 +47,11 @@ void register_fixed_pattern(StageRegistry& r) {
                          {"dsnu_e", "e-", 0.0, 0.0, 1e9, "standard deviation of the per-pixel offset"}},
           .reads = {"tap_a_<i>", "tap_b_<i>"},
           .writes = {"tap_a_<i>", "tap_b_<i>"},
+          .sensor_keys = {"noise"},
           .example = "[[pipeline]]\nstage = \"fixed_pattern\"\nprnu = 0.01\ndsnu_e = 5.0"},
-      StageRegistry::PixelFactory(
-          [](const StageParams& p) { return std::make_unique<FixedPattern>(p.number("prnu"), p.number("dsnu_e")); }));
+      StageRegistry::PixelFactory([](const StageParams& p) {
+        return std::make_unique<FixedPattern>(p.number("prnu"), p.number("dsnu_e"), p.sensor_value("noise") != 0);
+      }));
 }
 
 }  // namespace tof

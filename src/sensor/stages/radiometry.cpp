@@ -28,12 +28,26 @@ TOF_TARGET_CLONES void one_light(int n, const uint8_t* __restrict hit, const flo
   }
 }
 
+// The [sensor] keys the stage declares, by the names SensorDesc gives them.
+struct RadiometrySensor {
+  double aperture_mm, fill_factor, quantum_efficiency, wavelength_nm, bandpass_width_nm, bandpass_transmission,
+      ambient_w_m2;
+};
+const std::vector<std::string> kRadiometrySensorKeys = {"aperture_mm",   "fill_factor",       "quantum_efficiency",
+                                                        "wavelength_nm", "bandpass_width_nm", "bandpass_transmission",
+                                                        "ambient_w_m2"};
+
 class Radiometry final : public SampleStage {
  public:
+  explicit Radiometry(const StageParams& p)
+      : s_{p.sensor_value("aperture_mm"),        p.sensor_value("fill_factor"),
+           p.sensor_value("quantum_efficiency"), p.sensor_value("wavelength_nm"),
+           p.sensor_value("bandpass_width_nm"),  p.sensor_value("bandpass_transmission"),
+           p.sensor_value("ambient_w_m2")} {}
   void run(const StageContext& ctx, int exposure, const SampleBuffer& b, SampleValues& values, TapSums&,
            float) const override {
-    const SensorDesc& s = ctx.scene->sensor;
-    const auto& lights = ctx.scene->lights;
+    const RadiometrySensor& s = s_;
+    const auto& lights = *ctx.lights;
     const int n_lights = b.lights;
     const double duration_s = ctx.timing->exposures[size_t(exposure)].duration_s;
     // A pixel collects radiance L x (aperture area) x (its solid angle): 1 / (fx fy) sr at the
@@ -119,6 +133,9 @@ class Radiometry final : public SampleStage {
     }
     apply_area_scale();
   }
+
+ private:
+  RadiometrySensor s_;
 };
 
 }  // namespace
@@ -139,8 +156,9 @@ void register_radiometry(StageRegistry& r) {
           .parameters = {},
           .reads = {"hit", "reflectivity", "cos_axis", "light_distance_m", "light_cos", "light_visible", "returns"},
           .writes = {"light_signal_e", "ambient_e", "return_signal_e"},
+          .sensor_keys = kRadiometrySensorKeys,
           .example = ""},
-      StageRegistry::SampleFactory([](const StageParams&) { return std::make_unique<Radiometry>(); }));
+      StageRegistry::SampleFactory([](const StageParams& p) { return std::make_unique<Radiometry>(p); }));
 }
 
 }  // namespace tof

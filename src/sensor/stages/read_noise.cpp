@@ -11,14 +11,17 @@ namespace tof {
 namespace {
 
 // The stage's own read_noise_e, else the sensor's (its table's default, -1, says "the sensor's").
-double read_noise_of(double own_e, const SceneDesc& scene) { return own_e >= 0 ? own_e : scene.sensor.read_noise_e; }
+double read_noise_of(const StageParams& p) {
+  const double own_e = p.number("read_noise_e");
+  return own_e >= 0 ? own_e : p.sensor_value("read_noise_e");
+}
 
 class ReadNoise final : public PixelStage {
  public:
-  explicit ReadNoise(double sigma_e) : sigma_e_(sigma_e) {}
+  ReadNoise(double sigma_e, bool noise) : sigma_e_(sigma_e), noise_(noise) {}
   void run(const StageContext& ctx, Frame& frame) const override {
-    const double sigma = read_noise_of(sigma_e_, *ctx.scene);
-    if (!ctx.scene->sensor.noise || sigma == 0) return;
+    const double sigma = sigma_e_;
+    if (!noise_ || sigma == 0) return;
     const size_t pixels = size_t(ctx.width) * ctx.height;
     for_each_tap(ctx, frame, [&](float* t, size_t image, int tap) {
       const NoiseStream stream(ctx.seed, RandomStream::read_noise, uint64_t(ctx.timing->index), image * 2 + tap);
@@ -27,7 +30,8 @@ class ReadNoise final : public PixelStage {
   }
 
  private:
-  double sigma_e_;  // -1: the sensor's
+  double sigma_e_;
+  bool noise_;  // sensor.noise
 };
 
 }  // namespace
@@ -43,18 +47,19 @@ void register_read_noise(StageRegistry& r) {
                       "standard deviation per tap; -1 (the default): sensor.read_noise_e"}},
       .reads = {"tap_a_<i>", "tap_b_<i>"},
       .writes = {"tap_a_<i>", "tap_b_<i>"},
+      .sensor_keys = {"noise", "read_noise_e"},
       .example = ""};
-  info.tap_model = [](const StageParams& p, const SceneDesc& scene) {
+  info.tap_model = [](const StageParams& p, const SceneDesc&) {
     TapModel m;
-    const double sigma = read_noise_of(p.number("read_noise_e"), scene);
-    if (scene.sensor.noise) m.variance_e2 = sigma * sigma;
+    const double sigma = read_noise_of(p);
+    if (p.sensor_value("noise") != 0) m.variance_e2 = sigma * sigma;
     return m;
   };
   r.add(std::move(info), StageRegistry::PixelFactory([](const StageParams& p) {
           const double sigma = p.number("read_noise_e");
           if (sigma < 0 && sigma != -1.0)
             throw InputError(p.loc_of("read_noise_e"), "read_noise_e must be >= 0 (or -1: sensor.read_noise_e)");
-          return std::make_unique<ReadNoise>(sigma);
+          return std::make_unique<ReadNoise>(read_noise_of(p), p.sensor_value("noise") != 0);
         }));
 }
 

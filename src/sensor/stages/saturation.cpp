@@ -10,8 +10,9 @@ namespace {
 
 class Saturation final : public PixelStage {
  public:
+  explicit Saturation(double full_well_e) : full_well_e_(full_well_e) {}
   void run(const StageContext& ctx, Frame& frame) const override {
-    const float full = float(ctx.scene->sensor.full_well_e);
+    const float full = float(full_well_e_);
     const size_t pixels = size_t(ctx.width) * ctx.height;
     uint8_t* saturated = frame.add("saturated", DType::u8, ctx.width, ctx.height).data<uint8_t>();
     for_each_tap(ctx, frame, [&](float* t, size_t, int) {
@@ -21,6 +22,9 @@ class Saturation final : public PixelStage {
       }
     });
   }
+
+ private:
+  double full_well_e_;  // sensor.full_well_e
 };
 
 }  // namespace
@@ -34,8 +38,10 @@ void register_saturation(StageRegistry& r) {
                   .parameters = {},
                   .reads = {"tap_a_<i>", "tap_b_<i>"},
                   .writes = {"tap_a_<i>", "tap_b_<i>", "saturated"},
+                  .sensor_keys = {"full_well_e"},
                   .example = ""},
-        StageRegistry::PixelFactory([](const StageParams&) { return std::make_unique<Saturation>(); }));
+        StageRegistry::PixelFactory(
+            [](const StageParams& p) { return std::make_unique<Saturation>(p.sensor_value("full_well_e")); }));
 }
 
 }  // namespace tof

@@ -53,9 +53,9 @@ TOF_TARGET_CLONES void large_mean_counts(int n, const float* __restrict tap, dou
 
 class ShotNoise final : public PixelStage {
  public:
-  explicit ShotNoise(double dark_e_s) : dark_e_s_(dark_e_s) {}
+  ShotNoise(double dark_e_s, bool noise) : dark_e_s_(dark_e_s), noise_(noise) {}
   void run(const StageContext& ctx, Frame& frame) const override {
-    if (!ctx.scene->sensor.noise) return;
+    if (!noise_) return;
     const size_t pixels = size_t(ctx.width) * ctx.height;
     // All taps of a pixel block in one pass: one task per block instead of one per tap.
     std::vector<float*> taps;
@@ -86,6 +86,7 @@ class ShotNoise final : public PixelStage {
 
  private:
   double dark_e_s_;
+  bool noise_;  // sensor.noise
 };
 
 }  // namespace
@@ -100,6 +101,7 @@ void register_shot_noise(StageRegistry& r) {
                  .parameters = {{"dark_current_e_s", "e-/s", 0.0, 0.0, 1e12, "dark current per tap"}},
                  .reads = {"tap_a_<i>", "tap_b_<i>"},
                  .writes = {"tap_a_<i>", "tap_b_<i>"},
+                 .sensor_keys = {"noise"},
                  .example = "[[pipeline]]\nstage = \"shot_noise\"\ndark_current_e_s = 50.0"};
   // Poisson: the variance of a tap is its mean, which its value (with the dark electrons) estimates.
   info.tap_model = [](const StageParams&, const SceneDesc& scene) {
@@ -108,7 +110,7 @@ void register_shot_noise(StageRegistry& r) {
     return m;
   };
   r.add(std::move(info), StageRegistry::PixelFactory([](const StageParams& p) {
-          return std::make_unique<ShotNoise>(p.number("dark_current_e_s"));
+          return std::make_unique<ShotNoise>(p.number("dark_current_e_s"), p.sensor_value("noise") != 0);
         }));
 }
 

@@ -13,8 +13,8 @@ class Transient final : public SampleStage {
  public:
   void run(const StageContext& ctx, int exposure, const SampleBuffer& b, SampleValues& values, TapSums& taps,
            float time_weight) const override {
-    if (exposure != 0 || !ctx.scene->transient || taps.transient.empty()) return;
-    const TransientDesc& t = *ctx.scene->transient;
+    if (exposure != 0 || !ctx.transient || taps.transient.empty()) return;
+    const TransientDesc& t = *ctx.transient;
     const double per_bin = 1.0 / t.bin_m;
     const size_t bins = size_t(t.bins);
     float* histogram = taps.transient.data();
