@@ -91,14 +91,7 @@ Frame Simulator::gather_taps(int frame_index, int path_pass, const std::function
   frame.index = frame_index;
   if (pipeline_->empty()) return frame;
 
-  const StageContext context{.lights = &scene_.desc.lights,
-                             .transient = scene_.desc.transient ? &*scene_.desc.transient : nullptr,
-                             .timing = &t,
-                             .lens = &lens_,
-                             .seed = seed_,
-                             .width = intrinsics_.width,
-                             .height = intrinsics_.height,
-                             .tap_chain = &pipeline_->tap_chain()};
+  const StageContext context = stage_context(t);
   // The sample stages add straight into the frame's (zeroed) tap channels.
   TapSums taps;
   const size_t pixels = size_t(intrinsics_.width) * intrinsics_.height;
@@ -155,17 +148,21 @@ Frame Simulator::gather_taps(int frame_index, int path_pass, const std::function
   return frame;
 }
 
+StageContext Simulator::stage_context(const FrameTiming& timing) const {
+  return {.lights = &scene_.desc.lights,
+          .transient = scene_.desc.transient ? &*scene_.desc.transient : nullptr,
+          .timing = &timing,
+          .lens = &lens_,
+          .seed = seed_,
+          .width = intrinsics_.width,
+          .height = intrinsics_.height,
+          .tap_chain = &pipeline_->tap_chain()};
+}
+
 void Simulator::run_pixel_stages(Frame& frame, const std::function<bool()>& cancelled) const {
   if (cancelled && cancelled()) throw Cancelled();
   const FrameTiming t = timing(frame.index);
-  const StageContext context{.lights = &scene_.desc.lights,
-                             .transient = scene_.desc.transient ? &*scene_.desc.transient : nullptr,
-                             .timing = &t,
-                             .lens = &lens_,
-                             .seed = seed_,
-                             .width = intrinsics_.width,
-                             .height = intrinsics_.height,
-                             .tap_chain = &pipeline_->tap_chain()};
+  const StageContext context = stage_context(t);
   for (const auto& stage : pipeline_->pixel_stages()) stage->run(context, frame);
 }
 

@@ -18,6 +18,7 @@
 namespace tof {
 
 class Pipeline;
+struct StageContext;
 
 class Simulator {
  public:
@@ -85,6 +86,8 @@ class Simulator {
  private:
   // The key of a frame's light paths, shared by its exposures.
   uint64_t path_key(int frame_index, int path_pass = 0) const;
+  // What the stages see of a frame with this timing (valid while `timing` lives).
+  StageContext stage_context(const FrameTiming& timing) const;
   // Whether nothing (objects, camera, lights) moves over the frame's acquisition, so that
   // every exposure's temporal samples see the same rays.
   bool static_over_frame(const FrameTiming& timing) const;
