@@ -45,8 +45,11 @@ add_test(NAME stages_doc_in_sync
   COMMAND ${CMAKE_COMMAND} -DTOFSIM=$<TARGET_FILE:tofsim> -DSUBCOMMAND=stages -DDOC=${PROJECT_SOURCE_DIR}/docs/stages.md
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_generated_doc.cmake)
 add_test(NAME scene_keys_doc_in_sync
-  COMMAND ${CMAKE_COMMAND} -DTOFSIM=$<TARGET_FILE:tofsim> "-DTABLES=sensor;sampling;sequence;transient"
+  COMMAND ${CMAKE_COMMAND} -DTOFSIM=$<TARGET_FILE:tofsim> "-DGENERATORS=keys sensor;keys sampling;keys sequence;keys transient"
           -DDOC=${PROJECT_SOURCE_DIR}/docs/scene-format.md -P ${CMAKE_CURRENT_SOURCE_DIR}/check_generated_block.cmake)
+add_test(NAME channels_doc_in_sync
+  COMMAND ${CMAKE_COMMAND} -DTOFSIM=$<TARGET_FILE:tofsim> -DGENERATORS=channels
+          -DDOC=${PROJECT_SOURCE_DIR}/docs/output.md -P ${CMAKE_CURRENT_SOURCE_DIR}/check_generated_block.cmake)
 add_test(NAME presets_doc_in_sync
   COMMAND ${CMAKE_COMMAND} -DTOFSIM=$<TARGET_FILE:tofsim> -DSUBCOMMAND=presets -DDOC=${PROJECT_SOURCE_DIR}/docs/presets.md
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_generated_doc.cmake)

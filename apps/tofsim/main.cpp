@@ -303,6 +303,8 @@ int main(int argc, char** argv) {
   std::string keys_table;
   keys->add_option("table", keys_table, "sensor, sampling, sequence or transient");
   keys->add_flag("--markdown", markdown, "print the table's key table of docs/scene-format.md");
+  CLI::App* channels = app.add_subcommand("channels", "list the output channels with their types, units and meanings");
+  channels->add_flag("--markdown", markdown, "print the channel tables of docs/output.md");
   bool json = false;
   CLI::App* presets =
       app.add_subcommand("presets", "list the real cameras that [sensor] preset = \"NAME\" starts from");
@@ -347,6 +349,10 @@ int main(int argc, char** argv) {
           throw tof::InputError(fmt::format("--range {}: no pane shows {}", r, v.ranges.back().image));
       }
       return tof::run_viewer(v);
+    }
+    if (*channels) {
+      std::fputs(tof::describe_channels_markdown().c_str(), stdout);
+      return kExitOk;
     }
     if (*keys) {
       std::vector<std::string> tables = keys_table.empty() ? tof::described_tables() : std::vector{keys_table};

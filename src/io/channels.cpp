@@ -6,7 +6,7 @@ namespace tof {
 
 const std::vector<ChannelInfo>& channel_table() {
   static const std::vector<ChannelInfo> table = {
-      {"intensity", DType::f32, 1, "electrons", "mean over the phase images of the tap sum (A + B)"},
+      {"intensity", DType::f32, 1, "electrons", "mean over the phase images of the tap sum A + B"},
       {"amplitude", DType::f32, 1, "electrons", "demodulated amplitude"},
       {"distance", DType::f32, 1, "m",
        "measured radial distance, wrapped into [0, c / (2 f)) (several frequencies: [0, c / (2 gcd f))); 0 where not "
@@ -28,7 +28,7 @@ const std::vector<ChannelInfo>& channel_table() {
 
 ChannelInfo phase_channel(int index) {
   return {fmt::format("phase_{}", index), DType::f32, 1, "electrons",
-          fmt::format("raw phase image {}: difference of the pixel's two taps (A - B)", index)};
+          fmt::format("raw phase image {}: the pixel's tap difference A - B", index)};
 }
 
 std::optional<ChannelInfo> describe_channel(const std::string& name) {
@@ -52,8 +52,10 @@ std::optional<ChannelInfo> describe_channel(const std::string& name) {
                        "bin k covers [start_m + k bin_m, start_m + (k + 1) bin_m)"};
   if (name == "part_id")  // not written unless asked for (--channels), so that existing datasets keep their files
     return ChannelInfo{name, DType::i32, 1, "",
-                       "index of the model file's shape the pixel-centre ray hits (VRML Shape, Assimp mesh; file order "
-                       "within its object, from 0; 0 for built-in shapes), -1 for none"};
+                       "the index of the model file's shape the pixel-centre ray hits (a VRML Shape, numbered in the "
+                       "order the file's Shape nodes are first met, so a USEd Shape keeps its number; an Assimp mesh "
+                       "in the file's order, meshes of the same material kept apart), 0 for built-in shapes, -1 for "
+                       "none: instance segmentation within one object"};
   if (name == "saturated")
     return ChannelInfo{name, DType::u8, 1, "", "1 where a tap reached the full well (sensor.full_well_e)"};
   return std::nullopt;
@@ -63,6 +65,42 @@ const std::vector<std::string>& ground_truth_channels() {
   static const std::vector<std::string> names = {"gt_distance", "gt_depth",     "gt_normal",
                                                  "object_id",   "reflectivity", "part_id"};
   return names;
+}
+
+namespace {
+
+const char* dtype_name(DType t) { return t == DType::f32 ? "float32" : t == DType::i32 ? "int32" : "uint8"; }
+
+std::string markdown_row(const ChannelInfo& c, const std::string& name) {
+  const std::string type = c.components == 3   ? fmt::format("{} (H, W, 3)", dtype_name(c.dtype))
+                           : c.components == 0 ? fmt::format("{} (H, W, bins)", dtype_name(c.dtype))
+                                               : dtype_name(c.dtype);
+  // The transient is binned before any stage that digitises.
+  const std::string unit = c.unit == "electrons" && name != "transient" ? "electrons (DN with an `adc` stage)"
+                           : c.unit.empty()                             ? "-"
+                                                                        : c.unit;
+  return fmt::format("| `{}` | {} | {} | {} |\n", name, type, unit, c.meaning);
+}
+
+}  // namespace
+
+std::string describe_channels_markdown() {
+  std::string out = "| channel | dtype | unit | meaning |\n|---|---|---|---|\n";
+  ChannelInfo phase = phase_channel(0);
+  phase.meaning = "raw phase image i: the pixel's tap difference A - B";
+  out += markdown_row(phase, "phase_<i>");
+  for (const ChannelInfo& c : channel_table()) out += markdown_row(c, c.name);
+  out += "\nOn request (`--channels`), or with the scene table that makes them (`transient` with `[transient]`):\n\n";
+  out += "| channel | dtype | unit | meaning |\n|---|---|---|---|\n";
+  out += markdown_row(*describe_channel("part_id"), "part_id");
+  ChannelInfo tap = *describe_channel("tap_a_0");
+  for (const char* t : {"a", "b"}) {
+    tap.meaning = fmt::format("charge of tap {} in phase image i", t[0] == 'a' ? "A" : "B");
+    out += markdown_row(tap, fmt::format("tap_{}_<i>", t));
+  }
+  out += markdown_row(*describe_channel("saturated"), "saturated");
+  out += markdown_row(*describe_channel("transient"), "transient");
+  return out;
 }
 
 std::vector<std::string> contract_channels(int phases) {
