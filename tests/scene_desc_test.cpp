@@ -9,6 +9,7 @@
 
 #include "test_util.h"
 #include "tof/io/meta.h"
+#include "tof/scene/scene_keys.h"
 #include "tof/render/camera.h"
 #include "tof/render/camera.h"
 
@@ -633,4 +634,15 @@ TEST(SceneKeys, EachPlainKeyIsReadCheckedAndWrittenUnderItsName) {
   size_t plain = 0;
   for (const auto& k : sensor_keys()) plain += k.plain();
   EXPECT_GE(plain, 20u);
+}
+
+// The viewer's tooltips read a key's documentation from the same lists.
+TEST(SceneKeys, AKeysDocumentationComesFromItsList) {
+  const auto fy = describe_key("sensor", "fy");  // in the row "`fx`, `fy`"
+  ASSERT_TRUE(fy);
+  EXPECT_EQ(fy->unit, "px");
+  EXPECT_EQ(fy->range_text, "> 0");
+  EXPECT_THAT(describe_key("sampling", "spatial")->meaning, HasSubstr("samples per pixel"));
+  EXPECT_EQ(describe_key("sensor", "fov_dge"), std::nullopt);
+  EXPECT_EQ(describe_key("camera", "position"), std::nullopt);  // no list for [camera] yet
 }

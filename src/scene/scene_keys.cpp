@@ -1,5 +1,7 @@
 #include <fmt/format.h>
 
+#include <algorithm>
+
 #include "key_schema.h"
 #include "tof/core/constants.h"
 #include "tof/core/error.h"
@@ -467,6 +469,25 @@ std::string for_table(const std::string& table, Fn&& fn) {
 }
 
 }  // namespace
+
+std::optional<KeyDoc> describe_key(const std::string& table, const std::string& key) {
+  if (std::find(described_tables().begin(), described_tables().end(), table) == described_tables().end())
+    return std::nullopt;
+  auto plain = [](const std::string& t) {
+    std::string o;
+    for (char c : t)
+      if (c != '`') o += c;
+    return o;
+  };
+  std::optional<KeyDoc> found;
+  for_table(table, [&](const auto& keys) {
+    for (const auto& k : keys)  // a row may name several keys: "`fx`, `fy`"
+      if (!found && k.key.find("`" + key + "`") != std::string::npos)
+        found = KeyDoc{k.unit, plain(k.default_text), plain(k.range_text), plain(k.meaning)};
+    return std::string();
+  });
+  return found;
+}
 
 std::string describe_keys_markdown(const std::string& table) {
   return for_table(table, [](const auto& keys) { return markdown_of(keys); });

@@ -10,6 +10,7 @@
 
 #include "tof/core/error.h"
 #include "tof/io/meta.h"
+#include "tof/scene/scene_keys.h"
 #include "tof/sensor/pipeline.h"
 #include "tof/sensor/registry.h"
 
@@ -31,12 +32,33 @@ std::string toml_of_json(const nlohmann::json& j) {
 
 }  // namespace
 
+namespace {
+
+// "sensor.full_well_e [e-], > 0, default 1e6: a tap at or above this saturates": the key's
+// documentation from its table's key list, when it has one.
+std::string key_help(const std::string& path) {
+  const auto dot = path.find('.');
+  if (dot == std::string::npos) return path;
+  const auto doc = describe_key(path.substr(0, dot), path.substr(dot + 1));
+  if (!doc) return path;
+  return fmt::format("{}{}, {}, default {}: {}", path, doc->unit == "–" ? "" : " [" + doc->unit + "]", doc->range_text,
+                     doc->default_text, doc->meaning);
+}
+
+}  // namespace
+
 bool EditorPanel::text_field(const std::string& label, const std::string& key, const std::string& current,
                              SceneEdits& edits) {
   auto [it, inserted] = text_.try_emplace(key, current);
   ImGui::SetNextItemWidth(-170);
   const bool enter = ImGui::InputText(label.c_str(), &it->second, ImGuiInputTextFlags_EnterReturnsTrue);
-  if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s (TOML value; Enter applies)", key.c_str());
+  if (ImGui::IsItemHovered()) {
+    ImGui::BeginTooltip();
+    ImGui::PushTextWrapPos(ImGui::GetFontSize() * 35.0f);
+    ImGui::TextUnformatted((key_help(key) + "\n(a TOML value; Enter applies)").c_str());
+    ImGui::PopTextWrapPos();
+    ImGui::EndTooltip();
+  }
   if (!enter || it->second == current) return false;
   edits.set(key, it->second);
   return true;
@@ -60,6 +82,13 @@ bool EditorPanel::sensor_and_sampling(const Simulator& sim, SceneEdits& edits) {
         if (ImGui::Checkbox(key.c_str(), &b)) {
           edits.set(path, b ? "true" : "false");
           changed = true;
+        }
+        if (ImGui::IsItemHovered()) {
+          ImGui::BeginTooltip();
+          ImGui::PushTextWrapPos(ImGui::GetFontSize() * 35.0f);
+          ImGui::TextUnformatted(key_help(path).c_str());
+          ImGui::PopTextWrapPos();
+          ImGui::EndTooltip();
         }
         continue;
       }

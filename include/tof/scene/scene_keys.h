@@ -19,6 +19,13 @@ const std::vector<std::string>& described_tables();
 std::string describe_keys_text(const std::string& table);
 std::string describe_keys_markdown(const std::string& table);
 
+// A key's documentation from its table's list (Markdown backticks removed), for tooltips:
+// nothing for a table without a list or a key not in it.
+struct KeyDoc {
+  std::string unit, default_text, range_text, meaning;
+};
+std::optional<KeyDoc> describe_key(const std::string& table, const std::string& key);
+
 // Whether `key` is a [sensor] key (of any kind).
 bool is_sensor_key(const std::string& key);
 // A plain [sensor] number, integer or boolean (as 0 or 1) by its key name; nothing for other
