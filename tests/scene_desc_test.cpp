@@ -577,7 +577,7 @@ namespace {
 template <class Desc>
 void expect_list_reads_checks_and_writes(const std::string& table, const std::vector<KeyDecl<Desc>>& keys,
                                          const std::string& scene) {
-  const Desc defaults;
+  const Desc defaults{};
   for (const KeyDecl<Desc>& k : keys) {
     if (!k.plain()) continue;
     const std::string name = k.name();

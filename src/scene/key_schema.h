@@ -71,7 +71,7 @@ void read_plain_keys(TableReader& r, Desc& desc, const std::vector<KeyDecl<Desc>
 // Writes the plain keys of `desc` into `out` as `keys` say (meta.json).
 template <class Desc>
 void write_plain_keys(const Desc& desc, nlohmann::json& out, const std::vector<KeyDecl<Desc>>& keys) {
-  static const Desc defaults;
+  static const Desc defaults{};
   for (const KeyDecl<Desc>& k : keys) {
     if (k.meta == KeyMeta::by_hand) continue;
     const std::string name = k.name();
