@@ -574,10 +574,12 @@ namespace {
 // Every plain key of a table's list is read into its member, checked against its declared
 // range, and written to meta.json under its name: the list is the reader and the writer, not
 // a description beside them.
-template <class Desc>
+template <class Desc, class Of>
 void expect_list_reads_checks_and_writes(const std::string& table, const std::vector<KeyDecl<Desc>>& keys,
-                                         const std::string& scene) {
-  const Desc defaults{};
+                                         const std::string& scene, Of table_of) {
+  // The defaults as the reader leaves them (a scene without the keys).
+  const SceneDesc plain_scene = parse(scene);
+  const Desc& defaults = table_of(plain_scene);
   for (const KeyDecl<Desc>& k : keys) {
     if (!k.plain()) continue;
     const std::string name = k.name();
@@ -615,6 +617,15 @@ void expect_list_reads_checks_and_writes(const std::string& table, const std::ve
     edit.push_back(parse_override(key + "=" + good));
     refused.push_back(parse_override(key + "=" + bad));
     const SceneDesc s = parse(scene, edit);
+    // The member took the value.
+    std::visit(
+        [&](auto member) {
+          using Member = decltype(member);
+          if constexpr (!std::is_same_v<Member, std::monostate>) {
+            EXPECT_EQ(nlohmann::json(table_of(s).*member), nlohmann::json::parse(good)) << key;
+          }
+        },
+        k.member);
     if (k.meta != KeyMeta::by_hand) {
       const nlohmann::json meta = scene_to_json(s)[table];
       ASSERT_TRUE(meta.contains(name)) << key << " is not in meta.json";
@@ -627,10 +638,14 @@ void expect_list_reads_checks_and_writes(const std::string& table, const std::ve
 }  // namespace
 
 TEST(SceneKeys, EachPlainKeyIsReadCheckedAndWrittenUnderItsName) {
-  expect_list_reads_checks_and_writes("sensor", sensor_keys(), kMinimal);
-  expect_list_reads_checks_and_writes("sampling", sampling_keys(), kMinimal);
-  expect_list_reads_checks_and_writes("sequence", sequence_keys(), kMinimal);
-  expect_list_reads_checks_and_writes("transient", transient_keys(), std::string(kMinimal) + "[transient]\n");
+  expect_list_reads_checks_and_writes("sensor", sensor_keys(), kMinimal,
+                                      [](const SceneDesc& d) -> const SensorDesc& { return d.sensor; });
+  expect_list_reads_checks_and_writes("sampling", sampling_keys(), kMinimal,
+                                      [](const SceneDesc& d) -> const SamplingDesc& { return d.sampling; });
+  expect_list_reads_checks_and_writes("sequence", sequence_keys(), kMinimal,
+                                      [](const SceneDesc& d) -> const SequenceDesc& { return d.sequence; });
+  expect_list_reads_checks_and_writes("transient", transient_keys(), std::string(kMinimal) + "[transient]\n",
+                                      [](const SceneDesc& d) -> const TransientDesc& { return *d.transient; });
   size_t plain = 0;
   for (const auto& k : sensor_keys()) plain += k.plain();
   EXPECT_GE(plain, 20u);
@@ -644,5 +659,53 @@ TEST(SceneKeys, AKeysDocumentationComesFromItsList) {
   EXPECT_EQ(fy->range_text, "> 0");
   EXPECT_THAT(describe_key("sampling", "spatial")->meaning, HasSubstr("samples per pixel"));
   EXPECT_EQ(describe_key("sensor", "fov_dge"), std::nullopt);
-  EXPECT_EQ(describe_key("camera", "position"), std::nullopt);  // no list for [camera] yet
+  EXPECT_EQ(describe_key("camera", "position")->range_text, "each within ±1e6");
+  EXPECT_EQ(describe_key("nope", "position"), std::nullopt);
+}
+
+namespace {
+
+// Every key a list names ("`interpolation`, `loop`" names two).
+template <class Desc>
+std::vector<std::string> names_in(const std::vector<KeyDecl<Desc>>& keys) {
+  std::vector<std::string> names;
+  for (const KeyDecl<Desc>& k : keys)
+    for (size_t at = k.key.find('`'); at != std::string::npos; at = k.key.find('`', k.key.find('`', at + 1) + 1)) {
+      const size_t end = k.key.find('`', at + 1);
+      names.push_back(k.key.substr(at + 1, end - at - 1));
+      if (k.key.find('`', end + 1) == std::string::npos) break;
+    }
+  return names;
+}
+
+}  // namespace
+
+// The lists and the readers agree: every key a table's list documents is one its reader knows
+// (a value of the wrong type may be refused, but never as an unknown key).
+TEST(SceneKeys, EveryListedKeyIsOneTheReaderKnows) {
+  const std::string scene = std::string(kMinimal) +
+                            "[transient]\n[[light]]\noffset = [0.0, 0.0, 0.0]\n"
+                            "[[exposure]]\nduration_s = 1e-3\n[[exposure]]\nstart_s = 2e-3\nduration_s = 1e-3\n"
+                            "[[exposure]]\nstart_s = 4e-3\nduration_s = 1e-3\n";
+  auto check = [&](const std::string& table, const std::vector<std::string>& names, bool array) {
+    ASSERT_FALSE(names.empty()) << table;
+    for (const std::string& name : names) {
+      const std::string key = table + (array ? ".0." : ".") + name;
+      std::string error;
+      try {
+        parse(scene, {parse_override(key + "=1.0")});
+      } catch (const InputError& e) {
+        error = e.what();
+      }
+      EXPECT_THAT(error, ::testing::Not(HasSubstr("unknown key"))) << key;
+    }
+  };
+  check("sensor", names_in(sensor_keys()), false);
+  check("sampling", names_in(sampling_keys()), false);
+  check("sequence", names_in(sequence_keys()), false);
+  check("camera", names_in(camera_keys()), false);
+  check("light", names_in(light_keys()), true);
+  check("object", names_in(object_keys()), true);
+  check("transient", names_in(transient_keys()), false);
+  check("exposure", names_in(exposure_keys()), true);
 }

@@ -1368,7 +1368,9 @@ TEST(Pipeline, ASampleStageMayReadEveryGatheredValue) {
                             "\"test_reads_every_sample_value\"\n",
                             "scene.toml"));
   for (const tof::SampleValueInfo& v : tof::gathered_sample_values())
-    if (v.field) EXPECT_TRUE(sim.sample_fields().has(*v.field)) << v.name;
+    if (v.field) {
+      EXPECT_TRUE(sim.sample_fields().has(*v.field)) << v.name;
+    }
   EXPECT_NO_THROW(sim.render(0));
 }
 
@@ -1404,7 +1406,8 @@ TEST(Pipeline, DeclaredSensorKeysReachTheStagesFactory) {
               ::testing::HasSubstr("stage 'test_declares_no_such_key' declares sensor key 'full_well_electrons', "
                                    "which [sensor] does not have"));
   for (const tof::StageInfo* info : tof::StageRegistry::global().all())
-    if (info->name.rfind("test_", 0) != 0)  // the built-in ones, not this file's
+    if (info->name.rfind("test_", 0) != 0) {  // the built-in ones, not this file's
       for (const std::string& key : info->sensor_keys)
         EXPECT_TRUE(tof::is_sensor_key(key)) << info->name << ": " << key;
+    }
 }

@@ -46,6 +46,12 @@ const std::vector<KeyDecl<SensorDesc>>& sensor_keys();
 const std::vector<KeyDecl<SamplingDesc>>& sampling_keys();
 const std::vector<KeyDecl<SequenceDesc>>& sequence_keys();
 const std::vector<KeyDecl<TransientDesc>>& transient_keys();
+// The tables with poses and keyframes: their keys are read by hand (structure everywhere);
+// these lists are their documentation and `tofsim keys`.
+const std::vector<KeyDecl<CameraDesc>>& camera_keys();
+const std::vector<KeyDecl<LightDesc>>& light_keys();
+const std::vector<KeyDecl<ObjectDesc>>& object_keys();
+const std::vector<KeyDecl<ExposureDesc>>& exposure_keys();
 
 // Reads the plain keys of `keys` present in `r` over the values already in `desc`.
 template <class Desc>

@@ -657,6 +657,11 @@ LightDesc read_light_from_model(TableReader& r, std::map<std::string, SourceLoc>
 
 LightDesc read_light(TableReader& r, const std::string& directory, std::map<std::string, SourceLoc>& locs) {
   if (r.has("from_model")) return read_light_from_model(r, locs);
+  if (r.has("power_w_per_intensity"))
+    throw InputError(r.loc("power_w_per_intensity"),
+                     fmt::format("{} scales a model file's light intensities: it goes with from_model (a light of its "
+                                 "own takes power_w)",
+                                 r.path("power_w_per_intensity")));
   LightDesc l;
   l.world = r.string("frame", "rig", {"rig", "world"}) == "world";
   if (l.world) {

@@ -428,8 +428,281 @@ const std::vector<KeyDecl<TransientDesc>>& transient_keys() {
   return keys;
 }
 
+const std::vector<KeyDecl<CameraDesc>>& camera_keys() {
+  static const std::vector<KeyDecl<CameraDesc>> keys = {
+      {.key = "`position`",
+       .unit = "m",
+       .default_text = "`[0, 0, 0]`",
+       .range_text = "each within ±1e6",
+       .meaning = "optical centre; each within ±1e6 m (also `look_at` and key positions)"},
+      {.key = "`look_at`",
+       .unit = "m",
+       .default_text = "`[0, 0, -1]`",
+       .range_text = "each within ±1e6; not the position",
+       .meaning = "a point on the optical axis"},
+      {.key = "`up`",
+       .unit = "–",
+       .default_text = "`[0, 1, 0]`",
+       .range_text = "not parallel to the view",
+       .meaning = "the image's up direction (made orthogonal to the axis)"},
+      {.key = "`orientation`",
+       .unit = "`{ axis, angle_deg }`",
+       .default_text = "–",
+       .range_text = "axis not zero",
+       .meaning = "instead of `look_at`: rotation of the rig frame (x right, y up, looking down -z)"},
+      {.key = "`interpolation`",
+       .unit = "–",
+       .default_text = "`\"linear\"`",
+       .range_text = "`linear`, `catmull-rom`",
+       .meaning = "`linear` or `catmull-rom` for key positions"},
+      {.key = "`rotation_interpolation`",
+       .unit = "–",
+       .default_text = "`\"slerp\"`",
+       .range_text = "`slerp`, `squad`",
+       .meaning = "`slerp` or `squad` between key orientations"},
+      {.key = "`loop`",
+       .unit = "–",
+       .default_text = "`false`",
+       .range_text = "bool",
+       .meaning = "repeat the key track (period: first to last key)"},
+      {.key = "`keys`",
+       .unit = "–",
+       .default_text = "`[]`",
+       .range_text = "times increasing",
+       .meaning = "`{ time_s, position, look_at, up, orientation }`; times increasing. A key without `look_at` or "
+                  "`orientation` keeps looking at the static `look_at` point (or keeps the static `orientation`). A "
+                  "static `position` (or `look_at`) that every key replaces is an error by `--set` and a note in the "
+                  "file, as for objects"},
+      {.key = "`from_model`",
+       .unit = "`{ object, name }`",
+       .default_text = "–",
+       .range_text = "an `[[object]]` with a file",
+       .meaning =
+           "take the camera a model file defines: a glTF camera node (its pose through the node chain of the default "
+           "scene; `yfov`) or a VRML97 `Viewpoint` (`position`, `orientation` under its transforms; `fieldOfView`, the "
+           "smaller of the two angles); `object` names the `[[object]]` whose file holds it and whose pose (and keys) "
+           "carry it, `name` the node's name (glTF) or the Viewpoint's `description` (else its DEF name); without "
+           "`name`, the file's first. Not with `position`, `look_at`, `orientation` or `keys`."},
+  };
+  return keys;
+}
+
+const std::vector<KeyDecl<LightDesc>>& light_keys() {
+  static const std::vector<KeyDecl<LightDesc>> keys = {
+      {.key = "`frame`",
+       .unit = "–",
+       .default_text = "`\"rig\"`",
+       .range_text = "`rig`, `world`",
+       .meaning = "`rig`: the light rides on the camera (offset, direction and up in the rig frame); `world`: it stays "
+                  "where it is in the scene"},
+      {.key = "`offset`",
+       .unit = "m",
+       .default_text = "`[0, 0, 0]`",
+       .range_text = "each within ±1e6",
+       .meaning = "a rig light's position in the camera rig frame (x right, y up, -z forward)"},
+      {.key = "`position`",
+       .unit = "m",
+       .default_text = "– (required)",
+       .range_text = "each within ±1e6",
+       .meaning = "a world light's position, world coordinates (not with `offset`)"},
+      {.key = "`interpolation`, `loop`",
+       .unit = "–",
+       .default_text = "`\"linear\"`, `false`",
+       .range_text = "as for objects",
+       .meaning = "as for objects"},
+      {.key = "`keys`",
+       .unit = "–",
+       .default_text = "`[]`",
+       .range_text = "as for objects",
+       .meaning = "`{ time_s, offset }` (a world light: `{ time_s, position }`): its position over time"},
+      {.key = "`power_w`", .unit = "W", .default_text = "`1.0`", .range_text = ">= 0", .meaning = "optical power"},
+      {.key = "`cone_deg`",
+       .unit = "degree",
+       .default_text = "isotropic",
+       .range_text = "(0, 360]",
+       .meaning = "full angle of a cone about the light's own position and `direction`: it emits P / (2 pi (1 - "
+                  "cos(cone / 2))) W/sr inside, nothing outside"},
+      {.key = "`direction`",
+       .unit = "–",
+       .default_text = "`[0, 0, -1]` of the rig (the optical axis)",
+       .range_text = "not zero",
+       .meaning = "the axis of a cone or profile; a world light with either must give it"},
+      {.key = "`profile_theta_deg`",
+       .unit = "degree",
+       .default_text = "–",
+       .range_text = "ascending from 0, at most 180",
+       .meaning = "a radiant-intensity profile: the polar angles from the axis at which `profile` is given; beyond the "
+                  "last one the light emits nothing"},
+      {.key = "`profile_phi_deg`",
+       .unit = "degree",
+       .default_text = "–",
+       .range_text = "ascending in [0, 360)",
+       .meaning = "the profile's azimuths, when it varies about the axis (phi = 0 towards direction x up: for a rig "
+                  "light along the optical axis, the image's right; 90 towards `up`)"},
+      {.key = "`profile`",
+       .unit = "–",
+       .default_text = "–",
+       .range_text = ">= 0, not all 0",
+       .meaning = "the relative intensity: one value per polar angle, or one row per polar angle with a value per "
+                  "azimuth; bilinear (periodic in phi). The light emits I = P p(theta, phi) / (integral of p over the "
+                  "sphere) W/sr, so `power_w` stays its total power"},
+      {.key = "`profile_file`",
+       .unit = "–",
+       .default_text = "–",
+       .range_text = "an .npy of shape (polar angles, azimuths)",
+       .meaning = "the profile as an image (float32/float64/int32; relative to the scene file), instead of `profile`"},
+      {.key = "`up`",
+       .unit = "–",
+       .default_text = "`[0, 1, 0]` of the light's frame",
+       .range_text = "not zero",
+       .meaning = "with a profile: where phi = 90 degrees points"},
+      {.key = "`emitter_radius_m`",
+       .unit = "m",
+       .default_text = "`0` (a point)",
+       .range_text = "[0, 10)",
+       .meaning = "an extended emitter: a disc of this radius across `direction`, centred on the light's position"},
+      {.key = "`emitter_points`",
+       .unit = "–",
+       .default_text = "`8`",
+       .range_text = "2..16",
+       .meaning =
+           "the point lights the disc is read as (each 1/N of the power; they count against the 16 illuminators)"},
+      {.key = "`from_model`",
+       .unit = "`{ object, name }`",
+       .default_text = "–",
+       .range_text = "–",
+       .meaning = "take lights a model file defines (below); `name` the glTF node's name (else the light's) or the "
+                  "VRML97 light's DEF name; without `name`, every light of the file that can be taken"},
+      {.key = "`power_w_per_intensity`",
+       .unit = "W",
+       .default_text = "–",
+       .range_text = ">= 0",
+       .meaning = "with `from_model`, instead of `power_w`: each light's power is this times the file's intensity "
+                  "(glTF candela, VRML97's 0..1), so the file's relative strengths are kept"},
+  };
+  return keys;
+}
+
+const std::vector<KeyDecl<ObjectDesc>>& object_keys() {
+  static const std::vector<KeyDecl<ObjectDesc>> keys = {
+      {.key = "`name`",
+       .unit = "–",
+       .default_text = "`\"object<index>\"`",
+       .range_text = "unique",
+       .meaning = "unique; used in messages and `--set`"},
+      {.key = "`shape`",
+       .unit = "–",
+       .default_text = "–",
+       .range_text = "`plane`, `box`, `sphere`",
+       .meaning = "`plane` (faces +z), `box` (centred), `sphere` (centred); or `file`"},
+      {.key = "`file`",
+       .unit = "–",
+       .default_text = "–",
+       .range_text = "a model file",
+       .meaning = "model file, relative to the scene file"},
+      {.key = "`size`",
+       .unit = "m",
+       .default_text = "plane `[4, 4]`, box `[1, 1, 1]`",
+       .range_text = "each in [1e-6, 1e6]",
+       .meaning = "plane: width (x), height (y); box: x, y, z; each in [1e-6, 1e6] m"},
+      {.key = "`radius`",
+       .unit = "m",
+       .default_text = "`0.5`",
+       .range_text = "[1e-6, 1e6]",
+       .meaning = "sphere; in [1e-6, 1e6] m"},
+      {.key = "`position`",
+       .unit = "m",
+       .default_text = "`[0, 0, 0]`",
+       .range_text = "each within ±1e6",
+       .meaning = "translation; each within ±1e6 m"},
+      {.key = "`orientation`",
+       .unit = "`{ axis = [x, y, z], angle_deg }`",
+       .default_text = "no rotation",
+       .range_text = "axis not zero",
+       .meaning = "rotation (axis normalised; not zero)"},
+      {.key = "`scale`",
+       .unit = "–",
+       .default_text = "`1.0`",
+       .range_text = "each in [1e-6, 1e6]",
+       .meaning = "number or `[sx, sy, sz]`, each in [1e-6, 1e6]; applied first"},
+      {.key = "`nir_reflectivity`",
+       .unit = "–",
+       .default_text = "from the materials",
+       .range_text = "[0, 1]",
+       .meaning = "diffuse NIR reflectance 0..1, overrides the model's"},
+      {.key = "`material`",
+       .unit = "–",
+       .default_text = "`\"diffuse\"`",
+       .range_text = "`diffuse`, `glossy`, `mirror`, `model`",
+       .meaning = "reflection model: `diffuse` (Lambert), `glossy` (GGX microfacet over a diffuse base), `mirror` "
+                  "(perfect specular), or `model` (what the model file's materials say); see below"},
+      {.key = "`specular`",
+       .unit = "–",
+       .default_text = "glossy `0.04`, mirror `0.9`",
+       .range_text = "[0, 1]",
+       .meaning = "reflectance at normal incidence (Schlick's F0), 0..1; glossy and mirror only"},
+      {.key = "`roughness`",
+       .unit = "–",
+       .default_text = "`0.2`",
+       .range_text = "[0.001, 1]",
+       .meaning = "GGX alpha in [0.001, 1]; glossy only"},
+      {.key = "`interpolation`",
+       .unit = "–",
+       .default_text = "`\"linear\"`",
+       .range_text = "`linear`, `catmull-rom`",
+       .meaning = "`linear` or `catmull-rom` (time-parameterised, through every key) for key positions and scales"},
+      {.key = "`rotation_interpolation`",
+       .unit = "–",
+       .default_text = "`\"slerp\"`",
+       .range_text = "`slerp`, `squad`",
+       .meaning = "`slerp` (constant angular speed, shortest path) or `squad` (C1) between key orientations"},
+      {.key = "`loop`",
+       .unit = "–",
+       .default_text = "`false`",
+       .range_text = "bool",
+       .meaning = "repeat the key track (period: first to last key); otherwise the pose is held before the first and "
+                  "after the last key"},
+      {.key = "`keys`",
+       .unit = "–",
+       .default_text = "`[]`",
+       .range_text = "times increasing",
+       .meaning = "`{ time_s, position, orientation, scale }`; times increasing; what a key omits comes from the "
+                  "static value. A static `position`, `orientation` or `scale` that every key sets has no effect: "
+                  "given by `--set` (or a viewer edit) it is an error that names the keys to edit "
+                  "(`object.N.keys.K.position`); in the file, a note"},
+  };
+  return keys;
+}
+
+const std::vector<KeyDecl<ExposureDesc>>& exposure_keys() {
+  static const std::vector<KeyDecl<ExposureDesc>> keys = {
+      {.key = "`modulation_frequency_hz`",
+       .unit = "Hz",
+       .default_text = "`sensor.modulation_frequency_hz`",
+       .range_text = "> 0",
+       .meaning = "modulation of this exposure"},
+      {.key = "`phase_offset_deg`",
+       .unit = "degree",
+       .default_text = "`0.0`",
+       .range_text = "finite",
+       .meaning = "reference phase offset tau"},
+      {.key = "`start_s`",
+       .unit = "s",
+       .default_text = "`0.0`",
+       .range_text = ">= 0",
+       .meaning = "start after the frame's start"},
+      {.key = "`duration_s`",
+       .unit = "s",
+       .default_text = "`sensor.exposure_time_s`",
+       .range_text = "> 0",
+       .meaning = "integration time"},
+  };
+  return keys;
+}
+
 const std::vector<std::string>& described_tables() {
-  static const std::vector<std::string> tables = {"sensor", "sampling", "sequence", "transient"};
+  static const std::vector<std::string> tables = {"sensor", "sampling", "sequence",  "camera",
+                                                  "light",  "object",   "transient", "exposure"};
   return tables;
 }
 
@@ -464,6 +737,10 @@ std::string for_table(const std::string& table, Fn&& fn) {
   if (table == "sampling") return fn(sampling_keys());
   if (table == "sequence") return fn(sequence_keys());
   if (table == "transient") return fn(transient_keys());
+  if (table == "camera") return fn(camera_keys());
+  if (table == "light") return fn(light_keys());
+  if (table == "object") return fn(object_keys());
+  if (table == "exposure") return fn(exposure_keys());
   throw InputError(fmt::format("no key list for [{}]; there are: {}{}", table, fmt::join(described_tables(), ", "),
                                did_you_mean(table, described_tables())));
 }
