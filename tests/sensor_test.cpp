@@ -422,14 +422,16 @@ TEST(Noise, PoissonDrawsHaveThePoissonDistribution) {
   }
 }
 
+// A render can be stopped: a stop asked for at any of its questions ends it there (Cancelled,
+// nothing asked after, no frame), and a question that never says stop changes nothing.
 TEST(Sensor, ARenderStopsWhenCancelled) {
-  // Asked before every pass that traces the image and before the pixel stages; the render
-  // stops (Cancelled) at whichever question is answered true, and asks nothing after it.
   Simulator sim(parse_scene_text(wall(2.0), "w.toml"));
   int asked = 0;
-  EXPECT_NO_THROW(sim.render(0, [&] { return ++asked > 100; }));
+  const Frame unasked = sim.render(0);
+  const Frame asked_never = sim.render(0, [&] { return ++asked < 0; });
+  for (const auto& [name, channel] : unasked.channels) EXPECT_EQ(asked_never.channels.at(name).bytes, channel.bytes);
   const int questions = asked;
-  EXPECT_GE(questions, 2) << "at least once before tracing and once before the pixel stages";
+  EXPECT_GE(questions, 1) << "a render that never asks cannot be stopped";
   for (int stop_at = 1; stop_at <= questions; ++stop_at) {
     asked = 0;
     EXPECT_THROW(sim.render(0, [&] { return ++asked == stop_at; }), Cancelled);

@@ -351,7 +351,7 @@ int main(int argc, char** argv) {
       return tof::run_viewer(v);
     }
     if (*channels) {
-      std::fputs(tof::describe_channels_markdown().c_str(), stdout);
+      std::fputs((markdown ? tof::describe_channels_markdown() : tof::describe_channels_text()).c_str(), stdout);
       return kExitOk;
     }
     if (*keys) {

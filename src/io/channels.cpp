@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+
 namespace tof {
 
 const std::vector<ChannelInfo>& channel_table() {
@@ -71,7 +73,12 @@ namespace {
 
 const char* dtype_name(DType t) { return t == DType::f32 ? "float32" : t == DType::i32 ? "int32" : "uint8"; }
 
-std::string markdown_row(const ChannelInfo& c, const std::string& name) {
+// One documented channel (a pattern such as phase_<i> for the numbered ones).
+struct ChannelRow {
+  std::string name, type, unit, meaning;
+};
+
+ChannelRow row_of(const ChannelInfo& c, const std::string& name) {
   const std::string type = c.components == 3   ? fmt::format("{} (H, W, 3)", dtype_name(c.dtype))
                            : c.components == 0 ? fmt::format("{} (H, W, bins)", dtype_name(c.dtype))
                                                : dtype_name(c.dtype);
@@ -79,28 +86,50 @@ std::string markdown_row(const ChannelInfo& c, const std::string& name) {
   const std::string unit = c.unit == "electrons" && name != "transient" ? "electrons (DN with an `adc` stage)"
                            : c.unit.empty()                             ? "-"
                                                                         : c.unit;
-  return fmt::format("| `{}` | {} | {} | {} |\n", name, type, unit, c.meaning);
+  return {name, type, unit, c.meaning};
 }
+
+// The standard channels (written by default), then those written on request.
+std::pair<std::vector<ChannelRow>, std::vector<ChannelRow>> channel_rows() {
+  std::vector<ChannelRow> standard, on_request;
+  ChannelInfo phase = phase_channel(0);
+  phase.meaning = "raw phase image i: the pixel's tap difference A - B";
+  standard.push_back(row_of(phase, "phase_<i>"));
+  for (const ChannelInfo& c : channel_table()) standard.push_back(row_of(c, c.name));
+  on_request.push_back(row_of(*describe_channel("part_id"), "part_id"));
+  ChannelInfo tap = *describe_channel("tap_a_0");
+  for (const char* t : {"a", "b"}) {
+    tap.meaning = fmt::format("charge of tap {} in phase image i", t[0] == 'a' ? "A" : "B");
+    on_request.push_back(row_of(tap, fmt::format("tap_{}_<i>", t)));
+  }
+  on_request.push_back(row_of(*describe_channel("saturated"), "saturated"));
+  on_request.push_back(row_of(*describe_channel("transient"), "transient"));
+  return {standard, on_request};
+}
+
+constexpr const char* kOnRequest =
+    "On request (`--channels`), or with the scene table that makes them (`transient` with `[transient]`):";
 
 }  // namespace
 
 std::string describe_channels_markdown() {
-  std::string out = "| channel | dtype | unit | meaning |\n|---|---|---|---|\n";
-  ChannelInfo phase = phase_channel(0);
-  phase.meaning = "raw phase image i: the pixel's tap difference A - B";
-  out += markdown_row(phase, "phase_<i>");
-  for (const ChannelInfo& c : channel_table()) out += markdown_row(c, c.name);
-  out += "\nOn request (`--channels`), or with the scene table that makes them (`transient` with `[transient]`):\n\n";
-  out += "| channel | dtype | unit | meaning |\n|---|---|---|---|\n";
-  out += markdown_row(*describe_channel("part_id"), "part_id");
-  ChannelInfo tap = *describe_channel("tap_a_0");
-  for (const char* t : {"a", "b"}) {
-    tap.meaning = fmt::format("charge of tap {} in phase image i", t[0] == 'a' ? "A" : "B");
-    out += markdown_row(tap, fmt::format("tap_{}_<i>", t));
-  }
-  out += markdown_row(*describe_channel("saturated"), "saturated");
-  out += markdown_row(*describe_channel("transient"), "transient");
-  return out;
+  const auto [standard, on_request] = channel_rows();
+  auto table = [](const std::vector<ChannelRow>& rows) {
+    std::string out = "| channel | dtype | unit | meaning |\n|---|---|---|---|\n";
+    for (const ChannelRow& r : rows) out += fmt::format("| `{}` | {} | {} | {} |\n", r.name, r.type, r.unit, r.meaning);
+    return out;
+  };
+  return table(standard) + "\n" + kOnRequest + "\n\n" + table(on_request);
+}
+
+std::string describe_channels_text() {
+  const auto [standard, on_request] = channel_rows();
+  auto list = [](const std::vector<ChannelRow>& rows) {
+    std::string out;
+    for (const ChannelRow& r : rows) out += fmt::format("  {} ({}, {})\n      {}\n", r.name, r.type, r.unit, r.meaning);
+    return out;
+  };
+  return "Written by default:\n" + list(standard) + "\n" + kOnRequest + "\n" + list(on_request);
 }
 
 std::vector<std::string> contract_channels(int phases) {

@@ -28,8 +28,9 @@ std::optional<ChannelInfo> describe_channel(const std::string& name);
 // What render_ground_truth makes, in its order (part_id is written only when asked for).
 const std::vector<std::string>& ground_truth_channels();
 
-// The channel tables of docs/output.md (`tofsim channels --markdown`).
+// The channel tables of docs/output.md (`tofsim channels --markdown`), and as plain text.
 std::string describe_channels_markdown();
+std::string describe_channels_text();
 
 // The standard channels (docs/output.md) for `phases` phase images, in output order.
 std::vector<std::string> contract_channels(int phases);
