@@ -189,7 +189,7 @@ void ImagePanel::region_and_histogram(const Frame& frame, float width_px) {
   ImGui::Text("%s: mean %.5g, sd %.4g %s, valid %.1f%%", what.c_str(), stats_.mean, stats_.sigma, values_.unit.c_str(),
               100.0 * stats_.valid_share);
   ImGui::PlotHistogram("##histogram", histogram_.counts.data(), int(histogram_.counts.size()), 0, nullptr, 0.0f,
-                       FLT_MAX, ImVec2(width_px, 36));
+                       FLT_MAX, ImVec2(width_px, 24));
   if (ImGui::IsItemHovered())
     ImGui::SetTooltip("%s over the colour range in %d bins; %zu values below it, %zu above", what.c_str(),
                       kHistogramBins, histogram_.below, histogram_.above);
