@@ -20,6 +20,7 @@
 #include <memory>
 
 #include "bare_rays.h"
+#include "grid_model.h"
 #include "tof/io/background_writer.h"
 #include "tof/io/output.h"
 #include "tof/render/embree_device.h"
@@ -44,26 +45,11 @@ const fs::path& work_dir() {
 
 // A bumpy 224 x 224-quad height field (100,352 triangles) 4 m wide, as a binary PLY.
 void write_height_field(const fs::path& path) {
-  const int quads = 224, n = quads + 1;
-  std::ofstream out(path, std::ios::binary);
-  out << "ply\nformat binary_little_endian 1.0\nelement vertex " << n * n
-      << "\nproperty float x\nproperty float y\nproperty float z\nelement face " << 2 * quads * quads
-      << "\nproperty list uchar int vertex_indices\nend_header\n";
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) {
-      const float v[3] = {-2 + 4.0f * i / quads, -2 + 4.0f * j / quads, 0.0f};
-      const float z = 0.02f * std::sin(40 * v[0]) * std::cos(37 * v[1]);
-      out.write(reinterpret_cast<const char*>(v), 8).write(reinterpret_cast<const char*>(&z), 4);
-    }
-  for (int j = 0; j < quads; ++j)
-    for (int i = 0; i < quads; ++i) {
-      const int a = j * n + i, b = a + 1, c = a + n + 1, d = a + n;
-      const int triangles[2][3] = {{a, b, c}, {a, c, d}};
-      for (const auto& t : triangles) {
-        const uint8_t three = 3;
-        out.write(reinterpret_cast<const char*>(&three), 1).write(reinterpret_cast<const char*>(t), 12);
-      }
-    }
+  const int quads = 224;
+  tof_bench::write_height_field_ply(path.string(), quads, [&](int i, int j) {
+    const float x = -2 + 4.0f * i / quads, y = -2 + 4.0f * j / quads;
+    return std::array<float, 3>{x, y, 0.02f * std::sin(40 * x) * std::cos(37 * y)};
+  });
 }
 
 // The scene: the height field 2 m in front filling the 60-degree view; `moving`: it slides

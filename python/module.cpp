@@ -163,8 +163,7 @@ them does. The GIL is released while the frame renders.)doc")
             ExportContext context = sim.export_context(out_dir, selected);
             context.format_options = format_options_of(format_options);
             OutputDirectory out(context, formats);
-            const RunInfo run{sim.seed(), selected, sim.phase_unit(), formats,
-                              non_default_format_options(resolve_format_options(formats, context.format_options))};
+            const RunInfo run{sim.seed(), selected, sim.phase_unit(), formats, out.non_default_options()};
             py::gil_scoped_release release;
             const nlohmann::json head = make_meta(sim.desc(), sim.intrinsics(), run, false);
             const FolderLock lock = out.claim(head, FolderLock::Mode::exclusive);

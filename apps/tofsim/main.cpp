@@ -191,28 +191,16 @@ int run_render(const Options& o) {
   return kExitOk;
 }
 
-bool is_default_pane(const std::string& image) {
-  return image == "distance" || image == "amplitude" || image == "distance_error" || image == "gt_distance";
-}
-
 // --panes: 1 to 4 images a frame of `sim` has (its channels, and the error images when it has
 // what they are made from).
 std::vector<std::string> view_panes(const std::string& list, const tof::Simulator& sim) {
   if (list.empty()) return {};
   const std::vector<std::string> known = tof::viewable_images(sim.available_channels());
-  std::vector<std::string> panes;
-  std::string name;
-  for (size_t i = 0; i <= list.size(); ++i) {
-    if (i < list.size() && list[i] != ',') {
-      name += list[i];
-      continue;
-    }
+  const std::vector<std::string> panes = split_list(list);
+  for (const std::string& name : panes)
     if (std::find(known.begin(), known.end(), name) == known.end())
       throw tof::InputError(fmt::format("--panes {}: '{}' is not an image of this scene's frames{}", list, name,
                                         tof::did_you_mean(name, known)));
-    panes.push_back(name);
-    name.clear();
-  }
   if (panes.size() > 4) throw tof::InputError(fmt::format("--panes {}: at most 4 panes", list));
   return panes;
 }
@@ -344,8 +332,8 @@ int main(int argc, char** argv) {
       v.panes = view_panes(panes, *simulator);
       for (const auto& r : ranges) {
         v.ranges.push_back(tof::parse_pane_range(r));
-        if (std::find(v.panes.begin(), v.panes.end(), v.ranges.back().image) == v.panes.end() &&
-            !(v.panes.empty() && is_default_pane(v.ranges.back().image)))
+        const std::vector<std::string>& shown = v.panes.empty() ? tof::default_panes() : v.panes;
+        if (std::find(shown.begin(), shown.end(), v.ranges.back().image) == shown.end())
           throw tof::InputError(fmt::format("--range {}: no pane shows {}", r, v.ranges.back().image));
       }
       return tof::run_viewer(v);

@@ -29,6 +29,7 @@ OutputDirectory::OutputDirectory(ExportContext context, const std::vector<std::s
     const auto own = options.find(name);
     formats_.push_back(find_format(name)->make(context_, own == options.end() ? FormatOptions{} : own->second));
   }
+  non_default_options_ = non_default_format_options(options);
 }
 
 OutputDirectory::OutputDirectory(std::string root, std::vector<std::string> channels)

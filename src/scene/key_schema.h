@@ -36,6 +36,8 @@ struct KeyDecl {
   KeyMeta meta = KeyMeta::always;
 
   bool plain() const { return member.index() != 0; }
+  // Whether the row documents `name` (a row may name several keys: "`fx`, `fy`").
+  bool documents(const std::string& name) const { return key.find("`" + name + "`") != std::string::npos; }
   // The key's name, for a row that names one key ("`fov_deg`" -> "fov_deg").
   std::string name() const {
     return key.size() > 2 && key.front() == '`' && key.back() == '`' ? key.substr(1, key.size() - 2) : key;

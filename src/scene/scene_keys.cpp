@@ -708,6 +708,14 @@ const std::vector<std::string>& described_tables() {
 
 namespace {
 
+// Markdown's code marks out, for plain text.
+std::string without_backticks(const std::string& text) {
+  std::string out;
+  for (char c : text)
+    if (c != '`') out += c;
+  return out;
+}
+
 template <class Desc>
 std::string markdown_of(const std::vector<KeyDecl<Desc>>& keys) {
   std::string out = "| key | unit | default | range | status | meaning |\n|---|---|---|---|---|---|\n";
@@ -718,16 +726,11 @@ std::string markdown_of(const std::vector<KeyDecl<Desc>>& keys) {
 
 template <class Desc>
 std::string text_of(const std::string& table, const std::vector<KeyDecl<Desc>>& keys) {
-  auto plain = [](const std::string& t) {  // the Markdown's backticks out
-    std::string o;
-    for (char c : t)
-      if (c != '`') o += c;
-    return o;
-  };
   std::string out = fmt::format("[{}] keys (docs/scene-format.md):\n", table);
   for (const KeyDecl<Desc>& k : keys)
-    out += fmt::format("  {} [{}] = {}  ({})\n      {}\n", plain(k.key), k.unit, plain(k.default_text),
-                       plain(k.range_text), plain(k.meaning));
+    out +=
+        fmt::format("  {} [{}] = {}  ({})\n      {}\n", without_backticks(k.key), k.unit,
+                    without_backticks(k.default_text), without_backticks(k.range_text), without_backticks(k.meaning));
   return out;
 }
 
@@ -750,17 +753,12 @@ std::string for_table(const std::string& table, Fn&& fn) {
 std::optional<KeyDoc> describe_key(const std::string& table, const std::string& key) {
   if (std::find(described_tables().begin(), described_tables().end(), table) == described_tables().end())
     return std::nullopt;
-  auto plain = [](const std::string& t) {
-    std::string o;
-    for (char c : t)
-      if (c != '`') o += c;
-    return o;
-  };
   std::optional<KeyDoc> found;
   for_table(table, [&](const auto& keys) {
-    for (const auto& k : keys)  // a row may name several keys: "`fx`, `fy`"
-      if (!found && k.key.find("`" + key + "`") != std::string::npos)
-        found = KeyDoc{k.unit, plain(k.default_text), plain(k.range_text), plain(k.meaning)};
+    for (const auto& k : keys)
+      if (!found && k.documents(key))
+        found = KeyDoc{k.unit, without_backticks(k.default_text), without_backticks(k.range_text),
+                       without_backticks(k.meaning)};
     return std::string();
   });
   return found;
@@ -775,9 +773,8 @@ std::string describe_keys_text(const std::string& table) {
 }
 
 bool is_sensor_key(const std::string& key) {
-  for (const KeyDecl<SensorDesc>& k : sensor_keys())  // a row may name several: "`fx`, `fy`"
-    if (k.key.find("`" + key + "`") != std::string::npos) return true;
-  return false;
+  const auto& keys = sensor_keys();
+  return std::any_of(keys.begin(), keys.end(), [&](const KeyDecl<SensorDesc>& k) { return k.documents(key); });
 }
 
 std::optional<double> sensor_number(const SensorDesc& s, const std::string& key) {

@@ -75,8 +75,8 @@ StageParams resolve(const StageInfo& info, const SceneDesc& scene, const StageDe
     if (!is_sensor_key(key))
       throw InputError(desc ? desc->loc : SourceLoc{scene.path},
                        fmt::format("stage '{}' declares sensor key '{}', which [sensor] does not have (tofsim keys "
-                                   "sensor lists them){}",
-                                   info.name, key, ""));
+                                   "sensor lists them)",
+                                   info.name, key));
     if (const auto value = sensor_number(scene.sensor, key)) params.sensor[key] = *value;
   }
   params.sensor_desc = &scene.sensor;

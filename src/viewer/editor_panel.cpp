@@ -45,6 +45,16 @@ std::string key_help(const std::string& path) {
                      doc->default_text, doc->meaning);
 }
 
+// The hovered item's tooltip: `text`, wrapped.
+void wrapped_tooltip(const std::string& text) {
+  if (!ImGui::IsItemHovered()) return;
+  ImGui::BeginTooltip();
+  ImGui::PushTextWrapPos(ImGui::GetFontSize() * 35.0f);
+  ImGui::TextUnformatted(text.c_str());
+  ImGui::PopTextWrapPos();
+  ImGui::EndTooltip();
+}
+
 }  // namespace
 
 bool EditorPanel::text_field(const std::string& label, const std::string& key, const std::string& current,
@@ -52,13 +62,7 @@ bool EditorPanel::text_field(const std::string& label, const std::string& key, c
   auto [it, inserted] = text_.try_emplace(key, current);
   ImGui::SetNextItemWidth(-170);
   const bool enter = ImGui::InputText(label.c_str(), &it->second, ImGuiInputTextFlags_EnterReturnsTrue);
-  if (ImGui::IsItemHovered()) {
-    ImGui::BeginTooltip();
-    ImGui::PushTextWrapPos(ImGui::GetFontSize() * 35.0f);
-    ImGui::TextUnformatted((key_help(key) + "\n(a TOML value; Enter applies)").c_str());
-    ImGui::PopTextWrapPos();
-    ImGui::EndTooltip();
-  }
+  wrapped_tooltip(key_help(key) + "\n(a TOML value; Enter applies)");
   if (!enter || it->second == current) return false;
   edits.set(key, it->second);
   return true;
@@ -83,13 +87,7 @@ bool EditorPanel::sensor_and_sampling(const Simulator& sim, SceneEdits& edits) {
           edits.set(path, b ? "true" : "false");
           changed = true;
         }
-        if (ImGui::IsItemHovered()) {
-          ImGui::BeginTooltip();
-          ImGui::PushTextWrapPos(ImGui::GetFontSize() * 35.0f);
-          ImGui::TextUnformatted(key_help(path).c_str());
-          ImGui::PopTextWrapPos();
-          ImGui::EndTooltip();
-        }
+        wrapped_tooltip(key_help(path));
         continue;
       }
       changed |= text_field(key, path, toml_of_json(value), edits);

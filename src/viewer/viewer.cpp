@@ -46,7 +46,7 @@ class ViewerState {
   explicit ViewerState(const ViewerOptions& o) : options_(o), edits_(o.scene, o.overrides) {
     good_overrides_ = edits_.overrides();
     frame_ = o.frame;
-    std::vector<std::string> images = {"distance", "amplitude", "distance_error", "gt_distance"};
+    std::vector<std::string> images = default_panes();
     for (size_t i = 0; i < std::min<size_t>(4, o.panes.size()); ++i) images[i] = o.panes[i];
     if (!o.panes.empty()) layout_ = o.panes.size() == 1 ? 0 : o.panes.size() == 2 ? 1 : 2;
     for (const std::string& image : images) {
@@ -190,6 +190,11 @@ class ViewerState {
 };
 
 }  // namespace
+
+const std::vector<std::string>& default_panes() {
+  static const std::vector<std::string> images = {"distance", "amplitude", "distance_error", "gt_distance"};
+  return images;
+}
 
 PaneRange parse_pane_range(const std::string& text) {
   const auto eq = text.find('=');

@@ -1,6 +1,7 @@
 #pragma once
 // The output directory of docs/output.md: OUTDIR/meta.json and each format's files
 // (OUTDIR/<channel>/<frame:06d>.npy by default), every file written atomically.
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -45,10 +46,13 @@ class OutputDirectory {
   bool frame_complete(int frame_index) const;
 
   const std::string& root() const { return context_.root; }
+  // The formats' options that differ from their defaults (RunInfo::format_options).
+  const std::map<std::string, std::string>& non_default_options() const { return non_default_options_; }
 
  private:
   ExportContext context_;
   std::vector<std::unique_ptr<OutputFormat>> formats_;
+  std::map<std::string, std::string> non_default_options_;
 };
 
 }  // namespace tof

@@ -36,6 +36,9 @@ struct ViewerOptions {
 // exit 2: pass the Simulator built to find out).
 int run_viewer(const ViewerOptions& options);
 
+// The panes' images when --panes does not choose: distance, amplitude, distance_error, gt_distance.
+const std::vector<std::string>& default_panes();
+
 // The images a pane can show for frames with these channels: the channels, then
 // distance_error and depth_error when the frames have what they are made from.
 std::vector<std::string> viewable_images(const std::vector<std::string>& channels);

@@ -15,7 +15,9 @@
 
 #include <fmt/format.h>
 
-#include <map>
+#include <stdexcept>
+#include <utility>
+#include <vector>
 
 #include "tof/core/error.h"
 #include "tof/io/atomic_file.h"
@@ -26,13 +28,27 @@ namespace tof {
 namespace {
 
 // OpenEXR's compressions by the names the option takes.
-const std::map<std::string, Imf::Compression>& compressions() {
-  static const std::map<std::string, Imf::Compression> by_name = {
-      {"none", Imf::NO_COMPRESSION},  {"rle", Imf::RLE_COMPRESSION},   {"zips", Imf::ZIPS_COMPRESSION},
-      {"zip", Imf::ZIP_COMPRESSION},  {"piz", Imf::PIZ_COMPRESSION},   {"pxr24", Imf::PXR24_COMPRESSION},
-      {"b44", Imf::B44_COMPRESSION},  {"b44a", Imf::B44A_COMPRESSION}, {"dwaa", Imf::DWAA_COMPRESSION},
+// In the order --help lists them, the default first.
+const std::vector<std::pair<std::string, Imf::Compression>>& compressions() {
+  static const std::vector<std::pair<std::string, Imf::Compression>> by_name = {
+      {"zip", Imf::ZIP_COMPRESSION},   {"none", Imf::NO_COMPRESSION},   {"rle", Imf::RLE_COMPRESSION},
+      {"zips", Imf::ZIPS_COMPRESSION}, {"piz", Imf::PIZ_COMPRESSION},   {"pxr24", Imf::PXR24_COMPRESSION},
+      {"b44", Imf::B44_COMPRESSION},   {"b44a", Imf::B44A_COMPRESSION}, {"dwaa", Imf::DWAA_COMPRESSION},
       {"dwab", Imf::DWAB_COMPRESSION}};
   return by_name;
+}
+
+// The compression the option names (resolve_format_options has checked the name).
+Imf::Compression compression_named(const std::string& name) {
+  for (const auto& [n, c] : compressions())
+    if (n == name) return c;
+  throw std::logic_error("unknown EXR compression " + name);
+}
+
+std::vector<std::string> compression_names() {
+  std::vector<std::string> names;
+  for (const auto& [n, c] : compressions()) names.push_back(n);
+  return names;
 }
 
 class Exr final : public OutputFormat {
@@ -40,7 +56,7 @@ class Exr final : public OutputFormat {
   Exr(ExportContext context, const FormatOptions& options)
       : c_(std::move(context)),
         half_(options.at("pixel_type") == "half"),
-        compression_(compressions().at(options.at("compression"))),
+        compression_(compression_named(options.at("compression"))),
         zip_level_(std::stoi(options.at("zip_level"))) {}
   std::vector<std::string> folders() const override { return {"exr"}; }
   std::vector<std::string> files(int frame_index) const override { return {frame_file("exr", frame_index, "exr")}; }
@@ -178,7 +194,7 @@ FormatInfo exr_format() {
                        "at 2 m, 4 mm at 8 m; ids and valid stay exact 32-bit)"},
            {.name = "compression",
             .default_value = "zip",
-            .values = {"zip", "none", "rle", "zips", "piz", "pxr24", "b44", "b44a", "dwaa", "dwab"},
+            .values = compression_names(),
             .summary = "OpenEXR's compression; zip, zips, piz, rle and none are lossless, pxr24 (float to 24 bits), "
                        "b44/b44a and dwaa/dwab (half channels) are lossy"},
            {.name = "zip_level",

@@ -33,9 +33,6 @@ struct RadiometrySensor {
   double aperture_mm, fill_factor, quantum_efficiency, wavelength_nm, bandpass_width_nm, bandpass_transmission,
       ambient_w_m2;
 };
-const std::vector<std::string> kRadiometrySensorKeys = {"aperture_mm",   "fill_factor",       "quantum_efficiency",
-                                                        "wavelength_nm", "bandpass_width_nm", "bandpass_transmission",
-                                                        "ambient_w_m2"};
 
 class Radiometry final : public SampleStage {
  public:
@@ -156,7 +153,8 @@ void register_radiometry(StageRegistry& r) {
           .parameters = {},
           .reads = {"hit", "reflectivity", "cos_axis", "light_distance_m", "light_cos", "light_visible", "returns"},
           .writes = {"light_signal_e", "ambient_e", "return_signal_e"},
-          .sensor_keys = kRadiometrySensorKeys,
+          .sensor_keys = {"aperture_mm", "fill_factor", "quantum_efficiency", "wavelength_nm", "bandpass_width_nm",
+                          "bandpass_transmission", "ambient_w_m2"},
           .example = ""},
       StageRegistry::SampleFactory([](const StageParams& p) { return std::make_unique<Radiometry>(p); }));
 }

@@ -20,12 +20,11 @@ class ReadNoise final : public PixelStage {
  public:
   ReadNoise(double sigma_e, bool noise) : sigma_e_(sigma_e), noise_(noise) {}
   void run(const StageContext& ctx, Frame& frame) const override {
-    const double sigma = sigma_e_;
-    if (!noise_ || sigma == 0) return;
+    if (!noise_ || sigma_e_ == 0) return;
     const size_t pixels = size_t(ctx.width) * ctx.height;
     for_each_tap(ctx, frame, [&](float* t, size_t image, int tap) {
       const NoiseStream stream(ctx.seed, RandomStream::read_noise, uint64_t(ctx.timing->index), image * 2 + tap);
-      tbb::parallel_for(size_t(0), pixels, [&](size_t p) { t[p] += float(sigma * standard_normal(stream, p)); });
+      tbb::parallel_for(size_t(0), pixels, [&](size_t p) { t[p] += float(sigma_e_ * standard_normal(stream, p)); });
     });
   }
 
