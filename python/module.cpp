@@ -99,6 +99,15 @@ std::vector<Override> overrides_of(const py::object& overrides) {
   return out;
 }
 
+// A 4 x 4 float64 array of a matrix (row-major, as meta.json's rows).
+py::array_t<double> matrix_array(const Eigen::Matrix4d& m) {
+  py::array_t<double> out({4, 4});
+  auto a = out.mutable_unchecked<2>();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) a(r, c) = m(r, c);
+  return out;
+}
+
 py::object json_to_python(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
 
 // What `channels` selects (None: the default channels), checked like --channels.
@@ -154,29 +163,45 @@ Raises SceneError (a ValueError) with FILE:LINE:COL for anything wrong in the sc
       .def_property_readonly(
           "meta",
           [](const Simulator& sim) {
-            const RunInfo run{sim.seed(), sim.default_channels(), sim.phase_unit(), {"npy"}, {}, sim.input_files()};
+            RunInfo run{sim.seed(), sim.default_channels(), sim.phase_unit(), {"npy"}, {}, sim.input_files()};
+            run.camera_to_world = [&sim](double time_s) { return sim.camera_to_world(time_s); };
             return json_to_python(make_meta(sim.desc(), sim.intrinsics(), run));
           },
           "meta.json of a default run as a dict: intrinsics, schedule, channels, the resolved scene.")
       .def(
           "render",
           [](const Simulator& sim, int frame_index) {
+            if (frame_index < 0 || frame_index >= sim.frame_count())
+              throw py::index_error(
+                  fmt::format("frame {} is outside the sequence (0 .. {})", frame_index, sim.frame_count() - 1));
             std::shared_ptr<Frame> frame;
             {
               py::gil_scoped_release release;  // other Python threads run while C++ renders
               frame = std::make_shared<Frame>(sim.render(frame_index));
+              sim.add_flow(*frame);
             }
             // The arrays share the frame's memory; the capsule keeps it alive while any array is.
             auto* holder = new std::shared_ptr<Frame>(frame);
             py::capsule owner(holder, [](void* p) { delete static_cast<std::shared_ptr<Frame>*>(p); });
             py::dict out;
             for (auto& [name, channel] : frame->channels) out[py::str(name)] = view_of(channel, owner);
+            // The camera's poses, as meta.json's frame entry gives them.
+            const FrameTiming timing = sim.timing(frame_index);
+            out["camera_to_world"] = matrix_array(sim.camera_to_world(timing.gt_time_s));
+            py::list exposures;
+            for (const Exposure& e : timing.exposures)
+              exposures.append(matrix_array(sim.camera_to_world(e.start_time_s + 0.5 * e.duration_s)));
+            out["exposure_camera_to_world"] = py::module_::import("numpy").attr("stack")(exposures);
             return out;
           },
           py::arg("frame"), R"doc(
-Simulates frame `frame` (0 <= frame < frame_count) and returns a dict channel name -> numpy
-array: float32 / int32 / uint8, shape (H, W) or (H, W, 3), the same bytes as the command
-line's npy files. The arrays share one buffer per frame (no copy); it lives while any of
+Simulates frame `frame` (0 <= frame < frame_count; IndexError otherwise) and returns a dict
+channel name -> numpy array: float32 / int32 / uint8, shape (H, W) or (H, W, 3), the same
+bytes as the command line's npy files (flow and scene_flow included, which the command line
+writes on request). Two more entries are the camera's poses as meta.json's
+frame entry gives them: "camera_to_world" (4, 4) float64 at the frame's gt_time_s and
+"exposure_camera_to_world" (phase images, 4, 4) at each exposure's middle, from the OpenCV
+camera frame (x right, y down, z forward) to world coordinates. The arrays share one buffer per frame (no copy); it lives while any of
 them does. The GIL is released while the frame renders.)doc")
       .def(
           "write_meta",

@@ -14,6 +14,7 @@ packages=(
   pybind11-dev python3-dev python3-numpy
   libimgui-dev libglfw3-dev libgl-dev libgl1-mesa-dri xvfb xauth
   python3-distributed
+  blender  # the Blender add-on's headless test (blender/tests)
   clang libclang-rt-14-dev clang-format clang-tidy
 )
 

@@ -40,6 +40,7 @@ add_library(tof
   render/mesh_bvh.cpp
   render/gather.cpp
   render/ground_truth.cpp
+  render/scene_flow.cpp
   render/lens.cpp
   render/light_profile.cpp
   render/pixel_samples.cpp

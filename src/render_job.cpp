@@ -46,6 +46,10 @@ RenderJobResult run_render_job(const Simulator& sim, const RenderJob& job) {
   const FolderLock lock = out.claim(meta_head, job.lock);
   if (job.lock == FolderLock::Mode::exclusive || !out.has_meta()) out.write_meta(meta_head, sim.desc(), sim.seed());
 
+  const auto selected = [&](const char* name) {
+    return std::find(channels.begin(), channels.end(), name) != channels.end();
+  };
+  const FlowChannels flow{selected("flow"), selected("scene_flow")};
   RenderJobResult result;
   std::vector<int> todo;
   for (int f : job.frames)
@@ -59,6 +63,7 @@ RenderJobResult run_render_job(const Simulator& sim, const RenderJob& job) {
     Frame frame;
     try {
       frame = sim.render(f, stop);  // stops between exposures
+      if (flow.optical || flow.scene) sim.add_flow(frame, flow);
     } catch (const Cancelled&) {
       break;  // the frame in flight is dropped
     }

@@ -75,6 +75,16 @@ Frame Simulator::render(int frame_index, const std::function<bool()>& cancelled)
   return frame;
 }
 
+double Simulator::flow_time_s(int frame_index) const {
+  if (frame_index + 1 < frame_count()) return timing(frame_index + 1).gt_time_s;
+  return timing(frame_index).gt_time_s + 1.0 / desc().sensor.frame_rate_hz;
+}
+
+void Simulator::add_flow(Frame& frame, FlowChannels channels) const {
+  const FrameTiming t = timing(frame.index);
+  tof::add_flow(*renderer_, view_at(t.gt_time_s), view_at(flow_time_s(frame.index)), frame, channels);
+}
+
 Frame Simulator::gather_taps(int frame_index, int path_pass, const std::function<bool()>& cancelled) const {
   auto check = [&] {
     if (cancelled && cancelled()) throw Cancelled();
@@ -248,18 +258,9 @@ ExportContext Simulator::export_context(std::string root, std::vector<std::strin
                         unambiguous_range_m(desc())};
   context.camera_of = [this](int frame_index) {
     const FrameTiming t = timing(frame_index);
-    const Pose rig = camera_pose(t.gt_time_s);
-    FrameCamera c;
-    c.start_time_s = t.start_time_s;
-    c.gt_time_s = t.gt_time_s;
-    // OpenCV camera frame -> rig (flip y and z) -> world.
-    Eigen::Matrix3d rotation = rig.orientation.toRotationMatrix();
-    rotation.col(1) *= -1.0;
-    rotation.col(2) *= -1.0;
-    c.camera_to_world.topLeftCorner<3, 3>() = rotation;
-    c.camera_to_world.topRightCorner<3, 1>() = rig.position;
-    return c;
+    return FrameCamera{t.start_time_s, t.gt_time_s, camera_to_world(t.gt_time_s)};
   };
+  context.camera_to_world = [this](double time_s) { return camera_to_world(time_s); };
   context.phase_unit = phase_unit();
   context.frame_rate_hz = desc().sensor.frame_rate_hz;
   return context;
@@ -273,6 +274,7 @@ int Simulator::phase_images() const {
 
 std::vector<std::string> Simulator::available_channels() const {
   std::vector<std::string> out = ground_truth_channels();
+  out.insert(out.end(), flow_channels().begin(), flow_channels().end());
   auto add = [&](const std::string& c) {
     if (std::find(out.begin(), out.end(), c) == out.end()) out.push_back(c);
   };
@@ -298,7 +300,8 @@ std::vector<std::string> Simulator::default_channels() const {
   // intermediates every pipeline has (taps, the saturation mask) or part_id, which is asked for.
   for (const auto& c : available) {
     const bool intermediate = c.rfind("tap_a_", 0) == 0 || c.rfind("tap_b_", 0) == 0 || c == "saturated" ||
-                              c == "distance_sigma" || c == "part_id" || c == "transient";
+                              c == "distance_sigma" || c == "part_id" || c == "transient" ||
+                              std::find(flow_channels().begin(), flow_channels().end(), c) != flow_channels().end();
     if (!intermediate && std::find(standard.begin(), standard.end(), c) == standard.end()) out.push_back(c);
   }
   return out;
@@ -317,6 +320,18 @@ void Simulator::gather_exposure(const FrameTiming& timing, int exposure,
     view.temporal_index = int(j);
     gather_image(*renderer_, view, [&](const Tile& tile, const SampleBuffer& b) { consume(tile, b, int(j)); });
   }
+}
+
+Eigen::Matrix4d Simulator::camera_to_world(double time_s) const {
+  const Pose rig = camera_pose(time_s);
+  // OpenCV camera frame -> rig (flip y and z) -> world.
+  Eigen::Matrix3d rotation = rig.orientation.toRotationMatrix();
+  rotation.col(1) *= -1.0;
+  rotation.col(2) *= -1.0;
+  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+  m.topLeftCorner<3, 3>() = rotation;
+  m.topRightCorner<3, 1>() = rig.position;
+  return m;
 }
 
 Pose Simulator::camera_pose(double time_s) const {

@@ -21,6 +21,7 @@ add_executable(tof_tests
   static_frame_test.cpp
   image_stats_test.cpp
   calibrate_test.cpp
+  flow_test.cpp
   test_util.cpp
 )
 target_link_libraries(tof_tests PRIVATE tof tof_viewer GTest::gtest_main assimp::assimp ZLIB::ZLIB OpenEXR::OpenEXR)

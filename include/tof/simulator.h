@@ -12,6 +12,7 @@
 #include "tof/render/lens.h"
 #include "tof/render/pixel_samples.h"
 #include "tof/render/renderer.h"
+#include "tof/render/scene_flow.h"
 #include "tof/sensor/schedule.h"
 #include "tof/scene/scene.h"
 
@@ -42,6 +43,13 @@ class Simulator {
   // `cancelled`, when given, is asked before each exposure and the pixel stages; once it says
   // true the render throws Cancelled.
   Frame render(int frame_index, const std::function<bool()>& cancelled = {}) const;
+  // Adds the optical and scene flow ground truth (flow, scene_flow; docs/output.md) to a frame
+  // render() made: its pixel-centre hits at gt_time_s carried to the next frame's gt_time_s
+  // (the last frame: gt_time_s + 1 / frame_rate_hz). Not computed by render() itself, so that
+  // a run that writes neither channel traces no more rays.
+  void add_flow(Frame& frame, FlowChannels channels = {true, true}) const;
+  // The time flow carries frame `frame_index` to.
+  double flow_time_s(int frame_index) const;
   // render() in two halves. gather_taps: the ground truth and the sample stages' results (the
   // tap sums tap_a_<i>, tap_b_<i> and the transient), before any pixel stage; `path_pass` > 0
   // traces another, independent set of light paths of the frame (pass 0 is render()'s), so
@@ -60,6 +68,9 @@ class Simulator {
   const Pipeline& pipeline() const { return *pipeline_; }
   // The camera's pose (rig frame to world) at a time.
   Pose camera_pose(double time_s) const;
+  // The same pose as a 4 x 4 matrix from the OpenCV camera frame (x right, y down, z forward)
+  // to world coordinates: what meta.json, the EXR headers and Python give.
+  Eigen::Matrix4d camera_to_world(double time_s) const;
   // The illuminators' placements at a time (cheap: nothing is posed for tracing).
   std::vector<LightPlacement> lights_at(double time_s) const;
   // What the output formats need to write `channels` of this simulator's frames under `root`.

@@ -58,6 +58,17 @@ std::optional<ChannelInfo> describe_channel(const std::string& name) {
                        "order the file's Shape nodes are first met, so a USEd Shape keeps its number; an Assimp mesh "
                        "in the file's order, meshes of the same material kept apart), 0 for built-in shapes, -1 for "
                        "none: instance segmentation within one object"};
+  if (name == "flow")
+    return ChannelInfo{name, DType::f32, 2, "px",
+                       "optical flow (du, dv), u right, v down: where the surface point seen at the pixel centre at "
+                       "gt_time_s projects at the next frame's gt_time_s (the last frame: gt_time_s + 1 / "
+                       "frame_rate_hz), minus the pixel centre; exact for rigid motion of objects, model parts and "
+                       "camera, with the lens's distortion; NaN where nothing is hit or the point is behind the "
+                       "camera then"};
+  if (name == "scene_flow")
+    return ChannelInfo{name, DType::f32, 3, "m",
+                       "scene flow: that point's position at the next time minus its position now, each in the "
+                       "OpenCV camera frame of its own time; NaN where nothing is hit"};
   if (name == "saturated")
     return ChannelInfo{name, DType::u8, 1, "", "1 where a tap reached the full well (sensor.full_well_e)"};
   if (name == "distance_sigma")
@@ -75,6 +86,11 @@ const std::vector<std::string>& ground_truth_channels() {
   return names;
 }
 
+const std::vector<std::string>& flow_channels() {
+  static const std::vector<std::string> names = {"flow", "scene_flow"};
+  return names;
+}
+
 namespace {
 
 const char* dtype_name(DType t) { return t == DType::f32 ? "float32" : t == DType::i32 ? "int32" : "uint8"; }
@@ -85,7 +101,7 @@ struct ChannelRow {
 };
 
 ChannelRow row_of(const ChannelInfo& c, const std::string& name) {
-  const std::string type = c.components == 3   ? fmt::format("{} (H, W, 3)", dtype_name(c.dtype))
+  const std::string type = c.components > 1    ? fmt::format("{} (H, W, {})", dtype_name(c.dtype), c.components)
                            : c.components == 0 ? fmt::format("{} (H, W, bins)", dtype_name(c.dtype))
                                                : dtype_name(c.dtype);
   // The transient is binned before any stage that digitises.
@@ -111,6 +127,7 @@ std::pair<std::vector<ChannelRow>, std::vector<ChannelRow>> channel_rows() {
   on_request.push_back(row_of(*describe_channel("saturated"), "saturated"));
   on_request.push_back(row_of(*describe_channel("distance_sigma"), "distance_sigma"));
   on_request.push_back(row_of(*describe_channel("transient"), "transient"));
+  for (const std::string& name : flow_channels()) on_request.push_back(row_of(*describe_channel(name), name));
   return {standard, on_request};
 }
 

@@ -201,23 +201,46 @@ json scene_to_json(const SceneDesc& d) {
   return out;
 }
 
-json frame_meta(const SceneDesc& scene, int frame_index, uint64_t seed) {
+namespace {
+
+// A 4 x 4 matrix as a list of its rows.
+json rows_of(const Eigen::Matrix4d& m) {
+  json rows = json::array();
+  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
+  return rows;
+}
+
+}  // namespace
+
+json frame_meta(const SceneDesc& scene, int frame_index, uint64_t seed, const CameraPath& camera) {
   FrameTiming t = frame_timing(scene, frame_index, seed);
   json exposures = json::array();
-  for (const auto& e : t.exposures)
-    exposures.push_back({{"phase_offset_rad", e.phase_offset_rad},
-                         {"start_time_s", e.start_time_s},
-                         {"duration_s", e.duration_s},
-                         {"modulation_frequency_hz", e.modulation_frequency_hz},
-                         {"sample_times_s", e.sample_times_s}});
-  return {
+  for (const auto& e : t.exposures) {
+    json entry = {{"phase_offset_rad", e.phase_offset_rad},
+                  {"start_time_s", e.start_time_s},
+                  {"duration_s", e.duration_s},
+                  {"modulation_frequency_hz", e.modulation_frequency_hz},
+                  {"sample_times_s", e.sample_times_s}};
+    if (camera) {
+      entry["camera_to_world"] = rows_of(camera(e.start_time_s + 0.5 * e.duration_s));
+      if (e.sample_times_s.size() > 1) {
+        json samples = json::array();
+        for (double s : e.sample_times_s) samples.push_back(rows_of(camera(s)));
+        entry["sample_camera_to_world"] = samples;
+      }
+    }
+    exposures.push_back(entry);
+  }
+  json frame = {
       {"index", frame_index}, {"start_time_s", t.start_time_s}, {"gt_time_s", t.gt_time_s}, {"exposures", exposures}};
+  if (camera) frame["camera_to_world"] = rows_of(camera(t.gt_time_s));
+  return frame;
 }
 
 json make_meta(const SceneDesc& scene, const Intrinsics& k, const RunInfo& run, bool with_frames) {
   json frames = json::array();
   if (with_frames)
-    for (int i = 0; i < scene.sequence.frames; ++i) frames.push_back(frame_meta(scene, i, run.seed));
+    for (int i = 0; i < scene.sequence.frames; ++i) frames.push_back(frame_meta(scene, i, run.seed, run.camera_to_world));
   json channels = json::object();
   auto describe = [&](const ChannelInfo& c) {
     const char* dtype = c.dtype == DType::f32 ? "float32" : c.dtype == DType::i32 ? "int32" : "uint8";
@@ -278,7 +301,8 @@ json make_meta(const SceneDesc& scene, const Intrinsics& k, const RunInfo& run, 
   return meta;
 }
 
-void write_meta_file(const std::string& path, const nlohmann::json& meta_head, const SceneDesc& scene, uint64_t seed) {
+void write_meta_file(const std::string& path, const nlohmann::json& meta_head, const SceneDesc& scene, uint64_t seed,
+                     const CameraPath& camera) {
   // The frame list is spliced in where a marker stands, one entry at a time, with the
   // indentation dump(2) gives an array element of a top-level key.
   const std::string marker = "@@tofsim frame list@@";  // no scene value is written in place of it
@@ -297,7 +321,7 @@ void write_meta_file(const std::string& path, const nlohmann::json& meta_head, c
   const int frames = scene.sequence.frames;
   bool written = true;
   for (int i = 0; i < frames && written; ++i) {
-    const std::string entry = frame_meta(scene, i, seed).dump(2);
+    const std::string entry = frame_meta(scene, i, seed, camera).dump(2);
     chunk += i == 0 ? "\n    " : ",\n    ";
     for (char c : entry) {
       chunk += c;

@@ -119,7 +119,7 @@ void OutputDirectory::prepare() const {
 }
 
 void OutputDirectory::write_meta(const nlohmann::json& head, const SceneDesc& scene, uint64_t seed) const {
-  write_meta_file((fs::path(context_.root) / "meta.json").string(), head, scene, seed);
+  write_meta_file((fs::path(context_.root) / "meta.json").string(), head, scene, seed, context_.camera_to_world);
 }
 
 bool OutputDirectory::has_meta() const {

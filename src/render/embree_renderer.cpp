@@ -74,6 +74,7 @@ struct EmbreeRenderer::Impl {
                         "file's animation)",
                         object.object_id, time_s));
       const Eigen::Matrix3f normal_to_world = object_to_world.linear().inverse().transpose().cast<float>();
+      posed->instance_to_world.push_back(object_to_world);
       posed->instances.push_back({object.mesh, object.object_id, normal_to_world, object.reflectivity,
                                   object.material_id, object.surface, object.by_material});
       posed->all_lambertian &= object.surface.lambertian;
@@ -536,6 +537,10 @@ void store_samples(SampleFields fields, const EmbreePosedScene& scene, const RTC
     }
   if (fields.has(SampleField::material_id))
     std::memcpy(&out.material_id[at], lanes.material_id, sizeof lanes.material_id);
+  if (fields.has(SampleField::instance))
+    for (int k = 0; k < kPacket; ++k)
+      out.instance[at + size_t(k)] =
+          k < n && packet.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID ? int32_t(packet.hit.instID[0][k]) : -1;
   if (fields.has(SampleField::reflectivity)) store_floats(lanes.reflectivity, &out.reflectivity[at]);
 }
 

@@ -59,6 +59,7 @@ void SampleBuffer::resize(int samples, int light_count, SampleFields wanted) {
   size_if(object_id, wanted.has(SampleField::object_id), n);
   size_if(part_id, wanted.has(SampleField::part_id), n);
   size_if(material_id, wanted.has(SampleField::material_id), n);
+  size_if(instance, wanted.has(SampleField::instance), n);
   size_if(reflectivity, wanted.has(SampleField::reflectivity), n);
   const bool with_lights = wanted.has(SampleField::lights);
   size_if(light_distance_m, with_lights, nl);

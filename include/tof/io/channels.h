@@ -27,6 +27,9 @@ std::optional<ChannelInfo> describe_channel(const std::string& name);
 
 // What render_ground_truth makes, in its order (part_id is written only when asked for).
 const std::vector<std::string>& ground_truth_channels();
+// The flow ground truth (flow, scene_flow): written on request, made after the pipeline (no
+// stage reads them).
+const std::vector<std::string>& flow_channels();
 
 // The channel tables of docs/output.md (`tofsim channels --markdown`), and as plain text.
 std::string describe_channels_markdown();

@@ -15,6 +15,10 @@
 
 namespace tof {
 
+// The camera's pose at a time: 4 x 4 from the OpenCV camera frame (x right, y down, z forward)
+// to world coordinates.
+using CameraPath = std::function<Eigen::Matrix4d(double time_s)>;
+
 // Where and when a frame was taken, for formats whose files stand alone (EXR headers).
 struct FrameCamera {
   double start_time_s = 0;  // the frame's first exposure
@@ -32,6 +36,7 @@ struct ExportContext {
   // Optional (null: the files carry no camera): the frame's times and pose, the unit of the
   // phase and tap channels ("electrons" or "DN"), and the frame rate.
   std::function<FrameCamera(int frame_index)> camera_of;
+  CameraPath camera_to_world;  // at any time (meta.json's per-frame and per-exposure poses)
   std::string phase_unit = "electrons";
   double frame_rate_hz = 0;
   // The formats' options as given, "FORMAT.KEY=VALUE" (--format-option); checked against the

@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "tof/io/format.h"
 #include "tof/render/camera.h"
 #include "tof/scene/scene_desc.h"
 
@@ -20,6 +21,9 @@ struct RunInfo {
   std::map<std::string, std::string> format_options;
   // Every other file the run reads (Simulator::input_files): hashed into its identity.
   std::vector<std::string> input_files;
+  // The camera's path (Simulator::camera_to_world): each frame and exposure entry of meta.json
+  // then carries its pose. Empty: the entries carry none.
+  CameraPath camera_to_world;
 };
 
 // The resolved scene with every default filled in.
@@ -30,14 +34,17 @@ nlohmann::json scene_to_json(const SceneDesc& scene);
 nlohmann::json make_meta(const SceneDesc& scene, const Intrinsics& intrinsics, const RunInfo& run,
                          bool with_frames = true);
 
-// One entry of meta.json's `frames`.
-nlohmann::json frame_meta(const SceneDesc& scene, int frame_index, uint64_t seed);
+// One entry of meta.json's `frames`: its times, exposures and, with `camera`, the camera's
+// pose at gt_time_s and at each exposure's middle (and each temporal sample's, when there are
+// several).
+nlohmann::json frame_meta(const SceneDesc& scene, int frame_index, uint64_t seed, const CameraPath& camera = {});
 
 // Writes meta.json to `path` atomically, streaming the frame list so that memory stays
 // bounded for any sequence length; the bytes are those of make_meta(...).dump(2) + "\n".
 // `head` is make_meta(scene, intrinsics, run, false), built once per run (it hashes the model
 // files).
-void write_meta_file(const std::string& path, const nlohmann::json& head, const SceneDesc& scene, uint64_t seed);
+void write_meta_file(const std::string& path, const nlohmann::json& head, const SceneDesc& scene, uint64_t seed,
+                     const CameraPath& camera = {});
 
 // Reads a meta.json without its frame list (which may be long); throws RuntimeError when the
 // file cannot be read or parsed.

@@ -6,7 +6,7 @@
 #include <memory>
 #include <vector>
 
-#include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "tof/render/lens.h"
 #include "tof/render/light_profile.h"
@@ -39,6 +39,10 @@ struct LightPlacement {
 struct PosedScene {
   virtual ~PosedScene() = default;
   double time_s = 0;
+  // Each rigidly moving piece's pose at time_s (an object, or an animated part of its model),
+  // indexed as SampleBuffer::instance; the same pieces in the same order for every time, so
+  // that a hit point can be carried to another time (optical and scene flow).
+  std::vector<Eigen::Affine3d> instance_to_world;
 };
 
 struct View {

@@ -26,6 +26,7 @@ enum class SampleField : uint32_t {
   lights = 1u << 8,   // light_distance_m, light_cos and light_visible
   returns = 1u << 9,  // return_begin and returns: light beyond the direct Lambertian path
   part_id = 1u << 10,
+  instance = 1u << 11,  // the posed scene's instance hit (PosedScene::instance_to_world)
 };
 
 // One light path that reaches a sample's surface point x_0 (docs/physics.md, "Light
@@ -40,7 +41,7 @@ struct PathReturn {
 
 class SampleFields {
  public:
-  static SampleFields all() { return SampleFields(0x7FFu); }
+  static SampleFields all() { return SampleFields(0xFFFu); }
   static SampleFields none() { return SampleFields(0u); }
   // The field of a SampleBuffer member's name ("light_cos" -> lights); nothing for the
   // always-filled members and for names that are not SampleBuffer members.
@@ -99,6 +100,7 @@ struct SampleBuffer {
   std::vector<int32_t> object_id;     // -1 for no hit
   std::vector<int32_t> part_id;       // the model file's shape hit (Mesh::triangle_part); -1 for no hit
   std::vector<uint32_t> material_id;  // index into the object's mesh materials
+  std::vector<int32_t> instance;      // index into the posed scene's instance_to_world; -1 for no hit
   std::vector<float> reflectivity;    // NIR reflectivity at the hit
   // Per sample and illuminator, at [sample * lights + light]:
   std::vector<float> light_distance_m;  // |L - P|

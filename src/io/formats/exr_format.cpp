@@ -82,7 +82,7 @@ class Exr final : public OutputFormat {
       const Channel& channel = frame.channels.at(name);
       // An image per component would be one layer per bin for a transient: it is left out of
       // EXR (docs/output.md) and written as npy.
-      if (channel.components != 1 && channel.components != 3) continue;
+      if (channel.components < 1 || channel.components > 3) continue;
       const float* values = nullptr;
       if (channel.dtype == DType::f32) {
         values = channel.data<float>();

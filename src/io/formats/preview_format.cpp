@@ -2,7 +2,8 @@
 // OUTDIR/preview/<channel>/<frame>.png. Turbo over a fixed range where the unit gives one:
 // distances and depths over [0, c / (2 f)), reflectivity over [0, 1]; phase images over
 // [-m, m] with m their largest magnitude; other channels over their own [min, max]. Normals
-// as RGB = (n + 1) / 2, object ids as distinct colours, valid as white, black for nothing.
+// as RGB = (n + 1) / 2 (scene flow the same after scaling by its largest component), optical
+// flow as a colour wheel, object ids as distinct colours, valid as white, black for nothing.
 #include <algorithm>
 #include <cmath>
 
@@ -56,11 +57,38 @@ class Preview final : public OutputFormat {
     auto put = [&](size_t i, const std::array<float, 3>& c) {
       for (int k = 0; k < 3; ++k) rgb[3 * i + size_t(k)] = uint8_t(std::lround(c[size_t(k)] * 255.0f));
     };
-    if (channel.components == 3) {
+    if (channel.components == 2 || channel.components == 3) {
+      // Vectors: a unit normal as (n + 1) / 2; another vector (scene flow) scaled by its
+      // largest component first; optical flow as a colour wheel (hue: direction, brightness:
+      // length over the longest). Black where there is none (zero or NaN).
       const float* n = channel.data<float>();
+      const size_t k = size_t(channel.components);
+      auto finite_at = [&](size_t i) {
+        for (size_t c = 0; c < k; ++c)
+          if (!std::isfinite(n[k * i + c])) return false;
+        return true;
+      };
+      float largest = 0;
       for (size_t i = 0; i < pixels; ++i)
-        if (n[3 * i] != 0 || n[3 * i + 1] != 0 || n[3 * i + 2] != 0)
-          put(i, {(n[3 * i] + 1) / 2, (n[3 * i + 1] + 1) / 2, (n[3 * i + 2] + 1) / 2});
+        if (finite_at(i))
+          for (size_t c = 0; c < k; ++c)
+            largest = std::max(largest, k == 2 ? std::hypot(n[2 * i], n[2 * i + 1]) : std::fabs(n[k * i + c]));
+      const float scale = name == "gt_normal" ? 1.0f : largest > 0 ? 1.0f / largest : 0.0f;
+      for (size_t i = 0; i < pixels; ++i) {
+        if (!finite_at(i)) continue;
+        if (k == 2) {
+          const float length = std::hypot(n[2 * i], n[2 * i + 1]) * scale;
+          const float hue = (std::atan2(n[2 * i + 1], n[2 * i]) / float(M_PI) + 1.0f) * 3.0f;  // [0, 6]
+          std::array<float, 3> c;
+          for (int j = 0; j < 3; ++j) {  // hue -> a fully saturated colour
+            const float h = std::fmod(hue + 4.0f - 2.0f * float(j) + 6.0f, 6.0f);
+            c[size_t(j)] = std::clamp(std::fabs(h - 3.0f) - 1.0f, 0.0f, 1.0f) * length;
+          }
+          put(i, c);
+        } else if (n[3 * i] != 0 || n[3 * i + 1] != 0 || n[3 * i + 2] != 0) {
+          put(i, {(n[3 * i] * scale + 1) / 2, (n[3 * i + 1] * scale + 1) / 2, (n[3 * i + 2] * scale + 1) / 2});
+        }
+      }
       return rgb;
     }
     if (channel.dtype == DType::i32) {  // object ids: hues far apart, black for none
