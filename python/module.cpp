@@ -93,9 +93,14 @@ std::vector<Override> overrides_of(const py::object& overrides) {
   if (overrides.is_none()) return out;
   const py::dict dict = overrides.cast<py::dict>();
   for (const auto& [key, value] : dict)
-    if (value.is_none()) out.push_back(removal_of(key.cast<std::string>()));
+    if (value.is_none()) {
+      Override removal{key.cast<std::string>(), "", true, true};
+      if (removal.key.empty()) throw InputError("overrides: a key is a dotted path, not ''");
+      out.push_back(removal);
+    }
   for (const auto& [key, value] : dict)
-    if (!value.is_none()) out.push_back({key.cast<std::string>(), toml_value(value, key.cast<std::string>())});
+    if (!value.is_none())
+      out.push_back({key.cast<std::string>(), toml_value(value, key.cast<std::string>()), false, true});
   return out;
 }
 

@@ -314,8 +314,9 @@ position = [0.0, 0.0, -1.2]
         scene = self.write("room.toml", 'format = 1\n[[object]]\nfile = "room.wrl"\nposition = [0, 0, -3]\n')
         r = run("render", scene, "-o", os.path.join(self.dir, "out"), "-q")
         self.assertEqual(r.returncode, 0, r.stderr)
-        notes = [line for line in r.stderr.splitlines() if "note:" in line]
+        notes = [line for line in r.stderr.splitlines() if "not used" in line]
         self.assertEqual(len(notes), 2, r.stderr)
+        self.assertNotIn("note:", r.stderr)  # a warning, said once: "tofsim: warning: FILE: ..."
         self.assertTrue(any("1 camera not used ('viewpoint0')" in n for n in notes), notes)
         self.assertTrue(any("2 lights not used ('light0', 'light1')" in n for n in notes), notes)
         # A light taken by a [[light]] is no longer reported.
@@ -323,7 +324,7 @@ position = [0.0, 0.0, -1.2]
             f.write('[[light]]\nfrom_model = { object = "object0", name = "light1" }\n')
         r = run("render", scene, "-o", os.path.join(self.dir, "out2"), "-q")
         self.assertEqual(r.returncode, 0, r.stderr)
-        notes = [line for line in r.stderr.splitlines() if "note:" in line]
+        notes = [line for line in r.stderr.splitlines() if "not used" in line]
         self.assertTrue(any("1 light not used ('light0')" in n for n in notes), notes)
 
     def test_plane_depth_and_overrides(self):
@@ -614,6 +615,77 @@ position = [0.0, 0.0, -1.2]
         for word in ["--frames", "--threads", "--seed", "--set", "--channels", "--format", "--resume", "--quiet",
                      "npy", "exr", "png16", "ply", "preview"]:
             self.assertIn(word, r.stdout)
+
+
+class FirstContact(ScratchFolderTest):
+    """What a newcomer's mistakes get: the nearest valid name, the real TOML error, every error
+    of a file at once, messages that name the override as written; and the demo's story."""
+
+    def test_unknown_subcommands_and_options_get_the_nearest_name(self):
+        r = run("rendr", EXAMPLE)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("unknown subcommand 'rendr' (did you mean 'render'?)", r.stderr)
+        r = run("help", "render")
+        self.assertEqual(r.returncode, 0)
+        self.assertIn("--frames", r.stdout)
+        self.assertIn("did you mean 'validate'", run("help", "validat").stderr)
+        r = run("render", EXAMPLE, "-o", os.path.join(self.dir, "o"), "--thread", "2")
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("unknown option '--thread' for tofsim render (did you mean '--threads'?)", r.stderr)
+        self.assertFalse(os.path.exists(os.path.join(self.dir, "o")))
+
+    def test_override_mistakes_are_answered_in_the_overrides_terms(self):
+        scene = self.write("plane.toml", PLANE)
+        r = run("validate", scene, "--set", "sensor.fov=70")
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("--set sensor.fov=70: error: unknown key 'sensor.fov' (did you mean 'fov_deg'?)", r.stderr)
+        r = run("validate", scene, "--set", "object.wal.nir_reflectivity=0.3")
+        self.assertIn("object.wal matches no element (did you mean 'wall'?)", r.stderr)
+        r = run("validate", scene, "--set", "sensor.resolution=[640,480")
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("--set sensor.resolution=[640,480: error: the value is not TOML", r.stderr)
+        self.assertNotIn("got a string", r.stderr)
+        # A bare word is still a string.
+        self.assertEqual(run("validate", scene, "--set", "sensor.correlation=square").returncode, 0)
+
+    def test_a_file_with_several_mistakes_gets_them_all_in_file_order(self):
+        scene = self.write("bad.toml", PLANE.replace("fov_deg = 50.0", 'fov_deg = "wide"\nphases = 2.5')
+                           .replace("nir_reflectivity = 0.5", "nir_reflectivity = 0.5\nbogus = 1"))
+        r = run("validate", scene)
+        self.assertEqual(r.returncode, 2)
+        lines = [l for l in r.stderr.splitlines() if ": error: " in l]
+        self.assertEqual(len(lines), 3, r.stderr)
+        self.assertRegex(lines[0], r"bad.toml:4:11: error: sensor.fov_deg must be a number, got a string")
+        self.assertRegex(lines[1], r"bad.toml:5:10: error: sensor.phases must be an integer")
+        self.assertRegex(lines[2], r"bad.toml:\d+:1: error: unknown key 'object.0.bogus'")
+
+    def test_notes_are_warnings_without_a_second_prefix(self):
+        scene = self.write("keys.toml", PLANE + "[camera]\nposition = [0.0, 0.0, 1.0]\nkeys = [ { time_s = 0.0, "
+                           "position = [0.0, 0.0, 0.0] } ]\n")
+        r = run("validate", scene)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("tofsim: warning: " + scene + ":", r.stderr)
+        self.assertNotIn("note:", r.stderr)
+
+    def test_the_demo_says_what_it_does_and_sums_up(self):
+        out = os.path.join(self.dir, "demo")
+        r = subprocess.run([os.path.join(SOURCE, "scripts", "demo.sh"), out], capture_output=True, text=True,
+                           env={**os.environ, "TOFSIM": TOFSIM})
+        self.assertEqual(r.returncode, 0, r.stderr)
+        steps = [l for l in r.stdout.splitlines() if l.startswith("demo: [")]
+        self.assertGreaterEqual(len(steps), 3)
+        for line in steps:
+            self.assertRegex(line, r"^demo: \[ *\d+s\] ")
+        # The summary's figures are the files' own.
+        with open(os.path.join(out, "meta.json")) as f:
+            meta = json.load(f)
+        self.assertIn(f"{len(meta['frames'])} frame(s) of {meta['width']}x{meta['height']} pixels", r.stdout)
+        gt = np.load(os.path.join(out, "gt_distance", "000000.npy"))
+        self.assertRegex(r.stdout, rf"gt_distance +frame 0: +{gt[gt > 0].min():.4g} \.\. +{gt.max():.4g} m")
+        valid = np.load(os.path.join(out, "valid", "000000.npy"))
+        self.assertIn(f"valid pixels: {valid.mean() * 100:.1f} %", r.stdout)
+        self.assertIn("Look next:", r.stdout)
+        self.assertTrue(os.path.isfile(os.path.join(out, "preview", "distance", "000000.png")))
 
 
 if __name__ == "__main__":

@@ -7,8 +7,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <string>
 
+#include "test_util.h"
 #include "tof/io/meta.h"
 #include "tof/simulator.h"
 
@@ -199,6 +202,14 @@ TEST(CameraPoses, MetaCarriesTheInterpolatedPosePerFrameAndExposure) {
       EXPECT_NEAR(e["camera_to_world"][0][3].get<double>(), middle, 1e-12);
     }
   }
+  // The file tofsim writes holds the same, streamed frame by frame.
+  const test::TempDir dir;
+  const std::string path = dir.path() + "/meta.json";
+  write_meta_file(path, make_meta(sim.desc(), sim.intrinsics(), run, false), sim.desc(), 0, run.camera_to_world);
+  std::ifstream in(path, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(bytes, meta_text(meta));
+  EXPECT_THAT(bytes, ::testing::HasSubstr("\"camera_to_world\": [[1.0, "));  // a matrix on one line
   // The exposures of a frame are taken at different times: their poses differ.
   EXPECT_NE(meta["frames"][0]["exposures"][0]["camera_to_world"][0][3],
             meta["frames"][0]["exposures"][3]["camera_to_world"][0][3]);

@@ -338,7 +338,7 @@ TEST(SceneDesc, PipelineEntriesAreAddressedByIndexNameOrTheirOneStage) {
   EXPECT_THAT(error_of(scene, {parse_override("pipeline.expression.output=x")}),
               HasSubstr("pipeline.expression is ambiguous: 2 entries run that stage"));
   EXPECT_THAT(error_of(scene, {parse_override("pipeline.adc.bits=10")}),
-              HasSubstr("pipeline.adc matches no element (use an index from 0 or a name, or a stage's name)"));
+              HasSubstr("pipeline.adc matches no element (use an index from 0 .. 2 or a name, or a stage's name: "));
 }
 
 // meta.json says what a schedule really is, and which [sensor] keys it makes moot.
@@ -725,6 +725,14 @@ TEST(SceneKeys, EveryListedKeyIsOneTheReaderKnows) {
         error = e.what();
       }
       EXPECT_THAT(error, ::testing::Not(HasSubstr("unknown key"))) << key;
+      // A value of any other type is an error the reader goes on after (it reports every
+      // error of a file), never a crash or another exception.
+      for (const char* value : {"\"x\"", "[1.0]", "true", "{ a = 1 }", "-1", "[]"}) {
+        try {
+          parse(scene, {parse_override(key + "=" + value)});
+        } catch (const InputError&) {
+        }
+      }
     }
   };
   check("sensor", names_in(sensor_keys()), false);

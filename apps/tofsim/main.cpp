@@ -251,6 +251,54 @@ int run_calibrate(const Options& o, const CalibrateArgs& a) {
   return kExitOk;
 }
 
+// The words CLI11 answers unhelpfully, answered first with the nearest valid name: an unknown
+// subcommand (CLI11: "A subcommand is required"), `tofsim help [SUBCOMMAND]` (CLI11: the
+// subcommand's missing arguments) and an unknown option (CLI11: "arguments were not
+// expected"). Returns the exit status when it answered, nothing to go on parsing.
+std::optional<int> answer_unknown_words(CLI::App& app, int argc, char** argv) {
+  if (argc < 2 || argv[1][0] == '-') return std::nullopt;  // top-level options: CLI11's own
+  std::vector<std::string> subcommands;
+  for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) subcommands.push_back(sub->get_name());
+  auto find = [&](const std::string& name) -> CLI::App* {
+    return std::find(subcommands.begin(), subcommands.end(), name) == subcommands.end() ? nullptr
+                                                                                        : app.get_subcommand(name);
+  };
+  auto unknown_subcommand = [&](const std::string& name) {
+    std::fprintf(stderr, "error: unknown subcommand '%s'%s; the subcommands are %s (tofsim --help)\n", name.c_str(),
+                 tof::did_you_mean(name, subcommands).c_str(), fmt::format("{}", fmt::join(subcommands, ", ")).c_str());
+    return kExitBadInput;
+  };
+  const std::string first = argv[1];
+  if (first == "help") {
+    if (argc < 3) {
+      std::fputs(app.help().c_str(), stdout);
+      return kExitOk;
+    }
+    CLI::App* sub = find(argv[2]);
+    if (!sub) return unknown_subcommand(argv[2]);
+    std::fputs(sub->help().c_str(), stdout);
+    return kExitOk;
+  }
+  CLI::App* sub = find(first);
+  if (!sub) return unknown_subcommand(first);
+  std::vector<std::string> options = {"--help", "-h"};
+  for (const CLI::Option* option : sub->get_options()) {
+    for (const std::string& name : option->get_lnames()) options.push_back("--" + name);
+    for (const std::string& name : option->get_snames()) options.push_back("-" + name);
+  }
+  for (int i = 2; i < argc; ++i) {
+    const std::string word = argv[i];
+    if (word == "--") break;  // positional from here on
+    if (word.rfind("--", 0) != 0) continue;
+    const std::string name = word.substr(0, word.find('='));
+    if (std::find(options.begin(), options.end(), name) != options.end()) continue;
+    std::fprintf(stderr, "error: unknown option '%s' for tofsim %s%s (tofsim %s --help lists them)\n", name.c_str(),
+                 first.c_str(), tof::did_you_mean(name, options).c_str(), first.c_str());
+    return kExitBadInput;
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -396,6 +444,7 @@ int main(int argc, char** argv) {
   calibrate->add_flag("--json", cal.json, "print {\"fitted\": {...}, \"rows\": [...]} on stdout");
   calibrate->add_option("--seed", o.seed, "seed of every random process (default 0)")->check(seed_check);
 
+  if (const std::optional<int> answered = answer_unknown_words(app, argc, argv)) return *answered;
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

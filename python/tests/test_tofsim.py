@@ -3,6 +3,7 @@
 Run by ctest with PYTHONPATH=build/python and TOFSIM=build/tofsim (Debian's /usr/bin/python3).
 """
 import gc
+import json
 import os
 import pydoc
 import subprocess
@@ -71,6 +72,36 @@ class Module(unittest.TestCase):
         del frame
         gc.collect()
         np.testing.assert_array_equal(distance, copy)
+
+    def test_render_and_meta_give_the_same_camera_poses_and_the_flow(self):
+        # The camera slides along x at 1 m/s while looking along -z: its poses are known.
+        path = self.scene(tables="""[camera]
+keys = [ { time_s = 0.0, position = [0.0, 0.0, 0.0], look_at = [0.0, 0.0, -1.0] },
+         { time_s = 1.0, position = [1.0, 0.0, 0.0], look_at = [1.0, 0.0, -1.0] } ]
+""")
+        sim = tofsim.Simulator(path)
+        meta = sim.meta
+        for k in (0, 4):
+            frame = sim.render(k)
+            entry = meta["frames"][k]
+            np.testing.assert_array_equal(frame["camera_to_world"], np.array(entry["camera_to_world"]))
+            self.assertEqual(frame["exposure_camera_to_world"].shape, (4, 4, 4))
+            for i, e in enumerate(entry["exposures"]):
+                np.testing.assert_array_equal(frame["exposure_camera_to_world"][i], np.array(e["camera_to_world"]))
+            # OpenCV frame: x right = world x, y down = world -y, z forward = world -z.
+            np.testing.assert_allclose(frame["camera_to_world"],
+                                       [[1, 0, 0, entry["gt_time_s"]], [0, -1, 0, 0], [0, 0, -1, 0], [0, 0, 0, 1]],
+                                       atol=1e-12)
+            # The wall slides left in the image by fx * step / depth.
+            step = (meta["frames"][k + 1]["gt_time_s"] if k + 1 < 5 else entry["gt_time_s"] + 1 / 30.0) \
+                - entry["gt_time_s"]
+            self.assertEqual(frame["flow"].shape, (24, 32, 2))
+            np.testing.assert_allclose(frame["flow"][..., 0], -meta["fx"] * step / frame["gt_depth"], rtol=1e-3)
+            np.testing.assert_allclose(frame["scene_flow"][..., 0], -step, rtol=1e-4)
+        written = os.path.join(self.dir, "out")
+        sim.write_meta(written)
+        with open(os.path.join(written, "meta.json")) as f:
+            self.assertEqual(json.load(f)["frames"], meta["frames"])
 
     def test_multipath_transient_is_h_w_bins_and_matches_the_command_line(self):
         path = self.scene(tables="""[[object]]
@@ -170,10 +201,15 @@ bin_m = 0.1
             f.write(text.replace("fov_deg", "fov_dge"))
         with self.assertRaisesRegex(tofsim.SceneError, r"bad.toml:5:1: error: unknown key 'sensor.fov_dge'"):
             tofsim.Simulator(bad)
-        with self.assertRaisesRegex(tofsim.SceneError, r"--set sensor.phases=2: error"):
+        # An override's errors name it as Python wrote it.
+        with self.assertRaisesRegex(tofsim.SceneError, r"^overrides\['sensor.phases'\]=2: error"):
             tofsim.Simulator(self.scene(), overrides={"sensor.phases": 2})
-        with self.assertRaisesRegex(tofsim.SceneError, "frame 9 is outside the sequence"):
+        with self.assertRaisesRegex(tofsim.SceneError, r"^overrides\['sensor.fx'\]=30.0: error: .*together"):
+            tofsim.Simulator(self.scene(), overrides={"sensor.fov_deg": None, "sensor.fx": 30.0})
+        with self.assertRaisesRegex(IndexError, "frame 9 is outside the sequence"):
             tofsim.Simulator(self.scene()).render(9)
+        with self.assertRaises(IndexError):
+            tofsim.Simulator(self.scene()).render(-1)
 
     def test_hostile_override_values_are_scene_errors(self):
         # Each crashed the interpreter (unbounded recursion) or escaped as another exception.
@@ -242,7 +278,7 @@ bin_m = 0.1
         # None removes a key (like --unset), before the other overrides.
         sim = tofsim.Simulator(self.scene(), overrides={"sensor.fx": 20.0, "sensor.fy": 20.0, "sensor.fov_deg": None})
         self.assertEqual(sim.meta["fx"], 20.0)
-        with self.assertRaisesRegex(tofsim.SceneError, r"--unset sensor.fovdeg: error: the scene has no sensor.fovdeg"):
+        with self.assertRaisesRegex(tofsim.SceneError, r"overrides\['sensor.fovdeg'\]=None: error: the scene has no sensor.fovdeg"):
             tofsim.Simulator(self.scene(), overrides={"sensor.fovdeg": None})
 
     def test_a_frame_too_large_for_the_memory_is_a_scene_error(self):

@@ -21,11 +21,21 @@ int edit_distance(std::string_view a, std::string_view b) {
 }
 
 std::string closest_match(std::string_view word, const std::vector<std::string>& candidates) {
+  const std::string lowered = to_lower(word);
+  // A name without its unit or qualifier (fov for fov_deg, power for power_w) means the one
+  // that starts with it (the shortest, when several do), before any typo of another name.
+  std::string prefixed;
+  for (const auto& candidate : candidates) {
+    const std::string c = to_lower(candidate);
+    if (c.size() > lowered.size() && c.rfind(lowered, 0) == 0 && c[lowered.size()] == '_' &&
+        (prefixed.empty() || candidate.size() < prefixed.size()))
+      prefixed = candidate;
+  }
+  if (!lowered.empty() && !prefixed.empty()) return prefixed;
   // A typo changes a few characters; allow about a third of the word, at least two.
   const int limit = std::max(2, static_cast<int>(word.size()) / 3);
   std::string best;
   int best_distance = limit + 1;
-  const std::string lowered = to_lower(word);
   for (const auto& candidate : candidates) {
     int d = edit_distance(lowered, to_lower(candidate));
     if (d < best_distance) {

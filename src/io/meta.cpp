@@ -203,6 +203,49 @@ json scene_to_json(const SceneDesc& d) {
 
 namespace {
 
+// A list of scalars, or of lists of scalars (a matrix's rows): written on one line.
+bool is_flat(const json& j) {
+  if (!j.is_array()) return !j.is_object();
+  for (const json& e : j)
+    if (e.is_object() || (e.is_array() && std::any_of(e.begin(), e.end(), [](const json& x) {
+                            return x.is_structured();
+                          })))
+      return false;
+  return true;
+}
+
+void append_text(const json& j, int indent, std::string& out) {
+  const std::string inner(size_t(indent) + 2, ' ');
+  if (j.is_object() && !j.empty()) {
+    out += "{";
+    bool first = true;
+    for (const auto& [key, value] : j.items()) {
+      out += first ? "\n" : ",\n";
+      first = false;
+      out += inner + json(key).dump() + ": ";
+      append_text(value, indent + 2, out);
+    }
+    out += "\n" + std::string(size_t(indent), ' ') + "}";
+  } else if (j.is_array() && !j.empty() && !is_flat(j)) {
+    out += "[";
+    for (size_t i = 0; i < j.size(); ++i) {
+      out += i ? ",\n" : "\n";
+      out += inner;
+      append_text(j[i], indent + 2, out);
+    }
+    out += "\n" + std::string(size_t(indent), ' ') + "]";
+  } else if (j.is_array()) {
+    out += "[";
+    for (size_t i = 0; i < j.size(); ++i) {
+      if (i) out += ", ";
+      append_text(j[i], indent, out);
+    }
+    out += "]";
+  } else {
+    out += j.dump();
+  }
+}
+
 // A 4 x 4 matrix as a list of its rows.
 json rows_of(const Eigen::Matrix4d& m) {
   json rows = json::array();
@@ -301,14 +344,20 @@ json make_meta(const SceneDesc& scene, const Intrinsics& k, const RunInfo& run, 
   return meta;
 }
 
+std::string meta_text(const json& meta) {
+  std::string out;
+  append_text(meta, 0, out);
+  return out + "\n";
+}
+
 void write_meta_file(const std::string& path, const nlohmann::json& meta_head, const SceneDesc& scene, uint64_t seed,
                      const CameraPath& camera) {
   // The frame list is spliced in where a marker stands, one entry at a time, with the
-  // indentation dump(2) gives an array element of a top-level key.
+  // indentation meta_text gives an array element of a top-level key.
   const std::string marker = "@@tofsim frame list@@";  // no scene value is written in place of it
   json head = meta_head;
   head["frames"] = marker;
-  const std::string text = head.dump(2) + "\n";
+  const std::string text = meta_text(head);
   const std::string key = "\n  \"frames\": ";  // a top-level key: the only one indented by two
   const size_t found = text.find(key + "\"" + marker + "\"");
   if (found == std::string::npos) throw std::logic_error("meta.json: frame marker lost");
@@ -321,7 +370,8 @@ void write_meta_file(const std::string& path, const nlohmann::json& meta_head, c
   const int frames = scene.sequence.frames;
   bool written = true;
   for (int i = 0; i < frames && written; ++i) {
-    const std::string entry = frame_meta(scene, i, seed, camera).dump(2);
+    std::string entry = meta_text(frame_meta(scene, i, seed, camera));
+    entry.pop_back();  // its newline
     chunk += i == 0 ? "\n    " : ",\n    ";
     for (char c : entry) {
       chunk += c;

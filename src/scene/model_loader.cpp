@@ -54,7 +54,7 @@ namespace {
 
 // Prints what the file holds that tofsim does not use, once per load: nothing is dropped silently.
 Model with_notes_printed(const std::string& path, Model model) {
-  for (const std::string& note : model.notes) spdlog::warn("{}: note: {}", path, note);
+  for (const std::string& note : model.notes) spdlog::warn("{}: {}", path, note);
   return model;
 }
 

@@ -2,12 +2,14 @@
 #include <algorithm>
 #include <cctype>
 #include <sstream>
+#include <string_view>
 #include <vector>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
 #include "tof/core/error.h"
+#include "tof/core/text.h"
 #include "scene_text.h"
 
 namespace tof {
@@ -35,6 +37,13 @@ std::vector<std::string> split(const std::string& s, char sep) {
   return parts;
 }
 
+// A value TOML cannot read that is still meant as text: words, paths, a phrase (`square`,
+// `models/a.obj`, `not a spec`), but nothing with TOML's brackets, quotes or commas, which
+// mean a list, table or string that is written wrong (`[640,480`).
+bool is_plain_text(const std::string& value) {
+  return !value.empty() && value.find_first_of("[]{}\"',") == std::string::npos;
+}
+
 // The scene's arrays of tables ([[light]], [[object]], ...), addressed by index or name.
 bool is_table_array(const std::string& key) {
   return key == "light" || key == "object" || key == "exposure" || key == "pipeline";
@@ -51,9 +60,14 @@ void apply_override(toml::table& root, const Override& o) {
   if (!o.remove) {
     try {
       parsed = toml::parse("v = " + o.value, origin);
-    } catch (const toml::parse_error&) {
-      // A bare word such as `square` is a string, parsed as one so that it keeps its origin
-      // (an error about it then says which --set it came from).
+    } catch (const toml::parse_error& e) {
+      // Plain text such as `square` (or a path) is a string, parsed as one so that it keeps
+      // its origin (an error about it then says which --set it came from). Anything else that
+      // TOML cannot read (an unclosed list, a stray quote) is said as TOML says it.
+      if (!is_plain_text(o.value))
+        throw InputError(SourceLoc{origin}, fmt::format("the value is not TOML: {} (text with brackets, quotes "
+                                                        "or commas needs quotes: KEY='\"text\"')",
+                                                        e.description()));
       std::string quoted = "\"";
       for (char c : o.value) {
         if (c == '"' || c == '\\') quoted += '\\';
@@ -124,10 +138,22 @@ void apply_override(toml::table& root, const Override& o) {
                                    "or use an index from 0)",
                                    selector, by_stage.size()));
     if (!element && by_stage.size() == 1) element = by_stage[0];
-    if (!element)
+    if (!element) {
+      std::vector<std::string> names;  // what the element could be called
+      for (size_t k = 0; k < arr->size(); ++k)
+        if (auto t = arr->get(k)->as_table()) {
+          if (auto name = t->get("name"); name && name->is_string()) names.push_back(name->value_or(std::string()));
+          if (auto stage = t->get("stage"); stage && stage->is_string() && parts[i - 1] == "pipeline")
+            names.push_back(stage->value_or(std::string()));
+        }
+      std::sort(names.begin(), names.end());
+      names.erase(std::unique(names.begin(), names.end()), names.end());
+      const std::string hint = is_index ? "" : did_you_mean(selector, names);
       throw InputError(SourceLoc{origin},
-                       fmt::format("{}.{} matches no element (use an index from 0 or a name{})", parts[i - 1], selector,
-                                   parts[i - 1] == "pipeline" ? ", or a stage's name" : ""));
+                       fmt::format("{}.{} matches no element{} (use an index from 0 .. {} or a name{}{})", parts[i - 1],
+                                   selector, hint, arr->size() - 1, parts[i - 1] == "pipeline" ? ", or a stage's name" : "",
+                                   names.empty() ? "" : fmt::format(": {}", fmt::join(names, ", "))));
+    }
     table = element;
   }
   if (o.remove) {

@@ -339,10 +339,10 @@ void note_cameras_and_lights_not_taken(const Scene& scene, const std::set<const 
     };
     if (!cameras.empty())
       spdlog::warn(
-          "{}: note: {} camera{} not used ({}): [camera] from_model = {{ object = \"{}\", name = ... }} takes one",
+          "{}: {} camera{} not used ({}): [camera] from_model = {{ object = \"{}\", name = ... }} takes one",
           file, cameras.size(), cameras.size() == 1 ? "" : "s", listed(cameras), scene.desc.objects[i].name);
     if (!lights.empty())
-      spdlog::warn("{}: note: {} light{} not used ({}): a [[light]] with from_model = {{ object = \"{}\" }} takes them",
+      spdlog::warn("{}: {} light{} not used ({}): a [[light]] with from_model = {{ object = \"{}\" }} takes them",
                    file, lights.size(), lights.size() == 1 ? "" : "s", listed(lights), scene.desc.objects[i].name);
   }
 }

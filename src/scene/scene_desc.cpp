@@ -139,8 +139,8 @@ void check_not_replaced_by_keys(TableReader& r, const char* key, const std::vect
       "{} has no effect: each of the {} key{} in {} sets its own {}; edit a key's ({}.K.{}, K from 0), or "
       "remove the keys",
       r.path(key), keys.size(), keys.size() == 1 ? "" : "s", r.path("keys"), key, r.path("keys"), key);
-  if (where.file.rfind("--set ", 0) == 0) throw InputError(where, message);
-  spdlog::warn("{}: note: {}", where.str(), message);
+  if (where.is_override()) throw InputError(where, message);
+  spdlog::warn("{}: {}", where.str(), message);
 }
 
 // The [sensor] keys that describe the optics: a scene that gives any of them replaces all of
@@ -591,7 +591,7 @@ void read_camera(TableReader& r, CameraDesc& c, std::map<std::string, SourceLoc>
   // The error points at whichever of the three keys came from --set, as that is the one to mend.
   SourceLoc view_loc = r.loc("look_at");
   for (const char* key : {"position", "look_at", "up"})
-    if (r.has(key) && r.loc(key).file.rfind("--set ", 0) == 0) view_loc = r.loc(key);
+    if (r.has(key) && r.loc(key).is_override()) view_loc = r.loc(key);
   if (!c.orientation) check_view(c.position, c.look_at, c.up, view_loc, "camera");
   for (size_t i = 0; i < c.keys.size(); ++i) {
     const PoseKey& k = c.keys[i];
@@ -879,7 +879,7 @@ void for_each_table(TableReader& root, const std::string& key, Fn&& fn) {
   }
 }
 
-SceneDesc read_scene(toml::table& root, const std::string& path, const std::vector<Override>& overrides) {
+SceneDesc read_scene_tables(toml::table& root, const std::string& path, const std::vector<Override>& overrides) {
   SceneDesc scene;
   scene.path = path;
   scene.directory = fs::path(path).parent_path().string();
@@ -1020,6 +1020,20 @@ SceneDesc read_scene(toml::table& root, const std::string& path, const std::vect
   if (auto p = r.optional_table("parameters")) read_parameters(*p, scene);
   r.finish();
   return scene;
+}
+
+// Every error one pass over the file can find: the readers record those they can go on after
+// (a key's type or range, unknown keys); one that stops the pass comes last.
+SceneDesc read_scene(toml::table& root, const std::string& path, const std::vector<Override>& overrides) {
+  ErrorCollector errors;
+  std::optional<SceneDesc> scene;
+  try {
+    scene = read_scene_tables(root, path, overrides);
+  } catch (const InputError& e) {
+    errors.add(e);
+  }
+  errors.throw_if_any();
+  return std::move(*scene);
 }
 
 SceneDesc parse_toml(std::string_view text, const std::string& path, const std::vector<Override>& overrides) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 #include <fmt/format.h>
 
@@ -12,8 +13,8 @@ namespace tof {
 SourceLoc loc_of(const toml::source_region& region) {
   SourceLoc loc;
   if (region.path) loc.file = *region.path;
-  // Overrides from the command line have no useful line: print them as "--set K=V".
-  bool from_command_line = loc.file.rfind("--set", 0) == 0;
+  // Overrides have no useful line: print them as the user wrote them ("--set K=V").
+  const bool from_command_line = loc.is_override();
   loc.line = from_command_line ? 0 : static_cast<int>(region.begin.line);
   loc.column = from_command_line ? 0 : static_cast<int>(region.begin.column);
   return loc;
@@ -69,6 +70,77 @@ double require_finite(double v, const SourceLoc& loc, const std::string& key) {
   return v;
 }
 
+namespace {
+thread_local ErrorCollector* active_collector = nullptr;
+}  // namespace
+
+ErrorCollector::ErrorCollector() : previous_(active_collector) { active_collector = this; }
+
+ErrorCollector::~ErrorCollector() { active_collector = previous_; }
+
+bool ErrorCollector::record(const InputError& error) {
+  if (!active_collector) return false;
+  if (active_collector->errors_.size() < kMaxErrors) active_collector->errors_.push_back(error);
+  return true;
+}
+
+void ErrorCollector::add(const InputError& error) {
+  if (errors_.size() < kMaxErrors) errors_.push_back(error);
+}
+
+void ErrorCollector::throw_if_any() const {
+  if (errors_.empty()) return;
+  // In the order of the file (overrides first: their origin has no line), as a reader reads.
+  std::vector<const InputError*> sorted;
+  for (const InputError& e : errors_) sorted.push_back(&e);
+  std::stable_sort(sorted.begin(), sorted.end(), [](const InputError* a, const InputError* b) {
+    return std::tie(a->loc().line, a->loc().column) < std::tie(b->loc().line, b->loc().column);
+  });
+  std::string message = sorted[0]->message();
+  for (size_t i = 1; i < sorted.size(); ++i) message += std::string("\n") + sorted[i]->what();
+  if (errors_.size() == kMaxErrors) message += "\n(and maybe more: the first " + std::to_string(kMaxErrors) + " are shown)";
+  throw InputError(sorted[0]->loc(), message);
+}
+
+template <class T, class Read>
+T TableReader::recovering(T fallback, Read&& read) {
+  try {
+    return read();
+  } catch (const InputError& e) {
+    if (!ErrorCollector::record(e)) throw;
+    return fallback;
+  }
+}
+
+std::optional<double> TableReader::optional_number(const std::string& key, Range range) {
+  return recovering<std::optional<double>>(std::nullopt, [&] { return optional_number_or_throw(key, range); });
+}
+
+long long TableReader::integer(const std::string& key, long long fallback, long long min, long long max) {
+  return recovering<long long>(fallback, [&] { return integer_or_throw(key, fallback, min, max); });
+}
+
+std::optional<bool> TableReader::optional_boolean(const std::string& key) {
+  return recovering<std::optional<bool>>(std::nullopt, [&] { return optional_boolean_or_throw(key); });
+}
+
+std::optional<std::string> TableReader::optional_string(const std::string& key,
+                                                        const std::vector<std::string>& allowed) {
+  return recovering<std::optional<std::string>>(std::nullopt,
+                                                [&] { return optional_string_or_throw(key, allowed); });
+}
+
+std::optional<std::vector<double>> TableReader::optional_numbers(const std::string& key, size_t count, Range range) {
+  return recovering<std::optional<std::vector<double>>>(std::nullopt,
+                                                        [&] { return optional_numbers_or_throw(key, count, range); });
+}
+
+std::optional<std::vector<long long>> TableReader::optional_integers(const std::string& key, size_t count,
+                                                                     long long min, long long max) {
+  return recovering<std::optional<std::vector<long long>>>(
+      std::nullopt, [&] { return optional_integers_or_throw(key, count, min, max); });
+}
+
 TableReader::TableReader(const toml::table& table, std::string prefix, SourceLoc table_loc,
                          std::map<std::string, SourceLoc>& locations)
     : table_(table), prefix_(std::move(prefix)), table_loc_(std::move(table_loc)), locations_(locations) {}
@@ -109,13 +181,13 @@ double TableReader::number(const std::string& key, double fallback, Range range)
   return v ? *v : fallback;
 }
 
-std::optional<double> TableReader::optional_number(const std::string& key, Range range) {
+std::optional<double> TableReader::optional_number_or_throw(const std::string& key, Range range) {
   const toml::node* n = node(key);
   if (!n) return std::nullopt;
   return as_number(*n, key, range);
 }
 
-long long TableReader::integer(const std::string& key, long long fallback, long long min, long long max) {
+long long TableReader::integer_or_throw(const std::string& key, long long fallback, long long min, long long max) {
   const toml::node* n = node(key);
   if (!n) return fallback;
   long long v = 0;
@@ -139,7 +211,7 @@ bool TableReader::boolean(const std::string& key, bool fallback) {
   return v ? *v : fallback;
 }
 
-std::optional<bool> TableReader::optional_boolean(const std::string& key) {
+std::optional<bool> TableReader::optional_boolean_or_throw(const std::string& key) {
   const toml::node* n = node(key);
   if (!n) return std::nullopt;
   auto b = n->as_boolean();
@@ -149,11 +221,13 @@ std::optional<bool> TableReader::optional_boolean(const std::string& key) {
 
 std::string TableReader::string(const std::string& key, const std::string& fallback,
                                 const std::vector<std::string>& allowed) {
-  auto v = optional_string(key, allowed);
+  // A fallback that is no allowed value means the caller needs one of them: nothing to go on with.
+  const bool can_go_on = allowed.empty() || std::find(allowed.begin(), allowed.end(), fallback) != allowed.end();
+  auto v = can_go_on ? optional_string(key, allowed) : optional_string_or_throw(key, allowed);
   return v ? *v : fallback;
 }
 
-std::optional<std::string> TableReader::optional_string(const std::string& key,
+std::optional<std::string> TableReader::optional_string_or_throw(const std::string& key,
                                                         const std::vector<std::string>& allowed) {
   const toml::node* n = node(key);
   if (!n) return std::nullopt;
@@ -170,12 +244,12 @@ std::optional<std::string> TableReader::optional_string(const std::string& key,
 }
 
 std::vector<double> TableReader::numbers(const std::string& key, size_t count, Range range) {
-  auto v = optional_numbers(key, count, range);
+  auto v = optional_numbers_or_throw(key, count, range);
   if (!v) throw InputError(table_loc_, fmt::format("{} is required", path(key)));
   return *v;
 }
 
-std::optional<std::vector<double>> TableReader::optional_numbers(const std::string& key, size_t count, Range range) {
+std::optional<std::vector<double>> TableReader::optional_numbers_or_throw(const std::string& key, size_t count, Range range) {
   const toml::node* n = node(key);
   if (!n) return std::nullopt;
   auto a = n->as_array();
@@ -195,7 +269,7 @@ std::optional<std::vector<double>> TableReader::optional_numbers(const std::stri
   return out;
 }
 
-std::optional<std::vector<long long>> TableReader::optional_integers(const std::string& key, size_t count,
+std::optional<std::vector<long long>> TableReader::optional_integers_or_throw(const std::string& key, size_t count,
                                                                      long long min, long long max) {
   const toml::node* n = node(key);
   if (!n) return std::nullopt;
@@ -250,7 +324,8 @@ void TableReader::finish() const {
     std::string key(k.str());
     if (std::find(known_.begin(), known_.end(), key) != known_.end()) continue;
     SourceLoc where = k.source().path ? loc_of(k.source()) : first_origin(v);
-    throw InputError(where, fmt::format("unknown key '{}'{}", path(key), did_you_mean(key, known_)));
+    const InputError error(where, fmt::format("unknown key '{}'{}", path(key), did_you_mean(key, known_)));
+    if (!ErrorCollector::record(error)) throw error;  // else every unknown key of the table is said
   }
 }
 

@@ -1,6 +1,6 @@
 #pragma once
 // Reads one TOML table with every key tracked: each accessor marks its key as known, and
-// finish() reports the first key nobody asked for, with a did-you-mean hint (pbrt's and
+// finish() reports the keys nobody asked for, with a did-you-mean hint (pbrt's and
 // Mitsuba's rule: an unused parameter is a mistake, not something to ignore).
 #include <map>
 #include <optional>
@@ -33,6 +33,30 @@ struct Range {
   std::string describe() const;
 };
 
+// The errors of one pass over a scene, so that a file with several mistakes gets them all at
+// once. While one is alive on a thread, a TableReader that finds a key of the wrong type or
+// out of range records the error and goes on as if the key were not given; unknown keys are
+// all recorded. Errors that leave nothing to go on with are still thrown (the pass's caller
+// adds them).
+class ErrorCollector {
+ public:
+  static constexpr size_t kMaxErrors = 20;
+  ErrorCollector();
+  ~ErrorCollector();
+  ErrorCollector(const ErrorCollector&) = delete;
+  ErrorCollector& operator=(const ErrorCollector&) = delete;
+  // Records `error` with the collector active on this thread; false when there is none.
+  static bool record(const InputError& error);
+  void add(const InputError& error);
+  // One InputError for all of them (the first's location and message, then one line each),
+  // when there are any.
+  void throw_if_any() const;
+
+ private:
+  std::vector<InputError> errors_;
+  ErrorCollector* previous_;
+};
+
 class TableReader {
  public:
   // `prefix` is the dotted path of this table ("sensor", "object.3"); `locations` collects
@@ -62,7 +86,7 @@ class TableReader {
   // Declares keys that are valid but read elsewhere.
   void accept(const std::string& key);
 
-  // Throws on the first key that was never asked for.
+  // Throws on the first key that was never asked for (with an ErrorCollector: records each).
   void finish() const;
 
   std::string path(const std::string& key) const;
@@ -73,6 +97,17 @@ class TableReader {
 
  private:
   double as_number(const toml::node& n, const std::string& key, Range range);
+  // The accessors' checks, throwing; the public accessors record their errors instead when an
+  // ErrorCollector is active.
+  template <class T, class Read>
+  T recovering(T fallback, Read&& read);
+  std::optional<double> optional_number_or_throw(const std::string& key, Range range);
+  long long integer_or_throw(const std::string& key, long long fallback, long long min, long long max);
+  std::optional<bool> optional_boolean_or_throw(const std::string& key);
+  std::optional<std::string> optional_string_or_throw(const std::string& key, const std::vector<std::string>& allowed);
+  std::optional<std::vector<double>> optional_numbers_or_throw(const std::string& key, size_t count, Range range);
+  std::optional<std::vector<long long>> optional_integers_or_throw(const std::string& key, size_t count, long long min,
+                                                                   long long max);
   void remember(const std::string& key, const toml::node& n);
 
   const toml::table& table_;

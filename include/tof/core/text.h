@@ -9,7 +9,8 @@ namespace tof {
 // Edit distance (insertions, deletions, substitutions), case-sensitive.
 int edit_distance(std::string_view a, std::string_view b);
 
-// The closest candidate to `word`, or "" when none is close enough to be a plausible typo.
+// The closest candidate to `word`: one that starts with it and "_" (fov: fov_deg), else the
+// nearest by edit distance, or "" when none is close enough to be a plausible typo.
 std::string closest_match(std::string_view word, const std::vector<std::string>& candidates);
 
 // " (did you mean 'x'?)" or "" when there is no close candidate.

@@ -39,8 +39,12 @@ nlohmann::json make_meta(const SceneDesc& scene, const Intrinsics& intrinsics, c
 // several).
 nlohmann::json frame_meta(const SceneDesc& scene, int frame_index, uint64_t seed, const CameraPath& camera = {});
 
+// meta.json's text: JSON indented by two, with lists of numbers (and a matrix's rows) on one
+// line each, and a final newline.
+std::string meta_text(const nlohmann::json& meta);
+
 // Writes meta.json to `path` atomically, streaming the frame list so that memory stays
-// bounded for any sequence length; the bytes are those of make_meta(...).dump(2) + "\n".
+// bounded for any sequence length; the bytes are those of meta_text(make_meta(...)).
 // `head` is make_meta(scene, intrinsics, run, false), built once per run (it hashes the model
 // files).
 void write_meta_file(const std::string& path, const nlohmann::json& head, const SceneDesc& scene, uint64_t seed,

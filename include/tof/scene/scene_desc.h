@@ -239,8 +239,13 @@ struct Override {
   std::string key;
   std::string value;
   bool remove = false;
-  // As the command line wrote it: "--set KEY=VALUE" or "--unset KEY".
-  std::string origin() const { return remove ? "--unset " + key : "--set " + key + "=" + value; }
+  bool from_python = false;  // an entry of the Python module's `overrides` dict
+  // As the user wrote it: "--set KEY=VALUE" or "--unset KEY" on the command line,
+  // "overrides['KEY']=VALUE" or "overrides['KEY']=None" in Python. Messages start with it.
+  std::string origin() const {
+    if (from_python) return "overrides['" + key + "']=" + (remove ? "None" : value);
+    return remove ? "--unset " + key : "--set " + key + "=" + value;
+  }
 };
 
 struct SceneDesc {
