@@ -225,6 +225,32 @@ TEST(Textures, GltfBaseColorTextureExternalAndEmbeddedTimesItsFactor) {
   expect_texture_image(render_file(dir.write("glb.toml", scene_of("embedded.glb"))), 2.5 / 3);
 }
 
+TEST(Textures, ATexturedMeshUnderAnAnimatedNodeKeepsItsTexture) {
+  // Every textured mesh moves: the model's static part holds the materials and no geometry
+  // (this failed as "a texture without texture coordinates"). Keys that hold the quad in place.
+  test::TempDir dir;
+  dir.write("board.png", texture_png());
+  Gltf g = quad_gltf("board.png", "", {1, 1, 1, 1});
+  const size_t at = g.buffer.size();
+  const float times[2] = {0.0f, 1.0f};
+  const float translations[2][3] = {{0, 0, 0}, {0, 0, 0}};
+  g.buffer.append(reinterpret_cast<const char*>(times), sizeof times);
+  g.buffer.append(reinterpret_cast<const char*>(translations), sizeof translations);
+  g.json["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", at}, {"byteLength", 8}});
+  g.json["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", at + 8}, {"byteLength", 24}});
+  const size_t views = g.json["bufferViews"].size();
+  g.json["accessors"].push_back(
+      {{"bufferView", views - 2}, {"componentType", 5126}, {"count", 2}, {"type", "SCALAR"}, {"min", {0}}, {"max", {1}}});
+  g.json["accessors"].push_back({{"bufferView", views - 1}, {"componentType", 5126}, {"count", 2}, {"type", "VEC3"}});
+  const size_t accessors = g.json["accessors"].size();
+  g.json["animations"] = nlohmann::json::parse(R"([{"channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}]}])");
+  g.json["animations"][0]["samplers"] = {{{"input", accessors - 2}, {"output", accessors - 1}}};
+  g.json["buffers"][0]["byteLength"] = g.buffer.size();
+  g.json["buffers"][0]["uri"] = "data:application/octet-stream;base64," + test::base64(g.buffer);
+  dir.write("board.gltf", g.json.dump());
+  expect_texture_image(render_file(dir.write("scene.toml", scene_of("board.gltf"))));
+}
+
 // The quad as VRML97 with an IndexedFaceSet and explicit texture coordinates.
 std::string vrml_quad(const std::string& texture_node) {
   return "#VRML V2.0 utf8\nShape {\n  appearance Appearance { texture " + texture_node +

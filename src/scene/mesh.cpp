@@ -114,10 +114,15 @@ void Mesh::check(const std::string& what) const {
   if (!triangle_part.empty() && triangle_part.size() != triangles.size())
     throw RuntimeError(
         fmt::format("{}: {} part indices for {} triangles", what, triangle_part.size(), triangles.size()));
-  for (const Material& m : materials) {
+  // A mesh carries the file's every material; only those its triangles use need coordinates
+  // (a model whose textured meshes all move has a static part without any).
+  std::vector<bool> used(materials.size(), false);
+  for (uint32_t m : triangle_material) used[m] = true;
+  for (size_t i = 0; i < materials.size(); ++i) {
+    const Material& m = materials[i];
     if (m.texture < -1 || m.texture >= int32_t(textures.size()))
       throw RuntimeError(fmt::format("{}: texture index {} out of range", what, m.texture));
-    if (m.texture >= 0 && uvs.empty())
+    if (m.texture >= 0 && used[i] && uvs.empty())
       throw RuntimeError(fmt::format("{}: a texture without texture coordinates", what));
   }
   for (const Texture& t : textures)

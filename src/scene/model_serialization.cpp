@@ -224,6 +224,7 @@ bool write_meshes(int fd, const Model& model) {
     w.value(c.fov_rad);
     w.value(uint8_t(c.fov_vertical));
     w.value(uint8_t(c.fov_is_smaller));
+    w.value(c.aspect_ratio);
   }
   w.value(uint64_t(model.lights.size()));
   for (const ModelLight& l : model.lights) {
@@ -272,6 +273,8 @@ Model read_meshes(const std::function<void(void*, size_t)>& take) {
     c.fov_rad = r.value<double>();
     c.fov_vertical = r.value<uint8_t>() != 0;
     c.fov_is_smaller = r.value<uint8_t>() != 0;
+    c.aspect_ratio = r.value<double>();
+    if (!(c.aspect_ratio >= 0 && c.aspect_ratio <= 1e3)) Reader::fail();
     model.cameras.push_back(std::move(c));
   }
   const uint64_t lights = r.value<uint64_t>();

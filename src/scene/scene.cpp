@@ -13,6 +13,8 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <cmath>
+
 #include "tof/core/error.h"
 #include "tof/scene/model_loader.h"
 #include "tof/render/light_profile.h"
@@ -200,6 +202,15 @@ void place_camera_from_model(Scene& scene, std::set<const void*>& taken) {
   SensorDesc& s = desc.sensor;
   const bool optics_given = !s.preset.empty() || desc.locations.count("sensor.fov_deg") ||
                             desc.locations.count("sensor.fx") || desc.locations.count("sensor.focal_length_mm");
+  if (camera->aspect_ratio > 0 && !desc.locations.count("sensor.resolution") && s.preset.empty()) {
+    // The camera's own image shape: the default height, the width its aspect ratio gives.
+    const int width = std::max(1, int(std::lround(s.height * camera->aspect_ratio)));
+    if (width != s.width)
+      spdlog::warn("{}: sensor.resolution is not given: {}x{}, the camera's aspectRatio {:g} at the default height "
+                   "(give sensor.resolution to choose another)",
+                   where.str(), width, s.height, camera->aspect_ratio);
+    s.width = width;
+  }
   if (camera->fov_rad > 0 && !optics_given) {
     // The focal length in pixels that gives the camera's angle over its axis of the image.
     const bool vertical = camera->fov_is_smaller ? s.height <= s.width : camera->fov_vertical;

@@ -411,8 +411,17 @@ const std::vector<KeyDecl<SequenceDesc>>& sequence_keys() {
        .unit = "s",
        .default_text = "`0.0`",
        .range_text = "finite",
-       .meaning = "start of frame 0",
+       .meaning = "the time of frame 0: the start of its acquisition, or its ground truth's time (`time_origin`)",
        .member = &SequenceDesc::start_time_s},
+      {.key = "`time_origin`",
+       .unit = "–",
+       .default_text = "`\"start\"`",
+       .range_text = "`start`, `ground_truth`",
+       .meaning = "what `start_time_s + k / frame_rate_hz` is for frame k: the start of its first exposure "
+                  "(`start`), or its `gt_time_s`, the middle of its acquisition (`ground_truth`: the ground truth "
+                  "then shows an animation's frame k exactly, docs/blender.md)",
+       .member = &SequenceDesc::time_origin,
+       .words = {"start", "ground_truth"}},
   };
   return keys;
 }

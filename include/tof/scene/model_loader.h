@@ -41,6 +41,7 @@ struct ModelCamera {
   double fov_rad = 0;        // 0: the file gives none
   bool fov_vertical = true;  // glTF's yfov; a VRML fieldOfView is the smaller of the two angles
   bool fov_is_smaller = false;
+  double aspect_ratio = 0;  // width / height (glTF's aspectRatio); 0: the file gives none
 };
 
 // A light a model file defines (glTF KHR_lights_punctual, VRML97 PointLight / SpotLight /

@@ -127,6 +127,10 @@ struct ExposureDesc {
 struct SequenceDesc {
   int frames = 1;
   double start_time_s = 0.0;
+  // What start_time_s is: "start", the start of frame 0's acquisition; "ground_truth", frame
+  // 0's gt_time_s (the middle of its acquisition), so that frame k's ground truth is at
+  // start_time_s + k / frame_rate_hz, as an animation's frame k is.
+  std::string time_origin = "start";
 };
 
 // One keyframe; what it leaves out comes from the owner's static value.
