@@ -4,7 +4,7 @@
 #
 #   blender --background --factory-startup --python blender/make_example.py -- OUTDIR
 #
-# writes OUTDIR/scene.toml, scene.gltf, scene.bin and the textures (examples/blender_room is
+# writes OUTDIR/scene.toml, scene.gltf, scene.bin and the textures (examples/blender_animation is
 # made this way; the add-on's test makes it again and checks it against Blender).
 import math
 import os
@@ -119,10 +119,11 @@ def build_scene():
 
 def write_example(folder, settings=None):
     build_scene()
-    settings = settings or {"noise": True, "use_scene_lights": False}
+    # The lamps are the illuminators here (a 100 W point lamp is 5435 cd: 1.1 W).
+    settings = settings or {"noise": True, "use_scene_lights": True, "power_w_per_intensity": 2e-4}
     return export.write_scene(folder, FRAME_START, FRAME_END, settings)
 
 
 if __name__ == "__main__":
     args = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
-    print(write_example(os.path.abspath(args[0] if args else os.path.join(HERE, "..", "examples", "blender_room"))))
+    print(write_example(os.path.abspath(args[0] if args else os.path.join(HERE, "..", "examples", "blender_animation"))))

@@ -73,3 +73,11 @@ add_test(NAME untrusted_end_to_end
 # Every camera preset reproduces its published figures (tofsim presets --conformance renders
 # each condition; exit status 1 when a figure is out of tolerance).
 add_test(NAME preset_conformance COMMAND $<TARGET_FILE:tofsim> presets --conformance)
+
+# The Blender add-on, headless in Debian's Blender (scripts/install-deps.sh installs it): its
+# dataset against Blender's own ray casts, camera matrices and object motion.
+find_program(BLENDER blender REQUIRED)
+add_test(NAME blender_addon
+  COMMAND ${BLENDER} --background --factory-startup --python-exit-code 1
+          --python ${PROJECT_SOURCE_DIR}/blender/tests/test_addon.py -- ${CMAKE_CURRENT_BINARY_DIR}/blender_addon_out)
+set_tests_properties(blender_addon PROPERTIES ENVIRONMENT "TOFSIM=$<TARGET_FILE:tofsim>")

@@ -508,6 +508,25 @@ position = [0.0, 0.0, -1.0]
   EXPECT_NEAR(meta["fy"].get<double>(), 24 / std::tan(0.4), 1e-9);
   EXPECT_NEAR(meta["fx"].get<double>(), 24 / std::tan(0.4), 1e-9);
 
+  // The camera's aspectRatio: without a resolution in the scene the width follows it (the
+  // default height, 144): Blender's 54.4 degrees at 512x424, not 50.5 at 176x144. With one,
+  // the scene's resolution stands and yfov spans its rows.
+  g.json["cameras"][0]["perspective"]["aspectRatio"] = 512.0 / 424.0;
+  dir.write("shot.gltf", g.json.dump());
+  std::string no_resolution = scene;
+  no_resolution.erase(no_resolution.find("resolution = [64, 48]\n"), 22);
+  const Simulator shaped(parse_scene_file(dir.write("shaped.toml", no_resolution)), 0);
+  EXPECT_EQ(shaped.intrinsics().width, 174);  // round(144 x 1.2075)
+  EXPECT_EQ(shaped.intrinsics().height, 144);
+  const double f = 72 / std::tan(0.4);
+  EXPECT_NEAR(shaped.intrinsics().fy, f, 1e-9);
+  const double horizontal_deg = 2 * std::atan(87 / f) * 180 / M_PI;
+  const double blender_deg = 2 * std::atan(std::tan(0.4) * 512.0 / 424.0) * 180 / M_PI;
+  EXPECT_NEAR(horizontal_deg, blender_deg, 0.3);  // within a pixel's rounding of the width
+  const Simulator given(parse_scene_file(dir.write("given.toml", scene)), 0);
+  EXPECT_EQ(given.intrinsics().width, 64);
+  EXPECT_NEAR(given.intrinsics().fy, 24 / std::tan(0.4), 1e-9);
+
   // A name the file does not have, and an object that is not there, are located errors.
   std::string wrong = scene;
   wrong.replace(wrong.find("tripod_cam"), 10, "tripod");

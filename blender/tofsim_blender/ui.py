@@ -12,7 +12,7 @@ def preset_items(self, context):
     # The cameras tofsim knows, asked of the executable once; none when it cannot be found.
     global _presets
     if _presets is None:
-        _presets = [("", "none (the scene's own camera)", "resolution and field of view from Blender's camera")]
+        _presets = [(NO_PRESET, "none (the scene's own camera)", "resolution and field of view from Blender's camera")]
         try:
             listed = subprocess.run([export.tofsim_executable(), "presets", "--json"], capture_output=True,
                                     text=True, timeout=20)
@@ -24,6 +24,7 @@ def preset_items(self, context):
 
 
 _presets = None
+NO_PRESET = "NONE"
 
 
 class TofsimSettings(bpy.types.PropertyGroup):
@@ -40,8 +41,9 @@ class TofsimSettings(bpy.types.PropertyGroup):
         name="Lamps as illuminators", default=False,
         description="point and spot lamps become the camera's illuminators (else one at the lens)")
     power_w_per_intensity: bpy.props.FloatProperty(
-        name="W per candela", default=0.01, min=0.0,
-        description="radiant intensity of the illuminators per glTF candela of the lamps")
+        name="W per candela", default=2e-4, min=0.0,
+        description="illuminator power per glTF candela of the lamps (2e-4: a 100 W Blender point lamp, 5435 cd, "
+                    "becomes a 1.1 W illuminator)")
     channels: bpy.props.StringProperty(
         name="Channels", default="",
         description="comma-separated tofsim channels (empty: the standard ones); e.g. add flow,scene_flow")
@@ -51,9 +53,12 @@ class TofsimSettings(bpy.types.PropertyGroup):
 
 
 def settings_dict(settings):
-    return {name: getattr(settings, name) for name in (
+    out = {name: getattr(settings, name) for name in (
         "preset", "modulation_frequency_mhz", "noise", "bounces", "indirect_samples", "use_scene_lights",
         "power_w_per_intensity", "channels", "extra")}
+    if out["preset"] == NO_PRESET:
+        out["preset"] = ""
+    return out
 
 
 class TOFSIM_OT_render_dataset(bpy.types.Operator):
@@ -100,7 +105,7 @@ class TOFSIM_PT_panel(bpy.types.Panel):
         s = context.scene.tofsim
         layout = self.layout
         layout.prop(s, "preset")
-        if not s.preset:
+        if s.preset == NO_PRESET:
             layout.prop(s, "modulation_frequency_mhz")
         layout.prop(s, "noise")
         layout.prop(s, "bounces")
