@@ -645,6 +645,15 @@ class FirstContact(ScratchFolderTest):
         self.assertEqual(r.returncode, 2)
         self.assertIn("--set sensor.resolution=[640,480: error: the value is not TOML", r.stderr)
         self.assertNotIn("got a string", r.stderr)
+        # A check between a file's key and an override's points at the override.
+        r = run("validate", scene, "--set", "sensor.frame_rate_hz=300", "--set", "sensor.exposure_time_s=1e-3")
+        self.assertIn("--set sensor.", r.stderr)
+        self.assertIn("error: the schedule does not fit the frame period", r.stderr)
+        timed = self.write("timed.toml", PLANE.replace("fov_deg = 50.0", "fov_deg = 50.0\nexposure_time_s = 1e-3"))
+        r = run("validate", timed, "--set", "sensor.frame_rate_hz=300")
+        self.assertIn("--set sensor.frame_rate_hz=300: error: the schedule does not fit", r.stderr)
+        r = run("validate", scene, "--set", "sensor.fx=30.0", "--set", "sensor.fy=30.0")
+        self.assertIn("--set sensor.fx=30.0: error: give either sensor.fov_deg or sensor.fx/fy", r.stderr)
         # A bare word is still a string.
         self.assertEqual(run("validate", scene, "--set", "sensor.correlation=square").returncode, 0)
 

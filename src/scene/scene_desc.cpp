@@ -342,10 +342,17 @@ void read_sensor(TableReader& r, SensorDesc& s) {
   const auto where = [&](const std::string& key) {
     return r.has(key) || !r.has("preset") ? r.loc(key) : r.loc("preset");
   };
+  // A check that involves several keys points at the one an override set (the one to mend
+  // when the file was fine before), else at `otherwise`.
+  const auto where_of = [&](std::initializer_list<const char*> keys, const std::string& otherwise) {
+    for (const char* key : keys)
+      if (r.has(key) && r.loc(key).is_override()) return r.loc(key);
+    return where(otherwise);
+  };
   if (given("fx") != given("fy"))
     throw InputError(where(given("fx") ? "fx" : "fy"), "sensor.fx and sensor.fy must be given together");
   if (given("fx") && given("fov_deg"))
-    throw InputError(where("fov_deg"), "give either sensor.fov_deg or sensor.fx/fy, not both");
+    throw InputError(where_of({"fov_deg", "fx", "fy"}, "fov_deg"), "give either sensor.fov_deg or sensor.fx/fy, not both");
   if (r.has("modulation_frequency_hz") && r.has("modulation_frequencies_hz"))
     throw InputError(r.loc("modulation_frequencies_hz"),
                      "give either sensor.modulation_frequency_hz or sensor.modulation_frequencies_hz, not both");
@@ -387,7 +394,8 @@ void read_sensor(TableReader& r, SensorDesc& s) {
   const double busy_s = images * (s.exposure_time_s + s.readout_time_s);
   const double period_s = 1.0 / s.frame_rate_hz;
   if (busy_s > period_s * (1.0 + 1e-12))
-    throw InputError(where(r.has("exposure_time_s") || !given("frame_rate_hz") ? "exposure_time_s" : "frame_rate_hz"),
+    throw InputError(where_of({"exposure_time_s", "readout_time_s", "frame_rate_hz", "phases", "modulation_frequencies_hz"},
+                              r.has("exposure_time_s") || !given("frame_rate_hz") ? "exposure_time_s" : "frame_rate_hz"),
                      fmt::format("the schedule does not fit the frame period: {} phase images x ({:g} s exposure + "
                                  "{:g} s readout) = {:g} s, but 1 / frame_rate_hz = {:g} s",
                                  images, s.exposure_time_s, s.readout_time_s, busy_s, period_s));
