@@ -29,8 +29,8 @@ fov_deg = 60.0
 frame_rate_hz = 10.0
 exposure_time_s = 1e-4
 noise = false
-)" + sensor_extra + "\n[sequence]\nframes = " +
-                              std::to_string(frames) + "\n[camera]\n" + camera + R"(
+)" + sensor_extra +
+                              "\n[sequence]\nframes = " + std::to_string(frames) + "\n[camera]\n" + camera + R"(
 [[light]]
 power_w = 1.0
 [[object]]

@@ -730,8 +730,7 @@ TEST(SceneKeys, EveryListedKeyIsOneTheReaderKnows) {
       for (const char* value : {"\"x\"", "[1.0]", "true", "{ a = 1 }", "-1", "[]"}) {
         try {
           parse(scene, {parse_override(key + "=" + value)});
-        } catch (const InputError&) {
-        }
+        } catch (const InputError&) {}
       }
     }
   };

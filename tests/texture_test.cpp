@@ -239,11 +239,16 @@ TEST(Textures, ATexturedMeshUnderAnAnimatedNodeKeepsItsTexture) {
   g.json["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", at}, {"byteLength", 8}});
   g.json["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", at + 8}, {"byteLength", 24}});
   const size_t views = g.json["bufferViews"].size();
-  g.json["accessors"].push_back(
-      {{"bufferView", views - 2}, {"componentType", 5126}, {"count", 2}, {"type", "SCALAR"}, {"min", {0}}, {"max", {1}}});
+  g.json["accessors"].push_back({{"bufferView", views - 2},
+                                 {"componentType", 5126},
+                                 {"count", 2},
+                                 {"type", "SCALAR"},
+                                 {"min", {0}},
+                                 {"max", {1}}});
   g.json["accessors"].push_back({{"bufferView", views - 1}, {"componentType", 5126}, {"count", 2}, {"type", "VEC3"}});
   const size_t accessors = g.json["accessors"].size();
-  g.json["animations"] = nlohmann::json::parse(R"([{"channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}]}])");
+  g.json["animations"] =
+      nlohmann::json::parse(R"([{"channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}]}])");
   g.json["animations"][0]["samplers"] = {{{"input", accessors - 2}, {"output", accessors - 1}}};
   g.json["buffers"][0]["byteLength"] = g.buffer.size();
   g.json["buffers"][0]["uri"] = "data:application/octet-stream;base64," + test::base64(g.buffer);

@@ -258,7 +258,8 @@ int run_calibrate(const Options& o, const CalibrateArgs& a) {
 std::optional<int> answer_unknown_words(CLI::App& app, int argc, char** argv) {
   if (argc < 2 || argv[1][0] == '-') return std::nullopt;  // top-level options: CLI11's own
   std::vector<std::string> subcommands;
-  for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) subcommands.push_back(sub->get_name());
+  for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; }))
+    subcommands.push_back(sub->get_name());
   auto find = [&](const std::string& name) -> CLI::App* {
     return std::find(subcommands.begin(), subcommands.end(), name) == subcommands.end() ? nullptr
                                                                                         : app.get_subcommand(name);

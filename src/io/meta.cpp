@@ -207,9 +207,8 @@ namespace {
 bool is_flat(const json& j) {
   if (!j.is_array()) return !j.is_object();
   for (const json& e : j)
-    if (e.is_object() || (e.is_array() && std::any_of(e.begin(), e.end(), [](const json& x) {
-                            return x.is_structured();
-                          })))
+    if (e.is_object() ||
+        (e.is_array() && std::any_of(e.begin(), e.end(), [](const json& x) { return x.is_structured(); })))
       return false;
   return true;
 }
@@ -283,7 +282,8 @@ json frame_meta(const SceneDesc& scene, int frame_index, uint64_t seed, const Ca
 json make_meta(const SceneDesc& scene, const Intrinsics& k, const RunInfo& run, bool with_frames) {
   json frames = json::array();
   if (with_frames)
-    for (int i = 0; i < scene.sequence.frames; ++i) frames.push_back(frame_meta(scene, i, run.seed, run.camera_to_world));
+    for (int i = 0; i < scene.sequence.frames; ++i)
+      frames.push_back(frame_meta(scene, i, run.seed, run.camera_to_world));
   json channels = json::object();
   auto describe = [&](const ChannelInfo& c) {
     const char* dtype = c.dtype == DType::f32 ? "float32" : c.dtype == DType::i32 ? "int32" : "uint8";

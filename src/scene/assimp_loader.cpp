@@ -663,9 +663,9 @@ GltfNodeContent gltf_cameras_and_lights(const nlohmann::json& j, const std::stri
         if (d["perspective"].contains("aspectRatio")) {
           camera.aspect_ratio = f.number(d["perspective"], "aspectRatio", cf + ".perspective", 0.0);
           if (!(camera.aspect_ratio >= 1e-3 && camera.aspect_ratio <= 1e3))
-            throw f.error(cf + ".perspective.aspectRatio",
-                          fmt::format("{:g} is not an aspect ratio (width / height in [0.001, 1000])",
-                                      camera.aspect_ratio));
+            throw f.error(
+                cf + ".perspective.aspectRatio",
+                fmt::format("{:g} is not an aspect ratio (width / height in [0.001, 1000])", camera.aspect_ratio));
         }
       }
       out.cameras.push_back(std::move(camera));

@@ -149,10 +149,11 @@ void apply_override(toml::table& root, const Override& o) {
       std::sort(names.begin(), names.end());
       names.erase(std::unique(names.begin(), names.end()), names.end());
       const std::string hint = is_index ? "" : did_you_mean(selector, names);
-      throw InputError(SourceLoc{origin},
-                       fmt::format("{}.{} matches no element{} (use an index from 0 .. {} or a name{}{})", parts[i - 1],
-                                   selector, hint, arr->size() - 1, parts[i - 1] == "pipeline" ? ", or a stage's name" : "",
-                                   names.empty() ? "" : fmt::format(": {}", fmt::join(names, ", "))));
+      throw InputError(
+          SourceLoc{origin},
+          fmt::format("{}.{} matches no element{} (use an index from 0 .. {} or a name{}{})", parts[i - 1], selector,
+                      hint, arr->size() - 1, parts[i - 1] == "pipeline" ? ", or a stage's name" : "",
+                      names.empty() ? "" : fmt::format(": {}", fmt::join(names, ", "))));
     }
     table = element;
   }

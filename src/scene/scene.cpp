@@ -206,9 +206,10 @@ void place_camera_from_model(Scene& scene, std::set<const void*>& taken) {
     // The camera's own image shape: the default height, the width its aspect ratio gives.
     const int width = std::max(1, int(std::lround(s.height * camera->aspect_ratio)));
     if (width != s.width)
-      spdlog::warn("{}: sensor.resolution is not given: {}x{}, the camera's aspectRatio {:g} at the default height "
-                   "(give sensor.resolution to choose another)",
-                   where.str(), width, s.height, camera->aspect_ratio);
+      spdlog::warn(
+          "{}: sensor.resolution is not given: {}x{}, the camera's aspectRatio {:g} at the default height "
+          "(give sensor.resolution to choose another)",
+          where.str(), width, s.height, camera->aspect_ratio);
     s.width = width;
   }
   if (camera->fov_rad > 0 && !optics_given) {
@@ -349,12 +350,11 @@ void note_cameras_and_lights_not_taken(const Scene& scene, const std::set<const 
       return out;
     };
     if (!cameras.empty())
-      spdlog::warn(
-          "{}: {} camera{} not used ({}): [camera] from_model = {{ object = \"{}\", name = ... }} takes one",
-          file, cameras.size(), cameras.size() == 1 ? "" : "s", listed(cameras), scene.desc.objects[i].name);
+      spdlog::warn("{}: {} camera{} not used ({}): [camera] from_model = {{ object = \"{}\", name = ... }} takes one",
+                   file, cameras.size(), cameras.size() == 1 ? "" : "s", listed(cameras), scene.desc.objects[i].name);
     if (!lights.empty())
-      spdlog::warn("{}: {} light{} not used ({}): a [[light]] with from_model = {{ object = \"{}\" }} takes them",
-                   file, lights.size(), lights.size() == 1 ? "" : "s", listed(lights), scene.desc.objects[i].name);
+      spdlog::warn("{}: {} light{} not used ({}): a [[light]] with from_model = {{ object = \"{}\" }} takes them", file,
+                   lights.size(), lights.size() == 1 ? "" : "s", listed(lights), scene.desc.objects[i].name);
   }
 }
 

@@ -352,7 +352,8 @@ void read_sensor(TableReader& r, SensorDesc& s) {
   if (given("fx") != given("fy"))
     throw InputError(where(given("fx") ? "fx" : "fy"), "sensor.fx and sensor.fy must be given together");
   if (given("fx") && given("fov_deg"))
-    throw InputError(where_of({"fov_deg", "fx", "fy"}, "fov_deg"), "give either sensor.fov_deg or sensor.fx/fy, not both");
+    throw InputError(where_of({"fov_deg", "fx", "fy"}, "fov_deg"),
+                     "give either sensor.fov_deg or sensor.fx/fy, not both");
   if (r.has("modulation_frequency_hz") && r.has("modulation_frequencies_hz"))
     throw InputError(r.loc("modulation_frequencies_hz"),
                      "give either sensor.modulation_frequency_hz or sensor.modulation_frequencies_hz, not both");
@@ -394,11 +395,12 @@ void read_sensor(TableReader& r, SensorDesc& s) {
   const double busy_s = images * (s.exposure_time_s + s.readout_time_s);
   const double period_s = 1.0 / s.frame_rate_hz;
   if (busy_s > period_s * (1.0 + 1e-12))
-    throw InputError(where_of({"exposure_time_s", "readout_time_s", "frame_rate_hz", "phases", "modulation_frequencies_hz"},
-                              r.has("exposure_time_s") || !given("frame_rate_hz") ? "exposure_time_s" : "frame_rate_hz"),
-                     fmt::format("the schedule does not fit the frame period: {} phase images x ({:g} s exposure + "
-                                 "{:g} s readout) = {:g} s, but 1 / frame_rate_hz = {:g} s",
-                                 images, s.exposure_time_s, s.readout_time_s, busy_s, period_s));
+    throw InputError(
+        where_of({"exposure_time_s", "readout_time_s", "frame_rate_hz", "phases", "modulation_frequencies_hz"},
+                 r.has("exposure_time_s") || !given("frame_rate_hz") ? "exposure_time_s" : "frame_rate_hz"),
+        fmt::format("the schedule does not fit the frame period: {} phase images x ({:g} s exposure + "
+                    "{:g} s readout) = {:g} s, but 1 / frame_rate_hz = {:g} s",
+                    images, s.exposure_time_s, s.readout_time_s, busy_s, period_s));
 }
 
 // Shaped square-wave light: its edges must fit within the on and the off time at every

@@ -98,7 +98,8 @@ void ErrorCollector::throw_if_any() const {
   });
   std::string message = sorted[0]->message();
   for (size_t i = 1; i < sorted.size(); ++i) message += std::string("\n") + sorted[i]->what();
-  if (errors_.size() == kMaxErrors) message += "\n(and maybe more: the first " + std::to_string(kMaxErrors) + " are shown)";
+  if (errors_.size() == kMaxErrors)
+    message += "\n(and maybe more: the first " + std::to_string(kMaxErrors) + " are shown)";
   throw InputError(sorted[0]->loc(), message);
 }
 
@@ -126,8 +127,7 @@ std::optional<bool> TableReader::optional_boolean(const std::string& key) {
 
 std::optional<std::string> TableReader::optional_string(const std::string& key,
                                                         const std::vector<std::string>& allowed) {
-  return recovering<std::optional<std::string>>(std::nullopt,
-                                                [&] { return optional_string_or_throw(key, allowed); });
+  return recovering<std::optional<std::string>>(std::nullopt, [&] { return optional_string_or_throw(key, allowed); });
 }
 
 std::optional<std::vector<double>> TableReader::optional_numbers(const std::string& key, size_t count, Range range) {
@@ -228,7 +228,7 @@ std::string TableReader::string(const std::string& key, const std::string& fallb
 }
 
 std::optional<std::string> TableReader::optional_string_or_throw(const std::string& key,
-                                                        const std::vector<std::string>& allowed) {
+                                                                 const std::vector<std::string>& allowed) {
   const toml::node* n = node(key);
   if (!n) return std::nullopt;
   auto s = n->as_string();
@@ -249,7 +249,8 @@ std::vector<double> TableReader::numbers(const std::string& key, size_t count, R
   return *v;
 }
 
-std::optional<std::vector<double>> TableReader::optional_numbers_or_throw(const std::string& key, size_t count, Range range) {
+std::optional<std::vector<double>> TableReader::optional_numbers_or_throw(const std::string& key, size_t count,
+                                                                          Range range) {
   const toml::node* n = node(key);
   if (!n) return std::nullopt;
   auto a = n->as_array();
@@ -270,7 +271,7 @@ std::optional<std::vector<double>> TableReader::optional_numbers_or_throw(const 
 }
 
 std::optional<std::vector<long long>> TableReader::optional_integers_or_throw(const std::string& key, size_t count,
-                                                                     long long min, long long max) {
+                                                                              long long min, long long max) {
   const toml::node* n = node(key);
   if (!n) return std::nullopt;
   auto a = n->as_array();
