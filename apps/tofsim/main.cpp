@@ -201,7 +201,11 @@ int run_render(const Options& o) {
 // what they are made from).
 std::vector<std::string> view_panes(const std::string& list, const tof::Simulator& sim) {
   if (list.empty()) return {};
-  const std::vector<std::string> known = tof::viewable_images(sim.available_channels());
+  std::vector<std::string> channels = sim.available_channels();
+  std::erase_if(channels, [](const std::string& c) {  // the viewer's frames carry no flow
+    return std::find(tof::flow_channels().begin(), tof::flow_channels().end(), c) != tof::flow_channels().end();
+  });
+  const std::vector<std::string> known = tof::viewable_images(channels);
   const std::vector<std::string> panes = split_list(list);
   for (const std::string& name : panes)
     if (std::find(known.begin(), known.end(), name) == known.end())
@@ -311,6 +315,7 @@ int main(int argc, char** argv) {
                ": a simulator of time-of-flight (PMD / AMCW) cameras.\n"
                "Scene files and outputs: see README.md and docs/scene-format.md."};
   app.set_version_flag("--version", std::string("tofsim ") + TOF_VERSION);
+  app.footer("tofsim help SUBCOMMAND (or tofsim SUBCOMMAND --help) lists a subcommand's options.");
   app.require_subcommand(1);
   Options o;
 
