@@ -4,10 +4,12 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <cstring>
 #include <string>
+#include <vector>
 
 #include "test_util.h"
 #include "tof/core/constants.h"
@@ -113,6 +115,39 @@ TEST(Multipath, LambertianCornerMatchesTheOneBounceIntegral) {
     std::printf("corner, %.1f m from it: distance error %.2f mm (integral %.2f mm), intensity x%.4f (integral x%.4f)\n",
                 -x, error_mm, expected_mm, ratio, expected.intensity_ratio);
   }
+}
+
+TEST(Multipath, PathLengthsDoNotDependOnWhereTheSceneSits) {
+  // The corner, camera and light moved together by 1000 m: the same paths (the same random
+  // numbers), so the same distances up to float rounding at 1000 m. A continuation ray that
+  // starts off the surface by a fraction of the coordinates and adds its own length made every
+  // segment short by that offset: 12 mm at 1000 m before.
+  auto moved = [](double shift_m, const std::string& sampling) {
+    const std::string x = std::to_string(shift_m);
+    return "format = 1\n[sensor]\nresolution = [9, 9]\nfx = 20.0\nfy = 20.0\nnoise = false\n[sampling]\n" + sampling +
+           "\n[camera]\nposition = [" + std::to_string(shift_m - 0.5) + ", 0.0, 2.0]\nlook_at = [" +
+           std::to_string(shift_m - 0.5) + ", 0.0, 1.0]\n" +
+           plane("back", 4, 4, "[" + std::to_string(shift_m - 2.0) + ", 0.0, 0.0]", 0, 0.8) +
+           plane("side", 4, 4, "[" + x + ", 0.0, 2.0]", 90, 0.8);
+  };
+  const std::string sampling = "bounces = 1\nindirect_samples = 256";
+  const Frame here = render(moved(0.0, sampling)), far = render(moved(1000.0, sampling));
+  const Frame direct = render(moved(0.0, "bounces = 0"));
+  std::vector<double> differences, shifts;
+  for (int v = 0; v < 9; ++v)
+    for (int u = 0; u < 9; ++u) {
+      if (at(here, "gt_distance", u, v) <= 0) continue;
+      differences.push_back(std::abs(at(far, "distance", u, v) - at(here, "distance", u, v)));
+      shifts.push_back(at(here, "distance", u, v) - at(direct, "distance", u, v));
+    }
+  ASSERT_GT(differences.size(), 60u);
+  std::sort(differences.begin(), differences.end());
+  std::sort(shifts.begin(), shifts.end());
+  const double median_mm = differences[differences.size() / 2] * 1e3;
+  std::printf("moved by 1000 m: median |difference| %.3f mm, largest %.3f mm (multipath shift median %.1f mm)\n",
+              median_mm, differences.back() * 1e3, shifts[shifts.size() / 2] * 1e3);
+  EXPECT_LT(median_mm, 0.5);
+  EXPECT_GT(shifts[shifts.size() / 2], 0.005) << "the corner's multipath is there to compare";
 }
 
 TEST(Multipath, ABlackWallAddsNothingHoweverManyBounces) {

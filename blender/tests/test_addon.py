@@ -10,6 +10,7 @@
 import json
 import math
 import os
+import shutil
 import sys
 import unittest
 
@@ -51,6 +52,7 @@ def project(meta, camera, point):
 class AddonAgainstBlender(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
+        shutil.rmtree(OUT, ignore_errors=True)  # the test's own folder: a new run each time
         tofsim_blender.register()
         cls.scene = make_example.build_scene()
         s = cls.scene.tofsim

@@ -36,8 +36,12 @@ float wrap(float u) {
   return std::min(u, kOneBelowOne);
 }
 
-// Leaves a surface by a distance that resolves in float at the point's magnitude.
-float surface_offset(const Eigen::Vector3f& p) { return 1e-4f * std::max(1.0f, p.cwiseAbs().maxCoeff()); }
+// Leaves a surface by a distance that a float hit point at the point's magnitude resolves: 32
+// units in the last place of its largest coordinate (of 1 m below 1 m), above the hit's
+// rounding and far below any geometry (3.8 um at 1 m, 3.8 mm at 1000 m). The path's length adds
+// the true distance between vertices, so the offset moves where a ray starts, never how long
+// the path is.
+float surface_offset(const Eigen::Vector3f& p) { return 0x1.0p-18f * std::max(1.0f, p.cwiseAbs().maxCoeff()); }
 
 }  // namespace
 
@@ -215,8 +219,9 @@ void PathTracer::trace(const CameraHit& hit, std::vector<PathReturn>& out) const
       n = n.normalized() * facing;
       if (!g.allFinite() || !n.allFinite()) break;
       if (n.dot(g) < 0) n = g;  // an interpolated normal that points into the surface
-      path_m += rh.ray.tfar;
-      v.p = origin + rh.ray.tfar * s->wi;
+      const Eigen::Vector3f next = origin + rh.ray.tfar * s->wi;
+      path_m += (next - v.p).norm();  // from the surface point, not from the offset origin
+      v.p = next;
       v.g = g;
       v.n = n;
       v.wo = -s->wi;
