@@ -506,7 +506,8 @@ const std::vector<KeyDecl<CameraDesc>>& camera_keys() {
        .meaning =
            "take the camera a model file defines: a glTF camera node (its pose through the node chain of the default "
            "scene; `yfov` over the image's rows, and its `aspectRatio` sets the width when the scene gives no "
-           "`sensor.resolution`) or a VRML97 `Viewpoint` (`position`, `orientation` under its transforms; `fieldOfView`, the "
+           "`sensor.resolution`) or a VRML97 `Viewpoint` (`position`, `orientation` under its transforms; "
+           "`fieldOfView`, the "
            "smaller of the two angles); `object` names the `[[object]]` whose file holds it and whose pose (and keys) "
            "carry it, `name` the node's name (glTF) or the Viewpoint's `description` (else its DEF name); without "
            "`name`, the file's first. Not with `position`, `look_at`, `orientation` or `keys`."},
