@@ -41,6 +41,7 @@ add_library(tof
   render/gather.cpp
   render/ground_truth.cpp
   render/scene_flow.cpp
+  render/indirect_filter.cpp
   render/lens.cpp
   render/light_profile.cpp
   render/pixel_samples.cpp

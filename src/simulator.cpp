@@ -15,6 +15,7 @@
 #include "tof/core/text.h"
 #include "tof/render/renderer_registry.h"
 #include "tof/render/ground_truth.h"
+#include "tof/render/indirect_filter.h"
 #include "tof/io/channels.h"
 #include "tof/sensor/pipeline.h"
 #include "tof/scene/tracks.h"
@@ -86,6 +87,22 @@ void Simulator::add_flow(Frame& frame, FlowChannels channels) const {
 }
 
 Frame Simulator::gather_taps(int frame_index, int path_pass, const std::function<bool()>& cancelled) const {
+  const SamplingDesc& sampling = scene_.desc.sampling;
+  Frame frame = gather_pass(frame_index, path_pass, cancelled, sampling.indirect_samples, true);
+  if (sampling.bounces > 0 && sampling.indirect_estimator == "filtered" && !pipeline_->empty()) {
+    const IndirectFilterSettings filter = indirect_filter_for(sampling.indirect_samples);
+    if (filter.sigma_px > 0) {
+      // The light that comes without sampled paths (direct light, mirror image sources), which
+      // is exact, so that only the sampled paths' light is smoothed.
+      const Frame exact = gather_pass(frame_index, path_pass, cancelled, 0, false);
+      filter_indirect_taps(frame, exact, lens_, filter);
+    }
+  }
+  return frame;
+}
+
+Frame Simulator::gather_pass(int frame_index, int path_pass, const std::function<bool()>& cancelled,
+                             int indirect_samples, bool with_truth) const {
   auto check = [&] {
     if (cancelled && cancelled()) throw Cancelled();
   };
@@ -99,9 +116,9 @@ Frame Simulator::gather_taps(int frame_index, int path_pass, const std::function
                                   same_pose(camera_pose(t.gt_time_s), camera_pose(t.exposures[0].sample_times_s[0]));
   Frame frame;
   std::optional<GroundTruthImage> truth;
-  if (truth_from_samples)
+  if (with_truth && truth_from_samples)
     truth.emplace(frame, lens_, camera_pose(t.gt_time_s));
-  else
+  else if (with_truth)
     frame = render_ground_truth(*renderer_, view_at(t.gt_time_s));
   frame.index = frame_index;
   if (pipeline_->empty()) return frame;
@@ -116,7 +133,7 @@ Frame Simulator::gather_taps(int frame_index, int path_pass, const std::function
     taps.b.emplace_back(
         frame.add(fmt::format("tap_b_{}", i), DType::f32, intrinsics_.width, intrinsics_.height).data<float>(), pixels);
   }
-  const bool transient = t.exposures.size() > 0 && scene_.desc.transient && pipeline_->has("transient");
+  const bool transient = with_truth && t.exposures.size() > 0 && scene_.desc.transient && pipeline_->has("transient");
   if (transient) {
     const int bins = scene_.desc.transient->bins;
     taps.transient = {frame.add("transient", DType::f32, intrinsics_.width, intrinsics_.height, bins).data<float>(),
@@ -134,6 +151,7 @@ Frame Simulator::gather_taps(int frame_index, int path_pass, const std::function
     for (size_t j = 0; j < times.size(); ++j) {
       check();
       View view = view_at(times[j]);
+      view.indirect_samples = indirect_samples;
       view.fields = sample_fields();
       if (truth && j == 0) view.fields.add(GroundTruthImage::fields());
       view.path_key = paths;
@@ -157,7 +175,7 @@ Frame Simulator::gather_taps(int frame_index, int path_pass, const std::function
             for (const auto& stage : pipeline_->sample_stages())
               stage->run(context, int(i), samples, values, taps, time_weight);
           },
-          sample_fields(), path_pass);
+          sample_fields(), path_pass, indirect_samples);
     }
   }
   return frame;
@@ -309,10 +327,11 @@ std::vector<std::string> Simulator::default_channels() const {
 
 void Simulator::gather_exposure(const FrameTiming& timing, int exposure,
                                 const std::function<void(const Tile&, const SampleBuffer&, int)>& consume,
-                                SampleFields fields, int path_pass) const {
+                                SampleFields fields, int path_pass, int indirect_samples) const {
   const Exposure& e = timing.exposures.at(size_t(exposure));
   for (size_t j = 0; j < e.sample_times_s.size(); ++j) {
     View view = view_at(e.sample_times_s[j]);
+    if (indirect_samples >= 0) view.indirect_samples = indirect_samples;
     view.fields = fields;
     // The frame's exposures share their light paths (common random numbers): what differs
     // between them is then the sensor's doing, not the path sampling's.

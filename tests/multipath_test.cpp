@@ -1,6 +1,7 @@
 // Light transport beyond the direct path, against independent expectations: a numerical
 // integral of the one-bounce term in a Lambertian corner, the geometric series inside a
 // closed sphere, the unfolded path of a mirror, and the transient's sums.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
@@ -13,6 +14,7 @@
 
 #include "test_util.h"
 #include "tof/core/constants.h"
+#include "tof/render/indirect_filter.h"
 #include "tof/scene/scene_desc.h"
 #include "tof/simulator.h"
 
@@ -148,6 +150,70 @@ TEST(Multipath, PathLengthsDoNotDependOnWhereTheSceneSits) {
               median_mm, differences.back() * 1e3, shifts[shifts.size() / 2] * 1e3);
   EXPECT_LT(median_mm, 0.5);
   EXPECT_GT(shifts[shifts.size() / 2], 0.005) << "the corner's multipath is there to compare";
+}
+
+// The filtered estimator against the path tracer on the corner seen by a 48x48 camera: its
+// noise (two seeds) is several times lower for the same paths, its mean over the back wall
+// agrees with a path-traced reference of many paths, it is deterministic for any thread
+// count, and with enough paths it is the path tracer.
+std::string wide_corner(const std::string& sampling) {
+  return "format = 1\n[sensor]\nresolution = [48, 48]\nfov_deg = 60.0\nnoise = false\n[sampling]\n" + sampling +
+         "\n[camera]\nposition = [-0.6, 0.0, 2.0]\nlook_at = [-0.6, 0.0, 1.0]\n" +
+         plane("back", 4, 4, "[-2.0, 0.0, 0.0]", 0, 0.8) + plane("side", 4, 4, "[0.0, 0.0, 2.0]", 90, 0.8);
+}
+
+Frame render_seed(const std::string& toml, uint64_t seed) {
+  Simulator sim(parse_scene_text(toml, "multipath.toml"), seed);
+  return sim.render(0);
+}
+
+TEST(Multipath, TheFilteredEstimatorHasLessNoiseAndTheSameAnswer) {
+  auto sampling = [](const char* estimator, int paths) {
+    return fmt::format("bounces = 1\nindirect_samples = {}\nindirect_estimator = \"{}\"", paths, estimator);
+  };
+  const Frame reference = render_seed(wide_corner(sampling("path_traced", 1024)), 9);
+  const Frame direct = render_seed(wide_corner("bounces = 0"), 9);
+  double noise[2] = {0, 0}, mean_error[2] = {0, 0}, mean_shift = 0;
+  int n = 0;
+  for (int k = 0; k < 2; ++k) {
+    const char* estimator = k == 0 ? "path_traced" : "filtered";
+    const Frame a = render_seed(wide_corner(sampling(estimator, 16)), 1);
+    const Frame b = render_seed(wide_corner(sampling(estimator, 16)), 2);
+    n = 0;
+    for (int v = 0; v < 48; ++v)
+      for (int u = 0; u < 48; ++u) {
+        if (a.channels.at("object_id").data<int32_t>()[v * 48 + u] != 0) continue;  // the back wall
+        noise[k] += std::abs(at(a, "distance", u, v) - at(b, "distance", u, v)) / std::sqrt(2.0);
+        mean_error[k] += at(a, "distance", u, v) - at(reference, "distance", u, v);
+        mean_shift += at(reference, "distance", u, v) - at(direct, "distance", u, v);
+        ++n;
+      }
+    noise[k] /= n, mean_error[k] /= n;
+  }
+  mean_shift /= 2 * n;
+  ASSERT_GT(n, 500);
+  std::printf(
+      "corner, 16 paths: noise %.2f mm path_traced, %.2f mm filtered; mean error %.2f / %.2f mm of a %.1f mm "
+      "multipath shift\n",
+      noise[0] * 1e3, noise[1] * 1e3, mean_error[0] * 1e3, mean_error[1] * 1e3, mean_shift * 1e3);
+  EXPECT_LT(noise[1], noise[0] / 4);
+  // Some bias where the multipath curves fastest (the corner): a few percent of the shift.
+  EXPECT_LT(std::abs(mean_error[1]), 0.06 * mean_shift);
+  // Deterministic, whatever the threads.
+  const std::string filtered = wide_corner(sampling("filtered", 16));
+  const Frame one = render(filtered, 1), two = render(filtered, 2);
+  for (const auto& [name, channel] : one.channels)
+    EXPECT_EQ(0, std::memcmp(channel.bytes.data(), two.channels.at(name).bytes.data(), channel.bytes.size())) << name;
+  // With many paths there is nothing left to smooth: the path tracer's bytes.
+  EXPECT_EQ(indirect_filter_for(12000).sigma_px, 0.0);
+  auto small = [&](const char* estimator) {
+    std::string text = wide_corner(sampling(estimator, 12000));
+    text.replace(text.find("[48, 48]"), 8, "[6, 6]");
+    return render(text);
+  };
+  const Frame many = small("filtered"), plain = small("path_traced");
+  EXPECT_EQ(0, std::memcmp(many.channels.at("distance").bytes.data(), plain.channels.at("distance").bytes.data(),
+                           plain.channels.at("distance").bytes.size()));
 }
 
 TEST(Multipath, ABlackWallAddsNothingHoweverManyBounces) {

@@ -63,7 +63,7 @@ class Simulator {
   // the temporal sample index.
   void gather_exposure(const FrameTiming& timing, int exposure,
                        const std::function<void(const Tile&, const SampleBuffer&, int)>& consume,
-                       SampleFields fields = SampleFields::all(), int path_pass = 0) const;
+                       SampleFields fields = SampleFields::all(), int path_pass = 0, int indirect_samples = -1) const;
   uint64_t seed() const { return seed_; }
   const Pipeline& pipeline() const { return *pipeline_; }
   // The camera's pose (rig frame to world) at a time.
@@ -100,6 +100,11 @@ class Simulator {
   std::vector<std::string> select_channels(const std::vector<std::string>& names) const;
 
  private:
+  // gather_taps with `indirect_samples` paths per camera sample (the scene's, or 0 for the
+  // light that comes without sampled paths); without `with_truth` the frame holds the taps
+  // only (no ground truth, no transient).
+  Frame gather_pass(int frame_index, int path_pass, const std::function<bool()>& cancelled, int indirect_samples,
+                    bool with_truth) const;
   // The key of a frame's light paths, shared by its exposures.
   uint64_t path_key(int frame_index, int path_pass = 0) const;
   // What the stages see of a frame with this timing (valid while `timing` lives).

@@ -174,6 +174,7 @@ json scene_to_json(const SceneDesc& d) {
   if (d.sampling.bounces > 0) {  // as materials above: only where used
     sampling["bounces"] = d.sampling.bounces;
     sampling["indirect_samples"] = d.sampling.indirect_samples;
+    sampling["indirect_estimator"] = d.sampling.indirect_estimator;
   }
   if (d.sampling.renderer != "embree") sampling["renderer"] = d.sampling.renderer;
   json exposures = json::array();

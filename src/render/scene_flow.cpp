@@ -1,5 +1,6 @@
 #include "tof/render/scene_flow.h"
 
+#include <cmath>
 #include <limits>
 #include <stdexcept>
 
@@ -65,8 +66,11 @@ void add_flow(const Renderer& renderer, const View& now, const View& later, Fram
       }
       const Eigen::Vector2d image = distort(k, seen_later.head<2>() / seen_later.z());
       const double u = double(p % size_t(width)), v = double(p / size_t(width));
-      flow[2 * p] = float(k.fx * image.x() + k.cx - u);
-      flow[2 * p + 1] = float(k.fy * image.y() + k.cy - v);
+      const double du = k.fx * image.x() + k.cx - u, dv = k.fy * image.y() + k.cy - v;
+      // A point barely in front of the image plane projects beyond any image (and any float).
+      const bool representable = std::abs(du) < 1e9 && std::abs(dv) < 1e9;
+      flow[2 * p] = representable ? float(du) : kNaN;
+      flow[2 * p + 1] = representable ? float(dv) : kNaN;
     }
   });
 }

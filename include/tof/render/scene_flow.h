@@ -18,7 +18,8 @@ struct FlowChannels {
 // in `later`'s camera (with the lens's distortion) minus the pixel centre, (du, dv) with u
 // right and v down; scene_flow is the point's position in `later`'s OpenCV camera frame minus
 // its position in `now`'s. NaN where the ray hits nothing, and flow NaN where the point is on
-// or behind `later`'s image plane (z <= 0). `now` and `later` must be poses of one renderer.
+// or behind `later`'s image plane (z <= 0, or so close to it that it projects beyond 1e9 px).
+// `now` and `later` must be poses of one renderer.
 void add_flow(const Renderer& renderer, const View& now, const View& later, Frame& frame, FlowChannels channels);
 
 }  // namespace tof
