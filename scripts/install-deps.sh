@@ -15,6 +15,7 @@ packages=(
   libimgui-dev libglfw3-dev libgl-dev libgl1-mesa-dri xvfb xauth
   python3-distributed
   blender  # the Blender add-on's headless test (blender/tests)
+  python3-matplotlib  # bench/multipath_error.py --plot (docs/images)
   clang libclang-rt-14-dev clang-format clang-tidy
 )
 
