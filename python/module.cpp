@@ -195,7 +195,7 @@ Raises SceneError (a ValueError) with FILE:LINE:COL for anything wrong in the sc
             out["camera_to_world"] = matrix_array(sim.camera_to_world(timing.gt_time_s));
             py::list exposures;
             for (const Exposure& e : timing.exposures)
-              exposures.append(matrix_array(sim.camera_to_world(e.start_time_s + 0.5 * e.duration_s)));
+              exposures.append(matrix_array(sim.camera_to_world(e.middle_time_s())));
             out["exposure_camera_to_world"] = py::module_::import("numpy").attr("stack")(exposures);
             return out;
           },

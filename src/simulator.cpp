@@ -341,17 +341,7 @@ void Simulator::gather_exposure(const FrameTiming& timing, int exposure,
   }
 }
 
-Eigen::Matrix4d Simulator::camera_to_world(double time_s) const {
-  const Pose rig = camera_pose(time_s);
-  // OpenCV camera frame -> rig (flip y and z) -> world.
-  Eigen::Matrix3d rotation = rig.orientation.toRotationMatrix();
-  rotation.col(1) *= -1.0;
-  rotation.col(2) *= -1.0;
-  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
-  m.topLeftCorner<3, 3>() = rotation;
-  m.topRightCorner<3, 1>() = rig.position;
-  return m;
-}
+Eigen::Matrix4d Simulator::camera_to_world(double time_s) const { return opencv_camera_to_world(camera_pose(time_s)); }
 
 Pose Simulator::camera_pose(double time_s) const {
   return scene_.camera_anchor ? scene_.pose_of(*scene_.camera_anchor, time_s) : camera_track_.at(time_s);

@@ -123,14 +123,14 @@ TEST(Multipath, PathLengthsDoNotDependOnWhereTheSceneSits) {
   // The corner, camera and light moved together by 1000 m: the same paths (the same random
   // numbers), so the same distances up to float rounding at 1000 m. A continuation ray that
   // starts off the surface by a fraction of the coordinates and adds its own length made every
-  // segment short by that offset: 12 mm at 1000 m before.
+  // segment short by that offset: 5.9 mm (median) in this test before.
   auto moved = [](double shift_m, const std::string& sampling) {
-    const std::string x = std::to_string(shift_m);
-    return "format = 1\n[sensor]\nresolution = [9, 9]\nfx = 20.0\nfy = 20.0\nnoise = false\n[sampling]\n" + sampling +
-           "\n[camera]\nposition = [" + std::to_string(shift_m - 0.5) + ", 0.0, 2.0]\nlook_at = [" +
-           std::to_string(shift_m - 0.5) + ", 0.0, 1.0]\n" +
-           plane("back", 4, 4, "[" + std::to_string(shift_m - 2.0) + ", 0.0, 0.0]", 0, 0.8) +
-           plane("side", 4, 4, "[" + x + ", 0.0, 2.0]", 90, 0.8);
+    return fmt::format(
+               "format = 1\n[sensor]\nresolution = [9, 9]\nfx = 20.0\nfy = 20.0\nnoise = false\n[sampling]\n{}\n"
+               "[camera]\nposition = [{:f}, 0.0, 2.0]\nlook_at = [{:f}, 0.0, 1.0]\n",
+               sampling, shift_m - 0.5, shift_m - 0.5) +
+           plane("back", 4, 4, fmt::format("[{:f}, 0.0, 0.0]", shift_m - 2.0), 0, 0.8) +
+           plane("side", 4, 4, fmt::format("[{:f}, 0.0, 2.0]", shift_m), 90, 0.8);
   };
   const std::string sampling = "bounces = 1\nindirect_samples = 256";
   const Frame here = render(moved(0.0, sampling)), far = render(moved(1000.0, sampling));

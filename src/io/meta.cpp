@@ -216,16 +216,23 @@ bool is_flat(const json& j) {
 
 void append_text(const json& j, int indent, std::string& out) {
   const std::string inner(size_t(indent) + 2, ' ');
+  auto close = [&](char bracket) {  // on a line of its own, at the opening line's indentation
+    out += '\n';
+    out.append(size_t(indent), ' ');
+    out += bracket;
+  };
   if (j.is_object() && !j.empty()) {
     out += "{";
     bool first = true;
     for (const auto& [key, value] : j.items()) {
       out += first ? "\n" : ",\n";
       first = false;
-      out += inner + json(key).dump() + ": ";
+      out += inner;
+      out += json(key).dump();
+      out += ": ";
       append_text(value, indent + 2, out);
     }
-    out += "\n" + std::string(size_t(indent), ' ') + "}";
+    close('}');
   } else if (j.is_array() && !j.empty() && !is_flat(j)) {
     out += "[";
     for (size_t i = 0; i < j.size(); ++i) {
@@ -233,7 +240,7 @@ void append_text(const json& j, int indent, std::string& out) {
       out += inner;
       append_text(j[i], indent + 2, out);
     }
-    out += "\n" + std::string(size_t(indent), ' ') + "]";
+    close(']');
   } else if (j.is_array()) {
     out += "[";
     for (size_t i = 0; i < j.size(); ++i) {
@@ -265,7 +272,7 @@ json frame_meta(const SceneDesc& scene, int frame_index, uint64_t seed, const Ca
                   {"modulation_frequency_hz", e.modulation_frequency_hz},
                   {"sample_times_s", e.sample_times_s}};
     if (camera) {
-      entry["camera_to_world"] = rows_of(camera(e.start_time_s + 0.5 * e.duration_s));
+      entry["camera_to_world"] = rows_of(camera(e.middle_time_s()));
       if (e.sample_times_s.size() > 1) {
         json samples = json::array();
         for (double s : e.sample_times_s) samples.push_back(rows_of(camera(s)));

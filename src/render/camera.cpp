@@ -31,4 +31,15 @@ std::vector<std::string> Intrinsics::distortion_names() const {
   return names;
 }
 
+Eigen::Matrix4d opencv_camera_to_world(const Pose& rig_to_world) {
+  // OpenCV camera frame -> rig (flip y and z) -> world.
+  Eigen::Matrix3d rotation = rig_to_world.orientation.toRotationMatrix();
+  rotation.col(1) *= -1.0;
+  rotation.col(2) *= -1.0;
+  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+  m.topLeftCorner<3, 3>() = rotation;
+  m.topRightCorner<3, 1>() = rig_to_world.position;
+  return m;
+}
+
 }  // namespace tof

@@ -36,15 +36,13 @@ void filter_indirect_taps(Frame& traced, const Frame& exact, const Lens& lens, c
   if (!(settings.sigma_px > 0)) return;
   const int width = lens.intrinsics().width, height = lens.intrinsics().height;
   const size_t pixels = size_t(width) * size_t(height);
-  // The tap channels, each as (filtered) traced and direct.
+  // The tap channels, each as (filtered) traced and exact.
   std::vector<float*> taps;
-  std::vector<const float*> direct_taps;
-  for (int i = 0;; ++i) {
-    auto a = traced.channels.find("tap_a_" + std::to_string(i));
-    if (a == traced.channels.end()) break;
+  std::vector<const float*> exact_taps;
+  for (int i = 0; traced.channels.count("tap_a_" + std::to_string(i)); ++i) {
     for (const std::string& name : {"tap_a_" + std::to_string(i), "tap_b_" + std::to_string(i)}) {
       taps.push_back(traced.channels.at(name).data<float>());
-      direct_taps.push_back(exact.channels.at(name).data<float>());
+      exact_taps.push_back(exact.channels.at(name).data<float>());
     }
   }
   if (taps.empty()) return;
@@ -65,10 +63,10 @@ void filter_indirect_taps(Frame& traced, const Frame& exact, const Lens& lens, c
       s.object = object[p], s.part = part[p];
       s.tolerance_m = float(settings.plane_tolerance_m + settings.plane_tolerance_per_m * distance[p]);
     }
-  // The indirect taps, traced minus direct, pixel-major (a neighbour's channels in one line).
+  // The sampled paths' taps, traced minus exact, pixel-major (a neighbour's channels in one line).
   std::vector<float> indirect(channels * pixels);
   for (size_t c = 0; c < channels; ++c)
-    for (size_t p = 0; p < pixels; ++p) indirect[p * channels + c] = taps[c][p] - direct_taps[c][p];
+    for (size_t p = 0; p < pixels; ++p) indirect[p * channels + c] = taps[c][p] - exact_taps[c][p];
 
   const int stride = std::max(1, settings.stride);
   if (stride > 1) {
@@ -153,11 +151,11 @@ void filter_indirect_taps(Frame& traced, const Frame& exact, const Lens& lens, c
       moments << m00, m01, m02, m01, m11, m12, m02, m12, m22;
       const Eigen::FullPivLU<Eigen::Matrix3d> lu(moments);
       const bool fit = lu.rank() == 3 && std::abs(moments.determinant()) > 1e-9 * std::pow(moments(0, 0), 3);
-      const Eigen::Vector3d row = fit ? Eigen::Vector3d(lu.inverse().row(0).transpose())
-                                      : Eigen::Vector3d(1.0 / moments(0, 0), 0.0, 0.0);
+      const Eigen::Vector3d row =
+          fit ? Eigen::Vector3d(lu.inverse().row(0).transpose()) : Eigen::Vector3d(1.0 / moments(0, 0), 0.0, 0.0);
       for (size_t c = 0; c < channels; ++c)
-        taps[c][p] = direct_taps[c][p] +
-                     float(row[0] * sums[3 * c] + row[1] * sums[3 * c + 1] + row[2] * sums[3 * c + 2]);
+        taps[c][p] =
+            exact_taps[c][p] + float(row[0] * sums[3 * c] + row[1] * sums[3 * c + 1] + row[2] * sums[3 * c + 2]);
     }
   });
 }

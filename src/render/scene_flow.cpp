@@ -14,10 +14,7 @@ struct CameraFrame {
   Eigen::Matrix3d world_to_camera;
   Eigen::Vector3d centre;
   explicit CameraFrame(const Pose& camera_to_world) : centre(camera_to_world.position) {
-    Eigen::Matrix3d rig_to_world = camera_to_world.orientation.toRotationMatrix();
-    rig_to_world.col(1) *= -1.0;  // OpenCV's y down and z forward
-    rig_to_world.col(2) *= -1.0;
-    world_to_camera = rig_to_world.transpose();
+    world_to_camera = opencv_camera_to_world(camera_to_world).topLeftCorner<3, 3>().transpose();
   }
   Eigen::Vector3d operator()(const Eigen::Vector3d& world) const { return world_to_camera * (world - centre); }
 };

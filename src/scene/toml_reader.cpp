@@ -80,7 +80,7 @@ ErrorCollector::~ErrorCollector() { active_collector = previous_; }
 
 bool ErrorCollector::record(const InputError& error) {
   if (!active_collector) return false;
-  if (active_collector->errors_.size() < kMaxErrors) active_collector->errors_.push_back(error);
+  active_collector->add(error);
   return true;
 }
 

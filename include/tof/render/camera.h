@@ -34,4 +34,8 @@ struct Intrinsics {
 inline Eigen::Vector3d opencv_to_rig(const Eigen::Vector3d& v) { return {v.x(), -v.y(), -v.z()}; }
 inline Eigen::Vector3d rig_to_opencv(const Eigen::Vector3d& v) { return {v.x(), -v.y(), -v.z()}; }
 
+// A camera pose (rig frame to world) as the 4 x 4 matrix from the OpenCV camera frame to world
+// coordinates: what meta.json, the EXR headers and Python give as camera_to_world.
+Eigen::Matrix4d opencv_camera_to_world(const Pose& rig_to_world);
+
 }  // namespace tof

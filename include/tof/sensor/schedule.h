@@ -14,6 +14,8 @@ struct Exposure {
   double start_time_s = 0;
   double duration_s = 0;
   std::vector<double> sample_times_s;  // temporal samples, inside [start, start + duration)
+  // The middle of the exposure: the time its camera pose is given for (meta.json, Python).
+  double middle_time_s() const { return start_time_s + 0.5 * duration_s; }
 };
 
 struct FrameTiming {
