@@ -371,7 +371,7 @@ std::optional<double> number_at(const toml::table& root, const std::string& key)
       for (size_t k = 0; k < a->size() && !found; ++k) {
         const toml::table* e = a->get(k)->as_table();
         if (!e) continue;
-        if (is_index ? k == std::stoul(selector)
+        if (is_index ? parse_decimal(selector) == k
                      : (e->get("name") && e->get("name")->value_or(std::string()) == selector))
           found = e;
       }
@@ -408,9 +408,9 @@ double start_value(const CalibrationOptions& o, const SceneDesc& scene, const st
   if (key.rfind("light.", 0) == 0) {
     const size_t dot = key.find('.', 6);
     const std::string index = key.substr(6, dot == std::string::npos ? std::string::npos : dot - 6);
-    if (dot != std::string::npos && key.substr(dot + 1) == "power_w" && !index.empty() &&
-        std::all_of(index.begin(), index.end(), ::isdigit) && std::stoul(index) < scene.lights.size())
-      return scene.lights[std::stoul(index)].power_w;
+    const std::optional<uint64_t> light = parse_decimal(index);
+    if (dot != std::string::npos && key.substr(dot + 1) == "power_w" && light && *light < scene.lights.size())
+      return scene.lights[*light].power_w;
   }
   // An unknown key is the scene reader's error (with its did-you-mean).
   parse_scene_file(o.scene, with(o.overrides, {parse_override(key + "=1")}));

@@ -271,6 +271,9 @@ TEST(SceneDesc, OverridesAreCheckedLikeFileValues) {
   EXPECT_THAT(error_of(kMinimal, {parse_override("sensor.phases=1")}),
               StartsWith("--set sensor.phases=1: error: sensor.phases must be in [3, 64], got 1"));
   EXPECT_THAT(error_of(kMinimal, {parse_override("object.7.radius=1")}), HasSubstr("object.7 matches no element"));
+  // An index beyond 2^64 is an index that matches nothing, not a crash (found by override_fuzz).
+  EXPECT_THAT(error_of(kMinimal, {parse_override("object.666666666666666666666666660.radius=1")}),
+              HasSubstr("object.666666666666666666666666660 matches no element"));
   EXPECT_THAT(error_of(kMinimal, {parse_override("sensorr.fov_deg=50")}),
               StartsWith("--set sensorr.fov_deg=50: error: unknown key 'sensorr' (did you mean 'sensor'?)"));
   EXPECT_THROW(parse_override("novalue"), InputError);

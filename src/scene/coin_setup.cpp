@@ -56,7 +56,7 @@ InputError read_error(const std::string& path, const std::vector<std::string>& e
   std::string message = errors.empty() ? fallback : errors.front();
   SourceLoc loc{path};
   std::smatch m;
-  if (std::regex_search(message, m, std::regex("line (\\d+)"))) {
+  if (std::regex_search(message, m, std::regex("line (\\d{1,9})\\b"))) {
     loc.line = std::stoi(m[1]);
     loc.column = 1;
   }

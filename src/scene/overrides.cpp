@@ -119,14 +119,15 @@ void apply_override(toml::table& root, const Override& o) {
                                                       parts[i], parts[i], parts[i]));
     const std::string& selector = parts[++i];
     toml::table* element = nullptr;
-    bool is_index = !selector.empty() && std::all_of(selector.begin(), selector.end(), ::isdigit);
+    const bool is_index = !selector.empty() && std::all_of(selector.begin(), selector.end(), ::isdigit);
+    const std::optional<uint64_t> index = parse_decimal(selector);  // nullopt beyond 2^64: matches nothing
     // By index, by `name`, or (pipeline entries) by the stage's name when one entry has it.
     std::vector<toml::table*> by_stage;
     for (size_t k = 0; k < arr->size(); ++k) {
       auto t = arr->get(k)->as_table();
       if (!t) continue;
-      bool match = is_index ? (k == std::stoul(selector))
-                            : (t->get("name") && t->get("name")->value_or(std::string()) == selector);
+      bool match =
+          is_index ? (index && k == *index) : (t->get("name") && t->get("name")->value_or(std::string()) == selector);
       if (match) element = t;
       if (!is_index && parts[i - 1] == "pipeline" && t->get("stage") &&
           t->get("stage")->value_or(std::string()) == selector)

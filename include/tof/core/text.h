@@ -1,5 +1,7 @@
 #pragma once
 // Small text helpers shared by the parsers and error messages.
+#include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -20,5 +22,9 @@ std::string to_lower(std::string_view s);
 
 // The words of `s`, split at spaces and tabs.
 std::vector<std::string> split_words(std::string_view s);
+
+// `s` as a decimal number of digits only ("12"), or nullopt for anything else: empty, a sign,
+// spaces, or a value beyond uint64_t (an index of 30 digits matches nothing rather than throws).
+std::optional<uint64_t> parse_decimal(std::string_view s);
 
 }  // namespace tof
