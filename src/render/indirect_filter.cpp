@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -12,10 +13,11 @@ namespace tof {
 
 IndirectFilterSettings indirect_filter_for(int paths) {
   IndirectFilterSettings s;
-  s.sigma_px = 4.0 * std::sqrt(32.0 / std::max(1, paths));
-  if (s.sigma_px < 0.35) s.sigma_px = 0;  // a neighbour's weight would be below 2e-2 of the pixel's
-  s.sigma_px = std::min(s.sigma_px, 12.0);
-  s.stride = s.sigma_px > 4.5 ? 3 : s.sigma_px > 2 ? 2 : 1;
+  s.sigma_px = 9.0 * std::sqrt(32.0 / std::max(1, paths));
+  if (s.sigma_px < 0.35) return {};  // a neighbour's weight would be below 2e-2 of the pixel's
+  s.sigma_px = std::min(s.sigma_px, 16.0);
+  // About two samples per sigma, an odd stride, so that each sample's box average is centred on it.
+  s.stride = std::max(1, 2 * int(std::lround((s.sigma_px / 2 - 1) / 2)) + 1);
   return s;
 }
 
@@ -29,6 +31,167 @@ struct Surfel {
   int32_t object = -1, part = -1;
   float tolerance_m = 0;  // the plane distance that halves a neighbour's weight
 };
+
+// The image and the per-pixel values being fitted (pixel-major: a pixel's channels in one line).
+struct FilterInput {
+  const std::vector<Surfel>& surfels;
+  int width = 0, height = 0;
+  size_t channels = 0;
+  double plane_power = 16;
+};
+
+// A window: a spatial Gaussian of sigma_px sampled every `stride` pixels out to `reach`.
+struct Window {
+  int stride = 1, reach = 1, side = 3;
+  std::vector<float> spatial;  // side x side
+
+  Window(double sigma_px, int stride_px, double reach_sigmas) : stride(std::max(1, stride_px)) {
+    reach = std::max(1, int(std::ceil(reach_sigmas * sigma_px / stride))) * stride;
+    side = 2 * reach / stride + 1;
+    spatial.resize(size_t(side) * size_t(side));
+    for (int j = 0; j < side; ++j)
+      for (int i = 0; i < side; ++i) {
+        const double du = double(i * stride - reach), dv = double(j * stride - reach);
+        spatial[size_t(j) * size_t(side) + size_t(i)] =
+            float(std::exp(-(du * du + dv * dv) / (2.0 * sigma_px * sigma_px)));
+      }
+  }
+};
+
+// A neighbour's weight relative to the spatial one: zero on another object, part or a surface
+// facing away, a Gaussian of its distance off the pixel's tangent plane, (n_p . n_q)^power.
+float surface_weight(const Surfel& s, const Surfel& n, int squarings) {
+  if (n.object != s.object || n.part != s.part) return 0;
+  float facing = s.normal.dot(n.normal);
+  if (!(facing > 0)) return 0;
+  const float off_plane = s.normal.dot(n.position - s.position) / s.tolerance_m;
+  if (!(std::abs(off_plane) < 3.0f)) return 0;  // a weight below 1e-4
+  for (int k = 0; k < squarings; ++k) facing *= facing;
+  // 1 / (1 + x^2 + x^4 / 2 + x^6 / 6): exp(-x^2) to 2 % out to x = 1, without a call per neighbour.
+  const float x2 = off_plane * off_plane;
+  return facing / (1.0f + x2 * (1.0f + x2 * (0.5f + x2 * (1.0f / 6.0f))));
+}
+
+// One pixel's weighted least squares fit of every channel, value = theta . x, over the basis
+// x = (1, du, dv, du^2, du dv, dv^2), du and dv in units of the window's reach; the intercept
+// theta_0 is the estimate. A local quadratic follows light that curves within the window: the
+// rise towards a contact or a corner, and the phasor that turns with the camera distance
+// across a slanted surface (averaging a turning phasor shortens it, which would read as less
+// multipath). Where its moments are singular (a thin part, too few neighbours for the
+// curvature) it falls back to the linear fit (1, du, dv), and from there to the weighted mean.
+struct LocalFit {
+  static constexpr int kTerms = 6;
+  using Basis = Eigen::Matrix<float, kTerms, 1>;
+  Eigen::Matrix<float, kTerms, kTerms> moments;  // sum of w x x^T, its lower triangle
+  std::vector<float> sums;                       // sum of w x_k value_c at k * channels + c
+  size_t channels;
+
+  explicit LocalFit(size_t channel_count) : sums(kTerms * channel_count), channels(channel_count) {}
+
+  void clear() {
+    moments.setZero();
+    std::fill(sums.begin(), sums.end(), 0.0f);
+  }
+
+  void add(float w, float du, float dv, const float* value) {
+    const float x[kTerms] = {1, du, dv, du * du, du * dv, dv * dv};
+    float wx[kTerms];
+    for (int i = 0; i < kTerms; ++i) wx[i] = w * x[i];
+    // By hand: Eigen's rank update does not unroll at this size.
+    for (int j = 0; j < kTerms; ++j)
+      for (int i = j; i < kTerms; ++i) moments(i, j) += wx[i] * x[j];
+    float* sum = sums.data();  // term-major, so that the loop over the channels vectorises
+    for (int k = 0; k < kTerms; ++k, sum += channels)
+      for (size_t c = 0; c < channels; ++c) sum[c] += wx[k] * value[c];
+  }
+
+  // The intercepts of every channel into `out`.
+  void intercepts(float* out) const {
+    const Eigen::Matrix<double, kTerms, kTerms> m =
+        moments.selfadjointView<Eigen::Lower>().toDenseMatrix().cast<double>();
+    if (const auto row = intercept_row<kTerms>(m)) return finish<kTerms>(*row, out);
+    if (const auto row = intercept_row<3>(m.topLeftCorner<3, 3>())) return finish<3>(*row, out);
+    for (size_t c = 0; c < channels; ++c) out[c] = sums[c] / moments(0, 0);
+  }
+
+ private:
+  // Row 0 of the inverse moments of the first N terms, or nullopt where they are singular.
+  template <int N>
+  static std::optional<Eigen::Matrix<double, N, 1>> intercept_row(const Eigen::Matrix<double, N, N>& m) {
+    const Eigen::LDLT<Eigen::Matrix<double, N, N>> ldlt(m);
+    if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return std::nullopt;
+    if (!(ldlt.vectorD().minCoeff() > 1e-7 * m(0, 0))) return std::nullopt;
+    return Eigen::Matrix<double, N, 1>(ldlt.solve(Eigen::Matrix<double, N, 1>::Unit(0)));
+  }
+
+  template <int N>
+  void finish(const Eigen::Matrix<double, N, 1>& row, float* out) const {
+    for (size_t c = 0; c < channels; ++c) {
+      double a = 0;
+      for (int k = 0; k < N; ++k) a += row[k] * double(sums[size_t(k) * channels + c]);
+      out[c] = float(a);
+    }
+  }
+};
+
+// The fits of every pixel in `values` over `window`: their intercepts into `out` (pixel-major).
+void fit_all(const FilterInput& in, const std::vector<float>& values, const Window& window, std::vector<float>& out) {
+  const int squarings = std::max(0, int(std::lround(std::log2(std::max(1.0, in.plane_power)))));
+  const float unit = 1.0f / float(window.reach);  // du, dv in units of the reach: a well-conditioned fit
+  tbb::parallel_for(0, in.height, [&](int v) {
+    LocalFit fit(in.channels);
+    for (int u = 0; u < in.width; ++u) {
+      const size_t p = size_t(v) * size_t(in.width) + size_t(u);
+      const Surfel& s = in.surfels[p];
+      if (s.object < 0) continue;  // nothing hit: no light of any kind
+      fit.clear();
+      for (int dv = -window.reach; dv <= window.reach; dv += window.stride) {
+        const int y = v + dv;
+        if (y < 0 || y >= in.height) continue;
+        const float* spatial_row = &window.spatial[size_t((dv + window.reach) / window.stride) * size_t(window.side)];
+        for (int du = -window.reach; du <= window.reach; du += window.stride) {
+          const int x = u + du;
+          if (x < 0 || x >= in.width) continue;
+          const size_t q = size_t(y) * size_t(in.width) + size_t(x);
+          const float w =
+              spatial_row[(du + window.reach) / window.stride] * surface_weight(s, in.surfels[q], squarings);
+          if (!(w > 1e-6f)) continue;
+          fit.add(w, float(du) * unit, float(dv) * unit, &values[q * in.channels]);
+        }
+      }
+      fit.intercepts(&out[p * in.channels]);
+    }
+  });
+}
+
+// Each pixel's values averaged over its stride x stride neighbourhood on the same surface, so
+// that a window sampled every stride-th pixel still counts every pixel's paths.
+std::vector<float> box_average(const FilterInput& in, const std::vector<float>& values, int stride) {
+  std::vector<float> averaged(values.size());
+  const int half = stride / 2;
+  tbb::parallel_for(0, in.height, [&](int v) {
+    std::vector<float> sum(in.channels);
+    for (int u = 0; u < in.width; ++u) {
+      const size_t p = size_t(v) * size_t(in.width) + size_t(u);
+      const Surfel& s = in.surfels[p];
+      std::fill(sum.begin(), sum.end(), 0.0f);
+      int count = 0;
+      for (int y = std::max(0, v - half); y <= std::min(in.height - 1, v - half + stride - 1); ++y)
+        for (int x = std::max(0, u - half); x <= std::min(in.width - 1, u - half + stride - 1); ++x) {
+          const size_t q = size_t(y) * size_t(in.width) + size_t(x);
+          const Surfel& n = in.surfels[q];
+          if (n.object != s.object || n.part != s.part || !(s.normal.dot(n.normal) > 0.9f) ||
+              !(std::abs(s.normal.dot(n.position - s.position)) < 3 * s.tolerance_m))
+            continue;
+          for (size_t c = 0; c < in.channels; ++c) sum[c] += values[q * in.channels + c];
+          ++count;
+        }
+      for (size_t c = 0; c < in.channels; ++c)
+        averaged[p * in.channels + c] = count ? sum[c] / float(count) : values[p * in.channels + c];
+    }
+  });
+  return averaged;
+}
 
 }  // namespace
 
@@ -63,101 +226,19 @@ void filter_indirect_taps(Frame& traced, const Frame& exact, const Lens& lens, c
       s.object = object[p], s.part = part[p];
       s.tolerance_m = float(settings.plane_tolerance_m + settings.plane_tolerance_per_m * distance[p]);
     }
-  // The sampled paths' taps, traced minus exact, pixel-major (a neighbour's channels in one line).
+  const FilterInput in{surfels, width, height, channels, settings.normal_power};
+  // The sampled paths' taps, traced minus exact.
   std::vector<float> indirect(channels * pixels);
   for (size_t c = 0; c < channels; ++c)
     for (size_t p = 0; p < pixels; ++p) indirect[p * channels + c] = taps[c][p] - exact_taps[c][p];
 
   const int stride = std::max(1, settings.stride);
-  if (stride > 1) {
-    // The window samples every stride-th pixel: each sample first averages its own
-    // stride x stride neighbourhood on the same surface, so that every pixel's paths count.
-    std::vector<float> averaged(indirect.size());
-    const int half = stride / 2;
-    tbb::parallel_for(0, height, [&](int v) {
-      std::vector<float> sum(channels);
-      for (int u = 0; u < width; ++u) {
-        const size_t p = size_t(v) * size_t(width) + size_t(u);
-        const Surfel& s = surfels[p];
-        std::fill(sum.begin(), sum.end(), 0.0f);
-        int count = 0;
-        for (int y = std::max(0, v - half); y <= std::min(height - 1, v - half + stride - 1); ++y)
-          for (int x = std::max(0, u - half); x <= std::min(width - 1, u - half + stride - 1); ++x) {
-            const size_t q = size_t(y) * size_t(width) + size_t(x);
-            const Surfel& n = surfels[q];
-            if (n.object != s.object || n.part != s.part || !(s.normal.dot(n.normal) > 0.9f) ||
-                !(std::abs(s.normal.dot(n.position - s.position)) < 3 * s.tolerance_m))
-              continue;
-            for (size_t c = 0; c < channels; ++c) sum[c] += indirect[q * channels + c];
-            ++count;
-          }
-        for (size_t c = 0; c < channels; ++c)
-          averaged[p * channels + c] = count ? sum[c] / float(count) : indirect[p * channels + c];
-      }
-    });
-    indirect.swap(averaged);
-  }
-  const int reach = std::max(1, int(std::ceil(settings.reach_sigmas * settings.sigma_px / stride))) * stride;
-  // The spatial Gaussian over the window, once.
-  const int side = 2 * reach / stride + 1;
-  std::vector<float> spatial(size_t(side) * size_t(side));
-  for (int j = 0; j < side; ++j)
-    for (int i = 0; i < side; ++i) {
-      const double du = double(i * stride - reach), dv = double(j * stride - reach);
-      spatial[size_t(j) * size_t(side) + size_t(i)] =
-          float(std::exp(-(du * du + dv * dv) / (2.0 * settings.sigma_px * settings.sigma_px)));
-    }
-  // facing^power by squaring: power is 2^k.
-  const int squarings = std::max(0, int(std::lround(std::log2(std::max(1.0, settings.normal_power)))));
-  tbb::parallel_for(0, height, [&](int v) {
-    std::vector<float> sums(3 * channels);
-    for (int u = 0; u < width; ++u) {
-      const size_t p = size_t(v) * size_t(width) + size_t(u);
-      const Surfel& s = surfels[p];
-      if (s.object < 0) continue;  // nothing hit: no light of any kind
-      // Weighted least squares of each channel over the neighbours: value = a + b du + c dv;
-      // a is the estimate (a linear trend, such as the rise of multipath towards a corner, is
-      // kept even where the window is cut by an edge).
-      float m00 = 0, m01 = 0, m02 = 0, m11 = 0, m12 = 0, m22 = 0;  // the moments of (1, du, dv)
-      std::fill(sums.begin(), sums.end(), 0.0f);
-      for (int dv = -reach; dv <= reach; dv += stride) {
-        const int y = v + dv;
-        if (y < 0 || y >= height) continue;
-        const float* spatial_row = &spatial[size_t((dv + reach) / stride) * size_t(side)];
-        for (int du = -reach; du <= reach; du += stride) {
-          const int x = u + du;
-          if (x < 0 || x >= width) continue;
-          const size_t q = size_t(y) * size_t(width) + size_t(x);
-          const Surfel& n = surfels[q];
-          if (n.object != s.object || n.part != s.part) continue;
-          float facing = s.normal.dot(n.normal);
-          if (!(facing > 0)) continue;
-          const float off_plane = s.normal.dot(n.position - s.position) / s.tolerance_m;
-          if (!(std::abs(off_plane) < 3.0f)) continue;  // a weight below 1e-4
-          for (int k = 0; k < squarings; ++k) facing *= facing;
-          const float w = spatial_row[(du + reach) / stride] * std::exp(-off_plane * off_plane) * facing;
-          if (!(w > 1e-6f)) continue;
-          const float wu = w * float(du), wv = w * float(dv);
-          m00 += w, m01 += wu, m02 += wv, m11 += wu * float(du), m12 += wu * float(dv), m22 += wv * float(dv);
-          const float* value = &indirect[q * channels];
-          for (size_t c = 0; c < channels; ++c) {
-            sums[3 * c] += w * value[c], sums[3 * c + 1] += wu * value[c], sums[3 * c + 2] += wv * value[c];
-          }
-        }
-      }
-      // The intercept of the fit: row 0 of the inverse moments. Where the neighbours lie on a
-      // line (a thin part), the fit has no unique slope: their weighted mean instead.
-      Eigen::Matrix3d moments;
-      moments << m00, m01, m02, m01, m11, m12, m02, m12, m22;
-      const Eigen::FullPivLU<Eigen::Matrix3d> lu(moments);
-      const bool fit = lu.rank() == 3 && std::abs(moments.determinant()) > 1e-9 * std::pow(moments(0, 0), 3);
-      const Eigen::Vector3d row =
-          fit ? Eigen::Vector3d(lu.inverse().row(0).transpose()) : Eigen::Vector3d(1.0 / moments(0, 0), 0.0, 0.0);
-      for (size_t c = 0; c < channels; ++c)
-        taps[c][p] =
-            exact_taps[c][p] + float(row[0] * sums[3 * c] + row[1] * sums[3 * c + 1] + row[2] * sums[3 * c + 2]);
-    }
-  });
+  std::vector<float> fitted(indirect.size(), 0.0f);
+  fit_all(in, stride > 1 ? box_average(in, indirect, stride) : indirect,
+          Window(settings.sigma_px, stride, settings.reach_sigmas), fitted);
+  for (size_t c = 0; c < channels; ++c)
+    for (size_t p = 0; p < pixels; ++p)
+      if (surfels[p].object >= 0) taps[c][p] = exact_taps[c][p] + fitted[p * channels + c];
 }
 
 }  // namespace tof

@@ -2,7 +2,7 @@
 // The `filtered` multipath estimator (sampling.indirect_estimator, docs/physics.md): the
 // sampled part of a frame's taps (path traced minus what comes without sampled paths: the
 // direct light and mirror image sources) smoothed over each surface by an
-// edge-aware local linear regression guided by the ground truth (position, normal, object and
+// edge-aware local quadratic regression guided by the ground truth (position, normal, object and
 // part), then added back to the exact part. The taps are linear in the light,
 // so filtering every exposure's taps with the same weights filters the indirect phasor: the
 // distances stay right, and the exposures keep their common light paths.
@@ -14,7 +14,8 @@ namespace tof {
 struct IndirectFilterSettings {
   // The spatial Gaussian's sigma in pixels: 0 leaves the taps as traced.
   double sigma_px = 0;
-  // The window's reach in sigmas, sampled every `stride` pixels.
+  // The window's reach in sigmas, sampled every `stride` pixels (each sample first the mean of
+  // its stride x stride neighbourhood on the same surface).
   double reach_sigmas = 2.0;
   int stride = 1;
   // Neighbours off the pixel's tangent plane by more than about this (m, plus this share of
@@ -24,9 +25,9 @@ struct IndirectFilterSettings {
   double normal_power = 16;  // facing^power weighs a neighbour's normal; a power of two
 };
 
-// The filter's sigma for `paths` light paths per camera sample: about six pixels at 32 paths,
-// shrinking as 1 / sqrt(paths), so that with more paths the estimator tends to the plain path
-// tracer's answer (no filtering beyond about 10,000 paths).
+// The filter's windows for `paths` light paths per camera sample, shrinking as 1 / sqrt(paths),
+// so that with more paths the estimator tends to the plain path tracer's answer (no filtering
+// beyond about 21,000 paths).
 IndirectFilterSettings indirect_filter_for(int paths);
 
 // `traced` holds the full taps (tap_a_<i>, tap_b_<i>) and the ground truth (gt_distance,
