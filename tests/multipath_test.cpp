@@ -283,10 +283,16 @@ TEST(Multipath, AMirrorShowsTheUnfoldedPath) {
 
 TEST(Multipath, TransientSumsToTheTapsAndStartsAtTheDirectPath) {
   const double bin_m = 0.01;
-  const std::string scene = corner(-0.5, 0.8, "bounces = 2\nindirect_samples = 64") +
-                            "[transient]\nbins = 1500\nbin_m = " + std::to_string(bin_m) + "\n";
-  const Frame f = render(scene);
+  auto scene = [&](const char* estimator) {
+    return corner(-0.5, 0.8, fmt::format("bounces = 2\nindirect_samples = 64\nindirect_estimator = \"{}\"", estimator)) +
+           "[transient]\nbins = 1500\nbin_m = " + std::to_string(bin_m) + "\n";
+  };
+  const Frame f = render(scene("path_traced"));
   const Channel& t = f.channels.at("transient");
+  // The filtered estimator's transient is the path tracer's, as documented (its taps are not).
+  const Channel& filtered = render(scene("filtered")).channels.at("transient");
+  ASSERT_EQ(filtered.bytes.size(), t.bytes.size());
+  EXPECT_EQ(0, std::memcmp(filtered.bytes.data(), t.bytes.data(), t.bytes.size()));
   ASSERT_EQ(t.components, 1500);
   const float* a = f.channels.at("tap_a_0").data<float>();
   const float* b = f.channels.at("tap_b_0").data<float>();

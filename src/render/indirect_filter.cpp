@@ -37,7 +37,7 @@ struct FilterInput {
   const std::vector<Surfel>& surfels;
   int width = 0, height = 0;
   size_t channels = 0;
-  double plane_power = 16;
+  int squarings = 4;  // (n_p . n_q)^(2^squarings) weighs a neighbour's normal
 };
 
 // A window: a spatial Gaussian of sigma_px sampled every `stride` pixels out to `reach`.
@@ -45,8 +45,9 @@ struct Window {
   int stride = 1, reach = 1, side = 3;
   std::vector<float> spatial;  // side x side
 
-  Window(double sigma_px, int stride_px, double reach_sigmas) : stride(std::max(1, stride_px)) {
-    reach = std::max(1, int(std::ceil(reach_sigmas * sigma_px / stride))) * stride;
+  Window(double sigma_px, int stride_px, double reach_sigmas, int max_reach_px = 1 << 20)
+      : stride(std::max(1, stride_px)) {
+    reach = std::max(1, std::min(max_reach_px / stride, int(std::ceil(reach_sigmas * sigma_px / stride)))) * stride;
     side = 2 * reach / stride + 1;
     spatial.resize(size_t(side) * size_t(side));
     for (int j = 0; j < side; ++j)
@@ -71,6 +72,13 @@ float surface_weight(const Surfel& s, const Surfel& n, int squarings) {
   const float x2 = off_plane * off_plane;
   return facing / (1.0f + x2 * (1.0f + x2 * (0.5f + x2 * (1.0f / 6.0f))));
 }
+
+// Values over the image, each at a position: a pixel's own, or (box averages) the centroid of
+// the pixels averaged, as an offset from the pixel (du, dv per pixel; empty: none).
+struct Samples {
+  std::vector<float> values;   // pixel-major
+  std::vector<float> offsets;  // 2 per pixel, or empty
+};
 
 // One pixel's weighted least squares fit of every channel, value = theta . x, over the basis
 // x = (1, du, dv, du^2, du dv, dv^2), du and dv in units of the window's reach; the intercept
@@ -134,30 +142,50 @@ struct LocalFit {
   }
 };
 
-// The fits of every pixel in `values` over `window`: their intercepts into `out` (pixel-major).
-void fit_all(const FilterInput& in, const std::vector<float>& values, const Window& window, std::vector<float>& out) {
-  const int squarings = std::max(0, int(std::lround(std::log2(std::max(1.0, in.plane_power)))));
-  const float unit = 1.0f / float(window.reach);  // du, dv in units of the reach: a well-conditioned fit
+// Adds the neighbours of pixel (u, v) in `window` to `fit`, positions in units of `unit_px`;
+// returns how many it took.
+int add_window(LocalFit& fit, const FilterInput& in, const Samples& samples, const Window& window, int u, int v,
+               float unit_px) {
+  const Surfel& s = in.surfels[size_t(v) * size_t(in.width) + size_t(u)];
+  const float* offsets = samples.offsets.empty() ? nullptr : samples.offsets.data();
+  const float unit = 1.0f / unit_px;
+  int taken = 0;
+  for (int dv = -window.reach; dv <= window.reach; dv += window.stride) {
+    const int y = v + dv;
+    if (y < 0 || y >= in.height) continue;
+    const float* spatial_row = &window.spatial[size_t((dv + window.reach) / window.stride) * size_t(window.side)];
+    for (int du = -window.reach; du <= window.reach; du += window.stride) {
+      const int x = u + du;
+      if (x < 0 || x >= in.width) continue;
+      const size_t q = size_t(y) * size_t(in.width) + size_t(x);
+      const float w = spatial_row[(du + window.reach) / window.stride] * surface_weight(s, in.surfels[q], in.squarings);
+      if (!(w > 1e-6f)) continue;
+      const float at_u = float(du) + (offsets ? offsets[2 * q] : 0.0f);
+      const float at_v = float(dv) + (offsets ? offsets[2 * q + 1] : 0.0f);
+      fit.add(w, at_u * unit, at_v * unit, &samples.values[q * in.channels]);
+      ++taken;
+    }
+  }
+  return taken;
+}
+
+// The fits of every pixel: over the `coarse` window of box averages, or, where that finds too
+// few samples on the pixel's surface for a quadratic (a small object or part, a narrow strip,
+// a tiny image), over every pixel of its neighbourhood (`fine`, of the raw values) instead.
+// Their intercepts into `out` (pixel-major).
+void fit_all(const FilterInput& in, const Samples& coarse_samples, const Window& coarse, const Samples& raw,
+             const Window& fine, std::vector<float>& out) {
+  const float unit_px = float(coarse.reach);  // positions in units of the reach: a well-conditioned fit
   tbb::parallel_for(0, in.height, [&](int v) {
     LocalFit fit(in.channels);
     for (int u = 0; u < in.width; ++u) {
       const size_t p = size_t(v) * size_t(in.width) + size_t(u);
-      const Surfel& s = in.surfels[p];
-      if (s.object < 0) continue;  // nothing hit: no light of any kind
+      if (in.surfels[p].object < 0) continue;  // nothing hit: no light of any kind
       fit.clear();
-      for (int dv = -window.reach; dv <= window.reach; dv += window.stride) {
-        const int y = v + dv;
-        if (y < 0 || y >= in.height) continue;
-        const float* spatial_row = &window.spatial[size_t((dv + window.reach) / window.stride) * size_t(window.side)];
-        for (int du = -window.reach; du <= window.reach; du += window.stride) {
-          const int x = u + du;
-          if (x < 0 || x >= in.width) continue;
-          const size_t q = size_t(y) * size_t(in.width) + size_t(x);
-          const float w =
-              spatial_row[(du + window.reach) / window.stride] * surface_weight(s, in.surfels[q], squarings);
-          if (!(w > 1e-6f)) continue;
-          fit.add(w, float(du) * unit, float(dv) * unit, &values[q * in.channels]);
-        }
+      const int taken = add_window(fit, in, coarse_samples, coarse, u, v, unit_px);
+      if (taken < 2 * LocalFit::kTerms && coarse.stride > 1) {
+        fit.clear();
+        add_window(fit, in, raw, fine, u, v, unit_px);
       }
       fit.intercepts(&out[p * in.channels]);
     }
@@ -165,9 +193,12 @@ void fit_all(const FilterInput& in, const std::vector<float>& values, const Wind
 }
 
 // Each pixel's values averaged over its stride x stride neighbourhood on the same surface, so
-// that a window sampled every stride-th pixel still counts every pixel's paths.
-std::vector<float> box_average(const FilterInput& in, const std::vector<float>& values, int stride) {
-  std::vector<float> averaged(values.size());
+// that a window sampled every stride-th pixel still counts every pixel's paths. Where the
+// neighbourhood is cut (an edge, the image's border) the average belongs to the centroid of
+// what it took, not to the pixel: the fit places it there, so that a gradient stays unbiased.
+Samples box_average(const FilterInput& in, const std::vector<float>& values, int stride) {
+  Samples out{std::vector<float>(values.size()), std::vector<float>(2 * in.surfels.size(), 0.0f)};
+  std::vector<float>& averaged = out.values;
   const int half = stride / 2;
   tbb::parallel_for(0, in.height, [&](int v) {
     std::vector<float> sum(in.channels);
@@ -175,7 +206,7 @@ std::vector<float> box_average(const FilterInput& in, const std::vector<float>& 
       const size_t p = size_t(v) * size_t(in.width) + size_t(u);
       const Surfel& s = in.surfels[p];
       std::fill(sum.begin(), sum.end(), 0.0f);
-      int count = 0;
+      int count = 0, du_sum = 0, dv_sum = 0;
       for (int y = std::max(0, v - half); y <= std::min(in.height - 1, v - half + stride - 1); ++y)
         for (int x = std::max(0, u - half); x <= std::min(in.width - 1, u - half + stride - 1); ++x) {
           const size_t q = size_t(y) * size_t(in.width) + size_t(x);
@@ -184,13 +215,14 @@ std::vector<float> box_average(const FilterInput& in, const std::vector<float>& 
               !(std::abs(s.normal.dot(n.position - s.position)) < 3 * s.tolerance_m))
             continue;
           for (size_t c = 0; c < in.channels; ++c) sum[c] += values[q * in.channels + c];
-          ++count;
+          ++count, du_sum += x - u, dv_sum += y - v;
         }
       for (size_t c = 0; c < in.channels; ++c)
         averaged[p * in.channels + c] = count ? sum[c] / float(count) : values[p * in.channels + c];
+      if (count) out.offsets[2 * p] = float(du_sum) / float(count), out.offsets[2 * p + 1] = float(dv_sum) / float(count);
     }
   });
-  return averaged;
+  return out;
 }
 
 }  // namespace
@@ -226,7 +258,8 @@ void filter_indirect_taps(Frame& traced, const Frame& exact, const Lens& lens, c
       s.object = object[p], s.part = part[p];
       s.tolerance_m = float(settings.plane_tolerance_m + settings.plane_tolerance_per_m * distance[p]);
     }
-  const FilterInput in{surfels, width, height, channels, settings.normal_power};
+  const FilterInput in{surfels, width, height, channels,
+                       std::max(0, int(std::lround(std::log2(std::max(1.0, settings.normal_power)))))};
   // The sampled paths' taps, traced minus exact.
   std::vector<float> indirect(channels * pixels);
   for (size_t c = 0; c < channels; ++c)
@@ -234,8 +267,12 @@ void filter_indirect_taps(Frame& traced, const Frame& exact, const Lens& lens, c
 
   const int stride = std::max(1, settings.stride);
   std::vector<float> fitted(indirect.size(), 0.0f);
-  fit_all(in, stride > 1 ? box_average(in, indirect, stride) : indirect,
-          Window(settings.sigma_px, stride, settings.reach_sigmas), fitted);
+  const Samples raw{std::move(indirect), {}};
+  const Window coarse(settings.sigma_px, stride, settings.reach_sigmas);
+  // The fine window reaches two strides: where the coarse one found too few samples, the
+  // surface is no wider than about that.
+  const Window fine(settings.sigma_px, 1, settings.reach_sigmas, 2 * stride);
+  fit_all(in, stride > 1 ? box_average(in, raw.values, stride) : raw, coarse, raw, fine, fitted);
   for (size_t c = 0; c < channels; ++c)
     for (size_t p = 0; p < pixels; ++p)
       if (surfels[p].object >= 0) taps[c][p] = exact_taps[c][p] + fitted[p * channels + c];

@@ -390,13 +390,14 @@ const std::vector<KeyDecl<SamplingDesc>>& sampling_keys() {
        .meta = KeyMeta::by_hand},
       {.key = "`indirect_estimator`",
        .unit = "–",
-       .default_text = "`\"path_traced\"`",
-       .range_text = "`path_traced`, `filtered`",
-       .meaning = "how `bounces >= 1` light is estimated: `path_traced` takes the path tracer's estimate as it is "
-                  "(unbiased); `filtered` smooths the light of its sampled paths over each surface (edge-aware local "
-                  "linear regression guided by the ground truth; direct light and mirror image sources stay exact): "
-                  "about 10x less noise for the same paths at some bias near contacts and corners, tending to "
-                  "`path_traced` as paths grow (docs/physics.md, \"Multipath at dataset scale\")",
+       .default_text = "`\"filtered\"`",
+       .range_text = "`filtered`, `path_traced`",
+       .meaning = "how `bounces >= 1` light is estimated: `filtered` smooths the light of the sampled paths over "
+                  "each surface (an edge-aware local quadratic regression guided by the ground truth; direct light "
+                  "and mirror image sources stay exact): on a room, 1.6 mm of noise at 16 paths (1 bounce) where "
+                  "the path tracer has 40 mm, tending to `path_traced` as paths grow; `path_traced` takes the path "
+                  "tracer's estimate as it is (unbiased, the reference) (docs/physics.md, \"Multipath at dataset "
+                  "scale\")",
        .member = &SamplingDesc::indirect_estimator,
        .words = {"path_traced", "filtered"},
        .meta = KeyMeta::by_hand},

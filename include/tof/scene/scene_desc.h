@@ -108,7 +108,7 @@ struct SamplingDesc {
   int indirect_samples = 16;
   // How the indirect light is estimated (docs/physics.md): "path_traced", the path tracer's
   // estimate as it is; "filtered", its sampled part smoothed over each surface.
-  std::string indirect_estimator = "path_traced";
+  std::string indirect_estimator = "filtered";
   std::string renderer = "embree";  // a name in the renderer registry
 };
 
