@@ -2,12 +2,14 @@
 """Multipath estimators' error against their cost, on bench/scenes/multipath_room.toml.
 
 Usage: /usr/bin/python3 bench/multipath_error.py TOFSIM OUTDIR [--bounces 1] [--reference 1024]
-       [--paths 8,16,32,64] [--resolution 320x240] [--plot docs/images/NAME.png]
+       [--paths 8,16,32,64] [--resolution 320x240] [--frames 4] [--plot docs/images/NAME.png]
 
 For each estimator and path count: the Monte Carlo noise per pixel (median |A - B| / sqrt 2 of
 two seeds), the bias (means over 8 x 8 blocks that lie on one object, against a path_traced
 reference with many paths: median and 95th percentile of |block mean - reference block mean|),
-and the time per frame (the best of the two seeds' renders, whole command). Prints a table
+and the time per frame (the best of the two seeds' renders: the whole command over --frames
+frames, so that starting the program and loading the scene count once per sequence, as in a
+dataset; the reference renders one frame). The errors are frame 0's. Prints a table
 and, with --plot, draws noise and bias against time for both estimators.
 """
 import argparse
@@ -22,7 +24,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 SCENE = os.path.join(HERE, "scenes", "multipath_room.toml")
 
 
-def render(tofsim, out, estimator, paths, seed, bounces, resolution):
+def render(tofsim, out, estimator, paths, seed, bounces, resolution, frames=1):
     folder = os.path.join(out, f"{estimator}_{bounces}_{paths}_{seed}")
     if not os.path.isfile(os.path.join(folder, "distance", "000000.npy")):
         started = time.perf_counter()
@@ -30,9 +32,10 @@ def render(tofsim, out, estimator, paths, seed, bounces, resolution):
                         "--channels", "distance,gt_distance,valid,object_id",
                         "--set", f"sampling.bounces={bounces}", "--set", f"sampling.indirect_samples={paths}",
                         "--set", f"sampling.indirect_estimator=\"{estimator}\"",
-                        "--set", f"sensor.resolution=[{resolution[0]},{resolution[1]}]"], check=True)
+                        "--set", f"sensor.resolution=[{resolution[0]},{resolution[1]}]",
+                        "--set", f"sequence.frames={frames}"], check=True)
         with open(os.path.join(folder, "seconds"), "w") as f:
-            f.write(str(time.perf_counter() - started))
+            f.write(str((time.perf_counter() - started) / frames))
     with open(os.path.join(folder, "seconds")) as f:
         seconds = float(f.read())
     load = lambda name: np.load(os.path.join(folder, name, "000000.npy"))  # noqa: E731
@@ -61,6 +64,7 @@ def main():
     parser.add_argument("--paths", default="8,16,32,64")
     parser.add_argument("--estimators", default="path_traced,filtered")
     parser.add_argument("--resolution", default="320x240")
+    parser.add_argument("--frames", type=int, default=4)
     parser.add_argument("--plot", default="")
     args = parser.parse_args()
     resolution = tuple(int(v) for v in args.resolution.split("x"))
@@ -70,8 +74,8 @@ def main():
     rows = []
     for estimator in args.estimators.split(","):
         for paths in [int(p) for p in args.paths.split(",")]:
-            a, va, ids, ta = render(args.tofsim, args.out, estimator, paths, 1, args.bounces, resolution)
-            b, vb, _, tb = render(args.tofsim, args.out, estimator, paths, 2, args.bounces, resolution)
+            a, va, ids, ta = render(args.tofsim, args.out, estimator, paths, 1, args.bounces, resolution, args.frames)
+            b, vb, _, tb = render(args.tofsim, args.out, estimator, paths, 2, args.bounces, resolution, args.frames)
             both = va & vb & ref_valid
             noise_mm = np.median(np.abs(a - b)[both]) / np.sqrt(2) * 1e3
             blocks = block_means(a, both, ids)
