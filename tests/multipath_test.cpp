@@ -284,7 +284,8 @@ TEST(Multipath, AMirrorShowsTheUnfoldedPath) {
 TEST(Multipath, TransientSumsToTheTapsAndStartsAtTheDirectPath) {
   const double bin_m = 0.01;
   auto scene = [&](const char* estimator) {
-    return corner(-0.5, 0.8, fmt::format("bounces = 2\nindirect_samples = 64\nindirect_estimator = \"{}\"", estimator)) +
+    return corner(-0.5, 0.8,
+                  fmt::format("bounces = 2\nindirect_samples = 64\nindirect_estimator = \"{}\"", estimator)) +
            "[transient]\nbins = 1500\nbin_m = " + std::to_string(bin_m) + "\n";
   };
   const Frame f = render(scene("path_traced"));

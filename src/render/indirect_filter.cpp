@@ -219,7 +219,8 @@ Samples box_average(const FilterInput& in, const std::vector<float>& values, int
         }
       for (size_t c = 0; c < in.channels; ++c)
         averaged[p * in.channels + c] = count ? sum[c] / float(count) : values[p * in.channels + c];
-      if (count) out.offsets[2 * p] = float(du_sum) / float(count), out.offsets[2 * p + 1] = float(dv_sum) / float(count);
+      if (count)
+        out.offsets[2 * p] = float(du_sum) / float(count), out.offsets[2 * p + 1] = float(dv_sum) / float(count);
     }
   });
   return out;

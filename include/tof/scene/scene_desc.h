@@ -106,8 +106,8 @@ struct SamplingDesc {
   // surface a pixel sees (0: direct light only), and paths traced from each camera-ray hit.
   int bounces = 0;
   int indirect_samples = 16;
-  // How the indirect light is estimated (docs/physics.md): "path_traced", the path tracer's
-  // estimate as it is; "filtered", its sampled part smoothed over each surface.
+  // How the indirect light is estimated (docs/physics.md): "filtered", the path tracer's
+  // sampled part smoothed over each surface; "path_traced", the path tracer's estimate as it is.
   std::string indirect_estimator = "filtered";
   std::string renderer = "embree";  // a name in the renderer registry
 };
