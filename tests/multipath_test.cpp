@@ -168,37 +168,55 @@ Frame render_seed(const std::string& toml, uint64_t seed) {
 }
 
 TEST(Multipath, TheFilteredEstimatorHasLessNoiseAndTheSameAnswer) {
-  auto sampling = [](const char* estimator, int paths) {
-    return fmt::format("bounces = 1\nindirect_samples = {}\nindirect_estimator = \"{}\"", paths, estimator);
+  auto sampling = [](const char* estimator, int paths, int bounces = 1) {
+    return fmt::format("bounces = {}\nindirect_samples = {}\nindirect_estimator = \"{}\"", bounces, paths, estimator);
   };
-  const Frame reference = render_seed(wide_corner(sampling("path_traced", 1024)), 9);
   const Frame direct = render_seed(wide_corner("bounces = 0"), 9);
-  double noise[2] = {0, 0}, mean_error[2] = {0, 0}, mean_shift = 0;
-  int n = 0;
-  for (int k = 0; k < 2; ++k) {
-    const char* estimator = k == 0 ? "path_traced" : "filtered";
-    const Frame a = render_seed(wide_corner(sampling(estimator, 16)), 1);
-    const Frame b = render_seed(wide_corner(sampling(estimator, 16)), 2);
-    n = 0;
-    for (int v = 0; v < 48; ++v)
-      for (int u = 0; u < 48; ++u) {
-        if (a.channels.at("object_id").data<int32_t>()[v * 48 + u] != 0) continue;  // the back wall
-        noise[k] += std::abs(at(a, "distance", u, v) - at(b, "distance", u, v)) / std::sqrt(2.0);
-        mean_error[k] += at(a, "distance", u, v) - at(reference, "distance", u, v);
-        mean_shift += at(reference, "distance", u, v) - at(direct, "distance", u, v);
-        ++n;
-      }
-    noise[k] /= n, mean_error[k] /= n;
+  for (int bounces : {1, 2}) {
+    const Frame reference = render_seed(wide_corner(sampling("path_traced", 1024, bounces)), 9);
+    double noise[2] = {0, 0}, mean_error[2] = {0, 0}, worst_block[2] = {0, 0}, mean_shift = 0;
+    int n = 0;
+    for (int k = 0; k < 2; ++k) {
+      const char* estimator = k == 0 ? "path_traced" : "filtered";
+      const Frame a = render_seed(wide_corner(sampling(estimator, 16, bounces)), 1);
+      const Frame b = render_seed(wide_corner(sampling(estimator, 16, bounces)), 2);
+      n = 0;
+      auto on_back_wall = [&](int u, int v) { return a.channels.at("object_id").data<int32_t>()[v * 48 + u] == 0; };
+      for (int v = 0; v < 48; ++v)
+        for (int u = 0; u < 48; ++u) {
+          if (!on_back_wall(u, v)) continue;
+          noise[k] += std::abs(at(a, "distance", u, v) - at(b, "distance", u, v)) / std::sqrt(2.0);
+          mean_error[k] += at(a, "distance", u, v) - at(reference, "distance", u, v);
+          mean_shift += at(reference, "distance", u, v) - at(direct, "distance", u, v);
+          ++n;
+        }
+      noise[k] /= n, mean_error[k] /= n;
+      // The largest error of an 8 x 8 block's mean on the back wall, edges and corner included.
+      for (int y = 0; y < 48; y += 8)
+        for (int x = 0; x < 48; x += 8) {
+          double sum = 0;
+          int count = 0;
+          for (int v = y; v < y + 8; ++v)
+            for (int u = x; u < x + 8; ++u)
+              if (on_back_wall(u, v)) sum += at(a, "distance", u, v) - at(reference, "distance", u, v), ++count;
+          if (count == 64) worst_block[k] = std::max(worst_block[k], std::abs(sum / count));
+        }
+    }
+    mean_shift /= 2 * n;
+    ASSERT_GT(n, 500);
+    std::printf(
+        "corner, %d bounce(s), 16 paths: noise %.2f mm path_traced, %.2f mm filtered; mean error %.2f / %.2f mm, "
+        "worst 8x8 block %.2f / %.2f mm of a %.1f mm multipath shift\n",
+        bounces, noise[0] * 1e3, noise[1] * 1e3, mean_error[0] * 1e3, mean_error[1] * 1e3, worst_block[0] * 1e3,
+        worst_block[1] * 1e3, mean_shift * 1e3);
+    EXPECT_LT(noise[1], noise[0] / 4) << bounces << " bounce(s)";
+    // Some bias where the multipath curves fastest (the corner): a few percent of the shift.
+    EXPECT_LT(std::abs(mean_error[1]), 0.03 * mean_shift) << bounces << " bounce(s)";
+    // The worst block is at a corner of the image, where the window holds a quarter of its
+    // samples and the quadratic fit has most of its noise (over three seeds 5-26 mm at one
+    // bounce, about 11 % of the shift on average); elsewhere the blocks are within 10 mm.
+    EXPECT_LT(worst_block[1], 0.3 * mean_shift) << bounces << " bounce(s)";
   }
-  mean_shift /= 2 * n;
-  ASSERT_GT(n, 500);
-  std::printf(
-      "corner, 16 paths: noise %.2f mm path_traced, %.2f mm filtered; mean error %.2f / %.2f mm of a %.1f mm "
-      "multipath shift\n",
-      noise[0] * 1e3, noise[1] * 1e3, mean_error[0] * 1e3, mean_error[1] * 1e3, mean_shift * 1e3);
-  EXPECT_LT(noise[1], noise[0] / 4);
-  // Some bias where the multipath curves fastest (the corner): a few percent of the shift.
-  EXPECT_LT(std::abs(mean_error[1]), 0.06 * mean_shift);
   // Deterministic, whatever the threads.
   const std::string filtered = wide_corner(sampling("filtered", 16));
   const Frame one = render(filtered, 1), two = render(filtered, 2);
