@@ -3,13 +3,17 @@
 // npy the way `tofsim render` does (two background writers behind a queue of two frames), for
 // a frame in which nothing moves and one with a moving object; the bare loop casts only the
 // camera rays of one image in 16-wide packets, no shading. Rows without writing, the old way
-// of tracing a still frame (each exposure and the ground truth apart), and the writing alone
-// (the floor the file system sets) say where the time goes.
+// of tracing a still frame (each exposure and the ground truth apart), the writing alone through
+// tofsim's writers, and the bare write (the same npy bytes with plain write + rename, one file
+// per channel and frame: the floor the file system sets) say where the time goes.
 //   ./build/bench/frame_bench
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+
+#include <fcntl.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -22,6 +26,7 @@
 #include "bare_rays.h"
 #include "grid_model.h"
 #include "tof/io/background_writer.h"
+#include "tof/io/npy.h"
 #include "tof/io/output.h"
 #include "tof/render/embree_device.h"
 #include "tof/render/embree_renderer.h"
@@ -124,6 +129,39 @@ void BM_WriteOnly(benchmark::State& state) {
   count_frames(state);
 }
 
+// The floor of writing: the default channels' npy bytes of the same frames, encoded beforehand,
+// each written to a temporary file with plain write(2) and renamed into place, on the same
+// threads (a file per task), nothing else.
+void BM_BareWrite(benchmark::State& state) {
+  tof::Simulator& sim = simulator(false);
+  std::vector<std::string> files;
+  for (int f = 0; f < kFrames; ++f) {
+    const tof::Frame frame = sim.render(f);
+    for (const std::string& name : sim.default_channels())
+      if (auto c = frame.channels.find(name); c != frame.channels.end()) files.push_back(tof::encode_npy(c->second));
+  }
+  const fs::path root = work_dir() / "out_bare";
+  fs::remove_all(root);
+  fs::create_directories(root);
+  size_t bytes = 0;
+  for (const std::string& f : files) bytes += f.size();
+  for (auto _ : state)
+    tbb::parallel_for(size_t(0), files.size(), [&](size_t i) {
+      const std::string path = (root / std::to_string(i)).string(), temporary = path + ".tmp";
+      const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      if (fd < 0) std::abort();
+      for (size_t done = 0; done < files[i].size();) {
+        const ssize_t n = ::write(fd, files[i].data() + done, files[i].size() - done);
+        if (n <= 0) std::abort();
+        done += size_t(n);
+      }
+      ::close(fd);
+      if (std::rename(temporary.c_str(), path.c_str()) != 0) std::abort();
+    });
+  state.counters["MB/frame"] = double(bytes) / kFrames / 1e6;
+  count_frames(state);
+}
+
 // The camera rays of one 640 x 480 image through rtcIntersect16 and nothing else, in 16 x 16
 // pixel tiles on the same threads (`images` of them per "frame", as ms/frame counts).
 void BM_BareCameraRays(benchmark::State& state) {
@@ -171,5 +209,6 @@ BENCHMARK(BM_StillFrameRendered)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_MovingFrameWritten)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_MovingFrameRendered)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_WriteOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_BareWrite)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 BENCHMARK_MAIN();

@@ -12,6 +12,7 @@
 
 #include "tof/core/error.h"
 #include "tof/core/random.h"
+#include "tof/core/target_clones.h"
 #include "tof/core/text.h"
 #include "tof/render/renderer_registry.h"
 #include "tof/render/ground_truth.h"
@@ -20,7 +21,9 @@
 #include "tof/sensor/pipeline.h"
 #include "tof/scene/tracks.h"
 
+#include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
 
 namespace tof {
 namespace {
@@ -197,29 +200,49 @@ namespace {
 // The last check before anything is written: a pixel whose measured values (any float channel
 // but the ground truth) are not finite is no measurement, whatever made them so (extreme keys,
 // a plugin's arithmetic). It is marked not valid, said once per process.
+// Whether any of x[0 .. n) is a NaN or an infinity (all exponent bits set), as a loop without
+// branches that the compiler vectorises: the check runs over every float channel of every frame.
+TOF_TARGET_CLONES bool any_non_finite(const float* __restrict x, size_t n) {
+  uint32_t found = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const uint32_t bits = __builtin_bit_cast(uint32_t, x[i]);
+    found |= uint32_t((bits & 0x7f800000u) == 0x7f800000u);
+  }
+  return found != 0;
+}
+
 void mark_non_finite_not_valid(Frame& frame) {
   auto v = frame.channels.find("valid");
   if (v == frame.channels.end() || v->second.dtype != DType::u8) return;
   uint8_t* valid = v->second.data<uint8_t>();
   const size_t pixels = size_t(v->second.width) * size_t(v->second.height);
-  size_t marked = 0;
+  std::atomic<size_t> marked{0};
   std::string first;
   for (const auto& [name, c] : frame.channels) {
     if (c.dtype != DType::f32 || name.rfind("gt_", 0) == 0 || size_t(c.width) * size_t(c.height) != pixels) continue;
     const float* x = c.data<float>();
     const size_t per_pixel = size_t(c.components);
-    for (size_t p = 0; p < pixels; ++p)
-      for (size_t k = 0; k < per_pixel; ++k)
-        if (!std::isfinite(x[p * per_pixel + k])) {
-          if (valid[p]) ++marked, first = first.empty() ? name : first;
-          valid[p] = 0;
-          break;
-        }
+    // Blocks of rows in parallel; only a block with a value that is not finite is walked pixel by pixel.
+    constexpr size_t kBlock = 4096;
+    const size_t marked_before = marked;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, pixels, kBlock), [&](const tbb::blocked_range<size_t>& r) {
+      if (!any_non_finite(x + r.begin() * per_pixel, (r.end() - r.begin()) * per_pixel)) return;
+      size_t here = 0;
+      for (size_t p = r.begin(); p < r.end(); ++p)
+        for (size_t k = 0; k < per_pixel; ++k)
+          if (!std::isfinite(x[p * per_pixel + k])) {
+            here += valid[p] ? 1 : 0;
+            valid[p] = 0;
+            break;
+          }
+      marked += here;
+    });
+    if (marked > marked_before && first.empty()) first = name;
   }
   static std::atomic<bool> said{false};
   if (marked && !said.exchange(true))
     spdlog::warn("frame {}: {} pixel(s) with values that are not finite (first in '{}') marked not valid (said once)",
-                 frame.index, marked, first);
+                 frame.index, marked.load(), first);
 }
 
 }  // namespace
