@@ -309,7 +309,8 @@ TEST(Multipath, TransientSumsToTheTapsAndStartsAtTheDirectPath) {
   const Frame f = render(scene("path_traced"));
   const Channel& t = f.channels.at("transient");
   // The filtered estimator's transient is the path tracer's, as documented (its taps are not).
-  const Channel& filtered = render(scene("filtered")).channels.at("transient");
+  const Frame with_filter = render(scene("filtered"));
+  const Channel& filtered = with_filter.channels.at("transient");
   ASSERT_EQ(filtered.bytes.size(), t.bytes.size());
   EXPECT_EQ(0, std::memcmp(filtered.bytes.data(), t.bytes.data(), t.bytes.size()));
   ASSERT_EQ(t.components, 1500);
