@@ -12,6 +12,7 @@
 #include "test_util.h"
 #include "tof/scene/scene_keys.h"
 #include "tof/sensor/pipeline.h"
+#include "tof/sensor/plugin.h"
 #include "tof/simulator.h"
 #include "../src/sensor/stages/noise_util.h"  // the generator itself, for its distribution test
 
@@ -323,6 +324,21 @@ TEST(Stages, ExamplePluginIsLoadedAndRuns) {
   EXPECT_THAT(test::input_error_of(
                   [] { render(wall(2.0, "", "[[pipeline]]\nplugin = \"/nonexistent/libx.so\"\nstage = \"x\"\n")); }),
               HasSubstr("plugin '/nonexistent/libx.so': no such file"));
+}
+
+// A plugin compiled against other headers would register stages whose layout this program
+// does not share: refused, located, before any of its code runs.
+TEST(Stages, APluginBuiltForAnotherInterfaceIsRefused) {
+  using ::testing::HasSubstr;
+  auto scene = [](const char* plugin) {
+    return wall(2.0, "", std::string("[[pipeline]]\nplugin = \"") + plugin + "\"\nstage = \"x\"\n");
+  };
+  EXPECT_THAT(test::input_error_of([&] { render(scene(TOF_WRONG_ABI_PLUGIN)); }),
+              HasSubstr(fmt::format("was built for plugin interface {}, this tofsim has {}: rebuild it against this "
+                                    "tofsim's headers",
+                                    TOFSIM_PLUGIN_ABI_VERSION + 1, TOFSIM_PLUGIN_ABI_VERSION)));
+  EXPECT_THAT(test::input_error_of([&] { render(scene(TOF_NO_ABI_PLUGIN)); }),
+              HasSubstr("does not say which plugin interface it was built for"));
 }
 
 std::string with_noise(std::string scene) {

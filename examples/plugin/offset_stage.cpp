@@ -35,6 +35,8 @@ class ExampleOffset final : public tof::PixelStage {
 
 }  // namespace
 
+TOFSIM_PLUGIN_ABI
+
 extern "C" void tofsim_register_stages(tof::StageRegistry& registry) {
   tof::StageInfo info;
   info.name = "example_offset";

@@ -4,17 +4,38 @@
 #include <cstddef>
 #include <cstdint>
 #include <map>
+#include <new>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
-#include <tbb/scalable_allocator.h>
+// TBB's scalable allocator (libtbbmalloc), its C interface only: <tbb/scalable_allocator.h>
+// would bring some 100,000 lines into every file that sees a frame, plugins included.
+extern "C" void* scalable_malloc(size_t size);
+extern "C" void scalable_free(void* ptr);
 
 namespace tof {
 
 // Frame buffers come from TBB's scalable allocator, which keeps freed memory for the next
 // frame: with the system allocator every frame's megabytes were handed back to the kernel
 // and faulted in again (a third of the sensor stages' time on this VM).
+template <class T>
+struct ScalableAllocator {
+  using value_type = T;
+  ScalableAllocator() = default;
+  template <class U>
+  ScalableAllocator(const ScalableAllocator<U>&) noexcept {}
+  T* allocate(size_t n) {
+    if (void* p = scalable_malloc(n * sizeof(T))) return static_cast<T*>(p);
+    throw std::bad_alloc();
+  }
+  void deallocate(T* p, size_t) noexcept { scalable_free(p); }
+  template <class U>
+  bool operator==(const ScalableAllocator<U>&) const noexcept {
+    return true;
+  }
+};
+
 #ifdef TOF_SYSTEM_ALLOCATOR
 // ThreadSanitizer builds: memory that tbbmalloc recycles between threads looks like a race to
 // a sanitizer that cannot see inside it.
@@ -22,7 +43,7 @@ template <class T>
 using FrameVector = std::vector<T>;
 #else
 template <class T>
-using FrameVector = std::vector<T, tbb::scalable_allocator<T> >;
+using FrameVector = std::vector<T, ScalableAllocator<T> >;
 #endif
 
 enum class DType : uint8_t { f32, i32, u8 };

@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "tof/render/sample_buffer.h"
+#include "tof/scene/scene_desc.h"
 #include "tof/sensor/registry.h"
 
 namespace tof {

@@ -12,11 +12,21 @@
 #include <vector>
 
 #include "tof/core/frame.h"
-#include "tof/render/renderer.h"
-#include "tof/sensor/schedule.h"
-#include "tof/scene/scene_desc.h"
+#include "tof/core/source_loc.h"
 
 namespace tof {
+
+// What a stage is handed by pointer or reference: a plugin includes the headers of what it
+// uses (tof/render/lens.h for the lens, tof/render/sample_buffer.h for a sample stage's
+// samples, tof/sensor/schedule.h for the exposures, tof/scene/scene_desc.h for a check), so
+// that this header, the plugin interface, stays small and does not change with them.
+class Lens;
+struct SampleBuffer;
+struct FrameTiming;
+struct SceneDesc;
+struct SensorDesc;
+struct LightDesc;
+struct TransientDesc;
 
 enum class StageKind { sample, pixel };
 

@@ -5,7 +5,11 @@
 #include <fmt/format.h>
 
 #include "tof/core/constants.h"
+#include "tof/render/lens.h"
+#include "tof/render/sample_buffer.h"
+#include "tof/scene/scene_desc.h"
 #include "tof/sensor/registry.h"
+#include "tof/sensor/schedule.h"
 
 namespace tof {
 
