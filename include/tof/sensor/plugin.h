@@ -20,8 +20,10 @@
 #define TOFSIM_PLUGIN_ABI_VERSION 1
 
 // Put once in a plugin: exports the version it was compiled against.
-#define TOFSIM_PLUGIN_ABI \
-  extern "C" __attribute__((visibility("default"))) int tofsim_plugin_abi_version() { return TOFSIM_PLUGIN_ABI_VERSION; }
+#define TOFSIM_PLUGIN_ABI                                                             \
+  extern "C" __attribute__((visibility("default"))) int tofsim_plugin_abi_version() { \
+    return TOFSIM_PLUGIN_ABI_VERSION;                                                 \
+  }
 
 namespace tof {
 
