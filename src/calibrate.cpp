@@ -368,12 +368,11 @@ std::optional<double> number_at(const toml::table& root, const std::string& key)
       const std::string& selector = parts[i];
       const toml::node* found = nullptr;
       const bool is_index = !selector.empty() && std::all_of(selector.begin(), selector.end(), ::isdigit);
+      const std::optional<uint64_t> index = parse_decimal(selector);  // nullopt beyond 2^64: matches nothing
       for (size_t k = 0; k < a->size() && !found; ++k) {
         const toml::table* e = a->get(k)->as_table();
         if (!e) continue;
-        if (is_index ? parse_decimal(selector) == k
-                     : (e->get("name") && e->get("name")->value_or(std::string()) == selector))
-          found = e;
+        if (is_index ? index == k : (e->get("name") && e->get("name")->value_or(std::string()) == selector)) found = e;
       }
       node = found;
     } else {

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "tof/core/channel_name.h"
 #include "tof/core/error.h"
 #include "tof/core/random.h"
 #include "tof/core/target_clones.h"
@@ -131,10 +132,10 @@ Frame Simulator::gather_pass(int frame_index, int path_pass, const std::function
   TapSums taps;
   const size_t pixels = size_t(intrinsics_.width) * intrinsics_.height;
   for (size_t i = 0; i < t.exposures.size(); ++i) {
-    taps.a.emplace_back(
-        frame.add(fmt::format("tap_a_{}", i), DType::f32, intrinsics_.width, intrinsics_.height).data<float>(), pixels);
-    taps.b.emplace_back(
-        frame.add(fmt::format("tap_b_{}", i), DType::f32, intrinsics_.width, intrinsics_.height).data<float>(), pixels);
+    taps.a.emplace_back(frame.add(tap_channel(i, 0), DType::f32, intrinsics_.width, intrinsics_.height).data<float>(),
+                        pixels);
+    taps.b.emplace_back(frame.add(tap_channel(i, 1), DType::f32, intrinsics_.width, intrinsics_.height).data<float>(),
+                        pixels);
   }
   const bool transient = with_truth && t.exposures.size() > 0 && scene_.desc.transient && pipeline_->has("transient");
   if (transient) {
@@ -197,9 +198,6 @@ StageContext Simulator::stage_context(const FrameTiming& timing) const {
 
 namespace {
 
-// The last check before anything is written: a pixel whose measured values (any float channel
-// but the ground truth) are not finite is no measurement, whatever made them so (extreme keys,
-// a plugin's arithmetic). It is marked not valid, said once per process.
 // Whether any of x[0 .. n) is a NaN or an infinity (all exponent bits set), as a loop without
 // branches that the compiler vectorises: the check runs over every float channel of every frame.
 TOF_TARGET_CLONES bool any_non_finite(const float* __restrict x, size_t n) {
@@ -211,6 +209,9 @@ TOF_TARGET_CLONES bool any_non_finite(const float* __restrict x, size_t n) {
   return found != 0;
 }
 
+// The last check before anything is written: a pixel whose measured values (any float channel
+// but the ground truth) are not finite is no measurement, whatever made them so (extreme keys,
+// a plugin's arithmetic). It is marked not valid, said once per process.
 void mark_non_finite_not_valid(Frame& frame) {
   auto v = frame.channels.find("valid");
   if (v == frame.channels.end() || v->second.dtype != DType::u8) return;

@@ -71,8 +71,7 @@ std::vector<std::string> split_words(std::string_view s) {
 }
 
 std::optional<uint64_t> parse_decimal(std::string_view s) {
-  if (s.empty() || !std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; })) return std::nullopt;
-  uint64_t value = 0;
+  uint64_t value = 0;  // from_chars refuses a sign, spaces and the empty string
   const auto [end, error] = std::from_chars(s.data(), s.data() + s.size(), value);
   if (error != std::errc() || end != s.data() + s.size()) return std::nullopt;
   return value;

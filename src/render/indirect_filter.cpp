@@ -9,6 +9,8 @@
 #include <Eigen/Dense>
 #include <tbb/parallel_for.h>
 
+#include "tof/core/channel_name.h"
+
 namespace tof {
 
 IndirectFilterSettings indirect_filter_for(int paths) {
@@ -89,7 +91,6 @@ struct Samples {
 // curvature) it falls back to the linear fit (1, du, dv), and from there to the weighted mean.
 struct LocalFit {
   static constexpr int kTerms = 6;
-  using Basis = Eigen::Matrix<float, kTerms, 1>;
   Eigen::Matrix<float, kTerms, kTerms> moments;  // sum of w x x^T, its lower triangle
   std::vector<float> sums;                       // sum of w x_k value_c at k * channels + c
   size_t channels;
@@ -235,8 +236,8 @@ void filter_indirect_taps(Frame& traced, const Frame& exact, const Lens& lens, c
   // The tap channels, each as (filtered) traced and exact.
   std::vector<float*> taps;
   std::vector<const float*> exact_taps;
-  for (int i = 0; traced.channels.count("tap_a_" + std::to_string(i)); ++i) {
-    for (const std::string& name : {"tap_a_" + std::to_string(i), "tap_b_" + std::to_string(i)}) {
+  for (size_t i = 0; traced.channels.count(tap_channel(i, 0)); ++i) {
+    for (const std::string& name : {tap_channel(i, 0), tap_channel(i, 1)}) {
       taps.push_back(traced.channels.at(name).data<float>());
       exact_taps.push_back(exact.channels.at(name).data<float>());
     }

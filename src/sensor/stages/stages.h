@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include "tof/core/channel_name.h"
 #include "tof/core/constants.h"
 #include "tof/render/lens.h"
 #include "tof/render/sample_buffer.h"
@@ -12,9 +13,6 @@
 #include "tof/sensor/schedule.h"
 
 namespace tof {
-
-// "tap_a_3", "tap_b_3": the channel of phase image `image`'s tap A (0) or B (1).
-inline std::string tap_channel(size_t image, int tap) { return fmt::format("tap_{}_{}", tap == 0 ? "a" : "b", image); }
 
 // Calls fn(tap data, phase image, tap) for both taps of every phase image of the frame.
 template <class Fn>
