@@ -77,6 +77,7 @@ add_library(tof
   sensor/registry.cpp
   sensor/python_stages.cpp
   sensor/pipeline.cpp
+  sensor/pointwise_stage.cpp
   sensor/plugin.cpp
   sensor/scene_code.cpp
   sensor/stages/registration.cpp

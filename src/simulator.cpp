@@ -252,7 +252,7 @@ void Simulator::run_pixel_stages(Frame& frame, const std::function<bool()>& canc
   if (cancelled && cancelled()) throw Cancelled();
   const FrameTiming t = timing(frame.index);
   const StageContext context = stage_context(t);
-  for (const auto& stage : pipeline_->pixel_stages()) stage->run(context, frame);
+  tof::run_pixel_stages(pipeline_->pixel_stages(), context, frame);
   mark_non_finite_not_valid(frame);
 }
 

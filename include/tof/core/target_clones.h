@@ -5,5 +5,5 @@
 #ifdef TOF_NO_TARGET_CLONES
 #define TOF_TARGET_CLONES
 #else
-#define TOF_TARGET_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#define TOF_TARGET_CLONES __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 #endif

@@ -183,4 +183,28 @@ class PixelStage {
   virtual void check_inputs(const ChannelLookup& channels) const {}
 };
 
+// The work of a pointwise stage on rows [row_begin, row_end) of a frame; called on any thread,
+// for disjoint rows at once.
+using RowWork = std::function<void(int row_begin, int row_end)>;
+
+// A pixel stage whose values at a pixel depend on that pixel's values only (per-pixel
+// arithmetic, noise keyed by the pixel's index). The simulator runs consecutive pointwise
+// stages together, a block of rows at a time through all of them, so that the block's channels
+// stay in cache from one stage to the next: the same bytes as running each stage over the
+// whole frame in turn, without reading and writing every tap once per stage.
+class PointwiseStage : public PixelStage {
+ public:
+  // Once per frame, before any row is worked on: adds the channels the stage writes (zeroed)
+  // and returns its work on rows. It must not read pixel values: an earlier stage of the same
+  // block has added its channels but not yet filled them.
+  virtual RowWork prepare(const StageContext& context, Frame& frame) const = 0;
+  // prepare, then every row, in parallel blocks.
+  void run(const StageContext& context, Frame& frame) const final;
+};
+
+// Runs `stages` over a frame in order, consecutive pointwise stages fused into one pass over
+// blocks of rows.
+void run_pixel_stages(const std::vector<std::unique_ptr<PixelStage>>& stages, const StageContext& context,
+                      Frame& frame);
+
 }  // namespace tof

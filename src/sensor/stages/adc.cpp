@@ -9,23 +9,26 @@
 namespace tof {
 namespace {
 
-class Adc final : public PixelStage {
+class Adc final : public PointwiseStage {
  public:
   Adc(double gain, double offset, double bits, bool quantise)
       : gain_(gain), offset_(offset), max_(std::ldexp(1.0, int(bits)) - 1), quantise_(quantise) {}
-  void run(const StageContext& ctx, Frame& frame) const override {
-    const size_t pixels = size_t(ctx.width) * ctx.height;
+  RowWork prepare(const StageContext& ctx, Frame& frame) const override {
     // A tap at either end of the converter's scale is clipped: its pixel is saturated.
     if (!frame.channels.count("saturated")) frame.add("saturated", DType::u8, ctx.width, ctx.height);
     uint8_t* saturated = frame.channels.at("saturated").data<uint8_t>();
-    for_each_tap(ctx, frame, [&](float* t, size_t, int) {
-      for (size_t p = 0; p < pixels; ++p) {
-        double dn = gain_ * t[p] + offset_;
-        if (quantise_) dn = std::round(dn);
-        if (dn <= 0.0 || dn >= max_) saturated[p] = 1;
-        t[p] = float(std::clamp(dn, 0.0, max_));
-      }
-    });
+    std::vector<float*> taps;
+    for_each_tap(ctx, frame, [&](float* t, size_t, int) { taps.push_back(t); });
+    const size_t width = size_t(ctx.width);
+    return [this, taps, saturated, width](int row_begin, int row_end) {
+      for (float* t : taps)
+        for (size_t p = size_t(row_begin) * width; p < size_t(row_end) * width; ++p) {
+          double dn = gain_ * t[p] + offset_;
+          if (quantise_) dn = std::round(dn);
+          if (dn <= 0.0 || dn >= max_) saturated[p] = 1;
+          t[p] = float(std::clamp(dn, 0.0, max_));
+        }
+    };
   }
 
  private:

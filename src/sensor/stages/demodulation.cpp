@@ -2,10 +2,10 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <numeric>
 
 #include <fmt/format.h>
-#include <tbb/parallel_for.h>
 
 #include "tof/core/error.h"
 #include "tof/core/target_clones.h"
@@ -58,144 +58,181 @@ TOF_TARGET_CLONES void add_phase_image(int n, const float* __restrict a, const f
   }
 }
 
-class Demodulation final : public PixelStage {
+// What one frame's demodulation needs, worked out once: the frequency groups, the taps it
+// reads and the channels it writes.
+struct DemodulationFrame {
+  std::vector<FrequencyGroup> groups;
+  double range_m = 0;  // the combined unambiguous range
+  size_t finest = 0;   // the group with the shortest range
+  int wraps = 1;       // the finest group's wraps in the combined range
+  int width = 0;
+  const Lens* lens = nullptr;
+  TapChain chain;
+  double min_amplitude = 0;  // in the taps' unit
+  std::vector<const float*> a, b;
+  std::vector<float*> phase;
+  float *intensity = nullptr, *amplitude = nullptr, *distance = nullptr, *depth = nullptr, *distance_sigma = nullptr;
+  uint8_t* valid = nullptr;
+  const uint8_t* saturated = nullptr;  // null without a stage that marks saturation
+
+  // The outputs of pixel p = (u, v) but its phase images: `ok` is the thresholds (and the
+  // frequencies' agreement), the saturation mark is checked here.
+  void finish_pixel(size_t p, int u, int v, double tap_sum_mean, double amp, double d, float sigma_m, bool ok) const {
+    intensity[p] = float(tap_sum_mean);
+    amplitude[p] = float(amp);
+    ok = ok && !(saturated && saturated[p]);
+    valid[p] = ok ? 1 : 0;
+    distance[p] = ok ? float(d) : 0.0f;
+    depth[p] = ok ? float(d * lens->chief_ray(u, v).z()) : 0.0f;
+    distance_sigma[p] = sigma_m;
+  }
+};
+
+class Demodulation final : public PointwiseStage {
  public:
   Demodulation(double min_amplitude_e, double min_snr, double max_unwrap_chi2, double min_unwrap_margin)
       : min_amplitude_e_(min_amplitude_e),
         min_snr_(min_snr),
         max_unwrap_chi2_(max_unwrap_chi2),
         min_unwrap_margin_(min_unwrap_margin) {}
-  void run(const StageContext& ctx, Frame& frame) const override {
-    const int w = ctx.width, h = ctx.height;
-    const auto& exposures = ctx.timing->exposures;
-    const size_t n = exposures.size();
-    const std::vector<FrequencyGroup> groups = frequency_groups(exposures);
-    std::vector<double> frequencies;
-    for (const auto& g : groups) frequencies.push_back(g.frequency_hz);
-    const double range_m = groups.size() == 1 ? groups[0].range_m : unambiguous_range_m(frequencies);
-    // Multi-frequency: candidates are the finest frequency's distance plus its wraps.
-    const size_t finest =
-        size_t(std::min_element(groups.begin(), groups.end(), [](auto& a, auto& b) { return a.range_m < b.range_m; }) -
-               groups.begin());
-    const int wraps = int(std::llround(range_m / groups[finest].range_m));
-    std::vector<const float*> a(n), b(n);
-    std::vector<float*> phase(n);
-    for (size_t i = 0; i < n; ++i) {
-      a[i] = frame.channels.at(tap_channel(i, 0)).data<float>();
-      b[i] = frame.channels.at(tap_channel(i, 1)).data<float>();
-    }
-    for (size_t i = 0; i < n; ++i) phase[i] = frame.add(fmt::format("phase_{}", i), DType::f32, w, h).data<float>();
-    float* intensity = frame.add("intensity", DType::f32, w, h).data<float>();
-    float* amplitude = frame.add("amplitude", DType::f32, w, h).data<float>();
-    float* distance = frame.add("distance", DType::f32, w, h).data<float>();
-    float* depth = frame.add("depth", DType::f32, w, h).data<float>();
-    uint8_t* valid = frame.add("valid", DType::u8, w, h).data<uint8_t>();
-    float* distance_sigma = frame.add("distance_sigma", DType::f32, w, h).data<float>();
-    const auto sat = frame.channels.find("saturated");
-    const uint8_t* saturated = sat == frame.channels.end() ? nullptr : sat->second.data<uint8_t>();
-    // The taps' unit and noise after the pixel stages before this one: the thresholds in the
-    // taps' unit, and each phase image's noise variance from its tap sum.
-    const TapChain chain = ctx.tap_chain ? *ctx.tap_chain : TapChain{};
-    const double min_amplitude = min_amplitude_e_ * chain.gain;
-    if (groups.size() == 1) {
-      // One frequency (the usual case): a row at a time, the sums of every pixel in loops the
-      // compiler vectorises, then the arc tangents; the same operations in the same order as
-      // the general loop below, so the same bits.
-      const FrequencyGroup& group = groups[0];
-      const double images = double(n);
-      tbb::parallel_for(0, h, [&](int v) {
-        std::vector<double> sums(4 * size_t(w), 0.0);
-        double* __restrict sum = sums.data();
-        double* __restrict re = sum + w;
-        double* __restrict im = re + w;
-        double* __restrict variance = im + w;
-        const size_t row = size_t(v) * w;
-        for (size_t i = 0; i < n; ++i)
-          add_phase_image(w, a[i] + row, b[i] + row, group.cos_tau[i], group.sin_tau[i], chain, phase[i] + row, sum, re,
-                          im, variance);
-        for (int u = 0; u < w; ++u) {
-          const size_t p = row + u;
-          const double sigma = std::sqrt(2.0 * (variance[u] / images) / images);
-          double phi = std::atan2(float(im[u]), float(re[u]));
-          if (phi < 0) phi += 2 * M_PI;
-          const double amp = 2.0 / images * std::sqrt(re[u] * re[u] + im[u] * im[u]);
-          double d = phi / (2 * M_PI) * group.range_m;
-          if (d >= range_m) d -= range_m;
-          const bool bright = amp > min_amplitude && amp > min_snr_ * sigma;
-          intensity[p] = float(sum[u] / double(n));
-          amplitude[p] = float(amp / 1.0);
-          const bool ok = bright && !(saturated && saturated[p]);
-          valid[p] = ok ? 1 : 0;
-          distance[p] = ok ? float(d) : 0.0f;
-          depth[p] = ok ? float(d * ctx.lens->chief_ray(u, v).z()) : 0.0f;
-          // The phase's noise is one quadrature's sigma over the amplitude (radians).
-          distance_sigma[p] = amp > 0 ? float(group.range_m / (2 * M_PI) * sigma / amp) : INFINITY;
-        }
-      });
-      return;
-    }
-    tbb::parallel_for(0, h, [&](int v) {
-      std::vector<double> group_distance(groups.size()), group_amplitude(groups.size()), group_sigma(groups.size());
-      for (int u = 0; u < w; ++u) {
-        const size_t p = size_t(v) * w + u;
-        double sum = 0;
-        for (size_t i = 0; i < n; ++i) {
-          phase[i][p] = float(double(a[i][p]) - double(b[i][p]));
-          sum += double(a[i][p]) + double(b[i][p]);
-        }
-        for (size_t g = 0; g < groups.size(); ++g) {
-          const FrequencyGroup& group = groups[g];
-          double re = 0, im = 0, variance = 0;
-          for (size_t k = 0; k < group.images.size(); ++k) {
-            const size_t i = group.images[k];
-            const double d = double(a[i][p]) - double(b[i][p]);
-            re += d * group.cos_tau[k];
-            im -= d * group.sin_tau[k];
-            variance += chain.difference_variance(double(a[i][p]) + double(b[i][p]));
-          }
-          // Each quadrature of (2/N) sum D_i exp(-j tau_i) has variance (2/N)^2 (N/2) mean Var(D_i).
-          const double images = double(group.images.size());
-          group_sigma[g] = std::sqrt(2.0 * (variance / images) / images);
-          // float atan2 is exact to ~1e-7 rad, a tenth of a micrometre of distance.
-          double phi = std::atan2(float(im), float(re));
-          if (phi < 0) phi += 2 * M_PI;
-          group_amplitude[g] = 2.0 / double(group.images.size()) * std::sqrt(re * re + im * im);
-          group_distance[g] = phi / (2 * M_PI) * group.range_m;
-        }
-        bool agree = true;
-        double d = groups.size() == 1 ? group_distance[0]
-                                      : unwrap(groups, finest, wraps, group_distance, group_amplitude, group_sigma,
-                                               max_unwrap_chi2_, min_unwrap_margin_, agree);
-        if (d >= range_m) d -= range_m;
-        double amp = 0;
-        bool bright = true;
-        for (size_t g = 0; g < groups.size(); ++g) {
-          amp += group_amplitude[g];
-          // Clearly above the noise the configured stages add (min_snr sigma of one
-          // quadrature: a pixel of pure noise passes with probability exp(-min_snr^2 / 2)).
-          bright &= group_amplitude[g] > min_amplitude && group_amplitude[g] > min_snr_ * group_sigma[g];
-        }
-        amp /= double(groups.size());
-        // The unwrapped distance is the inverse-variance weighted mean of the frequencies'
-        // distances, so its variance is 1 / sum (2 pi A_g / (R_g sigma_g))^2.
-        double information = 0;
-        for (size_t g = 0; g < groups.size(); ++g) {
-          const double sd =
-              group_amplitude[g] > 0 ? groups[g].range_m / (2 * M_PI) * group_sigma[g] / group_amplitude[g] : INFINITY;
-          information += sd > 0 ? 1.0 / (sd * sd) : INFINITY;
-        }
-        distance_sigma[p] = float(1.0 / std::sqrt(information));
-        intensity[p] = float(sum / n);
-        amplitude[p] = float(amp);
-        const bool ok = bright && agree && !(saturated && saturated[p]);
-        valid[p] = ok ? 1 : 0;
-        distance[p] = ok ? float(d) : 0.0f;
-        depth[p] = ok ? float(d * ctx.lens->chief_ray(u, v).z()) : 0.0f;
-      }
-    });
+
+  RowWork prepare(const StageContext& ctx, Frame& frame) const override {
+    auto f = std::make_shared<DemodulationFrame>(plan(ctx, frame));
+    if (f->groups.size() == 1)
+      return [this, f](int row_begin, int row_end) {
+        for (int v = row_begin; v < row_end; ++v) one_frequency_row(*f, v);
+      };
+    return [this, f](int row_begin, int row_end) {
+      for (int v = row_begin; v < row_end; ++v) several_frequencies_row(*f, v);
+    };
   }
 
  private:
+  DemodulationFrame plan(const StageContext& ctx, Frame& frame) const {
+    const int w = ctx.width, h = ctx.height;
+    DemodulationFrame f;
+    const auto& exposures = ctx.timing->exposures;
+    const size_t n = exposures.size();
+    f.groups = frequency_groups(exposures);
+    std::vector<double> frequencies;
+    for (const auto& g : f.groups) frequencies.push_back(g.frequency_hz);
+    f.range_m = f.groups.size() == 1 ? f.groups[0].range_m : unambiguous_range_m(frequencies);
+    // Multi-frequency: candidates are the finest frequency's distance plus its wraps.
+    f.finest = size_t(
+        std::min_element(f.groups.begin(), f.groups.end(), [](auto& a, auto& b) { return a.range_m < b.range_m; }) -
+        f.groups.begin());
+    f.wraps = int(std::llround(f.range_m / f.groups[f.finest].range_m));
+    f.width = w;
+    f.lens = ctx.lens;
+    for (size_t i = 0; i < n; ++i) {
+      f.a.push_back(frame.channels.at(tap_channel(i, 0)).data<float>());
+      f.b.push_back(frame.channels.at(tap_channel(i, 1)).data<float>());
+    }
+    for (size_t i = 0; i < n; ++i)
+      f.phase.push_back(frame.add(fmt::format("phase_{}", i), DType::f32, w, h).data<float>());
+    f.intensity = frame.add("intensity", DType::f32, w, h).data<float>();
+    f.amplitude = frame.add("amplitude", DType::f32, w, h).data<float>();
+    f.distance = frame.add("distance", DType::f32, w, h).data<float>();
+    f.depth = frame.add("depth", DType::f32, w, h).data<float>();
+    f.valid = frame.add("valid", DType::u8, w, h).data<uint8_t>();
+    f.distance_sigma = frame.add("distance_sigma", DType::f32, w, h).data<float>();
+    const auto sat = frame.channels.find("saturated");
+    f.saturated = sat == frame.channels.end() ? nullptr : sat->second.data<uint8_t>();
+    // The taps' unit and noise after the pixel stages before this one: the thresholds in the
+    // taps' unit, and each phase image's noise variance from its tap sum.
+    f.chain = ctx.tap_chain ? *ctx.tap_chain : TapChain{};
+    f.min_amplitude = min_amplitude_e_ * f.chain.gain;
+    return f;
+  }
+
+  // One frequency (the usual case): the sums of every pixel of the row in loops the compiler
+  // vectorises, then the arc tangents; the same operations in the same order as the general
+  // row below, so the same bits.
+  void one_frequency_row(const DemodulationFrame& f, int v) const {
+    const int w = f.width;
+    const size_t n = f.a.size();
+    const FrequencyGroup& group = f.groups[0];
+    const double images = double(n);
+    std::vector<double> sums(4 * size_t(w), 0.0);
+    double* __restrict sum = sums.data();
+    double* __restrict re = sum + w;
+    double* __restrict im = re + w;
+    double* __restrict variance = im + w;
+    const size_t row = size_t(v) * w;
+    for (size_t i = 0; i < n; ++i)
+      add_phase_image(w, f.a[i] + row, f.b[i] + row, group.cos_tau[i], group.sin_tau[i], f.chain, f.phase[i] + row, sum,
+                      re, im, variance);
+    for (int u = 0; u < w; ++u) {
+      const double sigma = std::sqrt(2.0 * (variance[u] / images) / images);
+      double phi = std::atan2(float(im[u]), float(re[u]));
+      if (phi < 0) phi += 2 * M_PI;
+      const double amp = 2.0 / images * std::sqrt(re[u] * re[u] + im[u] * im[u]);
+      double d = phi / (2 * M_PI) * group.range_m;
+      if (d >= f.range_m) d -= f.range_m;
+      const bool bright = amp > f.min_amplitude && amp > min_snr_ * sigma;
+      // The phase's noise is one quadrature's sigma over the amplitude (radians).
+      const float sigma_m = amp > 0 ? float(group.range_m / (2 * M_PI) * sigma / amp) : INFINITY;
+      f.finish_pixel(row + u, u, v, sum[u] / images, amp, d, sigma_m, bright);
+    }
+  }
+
+  // Several frequencies: each group demodulated apart, then unwrapped together.
+  void several_frequencies_row(const DemodulationFrame& f, int v) const {
+    const int w = f.width;
+    const size_t n = f.a.size();
+    const auto& groups = f.groups;
+    std::vector<double> group_distance(groups.size()), group_amplitude(groups.size()), group_sigma(groups.size());
+    for (int u = 0; u < w; ++u) {
+      const size_t p = size_t(v) * w + u;
+      double sum = 0;
+      for (size_t i = 0; i < n; ++i) {
+        f.phase[i][p] = float(double(f.a[i][p]) - double(f.b[i][p]));
+        sum += double(f.a[i][p]) + double(f.b[i][p]);
+      }
+      for (size_t g = 0; g < groups.size(); ++g) {
+        const FrequencyGroup& group = groups[g];
+        double re = 0, im = 0, variance = 0;
+        for (size_t k = 0; k < group.images.size(); ++k) {
+          const size_t i = group.images[k];
+          const double d = double(f.a[i][p]) - double(f.b[i][p]);
+          re += d * group.cos_tau[k];
+          im -= d * group.sin_tau[k];
+          variance += f.chain.difference_variance(double(f.a[i][p]) + double(f.b[i][p]));
+        }
+        // Each quadrature of (2/N) sum D_i exp(-j tau_i) has variance (2/N)^2 (N/2) mean Var(D_i).
+        const double images = double(group.images.size());
+        group_sigma[g] = std::sqrt(2.0 * (variance / images) / images);
+        // float atan2 is exact to ~1e-7 rad, a tenth of a micrometre of distance.
+        double phi = std::atan2(float(im), float(re));
+        if (phi < 0) phi += 2 * M_PI;
+        group_amplitude[g] = 2.0 / double(group.images.size()) * std::sqrt(re * re + im * im);
+        group_distance[g] = phi / (2 * M_PI) * group.range_m;
+      }
+      bool agree = true;
+      double d = unwrap(groups, f.finest, f.wraps, group_distance, group_amplitude, group_sigma, max_unwrap_chi2_,
+                        min_unwrap_margin_, agree);
+      if (d >= f.range_m) d -= f.range_m;
+      double amp = 0;
+      bool bright = true;
+      for (size_t g = 0; g < groups.size(); ++g) {
+        amp += group_amplitude[g];
+        // Clearly above the noise the configured stages add (min_snr sigma of one
+        // quadrature: a pixel of pure noise passes with probability exp(-min_snr^2 / 2)).
+        bright &= group_amplitude[g] > f.min_amplitude && group_amplitude[g] > min_snr_ * group_sigma[g];
+      }
+      amp /= double(groups.size());
+      // The unwrapped distance is the inverse-variance weighted mean of the frequencies'
+      // distances, so its variance is 1 / sum (2 pi A_g / (R_g sigma_g))^2.
+      double information = 0;
+      for (size_t g = 0; g < groups.size(); ++g) {
+        const double sd =
+            group_amplitude[g] > 0 ? groups[g].range_m / (2 * M_PI) * group_sigma[g] / group_amplitude[g] : INFINITY;
+        information += sd > 0 ? 1.0 / (sd * sd) : INFINITY;
+      }
+      f.finish_pixel(p, u, v, sum / double(n), amp, d, float(1.0 / std::sqrt(information)), bright && agree);
+    }
+  }
+
   // The distance in [0, combined range) that agrees best with every frequency's wrapped one:
   // each wrap of the finest frequency is a candidate, scored by the other frequencies'
   // residuals weighted by the inverse of their distance variance, w = (2 pi A / (R sigma))^2

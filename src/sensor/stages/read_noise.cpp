@@ -1,6 +1,5 @@
 // Read noise: Gaussian, its table's read_noise_e (else sensor.read_noise_e) standard deviation per tap.
 #include <fmt/format.h>
-#include <tbb/parallel_for.h>
 
 #include "tof/core/error.h"
 
@@ -16,16 +15,23 @@ double read_noise_of(const StageParams& p) {
   return own_e >= 0 ? own_e : p.sensor_value("read_noise_e");
 }
 
-class ReadNoise final : public PixelStage {
+class ReadNoise final : public PointwiseStage {
  public:
   ReadNoise(double sigma_e, bool noise) : sigma_e_(sigma_e), noise_(noise) {}
-  void run(const StageContext& ctx, Frame& frame) const override {
-    if (!noise_ || sigma_e_ == 0) return;
-    const size_t pixels = size_t(ctx.width) * ctx.height;
+  RowWork prepare(const StageContext& ctx, Frame& frame) const override {
+    if (!noise_ || sigma_e_ == 0) return {};
+    std::vector<float*> taps;
+    std::vector<NoiseStream> streams;
     for_each_tap(ctx, frame, [&](float* t, size_t image, int tap) {
-      const NoiseStream stream(ctx.seed, RandomStream::read_noise, uint64_t(ctx.timing->index), image * 2 + tap);
-      tbb::parallel_for(size_t(0), pixels, [&](size_t p) { t[p] += float(sigma_e_ * standard_normal(stream, p)); });
+      taps.push_back(t);
+      streams.emplace_back(ctx.seed, RandomStream::read_noise, uint64_t(ctx.timing->index), image * 2 + tap);
     });
+    const size_t width = size_t(ctx.width);
+    return [taps, streams, width, sigma_e = sigma_e_](int row_begin, int row_end) {
+      for (size_t k = 0; k < taps.size(); ++k)
+        for (size_t p = size_t(row_begin) * width; p < size_t(row_end) * width; ++p)
+          taps[k][p] += float(sigma_e * standard_normal(streams[k], p));
+    };
   }
 
  private:

@@ -8,19 +8,21 @@
 namespace tof {
 namespace {
 
-class Saturation final : public PixelStage {
+class Saturation final : public PointwiseStage {
  public:
   explicit Saturation(double full_well_e) : full_well_e_(full_well_e) {}
-  void run(const StageContext& ctx, Frame& frame) const override {
-    const float full = float(full_well_e_);
-    const size_t pixels = size_t(ctx.width) * ctx.height;
+  RowWork prepare(const StageContext& ctx, Frame& frame) const override {
     uint8_t* saturated = frame.add("saturated", DType::u8, ctx.width, ctx.height).data<uint8_t>();
-    for_each_tap(ctx, frame, [&](float* t, size_t, int) {
-      for (size_t p = 0; p < pixels; ++p) {
-        if (t[p] >= full) saturated[p] = 1;
-        t[p] = std::min(t[p], full);
-      }
-    });
+    std::vector<float*> taps;
+    for_each_tap(ctx, frame, [&](float* t, size_t, int) { taps.push_back(t); });
+    const size_t width = size_t(ctx.width);
+    return [taps, saturated, width, full = float(full_well_e_)](int row_begin, int row_end) {
+      for (float* t : taps)
+        for (size_t p = size_t(row_begin) * width; p < size_t(row_end) * width; ++p) {
+          if (t[p] >= full) saturated[p] = 1;
+          t[p] = std::min(t[p], full);
+        }
+    };
   }
 
  private:

@@ -3,9 +3,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-
 #include "tof/core/target_clones.h"
 #include "fast_math.h"
 #include "noise_util.h"
@@ -51,13 +48,11 @@ TOF_TARGET_CLONES void large_mean_counts(int n, const float* __restrict tap, dou
   }
 }
 
-class ShotNoise final : public PixelStage {
+class ShotNoise final : public PointwiseStage {
  public:
   ShotNoise(double dark_e_s, bool noise) : dark_e_s_(dark_e_s), noise_(noise) {}
-  void run(const StageContext& ctx, Frame& frame) const override {
-    if (!noise_) return;
-    const size_t pixels = size_t(ctx.width) * ctx.height;
-    // All taps of a pixel block in one pass: one task per block instead of one per tap.
+  RowWork prepare(const StageContext& ctx, Frame& frame) const override {
+    if (!noise_) return {};
     std::vector<float*> taps;
     std::vector<NoiseStream> streams;
     std::vector<double> dark_e;
@@ -66,12 +61,15 @@ class ShotNoise final : public PixelStage {
       streams.emplace_back(ctx.seed, RandomStream::shot_noise, uint64_t(ctx.timing->index), image * 2 + tap);
       dark_e.push_back(dark_e_s_ * ctx.timing->exposures[image].duration_s);
     });
-    constexpr size_t kBlock = 1024;
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, pixels, kBlock), [&](const tbb::blocked_range<size_t>& r) {
-      float z[kBlock], count[kBlock];
-      uint8_t small[kBlock];
-      for (size_t first = r.begin(); first < r.end(); first += kBlock) {
-        const int n = int(std::min(kBlock, r.end() - first));
+    const size_t width = size_t(ctx.width);
+    // All taps of a pixel block in one pass, in pieces of kPiece pixels.
+    return [taps, streams, dark_e, width](int row_begin, int row_end) {
+      constexpr size_t kPiece = 1024;
+      float z[kPiece], count[kPiece];
+      uint8_t small[kPiece];
+      const size_t end = size_t(row_end) * width;
+      for (size_t first = size_t(row_begin) * width; first < end; first += kPiece) {
+        const int n = int(std::min(kPiece, end - first));
         for (size_t k = 0; k < taps.size(); ++k) {
           normals(streams[k].prefix, first, n, z);
           float* t = taps[k] + first;
@@ -81,7 +79,7 @@ class ShotNoise final : public PixelStage {
                             : count[i];
         }
       }
-    });
+    };
   }
 
  private:
