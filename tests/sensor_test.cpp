@@ -1542,3 +1542,53 @@ TEST(Pipeline, DeclaredSensorKeysReachTheStagesFactory) {
         EXPECT_TRUE(tof::is_sensor_key(key)) << info->name << ": " << key;
     }
 }
+
+// Consecutive pointwise stages run a block of rows at a time through all of them; the bytes
+// must be those of each stage over the whole frame in turn (PointwiseStage::run), whatever
+// the blocks (101 x 67 pixels: blocks of 40 rows and a short last one), with a stage that is
+// not pointwise (fixed_pattern) between two fused runs, one and three frequencies.
+TEST(Stages, FusedPointwiseStagesGiveTheBytesOfOneStageAtATime) {
+  const std::string pipeline =
+      "[[pipeline]]\nstage = \"radiometry\"\n[[pipeline]]\nstage = \"correlation\"\n"
+      "[[pipeline]]\nstage = \"crosstalk\"\n"
+      "[[pipeline]]\nstage = \"shot_noise\"\n[[pipeline]]\nstage = \"read_noise\"\nread_noise_e = 3.0\n"
+      "[[pipeline]]\nstage = \"fixed_pattern\"\nprnu = 0.01\n[[pipeline]]\nstage = \"saturation\"\n"
+      "[[pipeline]]\nstage = \"adc\"\ngain_dn_per_e = 0.5\noffset_dn = 10.0\nbits = 12.0\n"
+      "[[pipeline]]\nstage = \"demodulation\"\n";
+  for (const std::string& exposures : {std::string(), three_frequencies()}) {
+    std::string scene = "default_pipeline = false\n" + with_noise(wall(2.0, "full_well_e = 2000.0\n", pipeline));
+    scene.replace(scene.find("resolution = [9, 9]"), 19, "resolution = [101, 67]");
+    scene += exposures;
+    const Simulator sim(parse_scene_text(scene, "fused.toml"), 7);
+    const Frame taps = sim.gather_taps(0);
+    Frame fused = taps;
+    sim.run_pixel_stages(fused);
+
+    Frame apart = taps;
+    const FrameTiming timing = sim.timing(0);
+    const StageContext context{.lights = &sim.desc().lights,
+                               .timing = &timing,
+                               .lens = &sim.lens(),
+                               .seed = sim.seed(),
+                               .width = 101,
+                               .height = 67,
+                               .tap_chain = &sim.pipeline().tap_chain()};
+    size_t pointwise = 0;
+    for (const auto& stage : sim.pipeline().pixel_stages()) {
+      pointwise += dynamic_cast<const PointwiseStage*>(stage.get()) ? 1 : 0;
+      stage->run(context, apart);
+    }
+    EXPECT_EQ(pointwise, 5u);  // all but crosstalk and fixed_pattern
+    ASSERT_EQ(fused.channels.size(), apart.channels.size());
+    size_t saturated = 0;
+    for (const auto& [name, channel] : apart.channels) {
+      ASSERT_TRUE(fused.channels.count(name)) << name;
+      EXPECT_TRUE(fused.channels.at(name).bytes == channel.bytes) << name;
+    }
+    for (size_t p = 0; p < 101 * 67; ++p) saturated += fused.channels.at("saturated").data<uint8_t>()[p];
+    // The noise was drawn (the taps differ from the noise-free ones) and some pixels clip, so
+    // that every stage did something.
+    EXPECT_FALSE(fused.channels.at("tap_a_0").bytes == taps.channels.at("tap_a_0").bytes);
+    EXPECT_GT(saturated, 0u);
+  }
+}
