@@ -14,6 +14,7 @@
 #include "tof/sensor/pipeline.h"
 #include "tof/sensor/plugin.h"
 #include "tof/simulator.h"
+#include "../src/sensor/stages/fast_math.h"   // the stages' approximations, against the library
 #include "../src/sensor/stages/noise_util.h"  // the generator itself, for its distribution test
 
 using namespace tof;
@@ -1591,4 +1592,34 @@ TEST(Stages, FusedPointwiseStagesGiveTheBytesOfOneStageAtATime) {
     EXPECT_FALSE(fused.channels.at("tap_a_0").bytes == taps.channels.at("tap_a_0").bytes);
     EXPECT_GT(saturated, 0u);
   }
+}
+
+// The demodulation's arc tangent against the library's atan2, wrapped into [0, 2 pi): within
+// 1e-11 rad over the circle and every radius, exact on the axes, 0 for (0, 0); the cosine of
+// the correlation within 5e-7 (float arithmetic; the series itself is within 1.5e-7).
+TEST(FastMath, AngleAndCosineAgreeWithTheLibrary) {
+  double worst = 0;
+  for (int k = 0; k < 100000; ++k) {
+    const double angle = 2 * M_PI * (k + 0.37) / 100000, radius = std::pow(10.0, (k % 13) - 6);
+    const double x = radius * std::cos(angle), y = radius * std::sin(angle);
+    double expected = std::atan2(y, x);
+    if (expected < 0) expected += 2 * M_PI;
+    const double got = angle_of(x, y);
+    EXPECT_GE(got, 0.0);
+    EXPECT_LT(got, 2 * M_PI);
+    worst = std::max(worst, std::abs(got - expected));
+  }
+  EXPECT_LT(worst, 1e-11);
+  EXPECT_EQ(angle_of(0.0, 0.0), 0.0);
+  EXPECT_EQ(angle_of(2.0, 0.0), 0.0);
+  EXPECT_NEAR(angle_of(0.0, 2.0), M_PI / 2, 1e-15);
+  EXPECT_NEAR(angle_of(-2.0, 0.0), M_PI, 1e-15);
+  EXPECT_NEAR(angle_of(0.0, -2.0), 3 * M_PI / 2, 1e-15);
+  EXPECT_NEAR(angle_of(1.0, 1.0), M_PI / 4, 1e-15);
+  float worst_cos = 0;
+  for (int k = 0; k <= 10000; ++k) {
+    const float r = -0.5f + float(k) / 10000;
+    worst_cos = std::max(worst_cos, std::abs(cos_two_pi(r) - float(std::cos(2 * M_PI * double(r)))));
+  }
+  EXPECT_LT(worst_cos, 5e-7f);
 }

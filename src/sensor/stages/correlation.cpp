@@ -196,7 +196,7 @@ double correlation_of(Model model, double x, const CorrelationTable* table) {
 // cos(2 pi (f / c) (|L - P| + |P - C|) + tau) for all samples of a tile at once, as a loop
 // the compiler vectorises. The path in cycles stays below a few cycles, where float resolves
 // 1e-6 m; it is reduced to [-1/2, 1/2] and the cosine is its Taylor series to degree 16
-// (error below 1.5e-7 over the range).
+// (within 5e-7 over the range).
 TOF_TARGET_CLONES void cos_of_paths(const float* __restrict light_distance, const float* __restrict distance,
                                     float cycles_per_metre, float offset_cycles, float* __restrict out, int n) {
   for (int i = 0; i < n; ++i) {

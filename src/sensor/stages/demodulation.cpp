@@ -9,6 +9,7 @@
 
 #include "tof/core/error.h"
 #include "tof/core/target_clones.h"
+#include "fast_math.h"
 
 #include "stages.h"
 
@@ -58,6 +59,41 @@ TOF_TARGET_CLONES void add_phase_image(int n, const float* __restrict a, const f
   }
 }
 
+// A row's outputs from its sums (tap sum, the two quadratures, the difference's variance), as
+// loops the compiler vectorises: one in doubles and floats without branches (& instead of &&,
+// both sides of every choice worked out), `ok` kept as a float, then the bytes. `ray_z` is the
+// z of the row's chief rays, for the depth (a strided load of the rays themselves keeps the
+// loop from vectorising); `images` the phase images; the thresholds in the taps' unit. `ok`
+// is scratch for n values.
+TOF_TARGET_CLONES void finish_one_frequency_row(int n, const double* __restrict sum, const double* __restrict re,
+                                                const double* __restrict im, const double* __restrict variance,
+                                                const uint8_t* __restrict saturated, const float* __restrict ray_z,
+                                                double images, double group_range_m, double range_m,
+                                                double min_amplitude, double min_snr, float* __restrict intensity,
+                                                float* __restrict amplitude, float* __restrict distance,
+                                                float* __restrict depth, float* __restrict distance_sigma,
+                                                uint8_t* __restrict valid, float* __restrict ok) {
+  for (int u = 0; u < n; ++u) {
+    const double sigma = std::sqrt(2.0 * (variance[u] / images) / images);
+    const double phi = angle_of(re[u], im[u]);
+    const double amp = 2.0 / images * std::sqrt(re[u] * re[u] + im[u] * im[u]);
+    double d = phi / (2 * M_PI) * group_range_m;
+    d = d >= range_m ? d - range_m : d;
+    const bool bright = (amp > min_amplitude) & (amp > min_snr * sigma);
+    intensity[u] = float(sum[u] / images);
+    amplitude[u] = float(amp);
+    distance[u] = bright ? float(d) : 0.0f;
+    depth[u] = bright ? float(d * double(ray_z[u])) : 0.0f;
+    // The phase's noise is one quadrature's sigma over the amplitude (radians).
+    const double sigma_m = group_range_m / (2 * M_PI) * sigma / amp;
+    distance_sigma[u] = amp > 0 ? float(sigma_m) : INFINITY;
+    ok[u] = bright ? 1.0f : 0.0f;
+  }
+  for (int u = 0; u < n; ++u) valid[u] = uint8_t(ok[u] != 0.0f) & uint8_t(saturated[u] == 0);
+  for (int u = 0; u < n; ++u)
+    if (saturated[u]) distance[u] = depth[u] = 0.0f;
+}
+
 // What one frame's demodulation needs, worked out once: the frequency groups, the taps it
 // reads and the channels it writes.
 struct DemodulationFrame {
@@ -99,9 +135,7 @@ class Demodulation final : public PointwiseStage {
   RowWork prepare(const StageContext& ctx, Frame& frame) const override {
     auto f = std::make_shared<DemodulationFrame>(plan(ctx, frame));
     if (f->groups.size() == 1)
-      return [this, f](int row_begin, int row_end) {
-        for (int v = row_begin; v < row_end; ++v) one_frequency_row(*f, v);
-      };
+      return [this, f](int row_begin, int row_end) { one_frequency_rows(*f, row_begin, row_end); };
     return [this, f](int row_begin, int row_end) {
       for (int v = row_begin; v < row_end; ++v) several_frequencies_row(*f, v);
     };
@@ -145,34 +179,29 @@ class Demodulation final : public PointwiseStage {
     return f;
   }
 
-  // One frequency (the usual case): the sums of every pixel of the row in loops the compiler
-  // vectorises, then the arc tangents; the same operations in the same order as the general
-  // row below, so the same bits.
-  void one_frequency_row(const DemodulationFrame& f, int v) const {
+  // One frequency (the usual case): the sums of every pixel of a row, then its finishing, in
+  // loops the compiler vectorises (the same operations in the same order as the general row
+  // below).
+  void one_frequency_rows(const DemodulationFrame& f, int row_begin, int row_end) const {
     const int w = f.width;
     const size_t n = f.a.size();
     const FrequencyGroup& group = f.groups[0];
-    const double images = double(n);
-    std::vector<double> sums(4 * size_t(w), 0.0);
-    double* __restrict sum = sums.data();
-    double* __restrict re = sum + w;
-    double* __restrict im = re + w;
-    double* __restrict variance = im + w;
-    const size_t row = size_t(v) * w;
-    for (size_t i = 0; i < n; ++i)
-      add_phase_image(w, f.a[i] + row, f.b[i] + row, group.cos_tau[i], group.sin_tau[i], f.chain, f.phase[i] + row, sum,
-                      re, im, variance);
-    for (int u = 0; u < w; ++u) {
-      const double sigma = std::sqrt(2.0 * (variance[u] / images) / images);
-      double phi = std::atan2(float(im[u]), float(re[u]));
-      if (phi < 0) phi += 2 * M_PI;
-      const double amp = 2.0 / images * std::sqrt(re[u] * re[u] + im[u] * im[u]);
-      double d = phi / (2 * M_PI) * group.range_m;
-      if (d >= f.range_m) d -= f.range_m;
-      const bool bright = amp > f.min_amplitude && amp > min_snr_ * sigma;
-      // The phase's noise is one quadrature's sigma over the amplitude (radians).
-      const float sigma_m = amp > 0 ? float(group.range_m / (2 * M_PI) * sigma / amp) : INFINITY;
-      f.finish_pixel(row + u, u, v, sum[u] / images, amp, d, sigma_m, bright);
+    std::vector<double> sums(4 * size_t(w));
+    std::vector<float> ok(static_cast<size_t>(w)), ray_z(static_cast<size_t>(w));
+    const std::vector<uint8_t> none(f.saturated ? 0 : size_t(w), 0);
+    for (int v = row_begin; v < row_end; ++v) {
+      std::fill(sums.begin(), sums.end(), 0.0);
+      double* sum = sums.data();
+      double *re = sum + w, *im = re + w, *variance = im + w;
+      const size_t row = size_t(v) * w;
+      for (size_t i = 0; i < n; ++i)
+        add_phase_image(w, f.a[i] + row, f.b[i] + row, group.cos_tau[i], group.sin_tau[i], f.chain, f.phase[i] + row,
+                        sum, re, im, variance);
+      for (int u = 0; u < w; ++u) ray_z[size_t(u)] = f.lens->chief_ray(u, v).z();
+      finish_one_frequency_row(w, sum, re, im, variance, f.saturated ? f.saturated + row : none.data(), ray_z.data(),
+                               double(n), group.range_m, f.range_m, f.min_amplitude, min_snr_, f.intensity + row,
+                               f.amplitude + row, f.distance + row, f.depth + row, f.distance_sigma + row,
+                               f.valid + row, ok.data());
     }
   }
 
@@ -202,9 +231,7 @@ class Demodulation final : public PointwiseStage {
         // Each quadrature of (2/N) sum D_i exp(-j tau_i) has variance (2/N)^2 (N/2) mean Var(D_i).
         const double images = double(group.images.size());
         group_sigma[g] = std::sqrt(2.0 * (variance / images) / images);
-        // float atan2 is exact to ~1e-7 rad, a tenth of a micrometre of distance.
-        double phi = std::atan2(float(im), float(re));
-        if (phi < 0) phi += 2 * M_PI;
+        const double phi = angle_of(re, im);
         group_amplitude[g] = 2.0 / double(group.images.size()) * std::sqrt(re * re + im * im);
         group_distance[g] = phi / (2 * M_PI) * group.range_m;
       }

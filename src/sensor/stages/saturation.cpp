@@ -3,10 +3,20 @@
 
 #include <fmt/format.h>
 
+#include "tof/core/target_clones.h"
 #include "stages.h"
 
 namespace tof {
 namespace {
+
+// Clips n taps at `full` and marks those at or above it saturated, as a loop without branches
+// that the compiler vectorises.
+TOF_TARGET_CLONES void clip_taps(size_t n, float* __restrict tap, float full, uint8_t* __restrict saturated) {
+  for (size_t p = 0; p < n; ++p) {
+    saturated[p] |= uint8_t(tap[p] >= full);
+    tap[p] = std::min(tap[p], full);
+  }
+}
 
 class Saturation final : public PointwiseStage {
  public:
@@ -17,11 +27,8 @@ class Saturation final : public PointwiseStage {
     for_each_tap(ctx, frame, [&](float* t, size_t, int) { taps.push_back(t); });
     const size_t width = size_t(ctx.width);
     return [taps, saturated, width, full = float(full_well_e_)](int row_begin, int row_end) {
-      for (float* t : taps)
-        for (size_t p = size_t(row_begin) * width; p < size_t(row_end) * width; ++p) {
-          if (t[p] >= full) saturated[p] = 1;
-          t[p] = std::min(t[p], full);
-        }
+      const size_t first = size_t(row_begin) * width, n = size_t(row_end - row_begin) * width;
+      for (float* t : taps) clip_taps(n, t + first, full, saturated + first);
     };
   }
 
