@@ -1623,3 +1623,30 @@ TEST(FastMath, AngleAndCosineAgreeWithTheLibrary) {
   }
   EXPECT_LT(worst_cos, 5e-7f);
 }
+
+// The shot noise's vectorised normal variates (24-bit uniforms, Box-Muller, polynomials): 2^20
+// draws have mean 0, variance 1, the normal's share in every half-sigma bin out to 4 sigma and
+// its tails, and neighbouring pixels are uncorrelated, each within 4 standard errors.
+TEST(Noise, VectorisedNormalVariatesHaveTheNormalDistribution) {
+  constexpr int kDraws = 1 << 20;
+  std::vector<float> z(kDraws);
+  const NoiseStream stream(5, RandomStream::shot_noise, 3, 1);
+  for (int first = 0; first < kDraws; first += 1024) normal_variates(stream.prefix, size_t(first), 1024, &z[first]);
+  double sum = 0, sq = 0, neighbours = 0;
+  std::vector<int> bins(18, 0);  // (-inf, -4), 16 bins of 1/2 sigma, (4, inf)
+  for (int i = 0; i < kDraws; ++i) {
+    sum += z[i], sq += double(z[i]) * z[i];
+    if (i + 1 < kDraws) neighbours += double(z[i]) * z[i + 1];
+    ++bins[size_t(std::clamp(int(std::floor((z[i] + 4.0) * 2)) + 1, 0, 17))];
+  }
+  const double n = kDraws;
+  EXPECT_NEAR(sum / n, 0.0, 4 / std::sqrt(n));
+  EXPECT_NEAR(sq / n, 1.0, 4 * std::sqrt(2 / n));
+  EXPECT_NEAR(neighbours / (n - 1), 0.0, 4 / std::sqrt(n));
+  auto cdf = [](double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); };
+  for (int b = 0; b < 18; ++b) {
+    const double lo = b == 0 ? -INFINITY : -4 + (b - 1) * 0.5, hi = b == 17 ? INFINITY : -4 + b * 0.5;
+    const double expected = n * (cdf(hi) - cdf(lo));
+    EXPECT_NEAR(bins[size_t(b)], expected, 4 * std::sqrt(expected) + 1) << "bin " << b;
+  }
+}

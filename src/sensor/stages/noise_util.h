@@ -8,6 +8,7 @@
 #include <cstdint>
 
 #include "tof/core/random.h"
+#include "fast_math.h"
 
 namespace tof {
 
@@ -25,6 +26,31 @@ struct NoiseStream {
 inline double standard_normal(const NoiseStream& s, uint64_t pixel, uint64_t k = 0) {
   const float u1 = float(s.uniform(pixel, k)), u2 = float(s.uniform(pixel, k + 1));
   return std::sqrt(-2.0f * std::log(std::max(u1, 1e-38f))) * std::cos(6.28318530717958647692f * u2);
+}
+
+// Standard normal variates for pixels first .. first + n - 1 of a stream (draws 0 and 1 of
+// each), as a loop the compiler vectorises: two 24-bit uniforms from the counter hash, then
+// Box-Muller with a polynomial log (atanh series on the mantissa, 1e-7
+// relative) and cosine (Taylor to degree 16). Used by the normal approximation of large
+// Poisson means, where 24 bits are plenty.
+inline void normal_variates(uint64_t prefix, size_t first, int n, float* __restrict z) {
+  for (int i = 0; i < n; ++i) {
+    const uint64_t p = first + uint64_t(i);
+    const uint64_t a = mix64(prefix + ((p << 8) | 0) * 0x9E3779B97F4A7C15ull);
+    const uint64_t b = mix64(prefix + ((p << 8) | 1) * 0x9E3779B97F4A7C15ull);
+    const float u1 = (float(uint32_t(a >> 40)) + 0.5f) * 0x1p-24f;  // (0, 1)
+    const float u2 = float(uint32_t(b >> 40)) * 0x1p-24f - 0.5f;    // [-1/2, 1/2)
+    // log(u1) = e ln 2 + log(m), m in [1, 2): log(m) = 2 atanh((m - 1) / (m + 1)).
+    const uint32_t bits = __builtin_bit_cast(uint32_t, u1);
+    const float e = float(int((bits >> 23) & 0xff) - 127);
+    const float m = __builtin_bit_cast(float, (bits & 0x7fffffu) | 0x3f800000u);
+    const float t = (m - 1.0f) / (m + 1.0f), t2 = t * t;
+    const float log_m =
+        2.0f * t * (1.0f + t2 * (1.0f / 3 + t2 * (1.0f / 5 + t2 * (1.0f / 7 + t2 * (1.0f / 9 + t2 / 11)))));
+    const float log_u1 = e * 0.69314718055994531f + log_m;
+    // u2 uniform in [-1/2, 1/2): cos(2 pi u2) has the distribution Box-Muller needs.
+    z[i] = std::sqrt(-2.0f * log_u1) * cos_two_pi(u2);
+  }
 }
 
 // Exact (inverting the cumulative distribution) below a mean of 30; above, the normal
