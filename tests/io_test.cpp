@@ -49,6 +49,27 @@ TEST(AtomicFile, WritesCompletelyAndLeavesNoTemporary) {
   EXPECT_THROW(write_file_atomically(dir.path() + "/missing/x.bin", "x"), RuntimeError);
 }
 
+// A file written from pieces is their concatenation (empty pieces, a piece of 8 MB that a
+// single writev may not take at once), and the npy writer's header + bytes equal encode_npy.
+TEST(AtomicFile, PiecesAreWrittenInOrder) {
+  test::TempDir dir;
+  auto read = [](const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  std::string big(8u << 20, '\0');
+  for (size_t i = 0; i < big.size(); ++i) big[i] = char(i * 2654435761u >> 24);
+  write_file_atomically(dir.path() + "/p.bin", {"head", "", big, "tail"});
+  EXPECT_TRUE(read(dir.path() + "/p.bin") == "head" + big + "tail");
+  write_file_atomically(dir.path() + "/e.bin", std::initializer_list<std::string_view>{});
+  EXPECT_EQ(read(dir.path() + "/e.bin"), "");
+  Channel c(DType::f32, 5, 3);
+  for (int i = 0; i < 15; ++i) c.data<float>()[i] = float(i) / 7;
+  EXPECT_EQ(npy_header(c) + std::string(reinterpret_cast<const char*>(c.bytes.data()), c.bytes.size()), encode_npy(c));
+}
+
 TEST(OutputDirectory, LayoutAndCompleteness) {
   test::TempDir dir;
   OutputDirectory out(dir.path() + "/out", {"gt_depth", "object_id"});

@@ -1,12 +1,16 @@
 #include "tof/io/atomic_file.h"
 
 #include <fcntl.h>
+#include <sys/uio.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <climits>
 #include <cstdio>
 #include <cstring>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -43,7 +47,9 @@ void AtomicFile::commit() {
   committed_ = true;
 }
 
-void write_file_atomically(const std::string& path, std::string_view bytes) {
+void write_file_atomically(const std::string& path, std::string_view bytes) { write_file_atomically(path, {bytes}); }
+
+void write_file_atomically(const std::string& path, std::initializer_list<std::string_view> pieces) {
   const std::string temp = temporary_name(path);
   auto fail = [&](const char* what) {
     int e = errno;
@@ -52,15 +58,24 @@ void write_file_atomically(const std::string& path, std::string_view bytes) {
   };
   int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) fail("cannot create");
-  size_t done = 0;
-  while (done < bytes.size()) {
-    ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+  std::vector<iovec> left;
+  for (std::string_view piece : pieces)
+    if (!piece.empty()) left.push_back({const_cast<char*>(piece.data()), piece.size()});
+  // writev may write less than asked (a signal, a full disk's last blocks): go on after it.
+  size_t first = 0;
+  while (first < left.size()) {
+    const ssize_t n = ::writev(fd, left.data() + first, int(std::min<size_t>(left.size() - first, IOV_MAX)));
     if (n < 0) {
       if (errno == EINTR) continue;
       ::close(fd);
       fail("cannot write");
     }
-    done += static_cast<size_t>(n);
+    size_t written = static_cast<size_t>(n);
+    while (first < left.size() && written >= left[first].iov_len) written -= left[first++].iov_len;
+    if (first < left.size()) {
+      left[first].iov_base = static_cast<char*>(left[first].iov_base) + written;
+      left[first].iov_len -= written;
+    }
   }
   if (::close(fd) != 0) fail("cannot write");
   if (::rename(temp.c_str(), path.c_str()) != 0) fail("cannot rename into place");

@@ -8,7 +8,7 @@
 
 namespace tof {
 
-std::string encode_npy(const Channel& c) {
+std::string npy_header(const Channel& c) {
   const char* descr = c.dtype == DType::f32 ? "<f4" : c.dtype == DType::i32 ? "<i4" : "|u1";
   std::string shape = c.components == 1 ? fmt::format("({}, {})", c.height, c.width)
                                         : fmt::format("({}, {}, {})", c.height, c.width, c.components);
@@ -18,11 +18,16 @@ std::string encode_npy(const Channel& c) {
   header.append((64 - unpadded % 64) % 64, ' ');
   header.push_back('\n');
   std::string out;
-  out.reserve(10 + header.size() + c.bytes.size());
+  out.reserve(10 + header.size());
   out.append("\x93NUMPY\x01\x00", 8);
   out.push_back(static_cast<char>(header.size() & 0xff));
   out.push_back(static_cast<char>(header.size() >> 8));
   out += header;
+  return out;
+}
+
+std::string encode_npy(const Channel& c) {
+  std::string out = npy_header(c);
   // x86-64 is little-endian: the bytes are already in .npy order.
   out.append(reinterpret_cast<const char*>(c.bytes.data()), c.bytes.size());
   return out;

@@ -8,6 +8,9 @@
 namespace tof {
 
 std::string encode_npy(const Channel& channel);
+// The .npy file's bytes before the channel's own (magic, version, header): encode_npy is this
+// followed by channel.bytes, which a writer can then write from where they are.
+std::string npy_header(const Channel& channel);
 
 // A 2-D array read from an .npy file (float32, float64 or int32, C order, version 1 or 2).
 struct NpyMatrix {

@@ -16,8 +16,14 @@ class Npy final : public OutputFormat {
     return out;
   }
   void write(const Frame& frame) const override {
-    for (const auto& name : c_.channels)
-      write_file_atomically(c_.root + "/" + frame_file(name, frame.index, "npy"), encode_npy(frame.channels.at(name)));
+    for (const auto& name : c_.channels) {
+      const Channel& channel = frame.channels.at(name);
+      // The header, then the channel's bytes from where they lie (x86-64 is little-endian:
+      // they are already in .npy order), without copying 1.2 MB a VGA channel into one string.
+      write_file_atomically(c_.root + "/" + frame_file(name, frame.index, "npy"),
+                            {npy_header(channel), std::string_view(reinterpret_cast<const char*>(channel.bytes.data()),
+                                                                   channel.bytes.size())});
+    }
   }
 
  private:
