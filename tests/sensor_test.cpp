@@ -1650,3 +1650,30 @@ TEST(Noise, VectorisedNormalVariatesHaveTheNormalDistribution) {
     EXPECT_NEAR(bins[size_t(b)], expected, 4 * std::sqrt(expected) + 1) << "bin " << b;
   }
 }
+
+// Channels that start unfilled (the ground truth, the demodulation's outputs) are set
+// everywhere by their writers: memory left full of a pattern by earlier frames never shows
+// through. The frame's channel buffers are freed filled with the pattern first, so that the
+// allocator hands the same memory out again.
+TEST(Sensor, UnfilledChannelsAreSetEverywhere) {
+  std::string scene = with_noise(wall(2.0, "",
+                                      "[[object]]\nname = \"ball\"\nshape = \"sphere\"\nradius = 0.3\n"
+                                      "position = [0.2, 0.0, -1.5]\n"));
+  scene.replace(scene.find("resolution = [9, 9]"), 19, "resolution = [64, 48]");
+  scene.replace(scene.find("size = [100.0, 100.0]"), 21, "size = [1.0, 1.0]");  // some pixels miss
+  const Simulator sim(parse_scene_text(scene, "unfilled.toml"), 2);
+  const Frame reference = sim.render(0);
+  for (int round = 0; round < 3; ++round) {
+    {
+      Frame dirty = reference;
+      for (auto& [name, channel] : dirty.channels)
+        std::fill(channel.bytes.begin(), channel.bytes.end(), std::byte{0x7f});
+    }
+    const Frame again = sim.render(0);
+    for (const auto& [name, channel] : reference.channels)
+      EXPECT_TRUE(again.channels.at(name).bytes == channel.bytes) << name << " round " << round;
+  }
+  size_t misses = 0;
+  for (size_t p = 0; p < 64 * 48; ++p) misses += reference.channels.at("object_id").data<int32_t>()[p] < 0 ? 1 : 0;
+  EXPECT_GT(misses, 0u);
+}

@@ -15,12 +15,13 @@ SampleFields GroundTruthImage::fields() {
 GroundTruthImage::GroundTruthImage(Frame& frame, const Lens& lens, const Pose& camera_to_world)
     : world_to_rig_(camera_to_world.orientation.toRotationMatrix().transpose()) {
   const int w = lens.intrinsics().width, h = lens.intrinsics().height;
-  distance_ = frame.add("gt_distance", DType::f32, w, h).data<float>();
-  depth_ = frame.add("gt_depth", DType::f32, w, h).data<float>();
-  normal_ = frame.add("gt_normal", DType::f32, w, h, 3).data<float>();
-  object_id_ = frame.add("object_id", DType::i32, w, h).data<int32_t>();
-  part_id_ = frame.add("part_id", DType::i32, w, h).data<int32_t>();
-  reflectivity_ = frame.add("reflectivity", DType::f32, w, h).data<float>();
+  // fill() sets every pixel (each has its centre sample), so the channels start unfilled.
+  distance_ = frame.add_to_fill("gt_distance", DType::f32, w, h).data<float>();
+  depth_ = frame.add_to_fill("gt_depth", DType::f32, w, h).data<float>();
+  normal_ = frame.add_to_fill("gt_normal", DType::f32, w, h, 3).data<float>();
+  object_id_ = frame.add_to_fill("object_id", DType::i32, w, h).data<int32_t>();
+  part_id_ = frame.add_to_fill("part_id", DType::i32, w, h).data<int32_t>();
+  reflectivity_ = frame.add_to_fill("reflectivity", DType::f32, w, h).data<float>();
 }
 
 void GroundTruthImage::fill(const SampleBuffer& b) {

@@ -2,11 +2,13 @@
 // A frame: named, typed, planar image channels (row 0 at the top), as the renderer and the
 // sensor stages produce them and the exporters write them.
 #include <cstddef>
+#include <algorithm>
 #include <cstdint>
 #include <map>
 #include <new>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 // TBB's scalable allocator (libtbbmalloc), its C interface only: <tbb/scalable_allocator.h>
@@ -30,6 +32,16 @@ struct ScalableAllocator {
     throw std::bad_alloc();
   }
   void deallocate(T* p, size_t) noexcept { scalable_free(p); }
+  // Elements are default-initialised (plain bytes and numbers: left as they are): a channel
+  // says itself whether it starts zeroed (Channel's constructors).
+  template <class U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
   template <class U>
   bool operator==(const ScalableAllocator<U>&) const noexcept {
     return true;
@@ -71,7 +83,14 @@ struct Channel {
   FrameVector<std::byte> bytes;
 
   Channel() = default;
-  Channel(DType type, int w, int h, int c = 1)
+  // Zeroed.
+  Channel(DType type, int w, int h, int c = 1) : Channel(type, w, h, c, Unfilled{}) {
+    std::fill(bytes.begin(), bytes.end(), std::byte{0});
+  }
+  // Not zeroed, for a channel whose writer sets every element before anything reads it (the
+  // zeroing was a pass over every byte of every frame).
+  struct Unfilled {};
+  Channel(DType type, int w, int h, int c, Unfilled)
       : dtype(type), width(w), height(h), components(c), bytes(size_t(w) * h * c * dtype_size(type)) {}
 
   size_t element_count() const { return size_t(width) * height * components; }
@@ -98,8 +117,13 @@ struct Frame {
   int index = 0;
   std::map<std::string, Channel> channels;
 
+  // A zeroed channel (replacing one of the same name).
   Channel& add(const std::string& name, DType type, int w, int h, int components = 1) {
     return channels[name] = Channel(type, w, h, components);
+  }
+  // A channel whose caller sets every element before anything reads it: not zeroed.
+  Channel& add_to_fill(const std::string& name, DType type, int w, int h, int components = 1) {
+    return channels[name] = Channel(type, w, h, components, Channel::Unfilled{});
   }
 };
 

@@ -162,14 +162,15 @@ class Demodulation final : public PointwiseStage {
       f.a.push_back(frame.channels.at(tap_channel(i, 0)).data<float>());
       f.b.push_back(frame.channels.at(tap_channel(i, 1)).data<float>());
     }
+    // Every row sets every pixel of these, so they start unfilled.
     for (size_t i = 0; i < n; ++i)
-      f.phase.push_back(frame.add(fmt::format("phase_{}", i), DType::f32, w, h).data<float>());
-    f.intensity = frame.add("intensity", DType::f32, w, h).data<float>();
-    f.amplitude = frame.add("amplitude", DType::f32, w, h).data<float>();
-    f.distance = frame.add("distance", DType::f32, w, h).data<float>();
-    f.depth = frame.add("depth", DType::f32, w, h).data<float>();
-    f.valid = frame.add("valid", DType::u8, w, h).data<uint8_t>();
-    f.distance_sigma = frame.add("distance_sigma", DType::f32, w, h).data<float>();
+      f.phase.push_back(frame.add_to_fill(fmt::format("phase_{}", i), DType::f32, w, h).data<float>());
+    f.intensity = frame.add_to_fill("intensity", DType::f32, w, h).data<float>();
+    f.amplitude = frame.add_to_fill("amplitude", DType::f32, w, h).data<float>();
+    f.distance = frame.add_to_fill("distance", DType::f32, w, h).data<float>();
+    f.depth = frame.add_to_fill("depth", DType::f32, w, h).data<float>();
+    f.valid = frame.add_to_fill("valid", DType::u8, w, h).data<uint8_t>();
+    f.distance_sigma = frame.add_to_fill("distance_sigma", DType::f32, w, h).data<float>();
     const auto sat = frame.channels.find("saturated");
     f.saturated = sat == frame.channels.end() ? nullptr : sat->second.data<uint8_t>();
     // The taps' unit and noise after the pixel stages before this one: the thresholds in the
