@@ -5,7 +5,9 @@
 // camera rays of one image in 16-wide packets, no shading. Rows without writing, the old way
 // of tracing a still frame (each exposure and the ground truth apart), the writing alone through
 // tofsim's writers, and the bare write (the same npy bytes with plain write + rename, one file
-// per channel and frame: the floor the file system sets) say where the time goes.
+// per channel and frame: the floor the file system sets) say where the time goes. The rows that
+// write replace the last iteration's files, and with new_files:1 (the still frame and the bare
+// write) write new ones each iteration (the last ones removed untimed).
 //   ./build/bench/frame_bench
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>
@@ -86,21 +88,31 @@ void count_frames(benchmark::State& state) {
 
 // Rendering and writing the default channels as npy through the render job `tofsim render`
 // runs (folder claim, meta.json, background writers).
-void render_and_write(benchmark::State& state, bool moving, bool apart) {
+// `new_files`: into a new folder each iteration (the last one's removed untimed), as a new
+// dataset is written; else over the last iteration's files, which adds the kernel's freeing of
+// their pages but has their writeback to disk under way, as a long run has.
+void render_and_write(benchmark::State& state, bool moving, bool apart, bool new_files) {
   tof::Simulator& sim = simulator(moving);
   sim.set_trace_each_exposure(apart);
   tof::RenderJob job;
   job.output = (work_dir() / "out").string();
-  fs::remove_all(job.output);
   for (int f = 0; f < kFrames; ++f) job.frames.push_back(f);
-  for (auto _ : state) tof::run_render_job(sim, job);
+  fs::remove_all(job.output);
+  for (auto _ : state) {
+    if (new_files) {
+      state.PauseTiming();
+      fs::remove_all(job.output);
+      state.ResumeTiming();
+    }
+    tof::run_render_job(sim, job);
+  }
   sim.set_trace_each_exposure(false);
   count_frames(state);
 }
 
-void BM_StillFrameWritten(benchmark::State& state) { render_and_write(state, false, false); }
-void BM_StillFrameWrittenTracedApart(benchmark::State& state) { render_and_write(state, false, true); }
-void BM_MovingFrameWritten(benchmark::State& state) { render_and_write(state, true, false); }
+void BM_StillFrameWritten(benchmark::State& state) { render_and_write(state, false, false, state.range(0) != 0); }
+void BM_StillFrameWrittenTracedApart(benchmark::State& state) { render_and_write(state, false, true, false); }
+void BM_MovingFrameWritten(benchmark::State& state) { render_and_write(state, true, false, false); }
 
 void render_only(benchmark::State& state, bool moving) {
   tof::Simulator& sim = simulator(moving);
@@ -118,8 +130,8 @@ void BM_WriteOnly(benchmark::State& state) {
   std::vector<tof::Frame> frames;
   for (int f = 0; f < kFrames; ++f) frames.push_back(sim.render(f));
   const std::string root = (work_dir() / "out_write").string();
-  fs::remove_all(root);
   tof::OutputDirectory out(sim.export_context(root, sim.default_channels()), {"npy"});
+  fs::remove_all(root);
   out.prepare();
   for (auto _ : state) {
     tof::BackgroundWriter writer([&](const tof::Frame& frame) { out.write_frame(frame); }, 2, 2);
@@ -141,11 +153,17 @@ void BM_BareWrite(benchmark::State& state) {
       if (auto c = frame.channels.find(name); c != frame.channels.end()) files.push_back(tof::encode_npy(c->second));
   }
   const fs::path root = work_dir() / "out_bare";
-  fs::remove_all(root);
-  fs::create_directories(root);
   size_t bytes = 0;
   for (const std::string& f : files) bytes += f.size();
-  for (auto _ : state)
+  fs::remove_all(root);
+  fs::create_directories(root);
+  for (auto _ : state) {
+    if (state.range(0) != 0) {  // new files each time, as for BM_StillFrameWritten/new_files:1
+      state.PauseTiming();
+      fs::remove_all(root);
+      fs::create_directories(root);
+      state.ResumeTiming();
+    }
     tbb::parallel_for(size_t(0), files.size(), [&](size_t i) {
       const std::string path = (root / std::to_string(i)).string(), temporary = path + ".tmp";
       const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -158,6 +176,7 @@ void BM_BareWrite(benchmark::State& state) {
       ::close(fd);
       if (std::rename(temporary.c_str(), path.c_str()) != 0) std::abort();
     });
+  }
   state.counters["MB/frame"] = double(bytes) / kFrames / 1e6;
   count_frames(state);
 }
@@ -203,12 +222,12 @@ void BM_BareCameraRays(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_BareCameraRays)->Arg(1)->Arg(4)->ArgName("images")->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_StillFrameWritten)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StillFrameWritten)->Arg(0)->Arg(1)->ArgName("new_files")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_StillFrameWrittenTracedApart)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_StillFrameRendered)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_MovingFrameWritten)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_MovingFrameRendered)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_WriteOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_BareWrite)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_BareWrite)->Arg(0)->Arg(1)->ArgName("new_files")->Unit(benchmark::kMillisecond)->UseRealTime();
 
 BENCHMARK_MAIN();

@@ -55,9 +55,11 @@ class ShotNoise final : public PointwiseStage {
           normals(streams[k].prefix, first, n, z);
           float* t = taps[k] + first;
           large_mean_counts(n, t, dark_e[k], z, count, small);
+          // The exact draws below a mean of 30 (from the tap before the large-mean counts
+          // replace it), then the counts: a pass that vectorises where no mean is small.
           for (int i = 0; i < n; ++i)
-            t[i] = small[i] ? float(poisson(streams[k], first + size_t(i), double(t[i]) + dark_e[k]))  // exact below 30
-                            : count[i];
+            if (small[i]) count[i] = float(poisson(streams[k], first + size_t(i), double(t[i]) + dark_e[k]));
+          std::copy(count, count + n, t);
         }
       }
     };
