@@ -28,7 +28,7 @@
 #include "bare_rays.h"
 #include "grid_model.h"
 #include "tof/io/background_writer.h"
-#include "tof/io/npy.h"
+#include "tof/core/npy.h"
 #include "tof/io/output.h"
 #include "tof/render/embree_device.h"
 #include "tof/render/embree_renderer.h"

@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "tof/io/npy.h"
+#include "tof/core/npy.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string bytes(reinterpret_cast<const char*>(data), size);

@@ -43,7 +43,7 @@ add_library(tof
   render/scene_flow.cpp
   render/indirect_filter.cpp
   render/lens.cpp
-  render/light_profile.cpp
+  scene/light_profile.cpp
   render/pixel_samples.cpp
   render/sample_buffer.cpp
   render/renderer_registry.cpp
@@ -53,9 +53,9 @@ add_library(tof
   render/materials/diffuse.cpp
   render/materials/glossy.cpp
   render/materials/mirror.cpp
-  io/npy.cpp
+  core/npy.cpp
   io/atomic_file.cpp
-  io/channels.cpp
+  core/channels.cpp
   io/meta.cpp
   io/output.cpp
   io/folder_lock.cpp

@@ -17,8 +17,9 @@
 #include "tof/core/text.h"
 #include "tof/render/renderer_registry.h"
 #include "tof/render/ground_truth.h"
+#include "tof/render/material.h"
 #include "tof/render/indirect_filter.h"
-#include "tof/io/channels.h"
+#include "tof/core/channels.h"
 #include "tof/sensor/pipeline.h"
 #include "tof/scene/tracks.h"
 
@@ -48,9 +49,21 @@ bool same_pose(const Pose& a, const Pose& b) {
 
 }  // namespace
 
+namespace {
+
+// The names a scene gives that registries know (its renderer, its objects' materials), checked
+// before anything is built or loaded: parsing the scene does not know the registries.
+SceneDesc checked_against_registries(SceneDesc desc) {
+  RendererRegistry::global().check(desc);
+  check_object_materials(desc);
+  return desc;
+}
+
+}  // namespace
+
 Simulator::Simulator(SceneDesc desc, uint64_t seed)
     : seed_(seed),
-      scene_(build_scene(std::move(desc))),
+      scene_(build_scene(checked_against_registries(std::move(desc)))),
       intrinsics_(Intrinsics::from_sensor(scene_.desc.sensor)),
       lens_(make_lens(scene_.desc, intrinsics_)),
       pattern_(SamplePattern::from_scene(scene_.desc.sampling, scene_.desc.sensor)),

@@ -6,7 +6,7 @@
 
 #include "test_util.h"
 #include "tof/io/atomic_file.h"
-#include "tof/io/npy.h"
+#include "tof/core/npy.h"
 #include "tof/io/output.h"
 
 using namespace tof;

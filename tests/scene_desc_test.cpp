@@ -11,7 +11,7 @@
 #include "tof/io/meta.h"
 #include "tof/scene/scene_keys.h"
 #include "tof/render/camera.h"
-#include "tof/render/camera.h"
+#include "tof/simulator.h"
 
 using namespace tof;
 using ::testing::HasSubstr;
@@ -30,6 +30,12 @@ SceneDesc parse(const std::string& text, const std::vector<Override>& o = {}) {
 
 std::string error_of(const std::string& text, const std::vector<Override>& o = {}) {
   return test::input_error_of([&] { parse(text, o); });
+}
+
+// The error of building a simulator of the scene: what the registries know (materials, the
+// renderer) is checked there, not while parsing.
+std::string build_error_of(const std::string& text) {
+  return test::input_error_of([&] { Simulator sim(parse(text)); });
 }
 
 }  // namespace
@@ -412,16 +418,21 @@ TEST(SceneDesc, LightTransportKeysAndTheirErrors) {
               StartsWith("scene.toml:3:11: error: sampling.bounces"));
   EXPECT_THAT(error_of("format = 1\n[sampling]\nindirect_samples = 0\n[[object]]\nshape = \"plane\"\n"),
               StartsWith("scene.toml:3:20: error: sampling.indirect_samples"));
-  std::string e = error_of("format = 1\n[[object]]\nshape = \"plane\"\nmaterial = \"glosy\"\n");
+  std::string e = build_error_of("format = 1\n[[object]]\nshape = \"plane\"\nmaterial = \"glosy\"\n");
   EXPECT_THAT(e, StartsWith("scene.toml:4:12: error: object.0.material must be one of"));
   EXPECT_THAT(e, HasSubstr("did you mean 'glossy'"));
-  e = error_of("format = 1\n[[object]]\nshape = \"plane\"\nroughness = 0.3\n");
+  e = build_error_of("format = 1\n[[object]]\nshape = \"plane\"\nroughness = 0.3\n");
   EXPECT_THAT(e, StartsWith("scene.toml:4:13: error: object 'object0': roughness applies to material \"glossy\"; "
                             "this object's material is \"diffuse\""));
-  e = error_of("format = 1\n[[object]]\nshape = \"plane\"\nspecular = 0.3\n");
+  e = build_error_of("format = 1\n[[object]]\nshape = \"plane\"\nspecular = 0.3\n");
   EXPECT_THAT(e, HasSubstr("specular applies to material \"glossy\" or \"mirror\""));
-  e = error_of("format = 1\n[[object]]\nshape = \"plane\"\nmaterial = \"mirror\"\nroughness = 0.3\n");
+  e = build_error_of("format = 1\n[[object]]\nshape = \"plane\"\nmaterial = \"mirror\"\nroughness = 0.3\n");
   EXPECT_THAT(e, HasSubstr("roughness applies to material \"glossy\""));
+  // Parsing alone does not know the registries: the names are the build step's to check.
+  EXPECT_EQ(parse("format = 1\n[[object]]\nshape = \"plane\"\nmaterial = \"glosy\"\n").objects[0].material, "glosy");
+  e = build_error_of("format = 1\n[sampling]\nrenderer = \"embre\"\n[[object]]\nshape = \"plane\"\n");
+  EXPECT_THAT(e, StartsWith("scene.toml:3:12: error: sampling.renderer must be one of 'embree', got 'embre'"));
+  EXPECT_THAT(e, HasSubstr("did you mean 'embree'"));
   e = error_of("format = 1\n[[object]]\nshape = \"plane\"\nmaterial = \"glossy\"\nroughness = 0.0\n");
   EXPECT_THAT(e, StartsWith("scene.toml:5:13: error: object.0.roughness"));
   e = error_of("format = 1\n[transient]\nbins = 0\n[[object]]\nshape = \"plane\"\n");

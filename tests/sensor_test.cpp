@@ -1153,7 +1153,7 @@ TEST(Sensor, WaveformKeyErrors) {
 }  // namespace
 }  // namespace tof
 
-#include "tof/io/npy.h"
+#include "tof/core/npy.h"
 
 namespace tof {
 namespace {

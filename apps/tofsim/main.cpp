@@ -30,7 +30,7 @@
 #include "tof/scene/scene_keys.h"
 #include "tof/io/atomic_file.h"
 #include "tof/io/background_writer.h"
-#include "tof/io/channels.h"
+#include "tof/core/channels.h"
 #include "tof/io/format.h"
 #include "tof/io/meta.h"
 #include "tof/io/output.h"

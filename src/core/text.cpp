@@ -4,6 +4,8 @@
 #include <cctype>
 #include <charconv>
 
+#include <fmt/format.h>
+
 namespace tof {
 
 int edit_distance(std::string_view a, std::string_view b) {
@@ -45,6 +47,12 @@ std::string closest_match(std::string_view word, const std::vector<std::string>&
     }
   }
   return best;
+}
+
+std::string not_one_of(std::string_view what, std::string_view value, const std::vector<std::string>& allowed) {
+  std::string list;
+  for (const auto& a : allowed) list += (list.empty() ? "'" : ", '") + a + "'";
+  return fmt::format("{} must be one of {}, got '{}'{}", what, list, value, did_you_mean(value, allowed));
 }
 
 std::string did_you_mean(std::string_view word, const std::vector<std::string>& candidates) {

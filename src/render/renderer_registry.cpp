@@ -2,6 +2,10 @@
 
 #include <stdexcept>
 
+#include "tof/core/error.h"
+#include "tof/core/text.h"
+#include "tof/scene/scene_desc.h"
+
 #include "tof/render/embree_renderer.h"
 
 namespace tof {
@@ -25,6 +29,11 @@ std::unique_ptr<Renderer> RendererRegistry::create(const std::string& name, cons
   auto it = entries_.find(name);
   if (it == entries_.end()) throw std::logic_error("no renderer '" + name + "'");
   return it->second.factory(scene);
+}
+
+void RendererRegistry::check(const SceneDesc& scene) const {
+  const std::string& name = scene.sampling.renderer;
+  if (!has(name)) throw InputError(scene.loc("sampling.renderer"), not_one_of("sampling.renderer", name, names()));
 }
 
 std::vector<std::string> RendererRegistry::names() const {

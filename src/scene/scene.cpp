@@ -17,7 +17,7 @@
 
 #include "tof/core/error.h"
 #include "tof/scene/model_loader.h"
-#include "tof/render/light_profile.h"
+#include "tof/scene/light_profile.h"
 #include "tof/scene/shapes.h"
 #include "tof/scene/tracks.h"
 

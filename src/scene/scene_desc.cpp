@@ -17,14 +17,11 @@
 #include "tof/core/constants.h"
 #include "tof/core/error.h"
 #include "tof/core/text.h"
-#include "tof/render/material.h"
-#include "tof/render/renderer_registry.h"
-#include "tof/render/light_profile.h"
+#include "tof/core/file_bytes.h"
+#include "tof/scene/light_profile.h"
 #include "tof/scene/ambient_light.h"
 #include "tof/scene/sensor_presets.h"
-#include "tof/sensor/python_stages.h"
-#include "tof/io/npy.h"
-#include "tof/scene/texture_image.h"
+#include "tof/core/npy.h"
 #include "scene_text.h"
 #include "key_schema.h"
 #include "toml_reader.h"
@@ -500,7 +497,7 @@ void read_sampling(TableReader& r, SamplingDesc& s) {
   } else if (s.weights == SampleWeights::matrix) {
     throw InputError(r.loc("weights"), "weights = \"matrix\" needs sampling.weight_matrix");
   }
-  s.renderer = r.string("renderer", s.renderer, RendererRegistry::global().names());
+  s.renderer = r.string("renderer", s.renderer);  // a registered one: checked when the renderer is made
   r.finish();
 }
 
@@ -509,13 +506,11 @@ void read_transient(TableReader& r, TransientDesc& t) {
   r.finish();
 }
 
-// The object's material and the keys it takes: a key the material does not use is an error
-// (it would silently change nothing).
+// The object's material and its keys. Which materials there are and which keys each takes is
+// the renderer's knowledge: check_object_materials (tof/render/material.h) checks them when the
+// scene is built. "model" (the model file's own materials) is the description's own.
 void read_material(TableReader& r, ObjectDesc& o) {
-  const MaterialRegistry& registry = MaterialRegistry::global();
-  std::vector<std::string> names = registry.names();
-  names.push_back(kMaterialFromModel);
-  o.material = r.string("material", "diffuse", names);
+  o.material = r.string("material", "diffuse");
   if (o.material == kMaterialFromModel) {
     for (const char* key : {"specular", "roughness"})
       if (r.has(key))
@@ -525,26 +520,8 @@ void read_material(TableReader& r, ObjectDesc& o) {
       throw InputError(r.loc("material"), fmt::format("object '{}': material \"model\" needs a model file", o.name));
     return;
   }
-  const MaterialInfo& info = *registry.find(o.material);
-  auto key_applies = [&](const char* key, const std::optional<double>& default_value) {
-    if (r.has(key) && !default_value) {
-      std::vector<std::string> takers;
-      for (const std::string& name : registry.names())
-        if (const MaterialInfo* m = registry.find(name); (std::string(key) == "specular" ? m->specular : m->roughness))
-          takers.push_back('"' + name + '"');
-      throw InputError(r.loc(key), fmt::format("object '{}': {} applies to material {}; this object's material is "
-                                               "\"{}\"",
-                                               o.name, key, fmt::join(takers, " or "), o.material));
-    }
-  };
-  key_applies("specular", info.specular);
-  key_applies("roughness", info.roughness);
   o.specular = r.optional_number("specular", Range::unit());
   o.roughness = r.optional_number("roughness", {1e-3, 1.0, false, false});
-  if (!info.uses_albedo && r.has("nir_reflectivity"))
-    throw InputError(r.loc("nir_reflectivity"),
-                     fmt::format("object '{}': material \"{}\" has no diffuse part; its reflectance is `specular`",
-                                 o.name, o.material));
 }
 
 FromModel read_from_model(TableReader& r, const std::string& owner, std::map<std::string, SourceLoc>& locs) {

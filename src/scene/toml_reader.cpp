@@ -234,12 +234,8 @@ std::optional<std::string> TableReader::optional_string_or_throw(const std::stri
   auto s = n->as_string();
   if (!s) throw InputError(loc_of(*n), fmt::format("{} must be a string, got {}", path(key), describe_type(*n)));
   std::string v = s->get();
-  if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
-    std::string list;
-    for (const auto& a : allowed) list += (list.empty() ? "'" : ", '") + a + "'";
-    throw InputError(loc_of(*n),
-                     fmt::format("{} must be one of {}, got '{}'{}", path(key), list, v, did_you_mean(v, allowed)));
-  }
+  if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), v) == allowed.end())
+    throw InputError(loc_of(*n), not_one_of(path(key), v, allowed));
   return v;
 }
 

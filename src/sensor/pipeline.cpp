@@ -8,7 +8,7 @@
 #include "tof/core/channel_name.h"
 #include "tof/core/error.h"
 #include "tof/core/text.h"
-#include "tof/io/channels.h"
+#include "tof/core/channels.h"
 #include "tof/render/sample_buffer.h"
 #include "tof/scene/scene_keys.h"
 #include "tof/sensor/plugin.h"

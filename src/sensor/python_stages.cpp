@@ -22,8 +22,6 @@ PythonStageLoader& installed_loader() {
 
 }  // namespace
 
-std::string python_stage_name(const std::string& spec) { return "python:" + spec; }
-
 void set_python_stage_loader(PythonStageLoader loader) {
   std::lock_guard lock(loader_mutex());
   installed_loader() = std::move(loader);

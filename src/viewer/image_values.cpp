@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "tof/io/channels.h"
+#include "tof/core/channels.h"
 #include "tof/viewer/viewer.h"
 
 namespace tof {

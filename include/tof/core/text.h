@@ -17,6 +17,9 @@ std::string closest_match(std::string_view word, const std::vector<std::string>&
 
 // " (did you mean 'x'?)" or "" when there is no close candidate.
 std::string did_you_mean(std::string_view word, const std::vector<std::string>& candidates);
+// "WHAT must be one of 'a', 'b', got 'VALUE' (did you mean 'a'?)": the message for a name
+// that is not one of `allowed`.
+std::string not_one_of(std::string_view what, std::string_view value, const std::vector<std::string>& allowed);
 
 std::string to_lower(std::string_view s);
 

@@ -12,6 +12,8 @@
 
 #include <Eigen/Core>
 
+#include "tof/scene/scene_desc.h"
+
 namespace tof {
 
 // The per-surface values a material reads: the object's keys and the hit's reflectivity.
@@ -76,9 +78,10 @@ class MaterialRegistry {
   std::map<std::string, Entry> entries_;
 };
 
-// The object material that takes each of a model file's materials as the file says:
-// glossy where it gives a specular part, diffuse elsewhere (docs/scene-format.md).
-inline constexpr const char* kMaterialFromModel = "model";
+// The objects' materials against the registry: a registered name (or "model"), and only the
+// keys the material takes (a key it does not use would silently change nothing). The build
+// step's check (Simulator), before any model is loaded; InputError at the key.
+void check_object_materials(const SceneDesc& scene);
 
 // Schlick's approximation of the Fresnel reflectance at incidence cosine `cos_theta`.
 inline float schlick_fresnel(float f0, float cos_theta) {

@@ -9,7 +9,7 @@
 #include <Eigen/Geometry>
 
 #include "tof/render/lens.h"
-#include "tof/render/light_profile.h"
+#include "tof/scene/light_profile.h"
 #include "tof/render/pixel_samples.h"
 #include "tof/render/sample_buffer.h"
 #include "tof/scene/pose.h"

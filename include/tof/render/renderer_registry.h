@@ -13,6 +13,7 @@
 namespace tof {
 
 struct Scene;
+struct SceneDesc;
 
 class RendererRegistry {
  public:
@@ -21,6 +22,8 @@ class RendererRegistry {
   void add(const std::string& name, std::string summary, Factory factory);
   bool has(const std::string& name) const { return entries_.count(name) > 0; }
   std::unique_ptr<Renderer> create(const std::string& name, const Scene& scene) const;
+  // sampling.renderer names a registered renderer; else InputError at the key.
+  void check(const SceneDesc& scene) const;
   std::vector<std::string> names() const;
 
  private:

@@ -238,6 +238,13 @@ struct StageDesc {
   SourceLoc loc;
 };
 
+// The object material that takes each of a model file's materials as the file says:
+// glossy where it gives a specular part, diffuse elsewhere (docs/scene-format.md).
+inline constexpr const char* kMaterialFromModel = "model";
+
+// "python:" + spec: the stage name of a [[pipeline]] table's python = "module:function".
+inline std::string python_stage_name(const std::string& spec) { return "python:" + spec; }
+
 // One `--set KEY=VALUE` override. VALUE is TOML (30e6, true, [1, 2], "text"); a bare word
 // that is not TOML is taken as a string.
 // One --set KEY=VALUE (VALUE as TOML text), or one --unset KEY (`remove`: the key is taken out

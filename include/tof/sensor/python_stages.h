@@ -9,12 +9,10 @@
 #include <string>
 
 #include "tof/core/source_loc.h"
+#include "tof/scene/scene_desc.h"  // python_stage_name
 #include "tof/sensor/registry.h"
 
 namespace tof {
-
-// "python:" + spec: the registry name of a scene's Python stage.
-std::string python_stage_name(const std::string& spec);
 
 // Imports `module` (looked for in `scene_directory` first, then Python's path), takes its
 // `function` and registers it as python_stage_name(spec); throws InputError at `where`.

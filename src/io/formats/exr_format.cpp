@@ -21,7 +21,7 @@
 
 #include "tof/core/error.h"
 #include "tof/io/atomic_file.h"
-#include "tof/io/channels.h"
+#include "tof/core/channels.h"
 #include "tof/io/format.h"
 
 namespace tof {

@@ -1,7 +1,7 @@
 // npy (the default): OUTDIR/<channel>/<frame:06d>.npy for every selected channel.
 #include "tof/io/atomic_file.h"
 #include "tof/io/format.h"
-#include "tof/io/npy.h"
+#include "tof/core/npy.h"
 
 namespace tof {
 namespace {

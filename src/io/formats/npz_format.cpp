@@ -5,7 +5,7 @@
 #include "../zip_archive.h"
 #include "tof/io/atomic_file.h"
 #include "tof/io/format.h"
-#include "tof/io/npy.h"
+#include "tof/core/npy.h"
 
 namespace tof {
 namespace {

@@ -9,7 +9,7 @@
 
 #include "tof/io/atomic_file.h"
 #include "tof/io/colour_map.h"
-#include "tof/io/channels.h"
+#include "tof/core/channels.h"
 #include "tof/io/format.h"
 #include "tof/io/png.h"
 

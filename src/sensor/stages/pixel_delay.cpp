@@ -13,7 +13,7 @@
 #include <fmt/format.h>
 
 #include "tof/core/error.h"
-#include "tof/io/npy.h"
+#include "tof/core/npy.h"
 #include "tof/scene/texture_image.h"
 #include "noise_util.h"
 #include "stages.h"

@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "tof/core/target_clones.h"
-#include "tof/render/light_profile.h"
+#include "tof/scene/light_profile.h"
 #include "tof/scene/ambient_light.h"
 #include "stages.h"
 

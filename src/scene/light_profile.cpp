@@ -1,4 +1,4 @@
-#include "tof/render/light_profile.h"
+#include "tof/scene/light_profile.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "tof/io/npy.h"
+#include "tof/core/npy.h"
 
 #include <cstdint>
 #include <cstring>

@@ -1,4 +1,4 @@
-#include "tof/io/channels.h"
+#include "tof/core/channels.h"
 
 #include <fmt/format.h>
 
