@@ -15,7 +15,7 @@
 #include "bare_rays.h"
 #include "tof/render/embree_device.h"
 #include "tof/render/embree_renderer.h"
-#include "tof/scene/scene.h"
+#include "tof/import/scene.h"
 #include "tof/sensor/pipeline.h"
 
 namespace {

@@ -17,8 +17,8 @@
 
 #include "grid_model.h"
 #include "tof/render/embree_renderer.h"
-#include "tof/scene/model_loader.h"
-#include "tof/scene/scene.h"
+#include "tof/import/model_loader.h"
+#include "tof/import/scene.h"
 
 namespace {
 

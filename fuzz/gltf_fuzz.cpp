@@ -8,7 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "../src/scene/gltf_nodes.h"
+#include "../src/import/gltf_nodes.h"
 #include "tof/core/error.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

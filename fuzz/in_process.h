@@ -4,7 +4,7 @@
 // a second instead of forking a child per input), and a loaded model goes through the
 // serialisation the child uses, which must give it back whole. A crash in a third-party reader
 // is then a finding in this mode; the forking targets check that tofsim survives it.
-#include "tof/scene/model_loader.h"
+#include "tof/import/model_loader.h"
 
 #ifdef TOF_FUZZ_IN_PROCESS
 #include <sys/mman.h>
@@ -13,7 +13,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "../src/scene/model_serialization.h"
+#include "../src/import/model_serialization.h"
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
   ::setenv("TOFSIM_IMPORT_ISOLATION", "0", 1);

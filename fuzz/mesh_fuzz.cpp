@@ -8,7 +8,7 @@
 #include "fuzz_file.h"
 #include "in_process.h"
 #include "tof/core/error.h"
-#include "tof/scene/model_loader.h"
+#include "tof/import/model_loader.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size < 1) return 0;

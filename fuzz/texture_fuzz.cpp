@@ -7,7 +7,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "tof/scene/texture_image.h"
+#include "tof/import/texture_image.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size < 1) return 0;

@@ -13,23 +13,23 @@ add_library(tof
   scene/overrides.cpp
   scene/scene_save.cpp
   scene/sensor_presets.cpp
-  scene/texture_image.cpp
-  scene/png_palette.cpp
+  import/texture_image.cpp
+  import/png_palette.cpp
   scene/toml_reader.cpp
-  scene/mesh.cpp
-  scene/shapes.cpp
-  scene/gzip.cpp
-  scene/vrml_loader.cpp
-  scene/coin_setup.cpp
-  scene/polygon_triangulation.cpp
-  scene/vrml_animation.cpp
-  scene/assimp_loader.cpp
-  scene/model_loader.cpp
-  scene/model_screen.cpp
-  scene/model_serialization.cpp
-  scene/isolated_import.cpp
+  import/mesh.cpp
+  import/shapes.cpp
+  import/gzip.cpp
+  import/vrml_loader.cpp
+  import/coin_setup.cpp
+  import/polygon_triangulation.cpp
+  import/vrml_animation.cpp
+  import/assimp_loader.cpp
+  import/model_loader.cpp
+  import/model_screen.cpp
+  import/model_serialization.cpp
+  import/isolated_import.cpp
   scene/pose.cpp
-  scene/scene.cpp
+  import/scene.cpp
   anim/track.cpp
   scene/tracks.cpp
   render/camera.cpp

@@ -8,7 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "test_util.h"
-#include "tof/scene/model_loader.h"
+#include "tof/import/model_loader.h"
 
 using namespace tof;
 using ::testing::HasSubstr;

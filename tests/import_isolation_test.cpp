@@ -9,8 +9,8 @@
 #include <cstring>
 #include <thread>
 
-#include "../src/scene/isolated_import.h"
-#include "../src/scene/model_serialization.h"
+#include "../src/import/isolated_import.h"
+#include "../src/import/model_serialization.h"
 #include "test_util.h"
 #include "tof/core/error.h"
 #include "tof/core/stop.h"

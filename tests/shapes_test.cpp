@@ -1,4 +1,4 @@
-#include "tof/scene/shapes.h"
+#include "tof/import/shapes.h"
 
 #include <gtest/gtest.h>
 

@@ -15,7 +15,7 @@
 
 #include "test_util.h"
 #include "tof/io/png.h"
-#include "tof/scene/model_loader.h"
+#include "tof/import/model_loader.h"
 #include "tof/simulator.h"
 
 namespace tof {

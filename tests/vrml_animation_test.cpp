@@ -6,7 +6,7 @@
 #include <cmath>
 
 #include "test_util.h"
-#include "tof/scene/model_loader.h"
+#include "tof/import/model_loader.h"
 #include "tof/simulator.h"
 
 using namespace tof;

@@ -8,8 +8,8 @@
 #include <cmath>
 
 #include "test_util.h"
-#include "tof/scene/model_loader.h"
-#include "tof/scene/shapes.h"
+#include "tof/import/model_loader.h"
+#include "tof/import/shapes.h"
 
 using namespace tof;
 using ::testing::HasSubstr;
@@ -376,7 +376,7 @@ TEST(VrmlLoader, BadFilesGiveClearErrors) {
   EXPECT_THAT(test::input_error_of([&] { load_vrml(truncated); }), HasSubstr("truncated.wrl"));
 }
 
-#include "../src/scene/polygon_triangulation.h"
+#include "../src/import/polygon_triangulation.h"
 
 // Ear clipping of a concave face: n - 2 triangles, turning the polygon's way, that cover
 // exactly its area (an L of three unit squares, given with its reflex corner first).

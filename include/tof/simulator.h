@@ -14,7 +14,7 @@
 #include "tof/render/renderer.h"
 #include "tof/render/scene_flow.h"
 #include "tof/sensor/schedule.h"
-#include "tof/scene/scene.h"
+#include "tof/import/scene.h"
 
 namespace tof {
 

@@ -10,7 +10,7 @@
 
 #include "tof/render/material.h"
 #include "tof/render/renderer.h"
-#include "tof/scene/mesh.h"
+#include "tof/import/mesh.h"
 
 namespace tof {
 

@@ -7,7 +7,7 @@
 
 #include <memory>
 
-#include "tof/scene/mesh.h"
+#include "tof/import/mesh.h"
 
 namespace tof {
 

@@ -5,7 +5,7 @@
 #include <memory>
 
 #include "tof/render/renderer.h"
-#include "tof/scene/scene.h"
+#include "tof/import/scene.h"
 
 namespace tof {
 

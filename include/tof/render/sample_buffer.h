@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "tof/scene/mesh.h"
+#include "tof/import/mesh.h"
 
 namespace tof {
 

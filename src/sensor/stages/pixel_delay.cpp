@@ -14,7 +14,7 @@
 
 #include "tof/core/error.h"
 #include "tof/core/npy.h"
-#include "tof/scene/texture_image.h"
+#include "tof/import/texture_image.h"
 #include "noise_util.h"
 #include "stages.h"
 

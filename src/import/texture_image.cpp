@@ -1,8 +1,8 @@
-#include "tof/scene/texture_image.h"
+#include "tof/import/texture_image.h"
 
 #include <stb_image.h>
 
-#include "tof/scene/png_palette.h"
+#include "tof/import/png_palette.h"
 
 #include <algorithm>
 #include <cmath>

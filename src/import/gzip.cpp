@@ -8,7 +8,7 @@
 #include <fmt/format.h>
 
 #include "model_screen.h"
-#include "tof/scene/model_loader.h"
+#include "tof/import/model_loader.h"
 
 namespace tof {
 

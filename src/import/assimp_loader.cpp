@@ -19,9 +19,9 @@
 
 #include "tof/core/error.h"
 #include "tof/core/text.h"
-#include "tof/scene/model_loader.h"
+#include "tof/import/model_loader.h"
 #include "gltf_nodes.h"
-#include "tof/scene/texture_image.h"
+#include "tof/import/texture_image.h"
 
 namespace tof {
 namespace {

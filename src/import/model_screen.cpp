@@ -22,7 +22,7 @@
 #include "tof/core/error.h"
 #include "tof/core/stop.h"
 #include "tof/core/text.h"
-#include "tof/scene/model_loader.h"
+#include "tof/import/model_loader.h"
 
 namespace tof {
 namespace fs = std::filesystem;

@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "tof/anim/track.h"
-#include "tof/scene/mesh.h"
-#include "tof/scene/model_loader.h"
+#include "tof/import/mesh.h"
+#include "tof/import/model_loader.h"
 #include "tof/scene/pose.h"
 #include "tof/scene/scene_desc.h"
 

@@ -7,7 +7,7 @@
 
 #include "tof/core/error.h"
 #include "tof/core/text.h"
-#include "tof/scene/model_loader.h"
+#include "tof/import/model_loader.h"
 #include "isolated_import.h"
 #include "model_screen.h"
 

@@ -8,7 +8,7 @@
 
 #include <Eigen/Geometry>
 
-#include "tof/scene/mesh.h"
+#include "tof/import/mesh.h"
 
 namespace tof {
 

@@ -7,7 +7,7 @@
 #include <functional>
 #include <string_view>
 
-#include "tof/scene/model_loader.h"
+#include "tof/import/model_loader.h"
 
 namespace tof {
 

@@ -7,7 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "tof/scene/model_loader.h"
+#include "tof/import/model_loader.h"
 
 namespace tof {
 

@@ -1,4 +1,4 @@
-#include "tof/scene/png_palette.h"
+#include "tof/import/png_palette.h"
 
 #include <zlib.h>
 

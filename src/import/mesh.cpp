@@ -1,4 +1,4 @@
-#include "tof/scene/mesh.h"
+#include "tof/import/mesh.h"
 
 #include <algorithm>
 #include <cmath>

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "tof/core/file_bytes.h"  // read_file_bytes, with which callers read the images
-#include "tof/scene/mesh.h"
+#include "tof/import/mesh.h"
 
 namespace tof {
 

@@ -12,7 +12,7 @@
 #include <functional>
 #include <string>
 
-#include "tof/scene/model_loader.h"
+#include "tof/import/model_loader.h"
 
 namespace tof {
 

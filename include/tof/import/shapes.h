@@ -2,7 +2,7 @@
 // Tessellated primitives: the scene file's built-in shapes and VRML97's Box, Sphere, Cylinder
 // and Cone. Curved surfaces are fine enough that every point of every triangle lies within
 // 0.2% of the true surface (0.5% is the documented bound); their vertex normals are exact.
-#include "tof/scene/mesh.h"
+#include "tof/import/mesh.h"
 
 namespace tof {
 

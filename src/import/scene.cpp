@@ -1,4 +1,4 @@
-#include "tof/scene/scene.h"
+#include "tof/import/scene.h"
 
 #include "tof/core/text.h"
 
@@ -16,9 +16,9 @@
 #include <cmath>
 
 #include "tof/core/error.h"
-#include "tof/scene/model_loader.h"
+#include "tof/import/model_loader.h"
 #include "tof/scene/light_profile.h"
-#include "tof/scene/shapes.h"
+#include "tof/import/shapes.h"
 #include "tof/scene/tracks.h"
 
 namespace tof {

@@ -50,9 +50,9 @@
 #include <fmt/format.h>
 
 #include "tof/core/error.h"
-#include "tof/scene/model_loader.h"
-#include "tof/scene/texture_image.h"
-#include "tof/scene/shapes.h"
+#include "tof/import/model_loader.h"
+#include "tof/import/texture_image.h"
+#include "tof/import/shapes.h"
 #include "coin_setup.h"
 #include "isolated_import.h"
 #include "polygon_triangulation.h"
