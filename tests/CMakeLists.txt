@@ -44,6 +44,9 @@ find_package(Python COMPONENTS Interpreter REQUIRED)
 add_test(NAME cli_end_to_end
   COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.py $<TARGET_FILE:tofsim> ${PROJECT_SOURCE_DIR})
 
+# The layers of docs/architecture.md: no folder includes one above it.
+add_test(NAME layers COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layers_test.py ${PROJECT_SOURCE_DIR})
+
 # The installed CMake package builds examples/plugin out of tree, and the installed tofsim runs it.
 add_test(NAME install_and_out_of_tree_plugin
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
