@@ -5,6 +5,8 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
+#include <memory>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -304,25 +306,17 @@ std::optional<int> answer_unknown_words(CLI::App& app, int argc, char** argv) {
   return std::nullopt;
 }
 
-}  // namespace
+// One subcommand: its options (declared on `app`) and what it does once they are parsed.
+struct Command {
+  CLI::App* app = nullptr;
+  std::function<int()> run;
+  bool stoppable = false;  // SIGINT / SIGTERM stop it (loading models, rendering)
+};
 
-int main(int argc, char** argv) {
-  // Warnings go to stderr with the other messages, and read like them.
-  spdlog::set_default_logger(spdlog::stderr_logger_mt("tofsim"));
-  spdlog::set_pattern("tofsim: %l: %v");
-  tof::enable_embedded_python_stages();  // [[pipeline]] python = "module:function"
-  CLI::App app{"tofsim " TOF_VERSION
-               ": a simulator of time-of-flight (PMD / AMCW) cameras.\n"
-               "Scene files and outputs: see README.md and docs/scene-format.md."};
-  app.set_version_flag("--version", std::string("tofsim ") + TOF_VERSION);
-  app.footer("tofsim help SUBCOMMAND (or tofsim SUBCOMMAND --help) lists a subcommand's options.");
-  app.require_subcommand(1);
-  Options o;
-
-  bool no_scene_code = false;
-  // A seed is a whole number 0 .. 2^64 - 1 as written: CLI11 would turn -1 or a 25-digit
-  // number silently into 2^64 - 1.
-  const CLI::Validator seed_check(
+// A seed is a whole number 0 .. 2^64 - 1 as written: CLI11 would turn -1 or a 25-digit
+// number silently into 2^64 - 1.
+CLI::Validator seed_validator() {
+  return CLI::Validator(
       [](std::string& text) -> std::string {
         if (text.empty() || text.size() > 20 || text.find_first_not_of("0123456789") != std::string::npos)
           return "a seed is a whole number from 0 to 18446744073709551615, got '" + text + "'";
@@ -332,20 +326,25 @@ int main(int argc, char** argv) {
         return "";
       },
       "SEED");
-  auto add_scene_options = [&](CLI::App* cmd) {
-    cmd->add_option("scene", o.scene, "scene file (TOML, format = 1)")->required();
-    cmd->add_flag("--no-scene-code", no_scene_code,
-                  "refuse scenes that load code (a stage plugin's library or a Python stage's module; "
-                  "TOFSIM_NO_SCENE_CODE=1 does the same); without it tofsim says which code a scene loads "
-                  "before loading it");
-    cmd->add_option("--set", o.overrides, "override one scene key, e.g. --set sensor.modulation_frequency_hz=30e6")
-        ->type_name("KEY=VALUE");
-    cmd->add_option("--unset", o.removals,
-                    "remove one scene key before the --set overrides, e.g. --unset sensor.fov_deg --set sensor.fx=500")
-        ->type_name("KEY");
-  };
+}
+
+// The options of every subcommand that reads a scene.
+void add_scene_options(CLI::App* cmd, Options& o, bool& no_scene_code) {
+  cmd->add_option("scene", o.scene, "scene file (TOML, format = 1)")->required();
+  cmd->add_flag("--no-scene-code", no_scene_code,
+                "refuse scenes that load code (a stage plugin's library or a Python stage's module; "
+                "TOFSIM_NO_SCENE_CODE=1 does the same); without it tofsim says which code a scene loads "
+                "before loading it");
+  cmd->add_option("--set", o.overrides, "override one scene key, e.g. --set sensor.modulation_frequency_hz=30e6")
+      ->type_name("KEY=VALUE");
+  cmd->add_option("--unset", o.removals,
+                  "remove one scene key before the --set overrides, e.g. --unset sensor.fov_deg --set sensor.fx=500")
+      ->type_name("KEY");
+}
+
+Command add_render(CLI::App& app, Options& o, bool& no_scene_code) {
   CLI::App* render = app.add_subcommand("render", "render a scene's frames into an output directory");
-  add_scene_options(render);
+  add_scene_options(render, o, no_scene_code);
   render->add_option("-o,--output", o.output, "output directory (created when missing)")->required();
   render
       ->add_option(
@@ -353,7 +352,7 @@ int main(int argc, char** argv) {
           "frames A..B-1 as A:B, every S-th of them as A:B:S (A::S to the end; default: all of sequence.frames)")
       ->type_name("A:B[:S]");
   render->add_option("--threads", o.threads, "worker threads (default: all cores)")->check(CLI::PositiveNumber);
-  render->add_option("--seed", o.seed, "seed of every random process (default 0)")->check(seed_check);
+  render->add_option("--seed", o.seed, "seed of every random process (default 0)")->check(seed_validator());
   render->add_option(
       "--channels", o.channels,
       "comma-separated channels to write (default: the standard channels (docs/output.md) that the scene's "
@@ -375,179 +374,217 @@ int main(int argc, char** argv) {
       "-q,--quiet", o.quiet,
       "print nothing but errors and warnings (else progress on stderr: a live line on a terminal, a line every 5 s "
       "elsewhere)");
+  return {render, [&o] { return run_render(o); }, true};
+}
+
+Command add_validate(CLI::App& app, Options& o, bool& no_scene_code) {
   CLI::App* validate = app.add_subcommand("validate", "parse, load and check a scene; render nothing");
-  add_scene_options(validate);
+  add_scene_options(validate, o, no_scene_code);
+  return {validate, [&o] { return run_validate(o); }, true};
+}
+
+struct ViewArgs {
   std::string screenshot;
-  int view_frame = 0;
+  int frame = 0;
   std::vector<std::string> edits;
+  std::string panes;
+  std::vector<std::string> ranges;
+};
+
+int run_view(const Options& o, const ViewArgs& a) {
+  // A bad scene is bad input on the terminal, before any window opens.
+  tof::SceneDesc desc = tof::parse_scene_file(o.scene, overrides_of(o));
+  tof::check_frame_fits_memory(desc);
+  if (a.frame >= desc.sequence.frames)
+    throw tof::InputError(
+        fmt::format("--frame {}: the sequence has frames 0 .. {}", a.frame, desc.sequence.frames - 1));
+  // Models load here too, so that a bad model file is bad input on the terminal as well;
+  // the viewer then starts from this simulator.
+  auto simulator = std::make_shared<const tof::Simulator>(std::move(desc), o.seed);
+  tof::ViewerOptions v;
+  v.simulator = simulator;
+  v.scene = o.scene;
+  v.overrides = overrides_of(o);
+  v.seed = o.seed;
+  v.frame = a.frame;
+  v.screenshot = a.screenshot;
+  for (const auto& e : a.edits) v.edits.push_back(tof::parse_override(e));
+  v.panes = view_panes(a.panes, *simulator);
+  for (const auto& r : a.ranges) {
+    v.ranges.push_back(tof::parse_pane_range(r));
+    const std::vector<std::string>& shown = v.panes.empty() ? tof::default_panes() : v.panes;
+    if (std::find(shown.begin(), shown.end(), v.ranges.back().image) == shown.end())
+      throw tof::InputError(fmt::format("--range {}: no pane shows {}", r, v.ranges.back().image));
+  }
+  return tof::run_viewer(v);
+}
+
+Command add_view(CLI::App& app, Options& o, bool& no_scene_code) {
+  auto a = std::make_shared<ViewArgs>();
   CLI::App* view = app.add_subcommand("view", "the interactive viewer: every output, a timeline, editing, a 3D view");
-  add_scene_options(view);
-  view->add_option("--seed", o.seed, "seed of every random process (default 0)")->check(seed_check);
-  view->add_option("--frame", view_frame, "the frame shown first (default 0)")->check(CLI::NonNegativeNumber);
-  view->add_option("--screenshot", screenshot, "draw the UI for --frame once, save it to this PNG file and exit");
-  view->add_option("--edit", edits,
+  add_scene_options(view, o, no_scene_code);
+  view->add_option("--seed", o.seed, "seed of every random process (default 0)")->check(seed_validator());
+  view->add_option("--frame", a->frame, "the frame shown first (default 0)")->check(CLI::NonNegativeNumber);
+  view->add_option("--screenshot", a->screenshot, "draw the UI for --frame once, save it to this PNG file and exit");
+  view->add_option("--edit", a->edits,
                    "apply an edit as the UI does once the scene is shown (a bad one is reported in the UI; for "
                    "scripted screenshots)")
       ->type_name("KEY=VALUE");
-  std::string panes;
-  std::vector<std::string> ranges;
-  view->add_option("--panes", panes,
+  view->add_option("--panes", a->panes,
                    "the images shown, comma-separated: 1, 2 or up to 4 of the frame's channels, distance_error, "
                    "depth_error (default distance,amplitude,distance_error,gt_distance)")
       ->type_name("IMAGE,...");
-  view->add_option("--range", ranges, "a fixed colour range for the panes showing IMAGE (repeatable)")
+  view->add_option("--range", a->ranges, "a fixed colour range for the panes showing IMAGE (repeatable)")
       ->type_name("IMAGE=LOW:HIGH");
-  bool markdown = false;
+  return {view, [&o, a] { return run_view(o, *a); }};
+}
+
+Command add_stages(CLI::App& app) {
+  struct Args {
+    bool markdown = false;
+    std::vector<std::string> plugins;
+  };
+  auto a = std::make_shared<Args>();
   CLI::App* stages = app.add_subcommand("stages", "list every pipeline stage with its parameters, units and defaults");
-  stages->add_flag("--markdown", markdown, "print docs/stages.md");
-  std::vector<std::string> plugins;
-  stages->add_option("--plugin", plugins, "also list the stages of this C++ plugin (a [[pipeline]] plugin = library)")
+  stages->add_flag("--markdown", a->markdown, "print docs/stages.md");
+  stages
+      ->add_option("--plugin", a->plugins, "also list the stages of this C++ plugin (a [[pipeline]] plugin = library)")
       ->type_name("LIB.so");
+  return {stages, [a] {
+            for (const std::string& plugin : a->plugins)
+              tof::load_stage_plugin(plugin, tof::SourceLoc{"--plugin " + plugin}, tof::StageRegistry::global());
+            std::fputs(tof::describe_stages(tof::StageRegistry::global(), a->markdown).c_str(), stdout);
+            return kExitOk;
+          }};
+}
+
+Command add_keys(CLI::App& app) {
+  struct Args {
+    std::string table;
+    bool markdown = false;
+  };
+  auto a = std::make_shared<Args>();
   CLI::App* keys =
       app.add_subcommand("keys", "list a scene table's keys with their units, defaults and ranges (default: all)");
-  std::string keys_table;
-  keys->add_option("table", keys_table, "sensor, sampling, sequence or transient");
-  keys->add_flag("--markdown", markdown, "print the table's key table of docs/scene-format.md");
+  keys->add_option("table", a->table, "sensor, sampling, sequence or transient");
+  keys->add_flag("--markdown", a->markdown, "print the table's key table of docs/scene-format.md");
+  return {keys, [a] {
+            std::vector<std::string> tables = a->table.empty() ? tof::described_tables() : std::vector{a->table};
+            for (size_t i = 0; i < tables.size(); ++i) {
+              if (tables.size() > 1 && a->markdown) std::printf("%s## [%s]\n\n", i ? "\n" : "", tables[i].c_str());
+              std::fputs(
+                  (a->markdown ? tof::describe_keys_markdown(tables[i]) : tof::describe_keys_text(tables[i])).c_str(),
+                  stdout);
+            }
+            return kExitOk;
+          }};
+}
+
+Command add_channels(CLI::App& app) {
+  auto markdown = std::make_shared<bool>(false);
   CLI::App* channels = app.add_subcommand("channels", "list the output channels with their types, units and meanings");
-  channels->add_flag("--markdown", markdown, "print the channel tables of docs/output.md");
-  bool json = false;
+  channels->add_flag("--markdown", *markdown, "print the channel tables of docs/output.md");
+  return {channels, [markdown] {
+            std::fputs((*markdown ? tof::describe_channels_markdown() : tof::describe_channels_text()).c_str(), stdout);
+            return kExitOk;
+          }};
+}
+
+struct PresetsArgs {
+  bool json = false, markdown = false;
+  std::vector<std::string> conformance;
+  bool conformance_asked = false;
+  std::string measurements_of, wall_of;
+};
+
+int run_presets(const PresetsArgs& a) {
+  if (!a.wall_of.empty()) {
+    std::fputs(tof::preset_wall_scene(preset_named(a.wall_of)).c_str(), stdout);
+    return kExitOk;
+  }
+  if (!a.measurements_of.empty()) {
+    std::fputs(tof::preset_measurements_csv(preset_named(a.measurements_of)).c_str(), stdout);
+    return kExitOk;
+  }
+  if (a.conformance_asked) {
+    std::vector<const tof::SensorPreset*> chosen;
+    for (const auto& name : a.conformance)
+      if (!name.empty()) chosen.push_back(&preset_named(name));
+    if (chosen.empty())
+      for (const auto& p : tof::sensor_presets()) chosen.push_back(&p);
+    bool all_pass = true;
+    for (const tof::SensorPreset* p : chosen) {
+      const auto rows = tof::check_preset(*p);
+      for (const auto& r : rows) all_pass &= r.passed;
+      std::fputs(tof::conformance_text(*p, rows).c_str(), stdout);
+    }
+    return all_pass ? kExitOk : kExitFailure;
+  }
+  if (a.markdown) {
+    std::fputs(tof::describe_sensor_presets_markdown([](const tof::SensorPreset& p) {
+                 return tof::conformance_markdown(p, tof::check_preset(p));
+               }).c_str(),
+               stdout);
+    return kExitOk;
+  }
+  std::fputs((a.json ? tof::describe_sensor_presets_json() : tof::describe_sensor_presets_text()).c_str(), stdout);
+  return kExitOk;
+}
+
+Command add_presets(CLI::App& app) {
+  auto a = std::make_shared<PresetsArgs>();
   CLI::App* presets =
       app.add_subcommand("presets", "list the real cameras that [sensor] preset = \"NAME\" starts from");
-  presets->add_flag("--json", json, "print a JSON list: name, camera, resolution [W, H], source, sensor keys, notes");
-  presets->add_flag("--markdown", markdown,
+  presets->add_flag("--json", a->json,
+                    "print a JSON list: name, camera, resolution [W, H], source, sensor keys, notes");
+  presets->add_flag("--markdown", a->markdown,
                     "print docs/presets.md (every value with its source, and the tables of --conformance, rendered)");
-  std::vector<std::string> conformance;
   presets
-      ->add_option("--conformance", conformance,
+      ->add_option("--conformance", a->conformance,
                    "render each named preset's (default: every preset's) published measurement conditions and print "
                    "published against simulated figures; exit status 1 when one is out of tolerance")
       ->expected(0, -1)
       ->type_name("[NAME...]");
-  std::string measurements_of, wall_of;
   presets
-      ->add_option("--measurements", measurements_of,
+      ->add_option("--measurements", a->measurements_of,
                    "print a preset's published measurements as a tofsim calibrate CSV (for its --wall scene)")
       ->type_name("NAME");
-  presets->add_option("--wall", wall_of, "print the scene of a preset's measurement conditions (a wall)")
+  presets->add_option("--wall", a->wall_of, "print the scene of a preset's measurement conditions (a wall)")
       ->type_name("NAME");
-  CalibrateArgs cal;
+  return {presets, [a, presets] {
+            a->conformance_asked = presets->count("--conformance") > 0;
+            return run_presets(*a);
+          }};
+}
+
+Command add_calibrate(CLI::App& app, Options& o, bool& no_scene_code) {
+  auto cal = std::make_shared<CalibrateArgs>();
   CLI::App* calibrate = app.add_subcommand(
       "calibrate",
       "fit scene keys to a camera's measured statistics (temporal noise, mean error, valid fraction, "
       "amplitude) under listed conditions");
-  add_scene_options(calibrate);
+  add_scene_options(calibrate, o, no_scene_code);
   calibrate
-      ->add_option("--measurements", cal.measurements,
+      ->add_option("--measurements", cal->measurements,
                    "RFC 4180 CSV: columns overrides (space-separated KEY=VALUE), metric (temporal_std_mm, "
                    "mean_error_mm, valid_fraction, amplitude), value, and optionally roi (x0:x1,y0:y1)")
       ->required()
       ->type_name("MEAS.csv");
-  calibrate->add_option("--fit", cal.fit, "the scene keys to fit, comma-separated (dotted, as --set)")
+  calibrate->add_option("--fit", cal->fit, "the scene keys to fit, comma-separated (dotted, as --set)")
       ->required()
       ->type_name("KEY[,KEY...]");
-  calibrate->add_option("-o,--output", cal.output, "write the scene with the fitted values in place")
+  calibrate->add_option("-o,--output", cal->output, "write the scene with the fitted values in place")
       ->type_name("FITTED.toml");
-  calibrate->add_flag("--json", cal.json, "print {\"fitted\": {...}, \"rows\": [...]} on stdout");
-  calibrate->add_option("--seed", o.seed, "seed of every random process (default 0)")->check(seed_check);
+  calibrate->add_flag("--json", cal->json, "print {\"fitted\": {...}, \"rows\": [...]} on stdout");
+  calibrate->add_option("--seed", o.seed, "seed of every random process (default 0)")->check(seed_validator());
+  return {calibrate, [&o, cal] { return run_calibrate(o, *cal); }};
+}
 
-  if (const std::optional<int> answered = answer_unknown_words(app, argc, argv)) return *answered;
+// What a subcommand's failure means for the exit status: bad input 2 (located scene errors
+// included), a stop while loading 128 + the signal, anything else 1.
+int run_reporting_errors(const Command& command) {
   try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    int code = app.exit(e);
-    return code == 0 ? kExitOk : kExitBadInput;
-  }
-  try {
-    std::optional<tbb::global_control> threads;
-    if (o.threads > 0) threads.emplace(tbb::global_control::max_allowed_parallelism, static_cast<size_t>(o.threads));
-    if (no_scene_code) tof::set_scene_code_policy(tof::SceneCodePolicy::refuse);
-    if (*render || *validate) install_stop_handlers();  // loading large models stops on request too
-    if (*render) return run_render(o);
-    if (*validate) return run_validate(o);
-    if (*view) {
-      // A bad scene is bad input on the terminal, before any window opens.
-      tof::SceneDesc desc = tof::parse_scene_file(o.scene, overrides_of(o));
-      tof::check_frame_fits_memory(desc);
-      if (view_frame >= desc.sequence.frames)
-        throw tof::InputError(
-            fmt::format("--frame {}: the sequence has frames 0 .. {}", view_frame, desc.sequence.frames - 1));
-      // Models load here too, so that a bad model file is bad input on the terminal as well;
-      // the viewer then starts from this simulator.
-      auto simulator = std::make_shared<const tof::Simulator>(std::move(desc), o.seed);
-      tof::ViewerOptions v;
-      v.simulator = simulator;
-      v.scene = o.scene;
-      v.overrides = overrides_of(o);
-      v.seed = o.seed;
-      v.frame = view_frame;
-      v.screenshot = screenshot;
-      for (const auto& e : edits) v.edits.push_back(tof::parse_override(e));
-      v.panes = view_panes(panes, *simulator);
-      for (const auto& r : ranges) {
-        v.ranges.push_back(tof::parse_pane_range(r));
-        const std::vector<std::string>& shown = v.panes.empty() ? tof::default_panes() : v.panes;
-        if (std::find(shown.begin(), shown.end(), v.ranges.back().image) == shown.end())
-          throw tof::InputError(fmt::format("--range {}: no pane shows {}", r, v.ranges.back().image));
-      }
-      return tof::run_viewer(v);
-    }
-    if (*channels) {
-      std::fputs((markdown ? tof::describe_channels_markdown() : tof::describe_channels_text()).c_str(), stdout);
-      return kExitOk;
-    }
-    if (*keys) {
-      std::vector<std::string> tables = keys_table.empty() ? tof::described_tables() : std::vector{keys_table};
-      for (size_t i = 0; i < tables.size(); ++i) {
-        if (tables.size() > 1 && markdown) std::printf("%s## [%s]\n\n", i ? "\n" : "", tables[i].c_str());
-        std::fputs((markdown ? tof::describe_keys_markdown(tables[i]) : tof::describe_keys_text(tables[i])).c_str(),
-                   stdout);
-      }
-      return kExitOk;
-    }
-    if (*calibrate) return run_calibrate(o, cal);
-    if (*presets && !wall_of.empty()) {
-      std::fputs(tof::preset_wall_scene(preset_named(wall_of)).c_str(), stdout);
-      return kExitOk;
-    }
-    if (*presets && !measurements_of.empty()) {
-      std::fputs(tof::preset_measurements_csv(preset_named(measurements_of)).c_str(), stdout);
-      return kExitOk;
-    }
-    if (*presets && presets->count("--conformance")) {
-      std::vector<const tof::SensorPreset*> chosen;
-      for (const auto& name : conformance)
-        if (!name.empty()) chosen.push_back(&preset_named(name));
-      if (chosen.empty())
-        for (const auto& p : tof::sensor_presets()) chosen.push_back(&p);
-      bool all_pass = true;
-      for (const tof::SensorPreset* p : chosen) {
-        const auto rows = tof::check_preset(*p);
-        for (const auto& r : rows) all_pass &= r.passed;
-        std::fputs(tof::conformance_text(*p, rows).c_str(), stdout);
-      }
-      return all_pass ? kExitOk : kExitFailure;
-    }
-    if (*presets && markdown) {
-      std::fputs(tof::describe_sensor_presets_markdown([](const tof::SensorPreset& p) {
-                   return tof::conformance_markdown(p, tof::check_preset(p));
-                 }).c_str(),
-                 stdout);
-      return kExitOk;
-    }
-    if (*presets) {
-      std::fputs((json       ? tof::describe_sensor_presets_json()
-                  : markdown ? tof::describe_sensor_presets_markdown()
-                             : tof::describe_sensor_presets_text())
-                     .c_str(),
-                 stdout);
-      return kExitOk;
-    }
-    if (*stages) {
-      for (const std::string& plugin : plugins)
-        tof::load_stage_plugin(plugin, tof::SourceLoc{"--plugin " + plugin}, tof::StageRegistry::global());
-      std::fputs(tof::describe_stages(tof::StageRegistry::global(), markdown).c_str(), stdout);
-      return kExitOk;
-    }
+    return command.run();
   } catch (const tof::InputError& e) {
     std::fprintf(stderr, "%s\n", e.what());
     return kExitBadInput;
@@ -560,5 +597,46 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return kExitFailure;
   }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Warnings go to stderr with the other messages, and read like them.
+  spdlog::set_default_logger(spdlog::stderr_logger_mt("tofsim"));
+  spdlog::set_pattern("tofsim: %l: %v");
+  tof::enable_embedded_python_stages();  // [[pipeline]] python = "module:function"
+  CLI::App app{"tofsim " TOF_VERSION
+               ": a simulator of time-of-flight (PMD / AMCW) cameras.\n"
+               "Scene files and outputs: see README.md and docs/scene-format.md."};
+  app.set_version_flag("--version", std::string("tofsim ") + TOF_VERSION);
+  app.footer("tofsim help SUBCOMMAND (or tofsim SUBCOMMAND --help) lists a subcommand's options.");
+  app.require_subcommand(1);
+  Options o;
+  bool no_scene_code = false;
+  const std::vector<Command> commands = {add_render(app, o, no_scene_code),
+                                         add_validate(app, o, no_scene_code),
+                                         add_view(app, o, no_scene_code),
+                                         add_stages(app),
+                                         add_keys(app),
+                                         add_channels(app),
+                                         add_presets(app),
+                                         add_calibrate(app, o, no_scene_code)};
+
+  if (const std::optional<int> answered = answer_unknown_words(app, argc, argv)) return *answered;
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    int code = app.exit(e);
+    return code == 0 ? kExitOk : kExitBadInput;
+  }
+  std::optional<tbb::global_control> threads;
+  if (o.threads > 0) threads.emplace(tbb::global_control::max_allowed_parallelism, static_cast<size_t>(o.threads));
+  if (no_scene_code) tof::set_scene_code_policy(tof::SceneCodePolicy::refuse);
+  for (const Command& command : commands)
+    if (*command.app) {
+      if (command.stoppable) install_stop_handlers();  // loading large models stops on request too
+      return run_reporting_errors(command);
+    }
   return kExitFailure;
 }
