@@ -113,9 +113,10 @@ void register_python_stage(StageRegistry& registry, const std::string& name, py:
     py::gil_scoped_acquire gil;
     delete o;
   });
-  registry.add(std::move(info), StageRegistry::PixelFactory([shared, name](const StageParams& p) {
-                 return std::make_unique<PythonStage>(shared, name, p.values);
-               }));
+  // Defined again (a notebook's cell run twice) replaces the last definition.
+  registry.replace_pixel(std::move(info), StageRegistry::PixelFactory([shared, name](const StageParams& p) {
+                           return std::make_unique<PythonStage>(shared, name, p.values);
+                         }));
 }
 
 void load_python_function_stage(const std::string& module, const std::string& function,

@@ -25,17 +25,19 @@ add_executable(tof_tests
   test_util.cpp
 )
 target_link_libraries(tof_tests PRIVATE tof tof_viewer GTest::gtest_main assimp::assimp ZLIB::ZLIB OpenEXR::OpenEXR)
-# Plugins the loader must refuse: one built for another plugin interface, one that names none.
-foreach(plugin wrong_abi no_abi)
+# Plugins the loader must refuse: one built for another plugin interface, one that names none,
+# one that takes a built-in stage's name.
+foreach(plugin wrong_abi no_abi taken_name)
   add_library(tofsim_test_${plugin} MODULE plugins/${plugin}_stage.cpp)
   target_link_libraries(tofsim_test_${plugin} PRIVATE tofsim::plugin)
 endforeach()
 target_compile_definitions(tof_tests PRIVATE TOF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              TOF_EXAMPLE_PLUGIN="$<TARGET_FILE:tofsim_example_stage>"
                                              TOF_WRONG_ABI_PLUGIN="$<TARGET_FILE:tofsim_test_wrong_abi>"
-                                             TOF_NO_ABI_PLUGIN="$<TARGET_FILE:tofsim_test_no_abi>")
+                                             TOF_NO_ABI_PLUGIN="$<TARGET_FILE:tofsim_test_no_abi>"
+                                             TOF_TAKEN_NAME_PLUGIN="$<TARGET_FILE:tofsim_test_taken_name>")
 set_target_properties(tof_tests PROPERTIES ENABLE_EXPORTS ON)
-add_dependencies(tof_tests tofsim_example_stage tofsim_test_wrong_abi tofsim_test_no_abi)
+add_dependencies(tof_tests tofsim_example_stage tofsim_test_wrong_abi tofsim_test_no_abi tofsim_test_taken_name)
 include(GoogleTest)
 gtest_discover_tests(tof_tests DISCOVERY_TIMEOUT 60)
 

@@ -340,6 +340,10 @@ TEST(Stages, APluginBuiltForAnotherInterfaceIsRefused) {
                                     TOFSIM_PLUGIN_ABI_VERSION + 1, TOFSIM_PLUGIN_ABI_VERSION)));
   EXPECT_THAT(test::input_error_of([&] { render(scene(TOF_NO_ABI_PLUGIN)); }),
               HasSubstr("does not say which plugin interface it was built for"));
+  // A plugin cannot replace a built-in stage: located, and the built-in stays.
+  EXPECT_THAT(test::input_error_of([&] { render(scene(TOF_TAKEN_NAME_PLUGIN)); }),
+              HasSubstr("stage 'demodulation' is registered twice"));
+  EXPECT_NE(StageRegistry::global().find("demodulation")->summary, "not the built-in");
 }
 
 std::string with_noise(std::string scene) {
@@ -1676,4 +1680,33 @@ TEST(Sensor, UnfilledChannelsAreSetEverywhere) {
   size_t misses = 0;
   for (size_t p = 0; p < 64 * 48; ++p) misses += reference.channels.at("object_id").data<int32_t>()[p] < 0 ? 1 : 0;
   EXPECT_GT(misses, 0u);
+}
+
+// One rule for a name given twice, in every registry: an error naming the kind; a meant
+// redefinition (Python's register_stage) replaces.
+TEST(Registry, ANameGivenTwiceIsAnErrorNamingTheKind) {
+  Registry<int> numbers("number");
+  numbers.add("two", 2);
+  numbers.add("one", 1);
+  EXPECT_THAT([&] { numbers.add("two", 3); },
+              testing::ThrowsMessage<std::logic_error>("number 'two' is registered twice"));
+  EXPECT_EQ(numbers.replace("two", 22), 22);
+  EXPECT_EQ(numbers.at("two"), 22);
+  EXPECT_EQ(numbers.names(), (std::vector<std::string>{"one", "two"}));
+  EXPECT_EQ(numbers.names_in_order(), (std::vector<std::string>{"two", "one"}));
+  EXPECT_THAT([&] { numbers.at("three"); }, testing::ThrowsMessage<std::logic_error>("no number 'three'"));
+
+  StageRegistry stages;
+  struct Nothing final : PixelStage {
+    void run(const StageContext&, Frame&) const override {}
+  };
+  auto factory = StageRegistry::PixelFactory([](const StageParams&) { return std::make_unique<Nothing>(); });
+  stages.add(StageInfo{.name = "twice", .summary = "a"}, factory);
+  EXPECT_THAT([&] { stages.add(StageInfo{.name = "twice", .summary = "b"}, factory); },
+              testing::ThrowsMessage<std::logic_error>("stage 'twice' is registered twice"));
+  stages.replace_pixel(StageInfo{.name = "twice", .summary = "c"}, factory);
+  EXPECT_EQ(stages.find("twice")->summary, "c");
+  // A plugin cannot replace a built-in stage.
+  EXPECT_THROW(StageRegistry::global().add(StageInfo{.name = "demodulation", .summary = "x"}, factory),
+               std::logic_error);
 }

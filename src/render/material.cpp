@@ -24,26 +24,19 @@ MaterialRegistry& MaterialRegistry::global() {
 
 void MaterialRegistry::add(MaterialInfo info, Factory factory) {
   const std::string name = info.name;
-  if (entries_.count(name)) throw std::logic_error("material '" + name + "' is registered twice");
-  entries_[name] = Entry{std::move(info), std::move(factory)};
+  entries_.add(name, Entry{std::move(info), std::move(factory)});
 }
 
 const MaterialInfo* MaterialRegistry::find(const std::string& name) const {
-  auto it = entries_.find(name);
-  return it == entries_.end() ? nullptr : &it->second.info;
+  const Entry* e = entries_.find(name);
+  return e ? &e->info : nullptr;
 }
 
 std::unique_ptr<MaterialModel> MaterialRegistry::create(const std::string& name) const {
-  auto it = entries_.find(name);
-  if (it == entries_.end()) throw std::logic_error("no material '" + name + "'");
-  return it->second.factory();
+  return entries_.at(name).factory();
 }
 
-std::vector<std::string> MaterialRegistry::names() const {
-  std::vector<std::string> out;
-  for (const auto& [name, entry] : entries_) out.push_back(name);
-  return out;
-}
+std::vector<std::string> MaterialRegistry::names() const { return entries_.names(); }
 
 Eigen::Vector3f from_local(const Eigen::Vector3f& n, float x, float y, float z) {
   // Duff et al. 2017, "Building an orthonormal basis, revisited": branchless and continuous

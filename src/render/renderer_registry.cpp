@@ -21,14 +21,11 @@ RendererRegistry& RendererRegistry::global() {
 }
 
 void RendererRegistry::add(const std::string& name, std::string summary, Factory factory) {
-  if (entries_.count(name)) throw std::logic_error("renderer '" + name + "' is registered twice");
-  entries_[name] = Entry{std::move(summary), std::move(factory)};
+  entries_.add(name, Entry{std::move(summary), std::move(factory)});
 }
 
 std::unique_ptr<Renderer> RendererRegistry::create(const std::string& name, const Scene& scene) const {
-  auto it = entries_.find(name);
-  if (it == entries_.end()) throw std::logic_error("no renderer '" + name + "'");
-  return it->second.factory(scene);
+  return entries_.at(name).factory(scene);
 }
 
 void RendererRegistry::check(const SceneDesc& scene) const {
@@ -36,10 +33,6 @@ void RendererRegistry::check(const SceneDesc& scene) const {
   if (!has(name)) throw InputError(scene.loc("sampling.renderer"), not_one_of("sampling.renderer", name, names()));
 }
 
-std::vector<std::string> RendererRegistry::names() const {
-  std::vector<std::string> out;
-  for (const auto& [name, entry] : entries_) out.push_back(name);
-  return out;
-}
+std::vector<std::string> RendererRegistry::names() const { return entries_.names(); }
 
 }  // namespace tof

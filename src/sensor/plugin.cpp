@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <mutex>
 #include <set>
+#include <stdexcept>
 
 #include <fmt/format.h>
 
@@ -41,7 +42,11 @@ void load_stage_plugin(const std::string& path, const SourceLoc& where, StageReg
   if (!entry)
     throw InputError(where,
                      fmt::format("plugin '{}' does not export tofsim_register_stages(tof::StageRegistry&)", path));
-  entry(registry);
+  try {
+    entry(registry);
+  } catch (const std::logic_error& e) {  // a stage name that is taken: a built-in's, another plugin's
+    throw InputError(where, fmt::format("plugin '{}': {}", path, e.what()));
+  }
   loaded.insert(canonical);
 }
 

@@ -38,23 +38,29 @@ StageRegistry& StageRegistry::global() {
 void StageRegistry::add(StageInfo info, SampleFactory factory) {
   info.kind = StageKind::sample;
   const std::string name = info.name;
-  entries_[name] = Entry{std::move(info), std::move(factory), nullptr};
+  entries_.add(name, Entry{std::move(info), std::move(factory), nullptr});
 }
 
 void StageRegistry::add(StageInfo info, PixelFactory factory) {
   info.kind = StageKind::pixel;
   const std::string name = info.name;
-  entries_[name] = Entry{std::move(info), nullptr, std::move(factory)};
+  entries_.add(name, Entry{std::move(info), nullptr, std::move(factory)});
+}
+
+void StageRegistry::replace_pixel(StageInfo info, PixelFactory factory) {
+  info.kind = StageKind::pixel;
+  const std::string name = info.name;
+  entries_.replace(name, Entry{std::move(info), nullptr, std::move(factory)});
 }
 
 const StageInfo* StageRegistry::find(const std::string& name) const {
-  auto it = entries_.find(name);
-  return it == entries_.end() ? nullptr : &it->second.info;
+  const Entry* e = entries_.find(name);
+  return e ? &e->info : nullptr;
 }
 
 std::vector<const StageInfo*> StageRegistry::all() const {
   std::vector<const StageInfo*> out;
-  for (const auto& [name, e] : entries_) out.push_back(&e.info);
+  for (const std::string& name : entries_.names()) out.push_back(&entries_.at(name).info);
   return out;
 }
 

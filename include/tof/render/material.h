@@ -12,6 +12,7 @@
 
 #include <Eigen/Core>
 
+#include "tof/core/registry.h"
 #include "tof/scene/scene_desc.h"
 
 namespace tof {
@@ -70,12 +71,12 @@ class MaterialRegistry {
   std::vector<std::string> names() const;
 
  private:
-  MaterialRegistry() = default;
+  MaterialRegistry() : entries_("material") {}
   struct Entry {
     MaterialInfo info;
     Factory factory;
   };
-  std::map<std::string, Entry> entries_;
+  Registry<Entry> entries_;
 };
 
 // The objects' materials against the registry: a registered name (or "model"), and only the

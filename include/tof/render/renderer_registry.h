@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "tof/core/registry.h"
 #include "tof/render/renderer.h"
 
 namespace tof {
@@ -20,19 +21,19 @@ class RendererRegistry {
   using Factory = std::function<std::unique_ptr<Renderer>(const Scene&)>;
   static RendererRegistry& global();
   void add(const std::string& name, std::string summary, Factory factory);
-  bool has(const std::string& name) const { return entries_.count(name) > 0; }
+  bool has(const std::string& name) const { return entries_.has(name); }
   std::unique_ptr<Renderer> create(const std::string& name, const Scene& scene) const;
   // sampling.renderer names a registered renderer; else InputError at the key.
   void check(const SceneDesc& scene) const;
   std::vector<std::string> names() const;
 
  private:
-  RendererRegistry() = default;
+  RendererRegistry() : entries_("renderer") {}
   struct Entry {
     std::string summary;
     Factory factory;
   };
-  std::map<std::string, Entry> entries_;
+  Registry<Entry> entries_;
 };
 
 }  // namespace tof

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "tof/core/registry.h"
 #include "tof/sensor/stage.h"
 
 namespace tof {
@@ -16,11 +17,15 @@ class StageRegistry {
   using SampleFactory = std::function<std::unique_ptr<SampleStage>(const StageParams&)>;
   using PixelFactory = std::function<std::unique_ptr<PixelStage>(const StageParams&)>;
 
+  StageRegistry() : entries_("stage") {}
   // The process-wide registry, built-ins included.
   static StageRegistry& global();
 
+  // A stage's name once (std::logic_error when it is there: a plugin cannot replace a
+  // built-in); replace_pixel for a stage defined again on purpose (Python's register_stage).
   void add(StageInfo info, SampleFactory factory);
   void add(StageInfo info, PixelFactory factory);
+  void replace_pixel(StageInfo info, PixelFactory factory);
 
   const StageInfo* find(const std::string& name) const;
   std::vector<const StageInfo*> all() const;  // sorted by name
@@ -33,7 +38,7 @@ class StageRegistry {
     SampleFactory sample;
     PixelFactory pixel;
   };
-  std::map<std::string, Entry> entries_;
+  Registry<Entry> entries_;
 };
 
 void register_builtin_stages(StageRegistry& registry);

@@ -8,6 +8,7 @@
 #include <cstdlib>
 
 #include "tof/core/error.h"
+#include "tof/core/registry.h"
 #include "tof/core/text.h"
 
 namespace tof {
@@ -19,9 +20,26 @@ FormatInfo png16_format();
 FormatInfo ply_format();
 FormatInfo preview_format();
 
+namespace {
+
+const Registry<FormatInfo>& format_registry() {
+  static const Registry<FormatInfo> registry = [] {
+    Registry<FormatInfo> r("output format");
+    for (FormatInfo f : {npy_format(), npz_format(), exr_format(), png16_format(), ply_format(), preview_format()})
+      r.add(f.name, f);
+    return r;
+  }();
+  return registry;
+}
+
+}  // namespace
+
 const std::vector<FormatInfo>& output_formats() {
-  static const std::vector<FormatInfo> formats = {npy_format(),   npz_format(), exr_format(),
-                                                  png16_format(), ply_format(), preview_format()};
+  static const std::vector<FormatInfo> formats = [] {
+    std::vector<FormatInfo> out;
+    for (const std::string& name : format_registry().names_in_order()) out.push_back(format_registry().at(name));
+    return out;
+  }();
   return formats;
 }
 
