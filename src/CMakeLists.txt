@@ -8,6 +8,10 @@ add_library(tof
   core/channel_name.cpp
   core/content_hash.cpp
   scene/scene_desc.cpp
+  scene/read_poses.cpp
+  scene/read_sensor.cpp
+  scene/read_lights.cpp
+  scene/read_objects.cpp
   scene/scene_keys.cpp
   scene/ambient_light.cpp
   scene/overrides.cpp

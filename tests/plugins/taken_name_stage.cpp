@@ -19,6 +19,6 @@ extern "C" void tofsim_register_stages(tof::StageRegistry& registry) {
   info.name = "demodulation";
   info.kind = tof::StageKind::pixel;
   info.summary = "not the built-in";
-  registry.add(std::move(info), tof::StageRegistry::PixelFactory(
-                                    [](const tof::StageParams&) { return std::make_unique<Nothing>(); }));
+  registry.add(std::move(info),
+               tof::StageRegistry::PixelFactory([](const tof::StageParams&) { return std::make_unique<Nothing>(); }));
 }

@@ -1,0 +1,168 @@
+// The [[object]] tables and [camera]: shapes and files, poses, materials, from_model.
+#include "scene_tables.h"
+
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <set>
+#include <sstream>
+
+#include <Eigen/Geometry>
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <spdlog/spdlog.h>
+#include <toml++/toml.h>
+
+#include "tof/core/constants.h"
+#include "tof/core/error.h"
+#include "tof/core/text.h"
+#include "tof/core/file_bytes.h"
+#include "tof/scene/light_profile.h"
+#include "tof/scene/ambient_light.h"
+#include "tof/scene/sensor_presets.h"
+#include "tof/core/npy.h"
+#include "scene_text.h"
+#include "key_schema.h"
+#include "toml_reader.h"
+
+namespace tof::scene_tables {
+namespace fs = std::filesystem;
+namespace {
+
+// The object's material and its keys. Which materials there are and which keys each takes is
+// the renderer's knowledge: check_object_materials (tof/render/material.h) checks them when the
+// scene is built. "model" (the model file's own materials) is the description's own.
+void read_material(TableReader& r, ObjectDesc& o) {
+  o.material = r.string("material", "diffuse");
+  if (o.material == kMaterialFromModel) {
+    for (const char* key : {"specular", "roughness"})
+      if (r.has(key))
+        throw InputError(r.loc(key),
+                         fmt::format("object '{}': material \"model\" takes {} from the model file", o.name, key));
+    if (o.shape != BuiltinShape::none)
+      throw InputError(r.loc("material"), fmt::format("object '{}': material \"model\" needs a model file", o.name));
+    return;
+  }
+  o.specular = r.optional_number("specular", Range::unit());
+  o.roughness = r.optional_number("roughness", {1e-3, 1.0, false, false});
+}
+
+}  // namespace
+
+FromModel read_from_model(TableReader& r, const std::string& owner, std::map<std::string, SourceLoc>& locs) {
+  const toml::node* n = r.node("from_model");
+  const toml::table* t = n->as_table();
+  if (!t)
+    throw InputError(loc_of(*n),
+                     fmt::format("{}.from_model must be a table {{ object = \"...\", name = \"...\" }}", owner));
+  TableReader fr(*t, owner + ".from_model", loc_of(*n), locs);
+  FromModel from;
+  from.object = fr.string("object", "");
+  if (from.object.empty())
+    throw InputError(loc_of(*n),
+                     fmt::format("{}.from_model needs object = \"...\" (an [[object]] with a file)", owner));
+  from.name = fr.string("name", "");
+  fr.finish();
+  return from;
+}
+
+void read_camera(TableReader& r, CameraDesc& c, std::map<std::string, SourceLoc>& locs) {
+  if (r.has("from_model")) {
+    const FromModel from = read_from_model(r, "camera", locs);
+    for (const char* key : {"position", "look_at", "orientation", "keys"})
+      if (r.has(key))
+        throw InputError(r.loc(key),
+                         fmt::format("camera.{} and camera.from_model both place the camera: give one", key));
+    c.from_model = from;
+  }
+  if (auto p = r.optional_numbers("position", 3, Range::coordinate())) c.position = to_vec3(*p);
+  if (auto p = r.optional_numbers("look_at", 3, Range::coordinate())) c.look_at = to_vec3(*p);
+  if (auto p = r.optional_numbers("up", 3)) c.up = to_vec3(*p);
+  if (auto o = r.node("orientation")) {
+    if (r.has("look_at")) throw InputError(r.loc("orientation"), "camera: give look_at or orientation, not both");
+    c.orientation = read_axis_angle(*o, "camera.orientation", locs);
+  }
+  c.interpolation = read_interpolation(r);
+  c.rotation_interpolation = read_rotation_interpolation(r);
+  c.loop = r.boolean("loop", false);
+  c.keys = read_keys(r, KeyOwner::camera, locs);
+  check_not_replaced_by_keys(r, "position", c.keys, [](const PoseKey& k) { return k.position.has_value(); });
+  check_not_replaced_by_keys(r, "look_at", c.keys,
+                             [](const PoseKey& k) { return k.look_at.has_value() || k.orientation.has_value(); });
+  r.finish();
+  // Every pose built from look_at must be well defined: the static one and each key's.
+  auto check_view = [](const Vec3d& position, const Vec3d& look_at, const Vec3d& up, const SourceLoc& where,
+                       const std::string& what) {
+    Vec3d f{look_at[0] - position[0], look_at[1] - position[1], look_at[2] - position[2]};
+    double fl = std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+    if (fl < 1e-12) throw InputError(where, what + ": look_at must differ from the position");
+    Vec3d cr{f[1] * up[2] - f[2] * up[1], f[2] * up[0] - f[0] * up[2], f[0] * up[1] - f[1] * up[0]};
+    if (std::sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]) < 1e-9 * fl)
+      throw InputError(where, what + ": up must not be parallel to the viewing direction");
+  };
+  // The error points at whichever of the three keys came from --set, as that is the one to mend.
+  SourceLoc view_loc = r.loc("look_at");
+  for (const char* key : {"position", "look_at", "up"})
+    if (r.has(key) && r.loc(key).is_override()) view_loc = r.loc(key);
+  if (!c.orientation) check_view(c.position, c.look_at, c.up, view_loc, "camera");
+  for (size_t i = 0; i < c.keys.size(); ++i) {
+    const PoseKey& k = c.keys[i];
+    if (k.orientation || (c.orientation && !k.look_at)) continue;
+    check_view(k.position.value_or(c.position), k.look_at.value_or(c.look_at), k.up.value_or(c.up),
+               locs[fmt::format("camera.keys.{}.time_s", i)], fmt::format("camera.keys.{}", i));
+  }
+}
+
+ObjectDesc read_object(TableReader& r, size_t index, const std::string& directory,
+                       std::map<std::string, SourceLoc>& locs) {
+  ObjectDesc o;
+  o.name = r.string("name", fmt::format("object{}", index));
+  if (o.name.empty()) throw InputError(r.loc("name"), "object name must not be empty");
+  auto shape = r.optional_string("shape", {"plane", "box", "sphere"});
+  auto file = r.optional_string("file");
+  if (shape && file) throw InputError(r.loc("file"), fmt::format("object '{}': give shape or file, not both", o.name));
+  if (!shape && !file)
+    throw InputError(r.table_loc(), fmt::format("object '{}' needs a shape (plane, box, sphere) or a file", o.name));
+  if (file) {
+    if (file->empty()) throw InputError(r.loc("file"), "object file must not be empty");
+    o.file = *file;
+    fs::path p(*file);
+    o.resolved_file = (p.is_absolute() ? p : fs::path(directory) / p).lexically_normal().string();
+  }
+  if (shape) {
+    o.shape = *shape == "plane" ? BuiltinShape::plane : *shape == "box" ? BuiltinShape::box : BuiltinShape::sphere;
+  }
+  const bool takes_size = o.shape == BuiltinShape::plane || o.shape == BuiltinShape::box;
+  if (r.has("size") && !takes_size)
+    throw InputError(r.loc("size"), fmt::format("object '{}': size applies to a plane or a box{}", o.name,
+                                                o.shape == BuiltinShape::sphere ? "; a sphere has radius" : ""));
+  if (r.has("radius") && o.shape != BuiltinShape::sphere)
+    throw InputError(r.loc("radius"), fmt::format("object '{}': radius applies to a sphere only", o.name));
+  if (o.shape == BuiltinShape::plane) {
+    o.size = {4.0, 4.0, 0.0};
+    if (auto sz = r.optional_numbers("size", 2, Range::extent())) o.size = {(*sz)[0], (*sz)[1], 0.0};
+  } else if (o.shape == BuiltinShape::box) {
+    if (auto sz = r.optional_numbers("size", 3, Range::extent())) o.size = to_vec3(*sz);
+  } else if (o.shape == BuiltinShape::sphere) {
+    o.radius = r.number("radius", o.radius, Range::extent());
+  }
+  if (auto p = r.optional_numbers("position", 3, Range::coordinate())) o.position = to_vec3(*p);
+  if (auto n = r.node("orientation")) o.orientation = read_axis_angle(*n, r.path("orientation"), locs);
+  if (auto s = read_scale(r)) o.scale = *s;
+  o.nir_reflectivity = r.optional_number("nir_reflectivity", Range::unit());
+  read_material(r, o);
+  o.interpolation = read_interpolation(r);
+  o.rotation_interpolation = read_rotation_interpolation(r);
+  o.loop = r.boolean("loop", false);
+  o.keys = read_keys(r, KeyOwner::object, locs);
+  check_not_replaced_by_keys(r, "position", o.keys, [](const PoseKey& k) { return k.position.has_value(); });
+  check_not_replaced_by_keys(r, "orientation", o.keys, [](const PoseKey& k) { return k.orientation.has_value(); });
+  check_not_replaced_by_keys(r, "scale", o.keys, [](const PoseKey& k) { return k.scale.has_value(); });
+  r.finish();
+  return o;
+}
+
+}  // namespace tof::scene_tables
