@@ -1,7 +1,6 @@
 // The [[light]] tables: placement, profile, extended emitters, edges of shaped light.
 #include "scene_tables.h"
 
-
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -227,6 +226,33 @@ LightDesc read_light(TableReader& r, const std::string& directory, std::map<std:
                              [](const PoseKey& k) { return k.position.has_value(); });
   r.finish();
   return l;
+}
+
+// Every [[light]] table (an extended emitter as its points), at most kMaxLights illuminators
+// in all; the default light at the lens when there is none.
+void read_light_tables(TableReader& r, SceneDesc& scene) {
+  for_each_table(r, "light", [&](const toml::table& t, size_t i) {
+    TableReader lr(t, fmt::format("light.{}", i), loc_of(t), scene.locations);
+    if (i >= kMaxLights)
+      throw InputError(loc_of(t), fmt::format("at most {} [[light]] tables: the renderer traces up to {} illuminators",
+                                              kMaxLights, kMaxLights));
+    LightDesc light = read_light(lr, scene.directory, scene.locations);
+    light.table_index = int(i);
+    if (light.emitter_radius_m > 0) {
+      const std::vector<LightDesc> points = emitter_points(light, int(i));
+      if (scene.lights.size() + points.size() > kMaxLights)
+        throw InputError(lr.loc("emitter_points"),
+                         fmt::format("light {}'s {} emitter points make {} illuminators: the renderer traces up to {}",
+                                     i, points.size(), scene.lights.size() + points.size(), kMaxLights));
+      scene.lights.insert(scene.lights.end(), points.begin(), points.end());
+    } else {
+      if (scene.lights.size() >= kMaxLights)
+        throw InputError(loc_of(t),
+                         fmt::format("at most {} illuminators: the renderer traces up to {}", kMaxLights, kMaxLights));
+      scene.lights.push_back(std::move(light));
+    }
+  });
+  if (scene.lights.empty()) scene.lights.push_back(LightDesc{});
 }
 
 }  // namespace tof::scene_tables

@@ -1,7 +1,6 @@
 // The [[object]] tables and [camera]: shapes and files, poses, materials, from_model.
 #include "scene_tables.h"
 
-
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -163,6 +162,38 @@ ObjectDesc read_object(TableReader& r, size_t index, const std::string& director
   check_not_replaced_by_keys(r, "scale", o.keys, [](const PoseKey& k) { return k.scale.has_value(); });
   r.finish();
   return o;
+}
+
+// Every [[object]] table (names unique, at least one), then the camera's and lights'
+// from_model, which name an object with a file (what the file holds is known when it loads).
+void read_object_tables(TableReader& r, SceneDesc& scene) {
+  const SourceLoc file_loc{scene.path, 1, 1};
+  std::set<std::string> names;
+  for_each_table(r, "object", [&](const toml::table& t, size_t i) {
+    TableReader orr(t, fmt::format("object.{}", i), loc_of(t), scene.locations);
+    ObjectDesc o = read_object(orr, i, scene.directory, scene.locations);
+    if (!names.insert(o.name).second)
+      throw InputError(orr.loc("name"), fmt::format("object name '{}' is used twice; names must be unique", o.name));
+    scene.objects.push_back(std::move(o));
+  });
+  if (scene.objects.empty()) throw InputError(file_loc, "the scene needs at least one [[object]]");
+  // A from_model names an object with a file (what the file holds is known when it loads).
+  auto check_from_model = [&](const FromModel& from, const std::string& owner, const char* what) {
+    const auto it = std::find_if(scene.objects.begin(), scene.objects.end(),
+                                 [&](const ObjectDesc& o) { return o.name == from.object; });
+    std::vector<std::string> names;
+    for (const auto& o : scene.objects) names.push_back(o.name);
+    const SourceLoc where = scene.loc(owner + ".from_model.object");
+    if (it == scene.objects.end())
+      throw InputError(where, fmt::format("{}.from_model: no object named '{}'{}", owner, from.object,
+                                          did_you_mean(from.object, names)));
+    if (it->shape != BuiltinShape::none)
+      throw InputError(where, fmt::format("{}.from_model: object '{}' is a built-in shape; {} come from model files",
+                                          owner, from.object, what));
+  };
+  if (scene.camera.from_model) check_from_model(*scene.camera.from_model, "camera", "cameras");
+  for (const LightDesc& l : scene.lights)
+    if (l.from_model) check_from_model(*l.from_model, fmt::format("light.{}", l.table_index), "lights");
 }
 
 }  // namespace tof::scene_tables

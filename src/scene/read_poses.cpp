@@ -1,7 +1,6 @@
 // The pose keys of objects, the camera and lights: orientation, scale, interpolation, keyframes.
 #include "scene_tables.h"
 
-
 #include <algorithm>
 #include <cmath>
 #include <filesystem>

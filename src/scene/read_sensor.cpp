@@ -1,6 +1,6 @@
-// The [sensor] table: a preset under the scene's keys, optics, distortion, ambient light, the exposure schedule of its frequencies.
+// The [sensor] table: a preset under the scene's keys, optics, distortion, ambient light, the exposure schedule of its
+// frequencies.
 #include "scene_tables.h"
-
 
 #include <algorithm>
 #include <cmath>
@@ -312,6 +312,55 @@ std::vector<ExposureDesc> frequency_schedule(const SensorDesc& s) {
       out.push_back(e);
     }
   return out;
+}
+
+// The [[exposure]] tables (each within the frame period, in order), else the schedule of
+// sensor.modulation_frequencies_hz; and which [sensor] keys the schedule makes moot (meta.json
+// and the viewer say so).
+void read_exposure_tables(TableReader& r, SceneDesc& scene) {
+  bool frequency_defaulted = false, duration_defaulted = false;  // some [[exposure]] takes the sensor's
+  for_each_table(r, "exposure", [&](const toml::table& t, size_t i) {
+    TableReader er(t, fmt::format("exposure.{}", i), loc_of(t), scene.locations);
+    frequency_defaulted |= !er.has("modulation_frequency_hz");
+    duration_defaulted |= !er.has("duration_s");
+    ExposureDesc e;
+    e.modulation_frequency_hz =
+        er.number("modulation_frequency_hz", scene.sensor.modulation_frequency_hz, Range{1e3, 1e11, false, false});
+    e.phase_offset_deg = er.number("phase_offset_deg", 0.0);
+    e.start_s = er.number("start_s", 0.0, Range::non_negative());
+    e.duration_s = er.number("duration_s", scene.sensor.exposure_time_s, Range::positive());
+    er.finish();
+    const double period = 1.0 / scene.sensor.frame_rate_hz;
+    if (e.start_s + e.duration_s > period * (1 + 1e-12))
+      throw InputError(er.table_loc(),
+                       fmt::format("exposure {} ends at {:g} s, after the frame period 1 / frame_rate_hz = "
+                                   "{:g} s",
+                                   i, e.start_s + e.duration_s, period));
+    if (!scene.exposures.empty()) {
+      const ExposureDesc& prev = scene.exposures.back();
+      if (e.start_s < prev.start_s + prev.duration_s * (1 - 1e-12))
+        throw InputError(er.loc("start_s"),
+                         fmt::format("exposure {} starts at {:g} s, before exposure {} ends ({:g} s): a "
+                                     "pixel integrates one exposure at a time, in order",
+                                     i, e.start_s, i - 1, prev.start_s + prev.duration_s));
+    }
+    scene.exposures.push_back(e);
+  });
+  if (!scene.sensor.modulation_frequencies_hz.empty()) {
+    if (!scene.exposures.empty() && scene.locations.count("sensor.modulation_frequencies_hz"))
+      throw InputError(scene.loc("sensor.modulation_frequencies_hz"),
+                       "give either sensor.modulation_frequencies_hz or [[exposure]] tables, not both");
+    if (scene.exposures.empty()) scene.exposures = frequency_schedule(scene.sensor);
+  }
+  if (!scene.exposures.empty()) {
+    if (!scene.sensor.modulation_frequencies_hz.empty()) {
+      scene.unused_by_schedule = {"sensor.modulation_frequency_hz"};
+    } else {
+      scene.unused_by_schedule = {"sensor.phases", "sensor.readout_time_s"};
+      if (!frequency_defaulted) scene.unused_by_schedule.push_back("sensor.modulation_frequency_hz");
+      if (!duration_defaulted) scene.unused_by_schedule.push_back("sensor.exposure_time_s");
+    }
+  }
 }
 
 }  // namespace tof::scene_tables

@@ -147,22 +147,6 @@ StageDesc read_stage(const toml::table& t, size_t index, SceneDesc& scene) {
 }
 
 // Reads `[[name]]`: an array of tables. A single `[name]` table is accepted as one element.
-template <class Fn>
-void for_each_table(TableReader& root, const std::string& key, Fn&& fn) {
-  const toml::node* n = root.node(key);
-  if (!n) return;
-  if (auto t = n->as_table()) {
-    fn(*t, 0);
-    return;
-  }
-  auto a = n->as_array();
-  if (!a) throw InputError(loc_of(*n), fmt::format("{} must be written as [[{}]] tables", key, key));
-  for (size_t i = 0; i < a->size(); ++i) {
-    auto t = a->get(i)->as_table();
-    if (!t) throw InputError(loc_of(*a->get(i)), fmt::format("{} must be written as [[{}]] tables", key, key));
-    fn(*t, i);
-  }
-}
 
 SceneDesc read_scene_tables(toml::table& root, const std::string& path, const std::vector<Override>& overrides) {
   SceneDesc scene;
@@ -202,98 +186,9 @@ SceneDesc read_scene_tables(toml::table& root, const std::string& path, const st
     s->finish();
   }
   if (auto s = section("camera")) read_camera(*s, scene.camera, scene.locations);
-  for_each_table(r, "light", [&](const toml::table& t, size_t i) {
-    TableReader lr(t, fmt::format("light.{}", i), loc_of(t), scene.locations);
-    if (i >= kMaxLights)
-      throw InputError(loc_of(t), fmt::format("at most {} [[light]] tables: the renderer traces up to {} illuminators",
-                                              kMaxLights, kMaxLights));
-    LightDesc light = read_light(lr, scene.directory, scene.locations);
-    light.table_index = int(i);
-    if (light.emitter_radius_m > 0) {
-      const std::vector<LightDesc> points = emitter_points(light, int(i));
-      if (scene.lights.size() + points.size() > kMaxLights)
-        throw InputError(lr.loc("emitter_points"),
-                         fmt::format("light {}'s {} emitter points make {} illuminators: the renderer traces up to {}",
-                                     i, points.size(), scene.lights.size() + points.size(), kMaxLights));
-      scene.lights.insert(scene.lights.end(), points.begin(), points.end());
-    } else {
-      if (scene.lights.size() >= kMaxLights)
-        throw InputError(loc_of(t),
-                         fmt::format("at most {} illuminators: the renderer traces up to {}", kMaxLights, kMaxLights));
-      scene.lights.push_back(std::move(light));
-    }
-  });
-  if (scene.lights.empty()) scene.lights.push_back(LightDesc{});
-  std::set<std::string> names;
-  for_each_table(r, "object", [&](const toml::table& t, size_t i) {
-    TableReader orr(t, fmt::format("object.{}", i), loc_of(t), scene.locations);
-    ObjectDesc o = read_object(orr, i, scene.directory, scene.locations);
-    if (!names.insert(o.name).second)
-      throw InputError(orr.loc("name"), fmt::format("object name '{}' is used twice; names must be unique", o.name));
-    scene.objects.push_back(std::move(o));
-  });
-  if (scene.objects.empty()) throw InputError(file_loc, "the scene needs at least one [[object]]");
-  // A from_model names an object with a file (what the file holds is known when it loads).
-  auto check_from_model = [&](const FromModel& from, const std::string& owner, const char* what) {
-    const auto it = std::find_if(scene.objects.begin(), scene.objects.end(),
-                                 [&](const ObjectDesc& o) { return o.name == from.object; });
-    std::vector<std::string> names;
-    for (const auto& o : scene.objects) names.push_back(o.name);
-    const SourceLoc where = scene.loc(owner + ".from_model.object");
-    if (it == scene.objects.end())
-      throw InputError(where, fmt::format("{}.from_model: no object named '{}'{}", owner, from.object,
-                                          did_you_mean(from.object, names)));
-    if (it->shape != BuiltinShape::none)
-      throw InputError(where, fmt::format("{}.from_model: object '{}' is a built-in shape; {} come from model files",
-                                          owner, from.object, what));
-  };
-  if (scene.camera.from_model) check_from_model(*scene.camera.from_model, "camera", "cameras");
-  for (const LightDesc& l : scene.lights)
-    if (l.from_model) check_from_model(*l.from_model, fmt::format("light.{}", l.table_index), "lights");
-  bool frequency_defaulted = false, duration_defaulted = false;  // some [[exposure]] takes the sensor's
-  for_each_table(r, "exposure", [&](const toml::table& t, size_t i) {
-    TableReader er(t, fmt::format("exposure.{}", i), loc_of(t), scene.locations);
-    frequency_defaulted |= !er.has("modulation_frequency_hz");
-    duration_defaulted |= !er.has("duration_s");
-    ExposureDesc e;
-    e.modulation_frequency_hz =
-        er.number("modulation_frequency_hz", scene.sensor.modulation_frequency_hz, Range{1e3, 1e11, false, false});
-    e.phase_offset_deg = er.number("phase_offset_deg", 0.0);
-    e.start_s = er.number("start_s", 0.0, Range::non_negative());
-    e.duration_s = er.number("duration_s", scene.sensor.exposure_time_s, Range::positive());
-    er.finish();
-    const double period = 1.0 / scene.sensor.frame_rate_hz;
-    if (e.start_s + e.duration_s > period * (1 + 1e-12))
-      throw InputError(er.table_loc(),
-                       fmt::format("exposure {} ends at {:g} s, after the frame period 1 / frame_rate_hz = "
-                                   "{:g} s",
-                                   i, e.start_s + e.duration_s, period));
-    if (!scene.exposures.empty()) {
-      const ExposureDesc& prev = scene.exposures.back();
-      if (e.start_s < prev.start_s + prev.duration_s * (1 - 1e-12))
-        throw InputError(er.loc("start_s"),
-                         fmt::format("exposure {} starts at {:g} s, before exposure {} ends ({:g} s): a "
-                                     "pixel integrates one exposure at a time, in order",
-                                     i, e.start_s, i - 1, prev.start_s + prev.duration_s));
-    }
-    scene.exposures.push_back(e);
-  });
-  if (!scene.sensor.modulation_frequencies_hz.empty()) {
-    if (!scene.exposures.empty() && scene.locations.count("sensor.modulation_frequencies_hz"))
-      throw InputError(scene.loc("sensor.modulation_frequencies_hz"),
-                       "give either sensor.modulation_frequencies_hz or [[exposure]] tables, not both");
-    if (scene.exposures.empty()) scene.exposures = frequency_schedule(scene.sensor);
-  }
-  // The [sensor] keys the schedule makes moot (meta.json and the viewer say so).
-  if (!scene.exposures.empty()) {
-    if (!scene.sensor.modulation_frequencies_hz.empty()) {
-      scene.unused_by_schedule = {"sensor.modulation_frequency_hz"};
-    } else {
-      scene.unused_by_schedule = {"sensor.phases", "sensor.readout_time_s"};
-      if (!frequency_defaulted) scene.unused_by_schedule.push_back("sensor.modulation_frequency_hz");
-      if (!duration_defaulted) scene.unused_by_schedule.push_back("sensor.exposure_time_s");
-    }
-  }
+  read_light_tables(r, scene);
+  read_object_tables(r, scene);
+  read_exposure_tables(r, scene);
   check_light_edges(scene);
   if (auto s = section("transient")) {
     scene.transient.emplace();

@@ -38,6 +38,24 @@ void check_not_replaced_by_keys(TableReader& r, const char* key, const std::vect
   spdlog::warn("{}: {}", where.str(), message);
 }
 
+// Calls fn(table, index) for each [[key]] table (a single [key] table is index 0).
+template <class Fn>
+void for_each_table(TableReader& root, const std::string& key, Fn&& fn) {
+  const toml::node* n = root.node(key);
+  if (!n) return;
+  if (auto t = n->as_table()) {
+    fn(*t, 0);
+    return;
+  }
+  auto a = n->as_array();
+  if (!a) throw InputError(loc_of(*n), fmt::format("{} must be written as [[{}]] tables", key, key));
+  for (size_t i = 0; i < a->size(); ++i) {
+    auto t = a->get(i)->as_table();
+    if (!t) throw InputError(loc_of(*a->get(i)), fmt::format("{} must be written as [[{}]] tables", key, key));
+    fn(*t, i);
+  }
+}
+
 // read_poses.cpp: orientation = { axis, angle_deg }, scale, key interpolation, [[...keys]].
 AxisAngle read_axis_angle(const toml::node& n, const std::string& path, std::map<std::string, SourceLoc>& locs);
 
@@ -51,6 +69,10 @@ RotationInterpolation read_rotation_interpolation(TableReader& r);
 std::vector<PoseKey> read_keys(TableReader& owner, KeyOwner who, std::map<std::string, SourceLoc>& locs);
 
 // read_sensor.cpp: [sensor] over its preset.
+
+// The [[exposure]] tables, else sensor.modulation_frequencies_hz's schedule, into
+// scene.exposures (after [sensor]); scene.unused_by_schedule.
+void read_exposure_tables(TableReader& r, SceneDesc& scene);
 void read_sensor(TableReader& r, SensorDesc& s);
 
 // `modulation_frequencies_hz`: `phases` equally spaced images at each frequency, in the order
@@ -60,6 +82,10 @@ std::vector<ExposureDesc> frequency_schedule(const SensorDesc& s);
 std::vector<double> read_finite_list(TableReader& r, const std::string& key);
 
 // read_lights.cpp: [[light]].
+
+// Every [[light]] table into scene.lights (extended emitters as their points); the default light
+// when there is none.
+void read_light_tables(TableReader& r, SceneDesc& scene);
 // Shaped square-wave light: its edges must fit within the on and the off time at every
 // frequency the schedule uses.
 void check_light_edges(const SceneDesc& scene);
@@ -75,6 +101,10 @@ LightDesc read_light(TableReader& r, const std::string& directory, std::map<std:
 FromModel read_from_model(TableReader& r, const std::string& owner, std::map<std::string, SourceLoc>& locs);
 
 void read_camera(TableReader& r, CameraDesc& c, std::map<std::string, SourceLoc>& locs);
+
+// Every [[object]] into scene.objects (names unique, at least one), then the camera's and
+// lights' from_model checked against them (after [camera] and the lights).
+void read_object_tables(TableReader& r, SceneDesc& scene);
 
 ObjectDesc read_object(TableReader& r, size_t index, const std::string& directory,
                        std::map<std::string, SourceLoc>& locs);
