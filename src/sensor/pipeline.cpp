@@ -137,30 +137,14 @@ std::string python_module_file(const std::string& spec, const std::string& scene
 
 }  // namespace
 
-Pipeline::Pipeline(const SceneDesc& scene, StageRegistry& registry) {
-  // Plugins and Python stages first: their stages join the registry before any name is looked up.
-  for (const StageDesc& d : scene.pipeline)
-    if (auto it = d.values.find("python"); it != d.values.end()) {
-      approve_scene_code("Python code", std::get<std::string>(it->second), d.value_locations.at("python"));
-      input_files_.push_back(python_module_file(std::get<std::string>(it->second), scene.directory));
-      load_python_stage(std::get<std::string>(it->second), scene.directory, d.value_locations.at("python"), registry);
-    }
-  for (const StageDesc& d : scene.pipeline) {
-    auto it = d.values.find("plugin");
-    if (it == d.values.end()) continue;
-    const auto* path = std::get_if<std::string>(&it->second);
-    if (!path) throw InputError(d.value_locations.at("plugin"), "plugin must be a path to a shared library");
-    const std::filesystem::path p(*path);
-    approve_scene_code("native code", *path, d.value_locations.at("plugin"));
-    input_files_.push_back(
-        (p.is_absolute() ? p : std::filesystem::path(scene.directory) / p).lexically_normal().string());
-    load_stage_plugin((p.is_absolute() ? p : std::filesystem::path(scene.directory) / p).string(),
-                      d.value_locations.at("plugin"), registry);
-  }
-  std::vector<std::string> known;
-  for (const StageInfo* s : registry.all()) known.push_back(s->name);
+namespace {
 
-  // Which table configures which stage.
+// The stages in the order they run, each with the table that configures it (none for a
+// default stage the scene does not configure): the default pipeline's stages unless
+// default_pipeline = false, the tables' own stages after them (a stage that must run before
+// another just before it), the transient stage after the last sample stage.
+std::vector<std::pair<std::string, const StageDesc*>> stage_order(const SceneDesc& scene,
+                                                                  const StageRegistry& registry) {
   std::vector<std::pair<std::string, const StageDesc*>> order;
   std::set<size_t> used;
   if (scene.default_pipeline)
@@ -192,6 +176,53 @@ Pipeline::Pipeline(const SceneDesc& scene, StageRegistry& registry) {
       if (const StageInfo* info = registry.find(it->first); info && info->kind == StageKind::sample) at = it + 1;
     order.insert(at, {"transient", nullptr});
   }
+
+  return order;
+}
+
+// The tap chain after one more pixel stage: noise is added in electrons before the first
+// digitising stage; gains and offsets compose; rounding to whole units adds 1/12 of the unit
+// squared.
+void add_to_tap_chain(TapChain& chain, const TapModel& m) {
+  chain.variance_per_electron += m.variance_per_electron;
+  chain.variance_e2 += m.variance_e2;
+  chain.quantisation_variance *= m.gain * m.gain;
+  chain.gain *= m.gain;
+  chain.offset = m.gain * chain.offset + m.offset;
+  chain.digitised |= m.digitises;
+  if (m.quantised) chain.quantisation_variance += 1.0 / 12.0;
+}
+
+}  // namespace
+
+void Pipeline::load_scene_code(const SceneDesc& scene, StageRegistry& registry) {
+  // Plugins and Python stages first: their stages join the registry before any name is looked up.
+  for (const StageDesc& d : scene.pipeline)
+    if (auto it = d.values.find("python"); it != d.values.end()) {
+      approve_scene_code("Python code", std::get<std::string>(it->second), d.value_locations.at("python"));
+      input_files_.push_back(python_module_file(std::get<std::string>(it->second), scene.directory));
+      load_python_stage(std::get<std::string>(it->second), scene.directory, d.value_locations.at("python"), registry);
+    }
+  for (const StageDesc& d : scene.pipeline) {
+    auto it = d.values.find("plugin");
+    if (it == d.values.end()) continue;
+    const auto* path = std::get_if<std::string>(&it->second);
+    if (!path) throw InputError(d.value_locations.at("plugin"), "plugin must be a path to a shared library");
+    const std::filesystem::path p(*path);
+    approve_scene_code("native code", *path, d.value_locations.at("plugin"));
+    input_files_.push_back(
+        (p.is_absolute() ? p : std::filesystem::path(scene.directory) / p).lexically_normal().string());
+    load_stage_plugin((p.is_absolute() ? p : std::filesystem::path(scene.directory) / p).string(),
+                      d.value_locations.at("plugin"), registry);
+  }
+}
+
+Pipeline::Pipeline(const SceneDesc& scene, StageRegistry& registry) {
+  load_scene_code(scene, registry);
+  std::vector<std::string> known;
+  for (const StageInfo* s : registry.all()) known.push_back(s->name);
+
+  const std::vector<std::pair<std::string, const StageDesc*>> order = stage_order(scene, registry);
 
   // Wiring: what the gathering stage provides per sample, then what stages add.
   std::set<std::string> sample_values;
@@ -256,18 +287,7 @@ Pipeline::Pipeline(const SceneDesc& scene, StageRegistry& registry) {
       const std::vector<std::string> writes = info->writes_of ? info->writes_of(params) : info->writes;
       check_names(writes, desc, name);
       pixel_.push_back(registry.make_pixel(name, params));
-      if (info->tap_model) {
-        // Noise is added in electrons before the first digitising stage; gains and offsets
-        // compose; rounding to whole units adds 1/12 of the unit squared.
-        const TapModel m = info->tap_model(params, scene);
-        tap_chain_.variance_per_electron += m.variance_per_electron;
-        tap_chain_.variance_e2 += m.variance_e2;
-        tap_chain_.quantisation_variance *= m.gain * m.gain;
-        tap_chain_.gain *= m.gain;
-        tap_chain_.offset = m.gain * tap_chain_.offset + m.offset;
-        tap_chain_.digitised |= m.digitises;
-        if (m.quantised) tap_chain_.quantisation_variance += 1.0 / 12.0;
-      }
+      if (info->tap_model) add_to_tap_chain(tap_chain_, info->tap_model(params, scene));
       if (!undeclared_channels)
         pixel_.back()->check_inputs([&](const std::string& c) { return channel_components(channels, c, scene); });
       undeclared_channels |= info->adds_undeclared_channels;

@@ -40,6 +40,9 @@ class Pipeline {
   const std::vector<std::string>& input_files() const { return input_files_; }
 
  private:
+  // Loads the plugins and Python modules the scene's tables name (their stages join `registry`).
+  void load_scene_code(const SceneDesc& scene, StageRegistry& registry);
+
   std::vector<std::string> input_files_;
   std::vector<std::unique_ptr<SampleStage>> sample_;
   std::vector<std::unique_ptr<PixelStage>> pixel_;
