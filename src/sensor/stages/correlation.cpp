@@ -254,19 +254,25 @@ void accumulate(int n, const int32_t* __restrict pixel, const float* __restrict 
 class Correlation final : public SampleStage {
  public:
   // The sensor's correlation model, its tables and the pixel's contrast (the declared keys).
-  explicit Correlation(const SensorDesc& sensor) : sensor_(sensor) {}
+  // The model and its waveform gain are worked out here once, not per tile from the names.
+  explicit Correlation(const SensorDesc& sensor)
+      : sensor_(sensor),
+        model_(model_named(sensor)),
+        waveform_gain_(waveform_gain(sensor, model_)),
+        tables_per_frequency_(sensor.correlation == "square" &&
+                              (sensor.light_rise_time_s > 0 || sensor.light_fall_time_s > 0)) {}
   void run(const StageContext& ctx, int exposure, const SampleBuffer& b, SampleValues& values, TapSums& taps,
            float time_weight) const override {
     const SensorDesc& s = sensor_;
     const Exposure& e = ctx.timing->exposures[size_t(exposure)];
-    const Model model = model_named(s);
+    const Model model = model_;
     const bool sinusoidal = model == Model::sinusoidal;
     const CorrelationTable* measured = model == Model::table ? table(s, e.modulation_frequency_hz) : nullptr;
     const double k = 2 * M_PI * e.modulation_frequency_hz / kSpeedOfLight_m_s;  // phase per metre of path
     // The pixel's contrast, rolling off above its cut-off like a first-order low pass
     // (charge transfer too slow to follow the modulation).
     const double f_ratio = s.demodulation_cutoff_hz > 0 ? e.modulation_frequency_hz / s.demodulation_cutoff_hz : 0.0;
-    const double contrast = s.demodulation_contrast * waveform_gain(s, model) / std::sqrt(1 + f_ratio * f_ratio);
+    const double contrast = s.demodulation_contrast * waveform_gain_ / std::sqrt(1 + f_ratio * f_ratio);
     float* a = taps.a[size_t(exposure)].data();
     float* bb = taps.b[size_t(exposure)].data();
     const float* signal = values.light_signal_e.data();
@@ -324,8 +330,7 @@ class Correlation final : public SampleStage {
   // frequency unless the light's edges make it depend on it), built once: stages live as long
   // as their pipeline, which serves one scene.
   const CorrelationTable* table(const SensorDesc& s, double frequency_hz) const {
-    const bool per_frequency = s.correlation == "square" && (s.light_rise_time_s > 0 || s.light_fall_time_s > 0);
-    const double key = per_frequency ? frequency_hz : 0.0;
+    const double key = tables_per_frequency_ ? frequency_hz : 0.0;
     std::lock_guard<std::mutex> lock(tables_mutex_);
     for (const auto& [f, t] : tables_)
       if (f == key) return t.get();
@@ -336,6 +341,9 @@ class Correlation final : public SampleStage {
     return tables_.back().second.get();
   }
   SensorDesc sensor_;
+  Model model_;
+  double waveform_gain_;
+  bool tables_per_frequency_;  // shaped square-wave light: its table depends on the frequency
   mutable std::mutex tables_mutex_;
   mutable std::vector<std::pair<double, std::unique_ptr<CorrelationTable>>> tables_;
 
