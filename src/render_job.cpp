@@ -11,7 +11,7 @@
 namespace tof {
 
 void check_frame_fits_memory(const SceneDesc& scene) {
-  const double images = scene.exposures.empty() ? scene.sensor.phases : double(scene.exposures.size());
+  const double images = scene.phase_images();
   // Per pixel: the ground truth (28 bytes), the tap sums and their channels (2 x 2 x 4 bytes
   // per phase image), the phase images (4 each), intensity, amplitude, distance, depth,
   // valid, saturated (18), and one channel's encoded copy on its way to disk (12).

@@ -323,9 +323,7 @@ ExportContext Simulator::export_context(std::string root, std::vector<std::strin
 
 std::string Simulator::phase_unit() const { return pipeline_->tap_chain().digitised ? "DN" : "electrons"; }
 
-int Simulator::phase_images() const {
-  return scene_.desc.exposures.empty() ? scene_.desc.sensor.phases : int(scene_.desc.exposures.size());
-}
+int Simulator::phase_images() const { return scene_.desc.phase_images(); }
 
 std::vector<std::string> Simulator::available_channels() const {
   std::vector<std::string> out = ground_truth_channels();

@@ -339,13 +339,9 @@ json make_meta(const SceneDesc& scene, const Intrinsics& k, const RunInfo& run, 
                {"scene", scene_to_json(scene)}};
   if (!scene.exposures.empty()) {
     // What the schedule really is: its phase images, and its frequencies in order.
-    std::vector<double> frequencies;
-    for (const auto& e : scene.exposures)
-      if (std::find(frequencies.begin(), frequencies.end(), e.modulation_frequency_hz) == frequencies.end())
-        frequencies.push_back(e.modulation_frequency_hz);
     meta["phases"] = scene.exposures.size();
     meta["modulation_frequency_hz"] = scene.exposures[0].modulation_frequency_hz;
-    meta["modulation_frequencies_hz"] = frequencies;
+    meta["modulation_frequencies_hz"] = scene.modulation_frequencies_hz();
     meta["unused_by_schedule"] = scene.unused_by_schedule;
   }
   if (with_frames) meta["frames"] = std::move(frames);

@@ -36,6 +36,15 @@ SourceLoc SceneDesc::loc(const std::string& dotted_key) const {
   return SourceLoc{path, 0, 0};
 }
 
+std::vector<double> SceneDesc::modulation_frequencies_hz() const {
+  std::vector<double> frequencies;
+  for (const auto& e : exposures)
+    if (std::find(frequencies.begin(), frequencies.end(), e.modulation_frequency_hz) == frequencies.end())
+      frequencies.push_back(e.modulation_frequency_hz);
+  if (frequencies.empty()) frequencies.push_back(sensor.modulation_frequency_hz);
+  return frequencies;
+}
+
 namespace {
 
 using namespace scene_tables;

@@ -106,7 +106,7 @@ StageParams resolve(const StageInfo& info, const SceneDesc& scene, const StageDe
 // "phase_<i>" stand for every phase image.
 int channel_components(const std::set<std::string>& channels, const std::string& name, const SceneDesc& scene) {
   bool present = channels.count(name) > 0;
-  const int images = scene.exposures.empty() ? scene.sensor.phases : int(scene.exposures.size());
+  const int images = scene.phase_images();
   for (const auto& c : channels) {
     const size_t at = c.find("<i>");
     if (present || at == std::string::npos) continue;

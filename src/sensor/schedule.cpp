@@ -67,13 +67,6 @@ double unambiguous_range_m(const std::vector<double>& frequencies_hz) {
   return kSpeedOfLight_m_s / (2 * double(g));
 }
 
-double unambiguous_range_m(const SceneDesc& scene) {
-  std::vector<double> frequencies;
-  for (const auto& e : scene.exposures)
-    if (std::find(frequencies.begin(), frequencies.end(), e.modulation_frequency_hz) == frequencies.end())
-      frequencies.push_back(e.modulation_frequency_hz);
-  if (frequencies.empty()) frequencies.push_back(scene.sensor.modulation_frequency_hz);
-  return unambiguous_range_m(frequencies);
-}
+double unambiguous_range_m(const SceneDesc& scene) { return unambiguous_range_m(scene.modulation_frequencies_hz()); }
 
 }  // namespace tof

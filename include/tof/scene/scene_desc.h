@@ -285,6 +285,12 @@ struct SceneDesc {
 
   // Location of a dotted key, or the scene file itself when the key was defaulted.
   SourceLoc loc(const std::string& dotted_key) const;
+  // Phase images per frame: the [[exposure]] tables (or the frequency list's schedule), else
+  // sensor.phases.
+  int phase_images() const { return exposures.empty() ? sensor.phases : int(exposures.size()); }
+  // The distinct modulation frequencies of the schedule in the order they are first used;
+  // sensor.modulation_frequency_hz alone without a schedule.
+  std::vector<double> modulation_frequencies_hz() const;
 };
 
 Override parse_override(const std::string& key_equals_value);
