@@ -46,8 +46,10 @@ json value_json(const ParameterValue& v) {
 
 }  // namespace
 
-json scene_to_json(const SceneDesc& d) {
-  const SensorDesc& s = d.sensor;
+namespace {
+
+// The [sensor] table as the scene resolved it.
+json sensor_json(const SensorDesc& s) {
   json sensor = {{"resolution", {s.width, s.height}}, {"distortion", s.distortion}};
   write_plain_sensor_keys(s, sensor);  // the keys the sensor key list declares with their member
   if (s.fx) {
@@ -78,105 +80,122 @@ json scene_to_json(const SceneDesc& d) {
   if (!s.modulation_frequencies_hz.empty()) sensor["modulation_frequencies_hz"] = s.modulation_frequencies_hz;
   if (s.cx) sensor["cx"] = *s.cx;
   if (s.cy) sensor["cy"] = *s.cy;
+  return sensor;
+}
 
-  json camera = {{"position", d.camera.position},
-                 {"up", d.camera.up},
-                 {"interpolation", interpolation_name(d.camera.interpolation)},
-                 {"rotation_interpolation", rotation_name(d.camera.rotation_interpolation)},
-                 {"loop", d.camera.loop},
-                 {"keys", keys_json(d.camera.keys)}};
-  if (d.camera.from_model)
-    camera["from_model"] = {{"object", d.camera.from_model->object}, {"name", d.camera.from_model->name}};
-  if (d.camera.orientation)
-    camera["orientation"] = axis_angle(*d.camera.orientation);
+json camera_json(const CameraDesc& c) {
+  json camera = {{"position", c.position},
+                 {"up", c.up},
+                 {"interpolation", interpolation_name(c.interpolation)},
+                 {"rotation_interpolation", rotation_name(c.rotation_interpolation)},
+                 {"loop", c.loop},
+                 {"keys", keys_json(c.keys)}};
+  if (c.from_model) camera["from_model"] = {{"object", c.from_model->object}, {"name", c.from_model->name}};
+  if (c.orientation)
+    camera["orientation"] = axis_angle(*c.orientation);
   else
-    camera["look_at"] = d.camera.look_at;
+    camera["look_at"] = c.look_at;
+  return camera;
+}
 
+// One illuminator (an extended emitter's points each on their own).
+json light_json(const LightDesc& l) {
+  json keys = json::array();
+  for (const auto& k : l.keys)
+    keys.push_back({{"time_s", k.time_s}, {l.world ? "position" : "offset", k.position.value_or(l.offset)}});
+  json j = {{l.world ? "position" : "offset", l.offset},
+            {"power_w", l.power_w},
+            {"interpolation", interpolation_name(l.interpolation)},
+            {"loop", l.loop},
+            {"keys", keys}};
+  if (l.cone_deg) j["cone_deg"] = *l.cone_deg;
+  // Keys a scene without them does not write (its meta.json bytes stay).
+  if (l.world) j["frame"] = "world";
+  if (l.from_model) {  // a light of a model file: its place at time 0 above, the file's light here
+    j["from_model"] = {{"object", l.from_model->object}, {"name", l.from_model_light}};
+    if (l.power_w_per_intensity) j["power_w_per_intensity"] = *l.power_w_per_intensity;
+  }
+  if (l.emitter_of >= 0) {  // one point of an extended emitter
+    j["emitter_of"] = l.emitter_of;
+    j["emitter_radius_m"] = l.emitter_radius_m;
+  }
+  if (l.direction) j["direction"] = *l.direction;
+  if (l.up) j["up"] = *l.up;
+  if (l.profile) {
+    j["profile_theta_deg"] = l.profile_theta_deg;
+    if (!l.profile_phi_deg.empty()) j["profile_phi_deg"] = l.profile_phi_deg;
+    if (!l.profile_file.empty())
+      j["profile_file"] = l.profile_file;
+    else
+      j["profile"] = l.profile_values;  // row-major [theta][phi]
+  }
+  return j;
+}
+
+json object_json(const ObjectDesc& o) {
+  json j = {{"name", o.name},
+            {"position", o.position},
+            {"orientation", axis_angle(o.orientation)},
+            {"scale", o.scale},
+            {"interpolation", interpolation_name(o.interpolation)},
+            {"rotation_interpolation", rotation_name(o.rotation_interpolation)},
+            {"loop", o.loop},
+            {"keys", keys_json(o.keys)}};
+  switch (o.shape) {
+    case BuiltinShape::plane:
+      j["shape"] = "plane";
+      j["size"] = {o.size[0], o.size[1]};
+      break;
+    case BuiltinShape::box:
+      j["shape"] = "box";
+      j["size"] = o.size;
+      break;
+    case BuiltinShape::sphere:
+      j["shape"] = "sphere";
+      j["radius"] = o.radius;
+      break;
+    case BuiltinShape::none:
+      j["file"] = o.file;
+      break;
+  }
+  if (o.nir_reflectivity) j["nir_reflectivity"] = *o.nir_reflectivity;
+  // Materials only where a scene uses them: a scene without them keeps its meta.json bytes.
+  if (o.material != "diffuse") j["material"] = o.material;
+  if (o.specular) j["specular"] = *o.specular;
+  if (o.roughness) j["roughness"] = *o.roughness;
+  return j;
+}
+
+json sampling_json(const SamplingDesc& s) {
+  const char* weights = s.weights == SampleWeights::box        ? "box"
+                        : s.weights == SampleWeights::gaussian ? "gaussian"
+                                                               : "matrix";
+  json sampling = {{"weights", weights}};
+  write_plain_sampling_keys(s, sampling);
+  if (!s.weight_matrix.empty()) sampling["weight_matrix"] = s.weight_matrix;
+  if (s.bounces > 0) {  // as materials: only where used
+    sampling["bounces"] = s.bounces;
+    sampling["indirect_samples"] = s.indirect_samples;
+    sampling["indirect_estimator"] = s.indirect_estimator;
+  }
+  if (s.renderer != "embree") sampling["renderer"] = s.renderer;
+  return sampling;
+}
+
+}  // namespace
+
+json scene_to_json(const SceneDesc& d) {
   json lights = json::array();
-  for (const auto& l : d.lights) {
-    json keys = json::array();
-    for (const auto& k : l.keys)
-      keys.push_back({{"time_s", k.time_s}, {l.world ? "position" : "offset", k.position.value_or(l.offset)}});
-    json j = {{l.world ? "position" : "offset", l.offset},
-              {"power_w", l.power_w},
-              {"interpolation", interpolation_name(l.interpolation)},
-              {"loop", l.loop},
-              {"keys", keys}};
-    if (l.cone_deg) j["cone_deg"] = *l.cone_deg;
-    // Keys a scene without them does not write (its meta.json bytes stay).
-    if (l.world) j["frame"] = "world";
-    if (l.from_model) {  // a light of a model file: its place at time 0 above, the file's light here
-      j["from_model"] = {{"object", l.from_model->object}, {"name", l.from_model_light}};
-      if (l.power_w_per_intensity) j["power_w_per_intensity"] = *l.power_w_per_intensity;
-    }
-    if (l.emitter_of >= 0) {  // one point of an extended emitter
-      j["emitter_of"] = l.emitter_of;
-      j["emitter_radius_m"] = l.emitter_radius_m;
-    }
-    if (l.direction) j["direction"] = *l.direction;
-    if (l.up) j["up"] = *l.up;
-    if (l.profile) {
-      j["profile_theta_deg"] = l.profile_theta_deg;
-      if (!l.profile_phi_deg.empty()) j["profile_phi_deg"] = l.profile_phi_deg;
-      if (!l.profile_file.empty())
-        j["profile_file"] = l.profile_file;
-      else
-        j["profile"] = l.profile_values;  // row-major [theta][phi]
-    }
-    lights.push_back(j);
-  }
+  for (const auto& l : d.lights) lights.push_back(light_json(l));
   json objects = json::array();
-  for (const auto& o : d.objects) {
-    json j = {{"name", o.name},
-              {"position", o.position},
-              {"orientation", axis_angle(o.orientation)},
-              {"scale", o.scale},
-              {"interpolation", interpolation_name(o.interpolation)},
-              {"rotation_interpolation", rotation_name(o.rotation_interpolation)},
-              {"loop", o.loop},
-              {"keys", keys_json(o.keys)}};
-    switch (o.shape) {
-      case BuiltinShape::plane:
-        j["shape"] = "plane";
-        j["size"] = {o.size[0], o.size[1]};
-        break;
-      case BuiltinShape::box:
-        j["shape"] = "box";
-        j["size"] = o.size;
-        break;
-      case BuiltinShape::sphere:
-        j["shape"] = "sphere";
-        j["radius"] = o.radius;
-        break;
-      case BuiltinShape::none:
-        j["file"] = o.file;
-        break;
-    }
-    if (o.nir_reflectivity) j["nir_reflectivity"] = *o.nir_reflectivity;
-    // Materials only where a scene uses them: a scene without them keeps its meta.json bytes.
-    if (o.material != "diffuse") j["material"] = o.material;
-    if (o.specular) j["specular"] = *o.specular;
-    if (o.roughness) j["roughness"] = *o.roughness;
-    objects.push_back(j);
-  }
+  for (const auto& o : d.objects) objects.push_back(object_json(o));
   json pipeline = json::array();
   for (const auto& st : d.pipeline) {
     json j = {{"stage", st.stage}};
     for (const auto& [k, v] : st.values) j[k] = value_json(v);
     pipeline.push_back(j);
   }
-  const char* weights = d.sampling.weights == SampleWeights::box        ? "box"
-                        : d.sampling.weights == SampleWeights::gaussian ? "gaussian"
-                                                                        : "matrix";
-  json sampling = {{"weights", weights}};
-  write_plain_sampling_keys(d.sampling, sampling);
-  if (!d.sampling.weight_matrix.empty()) sampling["weight_matrix"] = d.sampling.weight_matrix;
-  if (d.sampling.bounces > 0) {  // as materials above: only where used
-    sampling["bounces"] = d.sampling.bounces;
-    sampling["indirect_samples"] = d.sampling.indirect_samples;
-    sampling["indirect_estimator"] = d.sampling.indirect_estimator;
-  }
-  if (d.sampling.renderer != "embree") sampling["renderer"] = d.sampling.renderer;
+  const json sensor = sensor_json(d.sensor), camera = camera_json(d.camera), sampling = sampling_json(d.sampling);
   json exposures = json::array();
   for (const auto& e : d.exposures)
     exposures.push_back({{"modulation_frequency_hz", e.modulation_frequency_hz},
