@@ -43,11 +43,7 @@ const std::vector<FormatInfo>& output_formats() {
   return formats;
 }
 
-const FormatInfo* find_format(const std::string& name) {
-  for (const FormatInfo& f : output_formats())
-    if (f.name == name) return &f;
-  return nullptr;
-}
+const FormatInfo* find_format(const std::string& name) { return format_registry().find(name); }
 
 std::map<std::string, FormatOptions> resolve_format_options(const std::vector<std::string>& formats,
                                                             const std::vector<std::string>& given) {
