@@ -1,6 +1,5 @@
 #include "tof/render/renderer_registry.h"
 
-
 #include "tof/core/error.h"
 #include "tof/core/text.h"
 #include "tof/scene/scene_desc.h"
