@@ -20,6 +20,7 @@
 #include "tof/scene/sensor_presets.h"
 #include "tof/sensor/pipeline.h"
 #include "tof/simulator.h"
+#include "tof/core/channel_id.h"
 
 namespace tof {
 
@@ -279,12 +280,12 @@ ConditionStatistics measure_condition(const std::string& path, const std::vector
   const int w = clean.intrinsics().width, h = clean.intrinsics().height;
   const PixelRegion r = region_in(roi, w, h, SourceLoc{});
   const Frame f = clean.render(0);
-  const float* depth = f.channels.at("depth").data<float>();
-  const float* gt = f.channels.at("gt_depth").data<float>();
-  const float* amplitude = f.channels.at("amplitude").data<float>();
-  const uint8_t* valid = f.channels.at("valid").data<uint8_t>();
-  const float* sigma = f.channels.count("distance_sigma") ? f.channels.at("distance_sigma").data<float>() : nullptr;
-  const uint8_t* saturated = f.channels.count("saturated") ? f.channels.at("saturated").data<uint8_t>() : nullptr;
+  const float* depth = f.at(channel::depth);
+  const float* gt = f.at(channel::gt_depth);
+  const float* amplitude = f.at(channel::amplitude);
+  const uint8_t* valid = f.at(channel::valid);
+  const float* sigma = f.find(channel::distance_sigma);
+  const uint8_t* saturated = f.find(channel::saturated);
   size_t saturated_pixels = 0;
   double error_sum = 0, amplitude_sum = 0, variance_sum = 0, valid_variance_sum = 0;
   size_t pixels = 0, valid_pixels = 0, seen_pixels = 0;
@@ -329,8 +330,8 @@ ConditionStatistics measure_condition(const std::string& path, const std::vector
   std::vector<int> count(size_t(w) * h, 0);
   for (int k = 0; k < frames; ++k) {
     const Frame n = noisy.render(k);
-    const float* d = n.channels.at("depth").data<float>();
-    const uint8_t* ok = n.channels.at("valid").data<uint8_t>();
+    const float* d = n.at(channel::depth);
+    const uint8_t* ok = n.at(channel::valid);
     for (int v = r.y0; v < r.y1; ++v)
       for (int u = r.x0; u < r.x1; ++u) {
         const size_t p = size_t(v) * w + u;

@@ -10,7 +10,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include "tof/core/channel_name.h"
+#include "tof/core/channel_id.h"
 #include "tof/core/error.h"
 #include "tof/core/random.h"
 #include "tof/core/target_clones.h"
@@ -145,15 +145,13 @@ Frame Simulator::gather_pass(int frame_index, int path_pass, const std::function
   TapSums taps;
   const size_t pixels = size_t(intrinsics_.width) * intrinsics_.height;
   for (size_t i = 0; i < t.exposures.size(); ++i) {
-    taps.a.emplace_back(frame.add(tap_channel(i, 0), DType::f32, intrinsics_.width, intrinsics_.height).data<float>(),
-                        pixels);
-    taps.b.emplace_back(frame.add(tap_channel(i, 1), DType::f32, intrinsics_.width, intrinsics_.height).data<float>(),
-                        pixels);
+    taps.a.emplace_back(frame.add(channel::tap_a, i, intrinsics_.width, intrinsics_.height), pixels);
+    taps.b.emplace_back(frame.add(channel::tap_b, i, intrinsics_.width, intrinsics_.height), pixels);
   }
   const bool transient = with_truth && t.exposures.size() > 0 && scene_.desc.transient && pipeline_->has("transient");
   if (transient) {
     const int bins = scene_.desc.transient->bins;
-    taps.transient = {frame.add("transient", DType::f32, intrinsics_.width, intrinsics_.height, bins).data<float>(),
+    taps.transient = {frame.add(channel::transient, intrinsics_.width, intrinsics_.height, bins),
                       pixels * size_t(bins)};
   }
   tbb::enumerable_thread_specific<SampleValues> scratch;
@@ -226,7 +224,7 @@ TOF_TARGET_CLONES bool any_non_finite(const float* __restrict x, size_t n) {
 // but the ground truth) are not finite is no measurement, whatever made them so (extreme keys,
 // a plugin's arithmetic). It is marked not valid, said once per process.
 void mark_non_finite_not_valid(Frame& frame) {
-  auto v = frame.channels.find("valid");
+  auto v = frame.channels.find(channel::valid.name);
   if (v == frame.channels.end() || v->second.dtype != DType::u8) return;
   uint8_t* valid = v->second.data<uint8_t>();
   const size_t pixels = size_t(v->second.width) * size_t(v->second.height);
@@ -332,11 +330,10 @@ std::vector<std::string> Simulator::available_channels() const {
     if (std::find(out.begin(), out.end(), c) == out.end()) out.push_back(c);
   };
   for (const auto& w : pipeline_->written_channels()) {
-    const auto at = w.find("<i>");
-    if (at == std::string::npos)
+    if (!is_indexed_pattern(w))
       add(w);
     else
-      for (int i = 0; i < phase_images(); ++i) add(w.substr(0, at) + std::to_string(i) + w.substr(at + 3));
+      for (int i = 0; i < phase_images(); ++i) add(indexed_name(w, size_t(i)));
   }
   return out;
 }
@@ -348,12 +345,14 @@ std::vector<std::string> Simulator::default_channels() const {
   for (const auto& c : standard)
     if (std::find(available.begin(), available.end(), c) != available.end()) out.push_back(c);
   // A scene that asks for a transient gets it written.
-  if (std::find(available.begin(), available.end(), "transient") != available.end()) out.push_back("transient");
+  if (std::find(available.begin(), available.end(), channel::transient.name) != available.end())
+    out.push_back(channel::transient.name);
   // So do the channels its stages add (an expression's output, a plugin's), but not the
   // intermediates every pipeline has (taps, the saturation mask) or part_id, which is asked for.
   for (const auto& c : available) {
-    const bool intermediate = c.rfind("tap_a_", 0) == 0 || c.rfind("tap_b_", 0) == 0 || c == "saturated" ||
-                              c == "distance_sigma" || c == "part_id" || c == "transient" ||
+    const bool intermediate = channel::tap_a.index_of(c) || channel::tap_b.index_of(c) ||
+                              c == channel::saturated.name || c == channel::distance_sigma.name ||
+                              c == channel::part_id.name || c == channel::transient.name ||
                               std::find(flow_channels().begin(), flow_channels().end(), c) != flow_channels().end();
     if (!intermediate && std::find(standard.begin(), standard.end(), c) == standard.end()) out.push_back(c);
   }

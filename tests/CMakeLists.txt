@@ -21,6 +21,7 @@ add_executable(tof_tests
   static_frame_test.cpp
   image_stats_test.cpp
   calibrate_test.cpp
+  channels_test.cpp
   flow_test.cpp
   test_util.cpp
 )

@@ -17,9 +17,10 @@ class ExampleOffset final : public tof::PixelStage {
  public:
   explicit ExampleOffset(double offset_m) : offset_m_(offset_m) {}
   void run(const tof::StageContext& context, tof::Frame& frame) const override {
-    float* distance = frame.channels.at("distance").data<float>();
-    float* depth = frame.channels.at("depth").data<float>();
-    const uint8_t* valid = frame.channels.at("valid").data<uint8_t>();
+    // Typed ids (tof/core/channel_id.h): the element type comes with the name.
+    float* distance = frame.at(tof::channel::distance);
+    float* depth = frame.at(tof::channel::depth);
+    const uint8_t* valid = frame.at(tof::channel::valid);
     for (int v = 0; v < context.height; ++v)
       for (int u = 0; u < context.width; ++u) {
         const size_t p = size_t(v) * context.width + u;
@@ -43,8 +44,8 @@ extern "C" void tofsim_register_stages(tof::StageRegistry& registry) {
   info.kind = tof::StageKind::pixel;
   info.summary = "Example plugin: adds offset_m to the distance of valid pixels (and moves their depth with it).";
   info.parameters = {{"offset_m", "m", 0.0, -100.0, 100.0, "added to the distance"}};
-  info.reads = {"distance", "depth", "valid"};
-  info.writes = {"distance", "depth"};
+  info.reads = {tof::channel::distance.name, tof::channel::depth.name, tof::channel::valid.name};
+  info.writes = {tof::channel::distance.name, tof::channel::depth.name};
   registry.add(std::move(info), tof::StageRegistry::PixelFactory([](const tof::StageParams& p) {
                  return std::make_unique<ExampleOffset>(p.number("offset_m"));
                }));

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include "tof/core/channel_id.h"
+
 namespace tof {
 namespace {
 
@@ -14,7 +16,7 @@ bool is_channel_name(const std::string& name) { return channel_name_problem(name
 
 std::string channel_name_problem(const std::string& name) {
   std::string body = name;
-  if (body.size() > 3 && body.compare(body.size() - 3, 3, "<i>") == 0) body.resize(body.size() - 3);
+  if (is_indexed_pattern(body)) body.resize(body.size() - 3);
   if (body.empty()) return "a channel name must not be empty";
   if (name.size() > 64) return fmt::format("channel name '{}...' is longer than 64 characters", name.substr(0, 64));
   if (!letter(body[0]))

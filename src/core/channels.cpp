@@ -4,90 +4,96 @@
 
 #include <algorithm>
 
+#include "tof/core/channel_id.h"
+
 namespace tof {
+namespace {
+
+template <class Id>
+ChannelInfo info(Id id, std::string unit, std::string meaning) {
+  return {id.name, id.dtype, id.components, std::move(unit), std::move(meaning)};
+}
+
+}  // namespace
 
 const std::vector<ChannelInfo>& channel_table() {
   static const std::vector<ChannelInfo> table = {
-      {"intensity", DType::f32, 1, "electrons", "mean over the phase images of the tap sum A + B"},
-      {"amplitude", DType::f32, 1, "electrons", "demodulated amplitude"},
-      {"distance", DType::f32, 1, "m",
-       "measured radial distance, wrapped into [0, c / (2 f)) (several frequencies: [0, c / (2 gcd f))); 0 where not "
-       "valid"},
-      {"depth", DType::f32, 1, "m", "measured z depth; 0 where not valid"},
-      {"valid", DType::u8, 1, "",
-       "1 where the measurement is usable (not saturated, amplitude above the demodulation stage's min_amplitude_e)"},
-      {"gt_distance", DType::f32, 1, "m",
-       "ideal radial distance of the pixel-centre ray at the frame's gt_time_s; 0 where nothing is hit"},
-      {"gt_depth", DType::f32, 1, "m",
-       "ideal z depth (OpenCV camera frame), same ray and time; 0 where nothing is hit"},
-      {"gt_normal", DType::f32, 3, "",
-       "unit surface normal facing the camera, OpenCV camera frame; 0 where nothing is hit"},
-      {"object_id", DType::i32, 1, "", "index of the [[object]] hit (file order, from 0), -1 for none"},
-      {"reflectivity", DType::f32, 1, "", "NIR reflectivity at the hit; 0 where nothing is hit"},
+      info(channel::intensity, "electrons", "mean over the phase images of the tap sum A + B"),
+      info(channel::amplitude, "electrons", "demodulated amplitude"),
+      info(channel::distance, "m",
+           "measured radial distance, wrapped into [0, c / (2 f)) (several frequencies: [0, c / (2 gcd f))); 0 where "
+           "not "
+           "valid"),
+      info(channel::depth, "m", "measured z depth; 0 where not valid"),
+      info(channel::valid, "",
+           "1 where the measurement is usable (not saturated, amplitude above the demodulation stage's "
+           "min_amplitude_e)"),
+      info(channel::gt_distance, "m",
+           "ideal radial distance of the pixel-centre ray at the frame's gt_time_s; 0 where nothing is hit"),
+      info(channel::gt_depth, "m", "ideal z depth (OpenCV camera frame), same ray and time; 0 where nothing is hit"),
+      info(channel::gt_normal, "",
+           "unit surface normal facing the camera, OpenCV camera frame; 0 where nothing is hit"),
+      info(channel::object_id, "", "index of the [[object]] hit (file order, from 0), -1 for none"),
+      info(channel::reflectivity, "", "NIR reflectivity at the hit; 0 where nothing is hit"),
   };
   return table;
 }
 
 ChannelInfo phase_channel(int index) {
-  return {fmt::format("phase_{}", index), DType::f32, 1, "electrons",
+  return {channel::phase.name(index), channel::phase.dtype, 1, "electrons",
           fmt::format("raw phase image {}: the pixel's tap difference A - B", index)};
 }
 
 std::optional<ChannelInfo> describe_channel(const std::string& name) {
   for (const auto& c : channel_table())
     if (c.name == name) return c;
-  auto index_after = [&](const std::string& prefix) -> std::optional<int> {
-    if (name.rfind(prefix, 0) != 0 || name.size() == prefix.size() || name.size() > prefix.size() + 4)
-      return std::nullopt;
-    for (size_t i = prefix.size(); i < name.size(); ++i)
-      if (name[i] < '0' || name[i] > '9') return std::nullopt;
-    return std::stoi(name.substr(prefix.size()));
-  };
-  if (auto i = index_after("phase_")) return phase_channel(*i);
-  for (const char* tap : {"a", "b"})
-    if (auto i = index_after(fmt::format("tap_{}_", tap)))
-      return ChannelInfo{name, DType::f32, 1, "electrons",
-                         fmt::format("charge of tap {} in phase image {}", tap[0] == 'a' ? "A" : "B", *i)};
-  if (name == "transient")  // (H, W, bins): the component count is the scene's transient.bins
-    return ChannelInfo{name, DType::f32, 0, "electrons",
-                       "the first exposure's signal electrons binned by optical path length, (H, W, transient.bins); "
-                       "bin k covers [start_m + k bin_m, start_m + (k + 1) bin_m)"};
-  if (name == "part_id")  // not written unless asked for (--channels), so that existing datasets keep their files
-    return ChannelInfo{name, DType::i32, 1, "",
-                       "the index of the model file's shape the pixel-centre ray hits (a VRML Shape, numbered in the "
-                       "order the file's Shape nodes are first met, so a USEd Shape keeps its number; an Assimp mesh "
-                       "in the file's order, meshes of the same material kept apart), 0 for built-in shapes, -1 for "
-                       "none: instance segmentation within one object"};
-  if (name == "flow")
-    return ChannelInfo{name, DType::f32, 2, "px",
-                       "optical flow (du, dv), u right, v down: where the surface point seen at the pixel centre at "
-                       "gt_time_s projects at the next frame's gt_time_s (the last frame: gt_time_s + 1 / "
-                       "frame_rate_hz), minus the pixel centre; exact for rigid motion of objects, model parts and "
-                       "camera, with the lens's distortion; NaN where nothing is hit or the point is behind the "
-                       "camera then"};
-  if (name == "scene_flow")
-    return ChannelInfo{name, DType::f32, 3, "m",
-                       "scene flow: that point's position at the next time minus its position now, each in the "
-                       "OpenCV camera frame of its own time; NaN where nothing is hit"};
-  if (name == "saturated")
-    return ChannelInfo{name, DType::u8, 1, "", "1 where a tap reached the full well (sensor.full_well_e)"};
-  if (name == "distance_sigma")
-    return ChannelInfo{name, DType::f32, 1, "m",
-                       "the standard deviation of `distance` that the pipeline's noise model predicts for the pixel "
-                       "(shot, read and quantisation noise its stages declare, also when sensor.noise = false); "
-                       "several frequencies: of the unwrapped, inverse-variance weighted distance; inf where the "
-                       "amplitude is 0"};
+  if (auto i = channel::phase.index_of(name)) return phase_channel(*i);
+  for (const auto& [tap, letter] : {std::pair{channel::tap_a, "A"}, std::pair{channel::tap_b, "B"}})
+    if (auto i = tap.index_of(name))
+      return ChannelInfo{name, tap.dtype, 1, "electrons",
+                         fmt::format("charge of tap {} in phase image {}", letter, *i)};
+  if (name == channel::transient.name)  // (H, W, bins): the component count is the scene's transient.bins
+    return info(channel::transient, "electrons",
+                "the first exposure's signal electrons binned by optical path length, (H, W, transient.bins); "
+                "bin k covers [start_m + k bin_m, start_m + (k + 1) bin_m)");
+  if (name ==
+      channel::part_id.name)  // not written unless asked for (--channels), so that existing datasets keep their files
+    return info(channel::part_id, "",
+                "the index of the model file's shape the pixel-centre ray hits (a VRML Shape, numbered in the "
+                "order the file's Shape nodes are first met, so a USEd Shape keeps its number; an Assimp mesh "
+                "in the file's order, meshes of the same material kept apart), 0 for built-in shapes, -1 for "
+                "none: instance segmentation within one object");
+  if (name == channel::flow.name)
+    return info(channel::flow, "px",
+                "optical flow (du, dv), u right, v down: where the surface point seen at the pixel centre at "
+                "gt_time_s projects at the next frame's gt_time_s (the last frame: gt_time_s + 1 / "
+                "frame_rate_hz), minus the pixel centre; exact for rigid motion of objects, model parts and "
+                "camera, with the lens's distortion; NaN where nothing is hit or the point is behind the "
+                "camera then");
+  if (name == channel::scene_flow.name)
+    return info(channel::scene_flow, "m",
+                "scene flow: that point's position at the next time minus its position now, each in the "
+                "OpenCV camera frame of its own time; NaN where nothing is hit");
+  if (name == channel::saturated.name)
+    return info(channel::saturated, "", "1 where a tap reached the full well (sensor.full_well_e)");
+  if (name == channel::distance_sigma.name)
+    return info(channel::distance_sigma, "m",
+                "the standard deviation of `distance` that the pipeline's noise model predicts for the pixel "
+                "(shot, read and quantisation noise its stages declare, also when sensor.noise = false); "
+                "several frequencies: of the unwrapped, inverse-variance weighted distance; inf where the "
+                "amplitude is 0");
   return std::nullopt;
 }
 
 const std::vector<std::string>& ground_truth_channels() {
-  static const std::vector<std::string> names = {"gt_distance", "gt_depth",     "gt_normal",
-                                                 "object_id",   "reflectivity", "part_id"};
+  static const std::vector<std::string> names = {channel::gt_distance.name,  channel::gt_depth.name,
+                                                 channel::gt_normal.name,    channel::object_id.name,
+                                                 channel::reflectivity.name, channel::part_id.name};
   return names;
 }
 
 const std::vector<std::string>& flow_channels() {
-  static const std::vector<std::string> names = {"flow", "scene_flow"};
+  static const std::vector<std::string> names = {channel::flow.name, channel::scene_flow.name};
   return names;
 }
 
@@ -105,9 +111,10 @@ ChannelRow row_of(const ChannelInfo& c, const std::string& name) {
                            : c.components == 0 ? fmt::format("{} (H, W, bins)", dtype_name(c.dtype))
                                                : dtype_name(c.dtype);
   // The transient is binned before any stage that digitises.
-  const std::string unit = c.unit == "electrons" && name != "transient" ? "electrons (DN with an `adc` stage)"
-                           : c.unit.empty()                             ? "-"
-                                                                        : c.unit;
+  const std::string unit = c.unit == "electrons" && name != channel::transient.name
+                               ? "electrons (DN with an `adc` stage)"
+                           : c.unit.empty() ? "-"
+                                            : c.unit;
   return {name, type, unit, c.meaning};
 }
 
@@ -116,18 +123,19 @@ std::pair<std::vector<ChannelRow>, std::vector<ChannelRow>> channel_rows() {
   std::vector<ChannelRow> standard, on_request;
   ChannelInfo phase = phase_channel(0);
   phase.meaning = "raw phase image i: the pixel's tap difference A - B";
-  standard.push_back(row_of(phase, "phase_<i>"));
+  standard.push_back(row_of(phase, channel::phase.pattern));
   for (const ChannelInfo& c : channel_table()) standard.push_back(row_of(c, c.name));
-  on_request.push_back(row_of(*describe_channel("part_id"), "part_id"));
-  ChannelInfo tap = *describe_channel("tap_a_0");
-  for (const char* t : {"a", "b"}) {
-    tap.meaning = fmt::format("charge of tap {} in phase image i", t[0] == 'a' ? "A" : "B");
-    on_request.push_back(row_of(tap, fmt::format("tap_{}_<i>", t)));
+  auto described = [](const char* name) { return row_of(*describe_channel(name), name); };
+  on_request.push_back(described(channel::part_id.name));
+  for (const auto& [tap, letter] : {std::pair{channel::tap_a, "A"}, std::pair{channel::tap_b, "B"}}) {
+    ChannelInfo tap_info = *describe_channel(tap.name(0));
+    tap_info.meaning = fmt::format("charge of tap {} in phase image i", letter);
+    on_request.push_back(row_of(tap_info, tap.pattern));
   }
-  on_request.push_back(row_of(*describe_channel("saturated"), "saturated"));
-  on_request.push_back(row_of(*describe_channel("distance_sigma"), "distance_sigma"));
-  on_request.push_back(row_of(*describe_channel("transient"), "transient"));
-  for (const std::string& name : flow_channels()) on_request.push_back(row_of(*describe_channel(name), name));
+  on_request.push_back(described(channel::saturated.name));
+  on_request.push_back(described(channel::distance_sigma.name));
+  on_request.push_back(described(channel::transient.name));
+  for (const std::string& name : flow_channels()) on_request.push_back(described(name.c_str()));
   return {standard, on_request};
 }
 

@@ -16,12 +16,12 @@ GroundTruthImage::GroundTruthImage(Frame& frame, const Lens& lens, const Pose& c
     : world_to_rig_(camera_to_world.orientation.toRotationMatrix().transpose()) {
   const int w = lens.intrinsics().width, h = lens.intrinsics().height;
   // fill() sets every pixel (each has its centre sample), so the channels start unfilled.
-  distance_ = frame.add_to_fill("gt_distance", DType::f32, w, h).data<float>();
-  depth_ = frame.add_to_fill("gt_depth", DType::f32, w, h).data<float>();
-  normal_ = frame.add_to_fill("gt_normal", DType::f32, w, h, 3).data<float>();
-  object_id_ = frame.add_to_fill("object_id", DType::i32, w, h).data<int32_t>();
-  part_id_ = frame.add_to_fill("part_id", DType::i32, w, h).data<int32_t>();
-  reflectivity_ = frame.add_to_fill("reflectivity", DType::f32, w, h).data<float>();
+  distance_ = frame.add_to_fill(channel::gt_distance, w, h);
+  depth_ = frame.add_to_fill(channel::gt_depth, w, h);
+  normal_ = frame.add_to_fill(channel::gt_normal, w, h);
+  object_id_ = frame.add_to_fill(channel::object_id, w, h);
+  part_id_ = frame.add_to_fill(channel::part_id, w, h);
+  reflectivity_ = frame.add_to_fill(channel::reflectivity, w, h);
 }
 
 void GroundTruthImage::fill(const SampleBuffer& b) {

@@ -9,7 +9,7 @@
 #include <Eigen/Dense>
 #include <tbb/parallel_for.h>
 
-#include "tof/core/channel_name.h"
+#include "tof/core/channel_id.h"
 
 namespace tof {
 
@@ -236,19 +236,19 @@ void filter_indirect_taps(Frame& traced, const Frame& exact, const Lens& lens, c
   // The tap channels, each as (filtered) traced and exact.
   std::vector<float*> taps;
   std::vector<const float*> exact_taps;
-  for (size_t i = 0; traced.channels.count(tap_channel(i, 0)); ++i) {
-    for (const std::string& name : {tap_channel(i, 0), tap_channel(i, 1)}) {
-      taps.push_back(traced.channels.at(name).data<float>());
-      exact_taps.push_back(exact.channels.at(name).data<float>());
+  for (size_t i = 0; traced.has(channel::tap_a.name(i)); ++i) {
+    for (const auto& tap : {channel::tap_a, channel::tap_b}) {
+      taps.push_back(traced.at(tap, i));
+      exact_taps.push_back(exact.at(tap, i));
     }
   }
   if (taps.empty()) return;
   const size_t channels = taps.size();
 
-  const float* distance = traced.channels.at("gt_distance").data<float>();
-  const float* normal = traced.channels.at("gt_normal").data<float>();
-  const int32_t* object = traced.channels.at("object_id").data<int32_t>();
-  const int32_t* part = traced.channels.at("part_id").data<int32_t>();
+  const float* distance = traced.at(channel::gt_distance);
+  const float* normal = traced.at(channel::gt_normal);
+  const int32_t* object = traced.at(channel::object_id);
+  const int32_t* part = traced.at(channel::part_id);
   std::vector<Surfel> surfels(pixels);
   for (int v = 0; v < height; ++v)
     for (int u = 0; u < width; ++u) {

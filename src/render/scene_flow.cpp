@@ -28,8 +28,8 @@ void add_flow(const Renderer& renderer, const View& now, const View& later, Fram
   const Intrinsics& k = now.lens->intrinsics();
   const int width = k.width, height = k.height;
   constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
-  float* flow = channels.optical ? frame.add("flow", DType::f32, width, height, 2).data<float>() : nullptr;
-  float* scene_flow = channels.scene ? frame.add("scene_flow", DType::f32, width, height, 3).data<float>() : nullptr;
+  float* flow = channels.optical ? frame.add(channel::flow, width, height) : nullptr;
+  float* scene_flow = channels.scene ? frame.add(channel::scene_flow, width, height) : nullptr;
 
   const SamplePattern centre = SamplePattern::centre();
   View rays = now;

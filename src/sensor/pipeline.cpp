@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include "tof/core/channel_id.h"
 #include "tof/core/channel_name.h"
 #include "tof/core/error.h"
 #include "tof/core/text.h"
@@ -108,10 +109,8 @@ int channel_components(const std::set<std::string>& channels, const std::string&
   bool present = channels.count(name) > 0;
   const int images = scene.phase_images();
   for (const auto& c : channels) {
-    const size_t at = c.find("<i>");
-    if (present || at == std::string::npos) continue;
-    for (int i = 0; i < images && !present; ++i)
-      present = name == c.substr(0, at) + std::to_string(i) + c.substr(at + 3);
+    if (present || !is_indexed_pattern(c)) continue;
+    for (int i = 0; i < images && !present; ++i) present = name == indexed_name(c, size_t(i));
   }
   if (!present) return 0;
   const auto info = describe_channel(name);
@@ -279,7 +278,7 @@ Pipeline::Pipeline(const SceneDesc& scene, StageRegistry& registry) {
       sample_.push_back(registry.make_sample(name, params));
       for (const auto& w : info->writes) {
         // Taps (and the transient) leave the sample stages as channels.
-        const bool channel = w.rfind("tap_", 0) == 0 || w == "transient";
+        const bool channel = w == channel::tap_a.pattern || w == channel::tap_b.pattern || w == channel::transient.name;
         (channel ? channels : sample_values).insert(w);
         if (channel) record_channel(w);
       }

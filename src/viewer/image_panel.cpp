@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "tof/io/colour_map.h"
+#include "tof/core/channel_id.h"
 
 namespace tof {
 
@@ -179,7 +180,7 @@ void ImagePanel::region_and_histogram(const Frame& frame, float width_px) {
   const std::string key = fmt::format("{} {} {} {} {} {} {} {}", shown_, image_, r.x0, r.y0, r.x1, r.y1, low_, high_);
   if (key != stats_key_) {
     stats_key_ = key;
-    auto valid = frame.channels.find("valid");
+    auto valid = frame.channels.find(channel::valid.name);
     const bool same_size =
         valid != frame.channels.end() && valid->second.width == values_.width && valid->second.height == values_.height;
     stats_ = region_stats(values_, same_size ? valid->second.data<uint8_t>() : nullptr, r);

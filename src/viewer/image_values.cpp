@@ -5,14 +5,16 @@
 
 #include "tof/core/channels.h"
 #include "tof/viewer/viewer.h"
+#include "tof/core/channel_id.h"
 
 namespace tof {
 
 std::vector<std::string> viewable_images(const std::vector<std::string>& channels) {
   std::vector<std::string> out = channels;
   auto has = [&](const char* n) { return std::find(channels.begin(), channels.end(), n) != channels.end(); };
-  if (has("distance") && has("gt_distance") && has("valid")) out.push_back("distance_error");
-  if (has("depth") && has("gt_depth") && has("valid")) out.push_back("depth_error");
+  if (has(channel::distance.name) && has(channel::gt_distance.name) && has(channel::valid.name))
+    out.push_back("distance_error");
+  if (has(channel::depth.name) && has(channel::gt_depth.name) && has(channel::valid.name)) out.push_back("depth_error");
   return out;
 }
 
@@ -47,7 +49,7 @@ ImageValues image_values(const Frame& frame, const std::string& name) {
   if (auto info = describe_channel(base)) v.unit = info->unit;
   if (is_error_image(name)) {
     const float* truth = frame.channels.at("gt_" + base).data<float>();
-    const uint8_t* valid = frame.channels.at("valid").data<uint8_t>();
+    const uint8_t* valid = frame.at(channel::valid);
     for (size_t i = 0; i < v.values.size(); ++i) v.values[i] = valid[i] && truth[i] > 0 ? v.values[i] - truth[i] : NAN;
   }
   return v;

@@ -1,6 +1,7 @@
 #include "tof/viewer/simulation_worker.h"
 
 #include "tof/core/error.h"
+#include "tof/core/channel_id.h"
 
 namespace tof {
 
@@ -106,7 +107,8 @@ void SimulationWorker::refine(SimulationResult result, Frame base) {
   // The sums of the tap (and transient) channels over the passes so far.
   std::vector<std::string> averaged;
   for (const auto& [name, channel] : base.channels)
-    if (name.rfind("tap_", 0) == 0 || name == "transient") averaged.push_back(name);
+    if (channel::tap_a.index_of(name) || channel::tap_b.index_of(name) || name == channel::transient.name)
+      averaged.push_back(name);
   auto stop_asked = [&] {
     std::lock_guard lock(mutex_);
     return stop_ || pending_.has_value();

@@ -24,6 +24,7 @@
 #include "tof/io/png.h"
 #include "tof/viewer/scene_edits.h"
 #include "tof/viewer/simulation_worker.h"
+#include "tof/core/channel_id.h"
 
 namespace tof {
 namespace {
@@ -192,7 +193,8 @@ class ViewerState {
 }  // namespace
 
 const std::vector<std::string>& default_panes() {
-  static const std::vector<std::string> images = {"distance", "amplitude", "distance_error", "gt_distance"};
+  static const std::vector<std::string> images = {channel::distance.name, channel::amplitude.name, "distance_error",
+                                                  channel::gt_distance.name};
   return images;
 }
 

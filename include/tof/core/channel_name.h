@@ -2,7 +2,6 @@
 // Channel names become file names (distance_000000.npy) and EXR layer names: a fixed character
 // set, so that no name can carry a path ("../x", "/tmp/x") or a character a file system or a
 // format treats specially.
-#include <cstddef>
 #include <string>
 
 namespace tof {
@@ -13,12 +12,5 @@ bool is_channel_name(const std::string& name);
 
 // What is wrong with a name that is_channel_name refuses, for an error message.
 std::string channel_name_problem(const std::string& name);
-
-// "tap_a_3", "tap_b_3": the channel of phase image `image`'s tap A (0) or B (1).
-inline std::string tap_channel(size_t image, int tap) {
-  std::string name = tap == 0 ? "tap_a_" : "tap_b_";
-  name.append(std::to_string(image));
-  return name;
-}
 
 }  // namespace tof

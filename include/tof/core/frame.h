@@ -11,6 +11,9 @@
 #include <utility>
 #include <vector>
 
+#include "tof/core/channel_id.h"
+#include "tof/core/dtype.h"
+
 // TBB's scalable allocator (libtbbmalloc), its C interface only: <tbb/scalable_allocator.h>
 // would bring some 100,000 lines into every file that sees a frame, plugins included.
 extern "C" void* scalable_malloc(size_t size);
@@ -57,24 +60,6 @@ using FrameVector = std::vector<T>;
 template <class T>
 using FrameVector = std::vector<T, ScalableAllocator<T> >;
 #endif
-
-enum class DType : uint8_t { f32, i32, u8 };
-
-constexpr size_t dtype_size(DType t) { return t == DType::u8 ? 1 : 4; }
-template <class T>
-constexpr DType dtype_of();
-template <>
-constexpr DType dtype_of<float>() {
-  return DType::f32;
-}
-template <>
-constexpr DType dtype_of<int32_t>() {
-  return DType::i32;
-}
-template <>
-constexpr DType dtype_of<uint8_t>() {
-  return DType::u8;
-}
 
 struct Channel {
   DType dtype = DType::f32;
@@ -125,6 +110,71 @@ struct Frame {
   Channel& add_to_fill(const std::string& name, DType type, int w, int h, int components = 1) {
     return channels[name] = Channel(type, w, h, components, Channel::Unfilled{});
   }
+
+  // The same by typed id (channel_id.h): the id brings the element type and components (the
+  // transient's components, its bins, are given); the elements come back.
+  template <class T, int C>
+  T* add(ChannelId<T, C> id, int w, int h, int components = C) {
+    return (channels[id.name] = Channel(id.dtype, w, h, checked(components))).template data<T>();
+  }
+  template <class T, int C>
+  T* add_to_fill(ChannelId<T, C> id, int w, int h, int components = C) {
+    return (channels[id.name] = Channel(id.dtype, w, h, checked(components), Channel::Unfilled{})).template data<T>();
+  }
+  template <class T>
+  T* add(IndexedChannelId<T> id, size_t index, int w, int h) {
+    return (channels[id.name(index)] = Channel(id.dtype, w, h)).template data<T>();
+  }
+  template <class T>
+  T* add_to_fill(IndexedChannelId<T> id, size_t index, int w, int h) {
+    return (channels[id.name(index)] = Channel(id.dtype, w, h, 1, Channel::Unfilled{})).template data<T>();
+  }
+
+  // A channel by typed id: `at` throws std::out_of_range naming a missing channel, `find` gives
+  // nullptr; both throw std::logic_error where the channel has another element type.
+  template <class T, int C>
+  T* find(ChannelId<T, C> id) {
+    auto it = channels.find(id.name);
+    return it == channels.end() ? nullptr : it->second.template data<T>();
+  }
+  template <class T, int C>
+  const T* find(ChannelId<T, C> id) const {
+    auto it = channels.find(id.name);
+    return it == channels.end() ? nullptr : it->second.template data<T>();
+  }
+  template <class T, int C>
+  T* at(ChannelId<T, C> id) {
+    return at_name(id.name).template data<T>();
+  }
+  template <class T, int C>
+  const T* at(ChannelId<T, C> id) const {
+    return at_name(id.name).template data<T>();
+  }
+  template <class T>
+  T* at(IndexedChannelId<T> id, size_t index) {
+    return at_name(id.name(index)).template data<T>();
+  }
+  template <class T>
+  const T* at(IndexedChannelId<T> id, size_t index) const {
+    return at_name(id.name(index)).template data<T>();
+  }
+  bool has(const std::string& name) const { return channels.count(name) != 0; }
+  template <class T, int C>
+  bool has(ChannelId<T, C> id) const {
+    return channels.count(id.name) != 0;
+  }
+
+ private:
+  static int checked(int components) {
+    if (components < 1) throw std::logic_error("a channel needs at least one component (the transient: its bins)");
+    return components;
+  }
+  const Channel& at_name(const std::string& name) const {
+    auto it = channels.find(name);
+    if (it == channels.end()) throw std::out_of_range("the frame has no channel '" + name + "'");
+    return it->second;
+  }
+  Channel& at_name(const std::string& name) { return const_cast<Channel&>(std::as_const(*this).at_name(name)); }
 };
 
 }  // namespace tof

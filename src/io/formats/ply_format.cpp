@@ -10,6 +10,7 @@
 #include "tof/core/error.h"
 #include "tof/io/atomic_file.h"
 #include "tof/io/format.h"
+#include "tof/core/channel_id.h"
 
 namespace tof {
 namespace {
@@ -30,9 +31,9 @@ class Ply final : public OutputFormat {
   std::vector<std::string> files(int frame_index) const override { return {frame_file("points", frame_index, "ply")}; }
 
   void write(const Frame& frame) const override {
-    const float* distance = frame.channels.at("distance").data<float>();
-    const float* amplitude = frame.channels.at("amplitude").data<float>();
-    const uint8_t* valid = frame.channels.at("valid").data<uint8_t>();
+    const float* distance = frame.at(channel::distance);
+    const float* amplitude = frame.at(channel::amplitude);
+    const uint8_t* valid = frame.at(channel::valid);
     std::string body;
     size_t points = 0;
     for (size_t i = 0; i < rays_.size(); ++i) {
@@ -60,7 +61,7 @@ class Ply final : public OutputFormat {
 FormatInfo ply_format() {
   return {"ply", "OUTDIR/points/<frame>.ply: valid pixels as points (x y z, m, OpenCV camera frame) with amplitude",
           [](const ExportContext& c, const FormatOptions&) {
-            for (const char* name : {"distance", "amplitude", "valid"})
+            for (const char* name : {channel::distance.name, channel::amplitude.name, channel::valid.name})
               if (std::find(c.available.begin(), c.available.end(), name) == c.available.end())
                 throw InputError(
                     fmt::format("--format ply needs the {} channel, which this scene's pipeline does "

@@ -9,6 +9,7 @@
 #include "tof/io/atomic_file.h"
 #include "tof/io/format.h"
 #include "tof/io/png.h"
+#include "tof/core/channel_id.h"
 
 namespace tof {
 namespace {
@@ -24,11 +25,10 @@ class Png16 final : public OutputFormat {
     return out;
   }
   void write(const Frame& frame) const override {
-    const auto valid_it = frame.channels.find("valid");
+    const uint8_t* valid = frame.find(channel::valid);
     for (const auto& name : channels_) {
       const Channel& channel = frame.channels.at(name);
       const float* metres = channel.data<float>();
-      const uint8_t* valid = valid_it != frame.channels.end() ? valid_it->second.data<uint8_t>() : nullptr;
       std::vector<uint16_t> mm(channel.element_count());
       for (size_t i = 0; i < mm.size(); ++i) {
         const bool usable = (!valid || valid[i]) && std::isfinite(metres[i]) && metres[i] > 0;
@@ -50,7 +50,7 @@ FormatInfo png16_format() {
   return {"png16", "OUTDIR/distance/<frame>.png and OUTDIR/depth/<frame>.png: uint16 millimetres, 0 where not valid",
           [](const ExportContext& c, const FormatOptions&) {
             std::vector<std::string> channels;
-            for (const char* name : {"distance", "depth"})
+            for (const char* name : {channel::distance.name, channel::depth.name})
               if (std::find(c.channels.begin(), c.channels.end(), name) != c.channels.end()) channels.push_back(name);
             if (channels.empty())
               throw InputError(

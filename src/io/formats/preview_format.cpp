@@ -12,12 +12,14 @@
 #include "tof/core/channels.h"
 #include "tof/io/format.h"
 #include "tof/io/png.h"
+#include "tof/core/channel_id.h"
 
 namespace tof {
 namespace {
 
 bool is_distance(const std::string& name) {
-  return name == "distance" || name == "depth" || name == "gt_distance" || name == "gt_depth";
+  return name == channel::distance.name || name == channel::depth.name || name == channel::gt_distance.name ||
+         name == channel::gt_depth.name;
 }
 
 // A transient (H, W, bins) is no one picture: previews leave it out.
@@ -73,7 +75,7 @@ class Preview final : public OutputFormat {
         if (finite_at(i))
           for (size_t c = 0; c < k; ++c)
             largest = std::max(largest, k == 2 ? std::hypot(n[2 * i], n[2 * i + 1]) : std::fabs(n[k * i + c]));
-      const float scale = name == "gt_normal" ? 1.0f : largest > 0 ? 1.0f / largest : 0.0f;
+      const float scale = name == channel::gt_normal.name ? 1.0f : largest > 0 ? 1.0f / largest : 0.0f;
       for (size_t i = 0; i < pixels; ++i) {
         if (!finite_at(i)) continue;
         if (k == 2) {
@@ -100,7 +102,7 @@ class Preview final : public OutputFormat {
     std::vector<float> v(pixels);
     for (size_t i = 0; i < pixels; ++i)
       v[i] = channel.dtype == DType::f32 ? channel.data<float>()[i] : float(channel.data<uint8_t>()[i]);
-    if (name == "valid") {
+    if (name == channel::valid.name) {
       for (size_t i = 0; i < pixels; ++i)
         if (v[i] != 0) put(i, {1, 1, 1});
       return rgb;
@@ -108,11 +110,11 @@ class Preview final : public OutputFormat {
     float lo = 0, hi = 1;
     if (is_distance(name)) {
       hi = float(c_.unambiguous_range_m);
-    } else if (name.rfind("phase_", 0) == 0) {
+    } else if (channel::phase.index_of(name)) {
       float m = 0;
       for (float x : v) m = std::max(m, std::fabs(x));
       lo = -m, hi = m;
-    } else if (name != "reflectivity") {
+    } else if (name != channel::reflectivity.name) {
       lo = *std::min_element(v.begin(), v.end());
       hi = *std::max_element(v.begin(), v.end());
     }

@@ -15,8 +15,8 @@ class Adc final : public PointwiseStage {
       : gain_(gain), offset_(offset), max_(std::ldexp(1.0, int(bits)) - 1), quantise_(quantise) {}
   RowWork prepare(const StageContext& ctx, Frame& frame) const override {
     // A tap at either end of the converter's scale is clipped: its pixel is saturated.
-    if (!frame.channels.count("saturated")) frame.add("saturated", DType::u8, ctx.width, ctx.height);
-    uint8_t* saturated = frame.channels.at("saturated").data<uint8_t>();
+    uint8_t* saturated = frame.find(channel::saturated);
+    if (!saturated) saturated = frame.add(channel::saturated, ctx.width, ctx.height);
     std::vector<float*> taps;
     for_each_tap(ctx, frame, [&](float* t, size_t, int) { taps.push_back(t); });
     const size_t width = size_t(ctx.width);
@@ -51,8 +51,8 @@ void register_adc(StageRegistry& r) {
       .parameters = {{"gain_dn_per_e", "DN/e-", 0.01, 1e-9, 1e9, "conversion gain"},
                      {"offset_dn", "DN", 0.0, -1e9, 1e9, "black level"},
                      {"bits", "bit", 12.0, 1.0, 32.0, "resolution"}},
-      .reads = {"tap_a_<i>", "tap_b_<i>"},
-      .writes = {"tap_a_<i>", "tap_b_<i>", "saturated"},
+      .reads = {channel::tap_a.pattern, channel::tap_b.pattern},
+      .writes = {channel::tap_a.pattern, channel::tap_b.pattern, channel::saturated.name},
       .sensor_keys = {"noise"},
       .example = "[[pipeline]]\nstage = \"adc\"\ngain_dn_per_e = 0.02\nbits = 12.0"};
   info.tap_model = [](const StageParams& p, const SceneDesc&) {

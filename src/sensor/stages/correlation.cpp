@@ -402,7 +402,7 @@ void register_correlation(StageRegistry& r) {
               "2/pi, 8/pi^2, 16/pi^3 of an ideal square gate), a table or harmonic list C_d at its peak.",
           .parameters = {},
           .reads = {"light_signal_e", "ambient_e", "distance_m", "light_distance_m", "weight"},
-          .writes = {"tap_a_<i>", "tap_b_<i>"},
+          .writes = {channel::tap_a.pattern, channel::tap_b.pattern},
           .sensor_keys = {"correlation", "correlation_table", "correlation_harmonics", "light_duty_cycle",
                           "light_rise_time_s", "light_fall_time_s", "demodulation_contrast", "demodulation_cutoff_hz"},
           .example = ""},

@@ -51,8 +51,8 @@ void register_crosstalk(StageRegistry& r) {
           "Each pixel passes `share` of every tap's charge to each of its four neighbours and keeps the rest "
           "(charge that would leave the image stays), conserving each tap image's sum. Runs before shot_noise.",
       .parameters = {{"share", "", 0.02, 0.0, 0.25, "fraction of a pixel's charge given to each neighbour"}},
-      .reads = {"tap_a_<i>", "tap_b_<i>"},
-      .writes = {"tap_a_<i>", "tap_b_<i>"},
+      .reads = {channel::tap_a.pattern, channel::tap_b.pattern},
+      .writes = {channel::tap_a.pattern, channel::tap_b.pattern},
       .example = "[[pipeline]]\nstage = \"crosstalk\"\nshare = 0.03"};
   info.runs_before = "shot_noise";
   r.add(std::move(info), StageRegistry::PixelFactory(

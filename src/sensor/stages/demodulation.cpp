@@ -159,20 +159,18 @@ class Demodulation final : public PointwiseStage {
     f.width = w;
     f.lens = ctx.lens;
     for (size_t i = 0; i < n; ++i) {
-      f.a.push_back(frame.channels.at(tap_channel(i, 0)).data<float>());
-      f.b.push_back(frame.channels.at(tap_channel(i, 1)).data<float>());
+      f.a.push_back(frame.at(channel::tap_a, i));
+      f.b.push_back(frame.at(channel::tap_b, i));
     }
     // Every row sets every pixel of these, so they start unfilled.
-    for (size_t i = 0; i < n; ++i)
-      f.phase.push_back(frame.add_to_fill(fmt::format("phase_{}", i), DType::f32, w, h).data<float>());
-    f.intensity = frame.add_to_fill("intensity", DType::f32, w, h).data<float>();
-    f.amplitude = frame.add_to_fill("amplitude", DType::f32, w, h).data<float>();
-    f.distance = frame.add_to_fill("distance", DType::f32, w, h).data<float>();
-    f.depth = frame.add_to_fill("depth", DType::f32, w, h).data<float>();
-    f.valid = frame.add_to_fill("valid", DType::u8, w, h).data<uint8_t>();
-    f.distance_sigma = frame.add_to_fill("distance_sigma", DType::f32, w, h).data<float>();
-    const auto sat = frame.channels.find("saturated");
-    f.saturated = sat == frame.channels.end() ? nullptr : sat->second.data<uint8_t>();
+    for (size_t i = 0; i < n; ++i) f.phase.push_back(frame.add_to_fill(channel::phase, i, w, h));
+    f.intensity = frame.add_to_fill(channel::intensity, w, h);
+    f.amplitude = frame.add_to_fill(channel::amplitude, w, h);
+    f.distance = frame.add_to_fill(channel::distance, w, h);
+    f.depth = frame.add_to_fill(channel::depth, w, h);
+    f.valid = frame.add_to_fill(channel::valid, w, h);
+    f.distance_sigma = frame.add_to_fill(channel::distance_sigma, w, h);
+    f.saturated = frame.find(channel::saturated);
     // The taps' unit and noise after the pixel stages before this one: the thresholds in the
     // taps' unit, and each phase image's noise variance from its tap sum.
     f.chain = ctx.tap_chain ? *ctx.tap_chain : TapChain{};
@@ -344,9 +342,10 @@ void register_demodulation(StageRegistry& r) {
             "several frequencies: the most chi^2 = sum w r^2 of their disagreement for a valid pixel"},
            {"min_unwrap_margin", "", 9.0, 0.0, 1e12,
             "several frequencies: how much worse (in chi^2) the second-best wrap must fit for a valid pixel"}},
-      .reads = {"tap_a_<i>", "tap_b_<i>"},
+      .reads = {channel::tap_a.pattern, channel::tap_b.pattern},
       .writes =  // and `saturated` when a saturation stage ran
-      {"phase_<i>", "intensity", "amplitude", "distance", "depth", "valid", "distance_sigma"},
+      {channel::phase.pattern, channel::intensity.name, channel::amplitude.name, channel::distance.name,
+       channel::depth.name, channel::valid.name, channel::distance_sigma.name},
       .example = "[[pipeline]]\nstage = \"demodulation\"\nmin_amplitude_e = 20.0"};
   info.check = [](const SceneDesc& scene, const SourceLoc&) {
     if (scene.exposures.empty()) return;  // the sensor's `phases` images of one frequency

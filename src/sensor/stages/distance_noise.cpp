@@ -13,10 +13,10 @@ class DistanceNoise final : public PixelStage {
   DistanceNoise(double k0, double k1, double k2, bool noise) : k0_(k0), k1_(k1), k2_(k2), noise_(noise) {}
   void run(const StageContext& ctx, Frame& frame) const override {
     const int w = ctx.width, h = ctx.height;
-    const float* truth = frame.channels.at("gt_distance").data<float>();
-    float* distance = frame.add("distance", DType::f32, w, h).data<float>();
-    float* depth = frame.add("depth", DType::f32, w, h).data<float>();
-    uint8_t* valid = frame.add("valid", DType::u8, w, h).data<uint8_t>();
+    const float* truth = frame.at(channel::gt_distance);
+    float* distance = frame.add(channel::distance, w, h);
+    float* depth = frame.add(channel::depth, w, h);
+    uint8_t* valid = frame.add(channel::valid, w, h);
     const NoiseStream stream(ctx.seed, RandomStream::distance_noise, uint64_t(ctx.timing->index), 0);
     for (int v = 0; v < h; ++v)
       for (int u = 0; u < w; ++u) {
@@ -53,8 +53,8 @@ void register_distance_noise(StageRegistry& r) {
           .parameters = {{"k0_m", "m", 0.005, 0.0, 10.0, "constant term"},
                          {"k1", "", 0.0, 0.0, 10.0, "linear term (m per m)"},
                          {"k2_per_m", "1/m", 0.0, 0.0, 10.0, "quadratic term"}},
-          .reads = {"gt_distance"},
-          .writes = {"distance", "depth", "valid"},
+          .reads = {channel::gt_distance.name},
+          .writes = {channel::distance.name, channel::depth.name, channel::valid.name},
           .sensor_keys = {"noise"},
           .example =
               "default_pipeline = false\n[[pipeline]]\nstage = \"distance_noise\"\nk0_m = 0.002\nk2_per_m = 0.001"},

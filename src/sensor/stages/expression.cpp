@@ -66,7 +66,7 @@ class Expression final : public PixelStage {
     }
     // inf and NaN (a division by zero, a log of 0) are no measurement: 0, and not valid.
     uint8_t* valid = nullptr;
-    if (auto v = frame.channels.find("valid"); v != frame.channels.end() && v->second.dtype == DType::u8)
+    if (auto v = frame.channels.find(channel::valid.name); v != frame.channels.end() && v->second.dtype == DType::u8)
       valid = v->second.data<uint8_t>();
     size_t not_finite = 0;
     for (size_t p = 0; p < n; ++p)

@@ -45,8 +45,8 @@ void register_fixed_pattern(StageRegistry& r) {
               "= false.",
           .parameters = {{"prnu", "", 0.0, 0.0, 1.0, "relative standard deviation of the per-pixel gain"},
                          {"dsnu_e", "e-", 0.0, 0.0, 1e9, "standard deviation of the per-pixel offset"}},
-          .reads = {"tap_a_<i>", "tap_b_<i>"},
-          .writes = {"tap_a_<i>", "tap_b_<i>"},
+          .reads = {channel::tap_a.pattern, channel::tap_b.pattern},
+          .writes = {channel::tap_a.pattern, channel::tap_b.pattern},
           .sensor_keys = {"noise"},
           .example = "[[pipeline]]\nstage = \"fixed_pattern\"\nprnu = 0.01\ndsnu_e = 5.0"},
       StageRegistry::PixelFactory([](const StageParams& p) {

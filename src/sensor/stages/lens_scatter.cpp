@@ -72,8 +72,8 @@ void register_lens_scatter(StageRegistry& r) {
           "Runs before shot_noise (scattering is optical).",
       .parameters = {{"share", "", 0.05, 0.0, 1.0, "fraction of each pixel's light that is scattered"},
                      {"scale_px", "px", 20.0, 0.01, 1e6, "decay length of the PSF's exponential tails"}},
-      .reads = {"tap_a_<i>", "tap_b_<i>"},
-      .writes = {"tap_a_<i>", "tap_b_<i>"},
+      .reads = {channel::tap_a.pattern, channel::tap_b.pattern},
+      .writes = {channel::tap_a.pattern, channel::tap_b.pattern},
       .example = "[[pipeline]]\nstage = \"lens_scatter\"\nshare = 0.1\nscale_px = 40.0"};
   info.runs_before = "shot_noise";
   r.add(std::move(info), StageRegistry::PixelFactory([](const StageParams& p) {

@@ -50,8 +50,8 @@ void register_read_noise(StageRegistry& r) {
           "when sensor.noise = false.",
       .parameters = {{"read_noise_e", "e-", -1.0, -1.0, 1e9,
                       "standard deviation per tap; -1 (the default): sensor.read_noise_e"}},
-      .reads = {"tap_a_<i>", "tap_b_<i>"},
-      .writes = {"tap_a_<i>", "tap_b_<i>"},
+      .reads = {channel::tap_a.pattern, channel::tap_b.pattern},
+      .writes = {channel::tap_a.pattern, channel::tap_b.pattern},
       .sensor_keys = {"noise", "read_noise_e"},
       .example = ""};
   info.tap_model = [](const StageParams& p, const SceneDesc&) {

@@ -22,7 +22,7 @@ class Saturation final : public PointwiseStage {
  public:
   explicit Saturation(double full_well_e) : full_well_e_(full_well_e) {}
   RowWork prepare(const StageContext& ctx, Frame& frame) const override {
-    uint8_t* saturated = frame.add("saturated", DType::u8, ctx.width, ctx.height).data<uint8_t>();
+    uint8_t* saturated = frame.add(channel::saturated, ctx.width, ctx.height);
     std::vector<float*> taps;
     for_each_tap(ctx, frame, [&](float* t, size_t, int) { taps.push_back(t); });
     const size_t width = size_t(ctx.width);
@@ -45,8 +45,8 @@ void register_saturation(StageRegistry& r) {
                       "Clips every tap at sensor.full_well_e; a pixel with any tap at or above it is marked saturated "
                       "(and invalid).",
                   .parameters = {},
-                  .reads = {"tap_a_<i>", "tap_b_<i>"},
-                  .writes = {"tap_a_<i>", "tap_b_<i>", "saturated"},
+                  .reads = {channel::tap_a.pattern, channel::tap_b.pattern},
+                  .writes = {channel::tap_a.pattern, channel::tap_b.pattern, channel::saturated.name},
                   .sensor_keys = {"full_well_e"},
                   .example = ""},
         StageRegistry::PixelFactory(

@@ -80,8 +80,8 @@ void register_shot_noise(StageRegistry& r) {
                      "counter-based generator keyed by (seed, frame, phase image, tap, pixel). Off when sensor.noise = "
                      "false.",
                  .parameters = {{"dark_current_e_s", "e-/s", 0.0, 0.0, 1e12, "dark current per tap"}},
-                 .reads = {"tap_a_<i>", "tap_b_<i>"},
-                 .writes = {"tap_a_<i>", "tap_b_<i>"},
+                 .reads = {channel::tap_a.pattern, channel::tap_b.pattern},
+                 .writes = {channel::tap_a.pattern, channel::tap_b.pattern},
                  .sensor_keys = {"noise"},
                  .example = "[[pipeline]]\nstage = \"shot_noise\"\ndark_current_e_s = 50.0"};
   // Poisson: the variance of a tap is its mean, which its value (with the dark electrons) estimates.

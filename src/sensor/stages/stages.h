@@ -4,7 +4,7 @@
 
 #include <fmt/format.h>
 
-#include "tof/core/channel_name.h"
+#include "tof/core/channel_id.h"
 #include "tof/core/constants.h"
 #include "tof/render/lens.h"
 #include "tof/render/sample_buffer.h"
@@ -18,7 +18,7 @@ namespace tof {
 template <class Fn>
 void for_each_tap(const StageContext& ctx, Frame& frame, Fn&& fn) {
   for (size_t i = 0; i < ctx.timing->exposures.size(); ++i)
-    for (int tap = 0; tap < 2; ++tap) fn(frame.channels.at(tap_channel(i, tap)).data<float>(), i, tap);
+    for (int tap = 0; tap < 2; ++tap) fn(frame.at(tap == 0 ? channel::tap_a : channel::tap_b, i), i, tap);
 }
 
 void register_radiometry(StageRegistry& r);

@@ -27,8 +27,8 @@ class SubframeAverage final : public PixelStage {
  public:
   void run(const StageContext& ctx, Frame& frame) const override {
     const int w = ctx.width, h = ctx.height;
-    const float* sum = frame.channels.at("tap_a_0").data<float>();
-    const float* weight = frame.channels.at("tap_b_0").data<float>();
+    const float* sum = frame.at(channel::tap_a, 0);
+    const float* weight = frame.at(channel::tap_b, 0);
     float* out = frame.add("subframe_distance", DType::f32, w, h).data<float>();
     for (size_t p = 0; p < size_t(w) * h; ++p) out[p] = weight[p] > 0 ? sum[p] / weight[p] : 0.0f;
   }
@@ -44,7 +44,7 @@ void register_subframe_average(StageRegistry& r) {
                       "images (into the tap arrays, which it therefore replaces: use with default_pipeline = false).",
                   .parameters = {},
                   .reads = {"distance_m", "weight"},
-                  .writes = {"tap_a_<i>", "tap_b_<i>"},
+                  .writes = {channel::tap_a.pattern, channel::tap_b.pattern},
                   .example = "default_pipeline = false\n[[pipeline]]\nstage = \"subframe_sum\"\n[[pipeline]]\nstage = "
                              "\"subframe_average\""},
         StageRegistry::SampleFactory([](const StageParams&) { return std::make_unique<SubframeSum>(); }));
@@ -54,7 +54,7 @@ void register_subframe_average(StageRegistry& r) {
                       "The paper's test SSU (Fig. 4), second half: subframe_distance = the mean of the sub-frames' "
                       "distance images, where each phase image sees the scene at its own time.",
                   .parameters = {},
-                  .reads = {"tap_a_<i>", "tap_b_<i>"},
+                  .reads = {channel::tap_a.pattern, channel::tap_b.pattern},
                   .writes = {"subframe_distance"},
                   .example = ""},
         StageRegistry::PixelFactory([](const StageParams&) { return std::make_unique<SubframeAverage>(); }));
