@@ -41,6 +41,9 @@ add_library(tof
   sensor/schedule.cpp
   render/embree_device.cpp
   render/embree_renderer.cpp
+  render/embree_scene.cpp
+  render/mirror_planes.cpp
+  render/surfaces.cpp
   render/mesh_bvh.cpp
   render/gather.cpp
   render/ground_truth.cpp
@@ -51,7 +54,6 @@ add_library(tof
   render/pixel_samples.cpp
   render/sample_buffer.cpp
   render/renderer_registry.cpp
-  render/path_tracer.cpp
   render/material.cpp
   render/materials/registration.cpp
   render/materials/diffuse.cpp

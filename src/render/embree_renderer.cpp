@@ -10,6 +10,7 @@
 
 #include "embree_scene.h"
 #include "mesh_bvh.h"
+#include "mirror_planes.h"
 #include "path_tracer.h"
 #include <fmt/format.h>
 
@@ -20,6 +21,8 @@
 namespace tof {
 
 struct EmbreeRenderer::Impl {
+  explicit Impl(const Scene& scene) : surfaces(scene) {}
+
   // One Embree instance: an object's static mesh, or one animated part of its model.
   struct Object {
     const Mesh* mesh;
@@ -28,14 +31,14 @@ struct EmbreeRenderer::Impl {
     const PoseTrack* track;
     const ModelAnimation* animation;  // with `part`: the part's frame inside the model
     int part = -1;
-    std::optional<float> reflectivity;  // see EmbreePosedScene::Instance
+    std::optional<float> reflectivity;  // see PosedInstance
     std::optional<uint32_t> material_id;
-    EmbreePosedScene::Instance::Surface surface;
-    std::vector<EmbreePosedScene::Instance::Surface> by_material;
+    Surface surface;
+    std::vector<Surface> by_material;
     // A mirror's planes in object space (point, unit normal), for image sources.
     std::vector<std::pair<Eigen::Vector3f, Eigen::Vector3f>> mirror_planes;
   };
-  std::map<std::string, std::unique_ptr<MaterialModel>> materials;
+  SceneSurfaces surfaces;  // the objects' reflection models, shared by their instances
   mutable std::atomic<uint64_t> camera_rays{0}, indirect_rays{0}, shadow_rays{0};
   std::vector<std::shared_ptr<const Model>> models;  // keeps meshes, tracks and animations alive
   std::vector<PoseTrack> tracks;
@@ -96,77 +99,15 @@ struct EmbreeRenderer::Impl {
   }
 };
 
-namespace {
-
-// The planes a mirror's triangles lie in, for image sources: at most kMaxMirrorPlanes of them
-// (a flat mirror, a box); a curved mirror has none (docs/physics.md says what that leaves out).
-constexpr size_t kMaxMirrorPlanes = 64;
-
-std::vector<std::pair<Eigen::Vector3f, Eigen::Vector3f>> mirror_planes_of(const Mesh& mesh) {
-  std::vector<std::pair<Eigen::Vector3f, Eigen::Vector3f>> planes;
-  const auto [lo, hi] = mesh.bounds();
-  const float tolerance = 1e-5f * std::max(1e-6f, (hi - lo).norm());
-  for (size_t i = 0; i < mesh.triangle_count(); ++i) {
-    const Eigen::Vector3f n = mesh.face_normal(i);
-    if (!n.allFinite()) continue;  // degenerate
-    const Vec3f& v = mesh.positions[mesh.triangles[i][0]];
-    const Eigen::Vector3f p(v.x, v.y, v.z);
-    bool known = false;
-    for (const auto& [q, m] : planes)
-      known |= std::abs(std::abs(m.dot(n)) - 1.0f) < 1e-5f && std::abs(m.dot(p - q)) < tolerance;
-    if (known) continue;
-    if (planes.size() == kMaxMirrorPlanes) return {};
-    planes.push_back({p, n});
-  }
-  return planes;
-}
-
-}  // namespace
-
-EmbreeRenderer::EmbreeRenderer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
+EmbreeRenderer::EmbreeRenderer(const Scene& scene) : impl_(std::make_unique<Impl>(scene)) {
   bool animated = false;
-  const MaterialRegistry& registry = MaterialRegistry::global();
   impl_->tracks.reserve(scene.objects.size());  // Objects point into it
   for (size_t id = 0; id < scene.objects.size(); ++id) {
     const SceneObject& object = scene.objects[id];
     impl_->models.push_back(object.model);
     impl_->tracks.push_back(object.track);
     const PoseTrack* track = &impl_->tracks.back();
-    // The object's reflection model, its keys' defaults from the material's declaration.
-    // (Scenes built in code may leave the descriptions out: their objects are diffuse.)
-    const ObjectDesc desc = id < scene.desc.objects.size() ? scene.desc.objects[id] : ObjectDesc{};
-    auto model_of = [&](const std::string& name) {
-      std::unique_ptr<MaterialModel>& m = impl_->materials[name];
-      if (!m) m = registry.create(name);
-      return m.get();
-    };
-    const bool from_model = desc.material == kMaterialFromModel;
-    EmbreePosedScene::Instance::Surface surface;
-    surface.material = model_of(from_model ? "diffuse" : desc.material);
-    surface.lambertian = surface.material->lambertian();
-    if (!from_model) {
-      const MaterialInfo& info = *registry.find(desc.material);
-      surface.params.specular = float(desc.specular.value_or(info.specular.value_or(0.0)));
-      surface.params.roughness = float(desc.roughness.value_or(info.roughness.value_or(1.0)));
-    }
-    // `material = "model"`: each of the file's materials as it says (glossy where it gives a
-    // specular part), docs/scene-format.md.
-    auto surfaces_of = [&](const Mesh& mesh) {
-      std::vector<EmbreePosedScene::Instance::Surface> out;
-      if (!from_model) return out;
-      for (const Material& m : mesh.materials) {
-        EmbreePosedScene::Instance::Surface s = surface;
-        if (m.specular >= 0) {
-          s.material = model_of("glossy");
-          s.lambertian = false;
-          s.params.specular = m.specular;
-          s.params.roughness = m.roughness;
-          s.albedo_scale = m.diffuse_weight;
-        }
-        out.push_back(s);
-      }
-      return out;
-    };
+    const Surface& surface = impl_->surfaces.object(id);
     auto add = [&](const Mesh& mesh, int part) {
       if (mesh.empty()) return;
       std::shared_ptr<const MeshBvh>& bvh = impl_->mesh_bvhs[&mesh];
@@ -177,7 +118,7 @@ EmbreeRenderer::EmbreeRenderer(const Scene& scene) : impl_(std::make_unique<Impl
            object.nir_reflectivity ? object.nir_reflectivity
            : mesh.textures.empty() ? Impl::constant(mesh.triangle_reflectivity)
                                    : std::nullopt,  // looked up per hit
-           Impl::constant(mesh.triangle_material), surface, surfaces_of(mesh),
+           Impl::constant(mesh.triangle_material), surface, impl_->surfaces.by_material(id, mesh),
            surface.material->purely_specular() ? mirror_planes_of(mesh)
                                                : std::vector<std::pair<Eigen::Vector3f, Eigen::Vector3f>>{}});
     };
@@ -456,8 +397,7 @@ void hit_attributes(const ViewSetup& v, const EmbreePosedScene& scene, const RTC
   for (int k = 0; k < n && shared == RTC_INVALID_GEOMETRY_ID; ++k)
     if (packet.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) shared = packet.hit.instID[0][k];
   const bool uniform = shared == RTC_INVALID_GEOMETRY_ID || all_hits_on(packet, n, shared);
-  const EmbreePosedScene::Instance* only =
-      uniform && shared != RTC_INVALID_GEOMETRY_ID ? &scene.instances[shared] : nullptr;
+  const PosedInstance* only = uniform && shared != RTC_INVALID_GEOMETRY_ID ? &scene.instances[shared] : nullptr;
   if (only && only->reflectivity && only->material_id && only->mesh->normals.empty()) {
     const Eigen::Matrix<float, 3, 3, Eigen::RowMajor> m = only->normal_to_world;
     uniform_hits(lanes, packet, n, only->object_id, *only->reflectivity, *only->material_id, m.data());
@@ -468,7 +408,7 @@ void hit_attributes(const ViewSetup& v, const EmbreePosedScene& scene, const RTC
   // entries first).
   for (int k = 0; k < n; ++k) {
     if (packet.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
-    const EmbreePosedScene::Instance& instance = scene.instances[packet.hit.instID[0][k]];
+    const PosedInstance& instance = scene.instances[packet.hit.instID[0][k]];
     const unsigned prim = packet.hit.primID[k];
     if (!instance.material_id) __builtin_prefetch(&instance.mesh->triangle_material[prim]);
     if (!instance.reflectivity) __builtin_prefetch(&instance.mesh->triangle_reflectivity[prim]);
@@ -486,7 +426,7 @@ void hit_attributes(const ViewSetup& v, const EmbreePosedScene& scene, const RTC
       lanes.reflectivity[k] = 0.0f;
       continue;
     }
-    const EmbreePosedScene::Instance& instance = scene.instances[packet.hit.instID[0][k]];
+    const PosedInstance& instance = scene.instances[packet.hit.instID[0][k]];
     const Mesh& mesh = *instance.mesh;
     const unsigned prim = packet.hit.primID[k];
     lanes.t[k] = packet.ray.tfar[k];
@@ -545,8 +485,8 @@ void store_samples(SampleFields fields, const EmbreePosedScene& scene, const RTC
 }
 
 // Each hit's further light paths (path_tracer.h) into out.returns.
-void trace_returns(PathTracer& tracer, const RTCRayHit16& packet, int n, const Lanes& lanes, size_t at,
-                   SampleBuffer& out) {
+void trace_returns(PathTracer<EmbreePosedScene>& tracer, const RTCRayHit16& packet, int n, const Lanes& lanes,
+                   size_t at, SampleBuffer& out) {
   for (int k = 0; k < n; ++k) {
     if (lanes.hit[k]) {
       CameraHit hit;
@@ -645,7 +585,7 @@ void EmbreeRenderer::gather(const View& view, const Tile& tile, SampleBuffer& ou
   if (!view.scene) throw std::logic_error("View without a posed scene");
   const auto& scene = static_cast<const EmbreePosedScene&>(*view.scene);
   const ViewSetup v = setup_of(view, scene);
-  std::optional<PathTracer> tracer;
+  std::optional<PathTracer<EmbreePosedScene>> tracer;
   if (v.want_returns) {
     std::vector<PathLight> path_lights;
     for (const LightPlacement& light : view.lights) path_lights.push_back({light.position_world.cast<float>(), &light});

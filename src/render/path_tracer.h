@@ -3,15 +3,18 @@
 // hit x_0, paths x_0 -> x_1 -> ... sampled by the materials, with next-event estimation to
 // every illuminator at every vertex and image sources through planar mirrors. Each light
 // path becomes one *return*: its illuminator, its exact optical length and its radiance at
-// x_0 towards the camera per unit radiant intensity. Private to src/render.
+// x_0 towards the camera per unit radiant intensity. A template on the posed scene's type
+// (traced_scene.h): it traces through the scene's two ray queries, which inline into its loops,
+// so every backend shares the tracer without a call per ray through an interface. Its members
+// are in path_tracer_impl.h, instantiated in the backend's file. Private to src/render.
 #include <cstdint>
 #include <vector>
 
 #include <Eigen/Core>
 
-#include "embree_scene.h"
 #include "tof/render/renderer.h"
 #include "tof/render/sample_buffer.h"
+#include "traced_scene.h"
 
 namespace tof {
 
@@ -36,9 +39,10 @@ struct CameraHit {
   int pixel = 0, sample = 0;
 };
 
+template <TracedSceneType Scene>
 class PathTracer {
  public:
-  PathTracer(const EmbreePosedScene& scene, std::vector<PathLight> lights, PathSettings settings);
+  PathTracer(const Scene& scene, std::vector<PathLight> lights, PathSettings settings);
   // Appends the returns of one camera hit: its direct light when its material is not
   // Lambertian (a Lambertian one's is the sample's light_* fields), light that reaches it
   // through planar mirrors, and the paths of 1 .. bounces reflections.
@@ -53,12 +57,12 @@ class PathTracer {
   void next_event(const Vertex& v, float throughput, float path_m, std::vector<PathReturn>& out) const;
   void image_sources(const Vertex& v, float throughput, float path_m, std::vector<PathReturn>& out) const;
   bool occluded(const Eigen::Vector3f& from, const Eigen::Vector3f& normal, const Eigen::Vector3f& to) const;
-  // The first surface along an unbounded ray (geomID invalid for none).
-  RTCRayHit first_hit(const Eigen::Vector3f& origin, const Eigen::Vector3f& direction) const;
+  // The first surface along an unbounded ray.
+  bool first_hit(const Eigen::Vector3f& origin, const Eigen::Vector3f& direction, RayHit& hit) const;
   // The light's relative intensity towards `towards` (unit, from the light): 0 outside its cone or profile.
   float emission(const PathLight& light, const Eigen::Vector3f& towards) const;
 
-  const EmbreePosedScene& scene_;
+  const Scene& scene_;
   std::vector<PathLight> lights_;
   PathSettings settings_;
   mutable uint64_t indirect_rays_ = 0, shadow_rays_ = 0;  // one tracer serves one tile, one thread

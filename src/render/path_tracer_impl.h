@@ -1,3 +1,7 @@
+#pragma once
+// PathTracer's members (path_tracer.h), for the file of a backend that instantiates the tracer
+// for its scene type: `template class PathTracer<MyPosedScene>;`. The scene's ray queries are
+// then inlined into the tracer's loops. Private to src/render.
 #include "path_tracer.h"
 
 #include <algorithm>
@@ -9,20 +13,21 @@
 namespace tof {
 
 // A path vertex: a surface point with normals that face the side the path arrived from.
-struct PathTracer::Vertex {
+template <TracedSceneType Scene>
+struct PathTracer<Scene>::Vertex {
   Eigen::Vector3f p, g, n, wo;
   const MaterialModel* material = nullptr;
   SurfaceParams surface;
 };
 
-namespace {
+namespace path_tracing {
 
-constexpr float kOneBelowOne = 0x1.fffffep-1f;
+inline constexpr float kOneBelowOne = 0x1.fffffep-1f;
 
-float unit_float(uint64_t bits) { return float(bits >> 40) * 0x1.0p-24f; }
+inline float unit_float(uint64_t bits) { return float(bits >> 40) * 0x1.0p-24f; }
 
 // Van der Corput's radical inverse in base 2: the second coordinate of Hammersley's points.
-float radical_inverse_2(uint32_t i) {
+inline float radical_inverse_2(uint32_t i) {
   i = (i << 16) | (i >> 16);
   i = ((i & 0x00ff00ffu) << 8) | ((i & 0xff00ff00u) >> 8);
   i = ((i & 0x0f0f0f0fu) << 4) | ((i & 0xf0f0f0f0u) >> 4);
@@ -31,7 +36,7 @@ float radical_inverse_2(uint32_t i) {
   return float(i) * 0x1.0p-32f;
 }
 
-float wrap(float u) {
+inline float wrap(float u) {
   u -= std::floor(u);
   return std::min(u, kOneBelowOne);
 }
@@ -41,58 +46,41 @@ float wrap(float u) {
 // rounding and far below any geometry (3.8 um at 1 m, 3.8 mm at 1000 m). The path's length adds
 // the true distance between vertices, so the offset moves where a ray starts, never how long
 // the path is.
-float surface_offset(const Eigen::Vector3f& p) { return 0x1.0p-18f * std::max(1.0f, p.cwiseAbs().maxCoeff()); }
+inline float surface_offset(const Eigen::Vector3f& p) { return 0x1.0p-18f * std::max(1.0f, p.cwiseAbs().maxCoeff()); }
 
-}  // namespace
+}  // namespace path_tracing
 
-PathTracer::PathTracer(const EmbreePosedScene& scene, std::vector<PathLight> lights, PathSettings settings)
+template <TracedSceneType Scene>
+PathTracer<Scene>::PathTracer(const Scene& scene, std::vector<PathLight> lights, PathSettings settings)
     : scene_(scene), lights_(std::move(lights)), settings_(settings) {}
 
-float PathTracer::emission(const PathLight& light, const Eigen::Vector3f& towards) const {
+template <TracedSceneType Scene>
+float PathTracer<Scene>::emission(const PathLight& light, const Eigen::Vector3f& towards) const {
   return light.placement->emission(towards);
 }
 
-bool PathTracer::occluded(const Eigen::Vector3f& from, const Eigen::Vector3f& normal, const Eigen::Vector3f& to) const {
-  Eigen::Vector3f origin = from + normal * surface_offset(from);
+template <TracedSceneType Scene>
+bool PathTracer<Scene>::occluded(const Eigen::Vector3f& from, const Eigen::Vector3f& normal,
+                                 const Eigen::Vector3f& to) const {
+  Eigen::Vector3f origin = from + normal * path_tracing::surface_offset(from);
   Eigen::Vector3f dir = to - origin;
   const float d = dir.norm();
   if (!(d > 0)) return false;
   dir /= d;
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  RTCRay ray;
-  ray.org_x = origin.x(), ray.org_y = origin.y(), ray.org_z = origin.z();
-  ray.dir_x = dir.x(), ray.dir_y = dir.y(), ray.dir_z = dir.z();
-  ray.tnear = 0.0f;
-  ray.tfar = d * (1.0f - 1e-4f);
-  ray.mask = 0xFFFFFFFF;
-  ray.time = 0.0f;
-  ray.flags = 0;
-  rtcOccluded1(scene_.top, &context, &ray);
   ++shadow_rays_;
-  return ray.tfar == -std::numeric_limits<float>::infinity();
+  return scene_.occluded(origin, dir, d * (1.0f - 1e-4f));
 }
 
-RTCRayHit PathTracer::first_hit(const Eigen::Vector3f& origin, const Eigen::Vector3f& direction) const {
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  RTCRayHit rh;
-  rh.ray.org_x = origin.x(), rh.ray.org_y = origin.y(), rh.ray.org_z = origin.z();
-  rh.ray.dir_x = direction.x(), rh.ray.dir_y = direction.y(), rh.ray.dir_z = direction.z();
-  rh.ray.tnear = 0.0f;
-  rh.ray.tfar = std::numeric_limits<float>::infinity();
-  rh.ray.mask = 0xFFFFFFFF;
-  rh.ray.time = 0.0f;
-  rh.ray.flags = 0;
-  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-  rtcIntersect1(scene_.top, &context, &rh);
+template <TracedSceneType Scene>
+bool PathTracer<Scene>::first_hit(const Eigen::Vector3f& origin, const Eigen::Vector3f& direction, RayHit& hit) const {
   ++indirect_rays_;
-  return rh;
+  return scene_.first_hit(origin, direction, hit);
 }
 
 // Next-event estimation: the illuminators seen from v, each one return.
-void PathTracer::next_event(const Vertex& v, float throughput, float path_m, std::vector<PathReturn>& out) const {
+template <TracedSceneType Scene>
+void PathTracer<Scene>::next_event(const Vertex& v, float throughput, float path_m,
+                                   std::vector<PathReturn>& out) const {
   if (v.material->purely_specular()) return;
   for (size_t l = 0; l < lights_.size(); ++l) {
     const PathLight& light = lights_[l];
@@ -114,7 +102,9 @@ void PathTracer::next_event(const Vertex& v, float throughput, float path_m, std
 // Light that reaches v by one reflection in a planar mirror: the illuminator's mirror image
 // L' = L - 2 ((L - q).n) n lights v along the unfolded path, which must cross the mirror
 // itself (not only its plane) with nothing in between.
-void PathTracer::image_sources(const Vertex& v, float throughput, float path_m, std::vector<PathReturn>& out) const {
+template <TracedSceneType Scene>
+void PathTracer<Scene>::image_sources(const Vertex& v, float throughput, float path_m,
+                                      std::vector<PathReturn>& out) const {
   if (scene_.mirror_planes.empty() || v.material->purely_specular()) return;
   for (const MirrorPlane& mirror : scene_.mirror_planes) {
     const float side_p = mirror.normal.dot(v.p - mirror.point);
@@ -133,16 +123,16 @@ void PathTracer::image_sources(const Vertex& v, float throughput, float path_m, 
       if (f <= 0) continue;
       // The first surface along w must be this mirror, where the unfolded path meets its plane.
       const float expected_t = unfolded * side_p / (side_p + side_l);
-      const Eigen::Vector3f origin = v.p + v.g * surface_offset(v.p);
-      const RTCRayHit rh = first_hit(origin, w);
-      if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID || rh.hit.instID[0] != mirror.instance) continue;
-      const Eigen::Vector3f m = origin + rh.ray.tfar * w;
+      const Eigen::Vector3f origin = v.p + v.g * path_tracing::surface_offset(v.p);
+      RayHit hit;
+      if (!first_hit(origin, w, hit) || hit.instance != mirror.instance) continue;
+      const Eigen::Vector3f m = origin + hit.t * w;
       if (std::abs(mirror.normal.dot(m - mirror.point)) > 1e-4f * std::max(1.0f, expected_t)) continue;
       const Eigen::Vector3f mirror_normal = side_l > 0 ? mirror.normal : Eigen::Vector3f(-mirror.normal);
       const Eigen::Vector3f from_light = (m - light.position).normalized();
       const float emitted = emission(light, from_light);
       if (!(emitted > 0) || occluded(m, mirror_normal, light.position)) continue;
-      const EmbreePosedScene::Instance& mirror_instance = scene_.instances[mirror.instance];
+      const PosedInstance& mirror_instance = scene_.instances[mirror.instance];
       const float fresnel = schlick_fresnel(mirror_instance.surface.params.specular, std::abs(mirror.normal.dot(w)));
       out.push_back(
           {path_m + unfolded, throughput * emitted * f * cos_n * fresnel / (unfolded * unfolded), uint16_t(l)});
@@ -150,13 +140,14 @@ void PathTracer::image_sources(const Vertex& v, float throughput, float path_m, 
   }
 }
 
-void PathTracer::trace(const CameraHit& hit, std::vector<PathReturn>& out) const {
+template <TracedSceneType Scene>
+void PathTracer<Scene>::trace(const CameraHit& hit, std::vector<PathReturn>& out) const {
   Vertex first;
   first.p = hit.point;
   first.g = hit.geometric_normal;
   first.n = hit.shading_normal;
   first.wo = hit.wo;
-  const EmbreePosedScene::Instance::Surface& surface = scene_.instances[hit.instance].surface_of(hit.prim);
+  const Surface& surface = scene_.instances[hit.instance].surface_of(hit.prim);
   first.material = surface.material;
   first.surface = surface.params;
   first.surface.albedo = hit.reflectivity * surface.albedo_scale;
@@ -171,22 +162,24 @@ void PathTracer::trace(const CameraHit& hit, std::vector<PathReturn>& out) const
   // camera sample (Cranley-Patterson rotation), so the paths of a sample are stratified and
   // their mean stays unbiased.
   const uint64_t shift = random_bits(settings_.key, stream, uint64_t(hit.pixel), sample_key, ~0ull);
-  const float shift0 = unit_float(shift), shift1 = unit_float(mix64(shift));
+  const float shift0 = path_tracing::unit_float(shift), shift1 = path_tracing::unit_float(mix64(shift));
   const int paths = settings_.paths;
   const float share = 1.0f / float(paths);
 
   for (int path = 0; path < paths; ++path) {
     const uint64_t path_bits = random_bits(settings_.key, stream, uint64_t(hit.pixel), sample_key, uint64_t(path));
     uint64_t dimension = 0;
-    auto next_uniform = [&] { return unit_float(mix64(path_bits + 0x9E3779B97F4A7C15ull * ++dimension)); };
+    auto next_uniform = [&] {
+      return path_tracing::unit_float(mix64(path_bits + 0x9E3779B97F4A7C15ull * ++dimension));
+    };
     Vertex v = first;
     float throughput = share;  // this path's share of the pixel's radiance estimate
     float path_m = hit.camera_path_m;
     for (int bounce = 1; bounce <= settings_.bounces; ++bounce) {
       float u0, u1;
       if (bounce == 1) {
-        u0 = wrap((float(path) + 0.5f) / float(paths) + shift0);
-        u1 = wrap(radical_inverse_2(uint32_t(path)) + shift1);
+        u0 = path_tracing::wrap((float(path) + 0.5f) / float(paths) + shift0);
+        u1 = path_tracing::wrap(path_tracing::radical_inverse_2(uint32_t(path)) + shift1);
       } else {
         u0 = next_uniform(), u1 = next_uniform();
       }
@@ -196,20 +189,20 @@ void PathTracer::trace(const CameraHit& hit, std::vector<PathReturn>& out) const
       throughput *= s->weight;
       if (!(throughput > 0)) break;
 
-      const Eigen::Vector3f origin = v.p + v.g * surface_offset(v.p);
-      const RTCRayHit rh = first_hit(origin, s->wi);
-      if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) break;
+      const Eigen::Vector3f origin = v.p + v.g * path_tracing::surface_offset(v.p);
+      RayHit rh;
+      if (!first_hit(origin, s->wi, rh)) break;
 
       // The new vertex, its normals turned towards where the path came from.
-      const EmbreePosedScene::Instance& instance = scene_.instances[rh.hit.instID[0]];
+      const PosedInstance& instance = scene_.instances[rh.instance];
       const Mesh& mesh = *instance.mesh;
-      const unsigned prim = rh.hit.primID;
-      Eigen::Vector3f g = instance.normal_to_world * Eigen::Vector3f(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
+      const unsigned prim = rh.prim;
+      Eigen::Vector3f g = instance.normal_to_world * rh.geometric_normal_object;
       Eigen::Vector3f n = g;
       if (!mesh.normals.empty()) {
         const auto& tri = mesh.triangles[prim];
         const Vec3f &n0 = mesh.normals[tri[0]], &n1 = mesh.normals[tri[1]], &n2 = mesh.normals[tri[2]];
-        const float b1 = rh.hit.u, b2 = rh.hit.v, b0 = 1.0f - b1 - b2;
+        const float b1 = rh.u, b2 = rh.v, b0 = 1.0f - b1 - b2;
         n = instance.normal_to_world * Eigen::Vector3f(b0 * n0.x + b1 * n1.x + b2 * n2.x,
                                                        b0 * n0.y + b1 * n1.y + b2 * n2.y,
                                                        b0 * n0.z + b1 * n1.z + b2 * n2.z);
@@ -219,18 +212,17 @@ void PathTracer::trace(const CameraHit& hit, std::vector<PathReturn>& out) const
       n = n.normalized() * facing;
       if (!g.allFinite() || !n.allFinite()) break;
       if (n.dot(g) < 0) n = g;  // an interpolated normal that points into the surface
-      const Eigen::Vector3f next = origin + rh.ray.tfar * s->wi;
+      const Eigen::Vector3f next = origin + rh.t * s->wi;
       path_m += (next - v.p).norm();  // from the surface point, not from the offset origin
       v.p = next;
       v.g = g;
       v.n = n;
       v.wo = -s->wi;
-      const EmbreePosedScene::Instance::Surface& surface = instance.surface_of(prim);
+      const Surface& surface = instance.surface_of(prim);
       v.material = surface.material;
       v.surface = surface.params;
-      v.surface.albedo =
-          (instance.reflectivity ? *instance.reflectivity : mesh.reflectivity_at(prim, rh.hit.u, rh.hit.v)) *
-          surface.albedo_scale;
+      v.surface.albedo = (instance.reflectivity ? *instance.reflectivity : mesh.reflectivity_at(prim, rh.u, rh.v)) *
+                         surface.albedo_scale;
 
       next_event(v, throughput, path_m, out);
       if (bounce < settings_.bounces) image_sources(v, throughput, path_m, out);
