@@ -54,7 +54,6 @@ struct BruteForceScene final : TracedScene {
   }
 };
 
-
 // A room: floor, back wall and a mirror on the side, a glossy back wall, light at the camera.
 SceneDesc room() {
   return parse_scene_text(
@@ -135,8 +134,8 @@ TEST(PathTracerBackends, ABruteForceSceneGivesEmbreesPaths) {
   EXPECT_EQ(hits, 40);
   EXPECT_GT(paths_with_returns, 30);
   EXPECT_GT(returns, 200u);  // next events along the paths
-  EXPECT_GT(hits_on[0], 0);      // the glossy back wall (its direct light is a return too)
-  EXPECT_GT(hits_on[1], 0);      // the floor
+  EXPECT_GT(hits_on[0], 0);  // the glossy back wall (its direct light is a return too)
+  EXPECT_GT(hits_on[1], 0);  // the floor
   // Both count the same rays.
   EXPECT_EQ(with_embree.indirect_rays(), with_brute.indirect_rays());
   EXPECT_EQ(with_embree.shadow_rays(), with_brute.shadow_rays());

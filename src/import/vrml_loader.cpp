@@ -44,6 +44,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <mutex>
 #include <regex>
 
@@ -396,6 +397,220 @@ SoCallbackAction::Response on_texture(void* data, SoCallbackAction*, const SoNod
   return SoCallbackAction::CONTINUE;
 }
 
+// An IndexedFaceSet's polygons as triangles: each corner's point and its position in
+// coordIndex (for normalIndex, colorIndex and texCoordIndex), and each triangle's face.
+struct FaceCorner {
+  int point;
+  int slot;
+};
+struct FaceSetTriangles {
+  std::vector<std::array<FaceCorner, 3>> corners;
+  std::vector<int> face;
+};
+
+// Splits coordIndex at its -1s and triangulates each polygon of three or more points; faces
+// listed clockwise (ccw FALSE) are turned so that the front is counter-clockwise. An index
+// beyond the points is an error (returned: Coin callbacks must not throw).
+std::optional<std::string> triangulate_face_set(const SoVRMLIndexedFaceSet& ifs, const SoNode& node,
+                                                const std::vector<Eigen::Vector3f>& points, FaceSetTriangles& out) {
+  const int point_count = int(points.size());
+  const bool ccw = ifs.ccw.getValue();
+  const int32_t* coord_index = ifs.coordIndex.getValues(0);
+  const int index_count = ifs.coordIndex.getNum();
+  out.corners.reserve(index_count / 3 + 1);
+  std::vector<int> polygon, slots;
+  std::vector<std::array<int, 3>> local;
+  int face = 0;
+  for (int i = 0; i <= index_count; ++i) {
+    int index = i < index_count ? coord_index[i] : -1;
+    if (index >= 0) {
+      if (index >= point_count) {
+        std::string name = node.getName().getString();
+        return fmt::format("IndexedFaceSet{}: coordIndex[{}] = {} but the Coordinate node has {} points",
+                           name.empty() ? "" : " '" + name + "'", i, index, point_count);
+      }
+      polygon.push_back(index);
+      slots.push_back(i);
+      continue;
+    }
+    if (polygon.size() >= 3) {
+      local.clear();
+      triangulate_polygon(polygon, points, ifs.convex.getValue(), local);
+      for (auto& tri : local) {
+        std::array<FaceCorner, 3> c{FaceCorner{polygon[tri[0]], slots[tri[0]]},
+                                    FaceCorner{polygon[tri[1]], slots[tri[1]]},
+                                    FaceCorner{polygon[tri[2]], slots[tri[2]]}};
+        if (!ccw) std::swap(c[1], c[2]);  // clockwise faces: reverse so that the front is counter-clockwise
+        out.corners.push_back(c);
+        out.face.push_back(face);
+      }
+    }
+    if (i < index_count || !polygon.empty()) ++face;
+    polygon.clear();
+    slots.clear();
+  }
+  return std::nullopt;
+}
+
+// Texture coordinates per corner, for a textured Shape: the TextureCoordinate node (by
+// texCoordIndex, else coordIndex), else VRML97's default mapping (s along the bounding box's
+// longest side, t along the second, both in units of the longest).
+std::vector<std::array<float, 2>> corner_texture_coordinates(const SoVRMLIndexedFaceSet& ifs,
+                                                             const std::vector<Eigen::Vector3f>& points,
+                                                             const FaceSetTriangles& triangles) {
+  std::vector<std::array<float, 2>> corner_uv;
+  auto* tc = dynamic_cast<SoVRMLTextureCoordinate*>(ifs.texCoord.getValue());
+  const int32_t* tc_index = ifs.texCoordIndex.getNum() ? ifs.texCoordIndex.getValues(0) : nullptr;
+  const int tc_count = tc ? tc->point.getNum() : 0;
+  Eigen::Vector3f lo = points[0], hi = points[0];
+  for (const auto& p : points) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  const Eigen::Vector3f size = hi - lo;
+  int s_axis = 0;
+  for (int a = 1; a < 3; ++a)
+    if (size[a] > size[s_axis]) s_axis = a;
+  int t_axis = s_axis == 0 ? 1 : 0;
+  for (int a = 0; a < 3; ++a)
+    if (a != s_axis && size[a] > size[t_axis]) t_axis = a;
+  const float scale = size[s_axis] > 0 ? 1.0f / size[s_axis] : 1.0f;
+  for (const auto& c : triangles.corners)
+    for (const FaceCorner& corner : c) {
+      if (tc_count > 0) {
+        const int k = tc_index ? (corner.slot < ifs.texCoordIndex.getNum() ? tc_index[corner.slot] : -1) : corner.point;
+        if (k >= 0 && k < tc_count) {
+          const SbVec2f& uv = tc->point[k];
+          corner_uv.push_back({uv[0], uv[1]});
+        } else {
+          corner_uv.push_back({0.0f, 0.0f});
+        }
+      } else {
+        const Eigen::Vector3f& p = points[corner.point];
+        corner_uv.push_back({(p[s_axis] - lo[s_axis]) * scale, (p[t_axis] - lo[t_axis]) * scale});
+      }
+    }
+  return corner_uv;
+}
+
+// The NIR reflectivity per triangle from the Color node (per vertex: the corners' mean; per
+// face: the face's), `fallback` where an index has no colour; empty without colours.
+std::vector<float> triangle_reflectivity_from_colours(const SoVRMLIndexedFaceSet& ifs,
+                                                      const FaceSetTriangles& triangles, float fallback) {
+  std::vector<float> reflectivity;
+  auto* color_node = dynamic_cast<SoVRMLColor*>(ifs.color.getValue());
+  if (!color_node || color_node->color.getNum() == 0) return reflectivity;
+  const int32_t* color_index = ifs.colorIndex.getNum() ? ifs.colorIndex.getValues(0) : nullptr;
+  const SbColor* colors = color_node->color.getValues(0);
+  const int color_count = color_node->color.getNum();
+  auto reflectivity_of = [&](int k) {
+    if (k < 0 || k >= color_count) return fallback;
+    return nir_reflectivity_from_rgb({colors[k][0], colors[k][1], colors[k][2]});
+  };
+  for (size_t i = 0; i < triangles.corners.size(); ++i) {
+    float r = 0;
+    if (ifs.colorPerVertex.getValue()) {
+      for (const FaceCorner& c : triangles.corners[i])
+        r += reflectivity_of(color_index ? color_index[c.slot] : c.point) / 3.0f;
+    } else {
+      const int face = triangles.face[i];
+      r = reflectivity_of(color_index ? color_index[face] : face);
+    }
+    reflectivity.push_back(r);
+  }
+  return reflectivity;
+}
+
+// Flat and textured: each corner its own vertex (texture coordinates are per corner).
+void add_flat_textured_triangles(const std::vector<Eigen::Vector3f>& points, const FaceSetTriangles& triangles,
+                                 const std::vector<std::array<float, 2>>& corner_uv, Mesh& part) {
+  for (size_t i = 0; i < triangles.corners.size(); ++i) {
+    const uint32_t base = uint32_t(part.positions.size());
+    for (int k = 0; k < 3; ++k) {
+      const auto& p = points[triangles.corners[i][k].point];
+      part.positions.push_back({p.x(), p.y(), p.z()});
+      part.uvs.push_back(corner_uv[3 * i + size_t(k)]);
+    }
+    part.triangles.push_back({base, base + 1, base + 2});
+  }
+}
+
+// Flat: the triangles share the file's vertices.
+void add_flat_triangles(const std::vector<Eigen::Vector3f>& points, const FaceSetTriangles& triangles, Mesh& part) {
+  part.positions.reserve(points.size());
+  for (const auto& p : points) part.positions.push_back({p.x(), p.y(), p.z()});
+  for (const auto& c : triangles.corners)
+    part.triangles.push_back({uint32_t(c[0].point), uint32_t(c[1].point), uint32_t(c[2].point)});
+}
+
+// Smooth: each corner its own vertex with a normal, the Normal node's (by normalIndex, per
+// vertex or per face), or else the mean of the normals of the triangles around its point that
+// lie within the crease angle of its own.
+void add_smooth_triangles(const SoVRMLIndexedFaceSet& ifs, const std::vector<Eigen::Vector3f>& points,
+                          const FaceSetTriangles& triangles, const std::vector<std::array<float, 2>>& corner_uv,
+                          Mesh& part) {
+  auto* normal_node = dynamic_cast<SoVRMLNormal*>(ifs.normal.getValue());
+  const int32_t* normal_index = ifs.normalIndex.getNum() ? ifs.normalIndex.getValues(0) : nullptr;
+  const float crease = ifs.creaseAngle.getValue();
+  const int point_count = int(points.size());
+  const bool textured = !corner_uv.empty();
+  std::vector<Eigen::Vector3f> face_normals(triangles.corners.size());
+  for (size_t i = 0; i < triangles.corners.size(); ++i) {
+    const auto& c = triangles.corners[i];
+    Eigen::Vector3f n = (points[c[1].point] - points[c[0].point]).cross(points[c[2].point] - points[c[0].point]);
+    face_normals[i] = n.norm() > 0 ? Eigen::Vector3f(n.normalized()) : Eigen::Vector3f(0, 0, 1);
+  }
+  // Which triangles touch each point, for crease-angle smoothing,
+  // and the angle each spans there: weighting by it makes a corner's normal independent of
+  // how its polygons were split into triangles.
+  // Stored compressed (CSR): incident_begin[p] .. incident_begin[p + 1] index `incident`.
+  std::vector<uint32_t> incident_begin;
+  std::vector<std::pair<uint32_t, float>> incident;
+  if (!normal_node) {
+    incident_begin.assign(size_t(point_count) + 1, 0);
+    for (const auto& c : triangles.corners)
+      for (const FaceCorner& corner : c) ++incident_begin[corner.point + 1];
+    for (int p = 0; p < point_count; ++p) incident_begin[p + 1] += incident_begin[p];
+    incident.resize(triangles.corners.size() * 3);
+    std::vector<uint32_t> fill(incident_begin.begin(), incident_begin.end() - 1);
+    for (size_t i = 0; i < triangles.corners.size(); ++i)
+      for (int k = 0; k < 3; ++k) {
+        const auto& c = triangles.corners[i];
+        Eigen::Vector3f a = points[c[(k + 1) % 3].point] - points[c[k].point];
+        Eigen::Vector3f b = points[c[(k + 2) % 3].point] - points[c[k].point];
+        float angle = std::atan2(a.cross(b).norm(), a.dot(b));
+        incident[fill[c[k].point]++] = {uint32_t(i), angle};
+      }
+  }
+  const float cos_crease = std::cos(std::min(crease, 3.14159265f));
+  const SbVec3f* normals = normal_node && normal_node->vector.getNum() ? normal_node->vector.getValues(0) : nullptr;
+  const int normal_count = normal_node ? normal_node->vector.getNum() : 0;
+  for (size_t i = 0; i < triangles.corners.size(); ++i) {
+    uint32_t base = uint32_t(part.positions.size());
+    const int face = triangles.face[i];
+    for (const FaceCorner& c : triangles.corners[i]) {
+      const auto& p = points[c.point];
+      part.positions.push_back({p.x(), p.y(), p.z()});
+      Eigen::Vector3f n = face_normals[i];
+      if (normals) {
+        int k = ifs.normalPerVertex.getValue() ? (normal_index ? normal_index[c.slot] : c.point)
+                                               : (normal_index ? normal_index[face] : face);
+        if (k >= 0 && k < normal_count) n = Eigen::Vector3f(normals[k][0], normals[k][1], normals[k][2]).normalized();
+      } else {
+        Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+        for (uint32_t e = incident_begin[c.point]; e < incident_begin[c.point + 1]; ++e) {
+          auto [other, angle] = incident[e];
+          if (face_normals[other].dot(face_normals[i]) >= cos_crease - 1e-6f) sum += angle * face_normals[other];
+        }
+        if (sum.norm() > 0) n = sum.normalized();
+      }
+      part.normals.push_back({n.x(), n.y(), n.z()});
+      if (textured) part.uvs.push_back(corner_uv[3 * i + size_t(&c - &triangles.corners[i][0])]);
+    }
+    part.triangles.push_back({base, base + 1, base + 2});
+  }
+}
+
+// An IndexedFaceSet as a part: triangulated, its texture coordinates and colours per corner and
+// triangle, then flat (shared vertices, or per corner when textured) or smooth (a Normal node,
+// or a crease angle above 0).
 SoCallbackAction::Response on_indexed_face_set(void* data, SoCallbackAction* action, const SoNode* node) {
   auto& t = *static_cast<Traversal*>(data);
   auto* ifs = static_cast<const SoVRMLIndexedFaceSet*>(node);
@@ -407,189 +622,27 @@ SoCallbackAction::Response on_indexed_face_set(void* data, SoCallbackAction* act
   for (int i = 0; i < point_count; ++i)
     points[i] = Eigen::Vector3f(raw_points[i][0], raw_points[i][1], raw_points[i][2]);
 
-  auto* normal_node = dynamic_cast<SoVRMLNormal*>(ifs->normal.getValue());
-  auto* color_node = dynamic_cast<SoVRMLColor*>(ifs->color.getValue());
-  const bool ccw = ifs->ccw.getValue();
-  const float crease = ifs->creaseAngle.getValue();
-  const bool smooth = normal_node || crease > 1e-6f;
-
-  const int32_t* coord_index = ifs->coordIndex.getValues(0);
-  const int index_count = ifs->coordIndex.getNum();
-  const int32_t* normal_index = ifs->normalIndex.getNum() ? ifs->normalIndex.getValues(0) : nullptr;
-  const int32_t* color_index = ifs->colorIndex.getNum() ? ifs->colorIndex.getValues(0) : nullptr;
-
-  // Triangles as (position index, index into the coordIndex array) per corner, plus face number.
-  struct Corner {
-    int point;
-    int slot;  // position in coordIndex, for normalIndex / colorIndex lookups
-  };
-  std::vector<std::array<Corner, 3>> triangles;
-  std::vector<int> triangle_face;
-  triangles.reserve(index_count / 3 + 1);
-  std::vector<int> polygon, slots;
-  std::vector<std::array<int, 3>> local;
-  int face = 0;
-  for (int i = 0; i <= index_count; ++i) {
-    int index = i < index_count ? coord_index[i] : -1;
-    if (index >= 0) {
-      if (index >= point_count) {
-        // Coin callbacks must not throw: record the problem and stop the traversal.
-        std::string name = node->getName().getString();
-        t.error = fmt::format("IndexedFaceSet{}: coordIndex[{}] = {} but the Coordinate node has {} points",
-                              name.empty() ? "" : " '" + name + "'", i, index, point_count);
-        return SoCallbackAction::ABORT;
-      }
-      polygon.push_back(index);
-      slots.push_back(i);
-      continue;
-    }
-    if (polygon.size() >= 3) {
-      local.clear();
-      triangulate_polygon(polygon, points, ifs->convex.getValue(), local);
-      for (auto& tri : local) {
-        std::array<Corner, 3> c{Corner{polygon[tri[0]], slots[tri[0]]}, Corner{polygon[tri[1]], slots[tri[1]]},
-                                Corner{polygon[tri[2]], slots[tri[2]]}};
-        if (!ccw) std::swap(c[1], c[2]);  // clockwise faces: reverse so that the front is counter-clockwise
-        triangles.push_back(c);
-        triangle_face.push_back(face);
-      }
-    }
-    if (i < index_count || !polygon.empty()) ++face;
-    polygon.clear();
-    slots.clear();
+  FaceSetTriangles triangles;
+  if (auto error = triangulate_face_set(*ifs, *node, points, triangles)) {
+    t.error = std::move(*error);  // stops the traversal
+    return SoCallbackAction::ABORT;
   }
-  if (triangles.empty()) return SoCallbackAction::PRUNE;
+  if (triangles.corners.empty()) return SoCallbackAction::PRUNE;
 
-  // Texture coordinates per corner, for a textured Shape: the TextureCoordinate node (by
-  // texCoordIndex, else coordIndex), else VRML97's default mapping (s along the bounding box's
-  // longest side, t along the second, both in units of the longest).
   const bool textured = t.current_texture >= 0;
-  std::vector<std::array<float, 2>> corner_uv;
-  if (textured) {
-    auto* tc = dynamic_cast<SoVRMLTextureCoordinate*>(ifs->texCoord.getValue());
-    const int32_t* tc_index = ifs->texCoordIndex.getNum() ? ifs->texCoordIndex.getValues(0) : nullptr;
-    const int tc_count = tc ? tc->point.getNum() : 0;
-    Eigen::Vector3f lo = points[0], hi = points[0];
-    for (const auto& p : points) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
-    const Eigen::Vector3f size = hi - lo;
-    int s_axis = 0;
-    for (int a = 1; a < 3; ++a)
-      if (size[a] > size[s_axis]) s_axis = a;
-    int t_axis = s_axis == 0 ? 1 : 0;
-    for (int a = 0; a < 3; ++a)
-      if (a != s_axis && size[a] > size[t_axis]) t_axis = a;
-    const float scale = size[s_axis] > 0 ? 1.0f / size[s_axis] : 1.0f;
-    for (const auto& c : triangles)
-      for (const Corner& corner : c) {
-        if (tc_count > 0) {
-          const int k =
-              tc_index ? (corner.slot < ifs->texCoordIndex.getNum() ? tc_index[corner.slot] : -1) : corner.point;
-          if (k >= 0 && k < tc_count) {
-            const SbVec2f& uv = tc->point[k];
-            corner_uv.push_back({uv[0], uv[1]});
-          } else {
-            corner_uv.push_back({0.0f, 0.0f});
-          }
-        } else {
-          const Eigen::Vector3f& p = points[corner.point];
-          corner_uv.push_back({(p[s_axis] - lo[s_axis]) * scale, (p[t_axis] - lo[t_axis]) * scale});
-        }
-      }
-  }
+  const std::vector<std::array<float, 2>> corner_uv =
+      textured ? corner_texture_coordinates(*ifs, points, triangles) : std::vector<std::array<float, 2>>{};
+  std::vector<float> reflectivity =
+      triangle_reflectivity_from_colours(*ifs, triangles, t.current_material.nir_reflectivity);
 
+  const bool smooth = dynamic_cast<SoVRMLNormal*>(ifs->normal.getValue()) || ifs->creaseAngle.getValue() > 1e-6f;
   Mesh part;
-  std::vector<float> reflectivity;  // per triangle, from colours when the IFS has them
-  if (color_node && color_node->color.getNum() > 0) {
-    const SbColor* colors = color_node->color.getValues(0);
-    const int color_count = color_node->color.getNum();
-    auto reflectivity_of = [&](int k) {
-      if (k < 0 || k >= color_count) return t.current_material.nir_reflectivity;
-      return nir_reflectivity_from_rgb({colors[k][0], colors[k][1], colors[k][2]});
-    };
-    for (size_t i = 0; i < triangles.size(); ++i) {
-      float r = 0;
-      if (ifs->colorPerVertex.getValue()) {
-        for (const Corner& c : triangles[i]) r += reflectivity_of(color_index ? color_index[c.slot] : c.point) / 3.0f;
-      } else {
-        r = reflectivity_of(color_index ? color_index[triangle_face[i]] : triangle_face[i]);
-      }
-      reflectivity.push_back(r);
-    }
-  }
-
-  if (!smooth && textured) {
-    // Flat and textured: each corner its own vertex (texture coordinates are per corner).
-    for (size_t i = 0; i < triangles.size(); ++i) {
-      const uint32_t base = uint32_t(part.positions.size());
-      for (int k = 0; k < 3; ++k) {
-        const auto& p = points[triangles[i][k].point];
-        part.positions.push_back({p.x(), p.y(), p.z()});
-        part.uvs.push_back(corner_uv[3 * i + size_t(k)]);
-      }
-      part.triangles.push_back({base, base + 1, base + 2});
-    }
-  } else if (!smooth) {
-    // Flat: share the file's vertices.
-    part.positions.reserve(points.size());
-    for (const auto& p : points) part.positions.push_back({p.x(), p.y(), p.z()});
-    for (const auto& c : triangles)
-      part.triangles.push_back({uint32_t(c[0].point), uint32_t(c[1].point), uint32_t(c[2].point)});
-  } else {
-    std::vector<Eigen::Vector3f> face_normals(triangles.size());
-    for (size_t i = 0; i < triangles.size(); ++i) {
-      const auto& c = triangles[i];
-      Eigen::Vector3f n = (points[c[1].point] - points[c[0].point]).cross(points[c[2].point] - points[c[0].point]);
-      face_normals[i] = n.norm() > 0 ? Eigen::Vector3f(n.normalized()) : Eigen::Vector3f(0, 0, 1);
-    }
-    // Which triangles touch each point, for crease-angle smoothing,
-    // and the angle each spans there: weighting by it makes a corner's normal independent of
-    // how its polygons were split into triangles.
-    // Stored compressed (CSR): incident_begin[p] .. incident_begin[p + 1] index `incident`.
-    std::vector<uint32_t> incident_begin;
-    std::vector<std::pair<uint32_t, float>> incident;
-    if (!normal_node) {
-      incident_begin.assign(size_t(point_count) + 1, 0);
-      for (const auto& c : triangles)
-        for (const Corner& corner : c) ++incident_begin[corner.point + 1];
-      for (int p = 0; p < point_count; ++p) incident_begin[p + 1] += incident_begin[p];
-      incident.resize(triangles.size() * 3);
-      std::vector<uint32_t> fill(incident_begin.begin(), incident_begin.end() - 1);
-      for (size_t i = 0; i < triangles.size(); ++i)
-        for (int k = 0; k < 3; ++k) {
-          const auto& c = triangles[i];
-          Eigen::Vector3f a = points[c[(k + 1) % 3].point] - points[c[k].point];
-          Eigen::Vector3f b = points[c[(k + 2) % 3].point] - points[c[k].point];
-          float angle = std::atan2(a.cross(b).norm(), a.dot(b));
-          incident[fill[c[k].point]++] = {uint32_t(i), angle};
-        }
-    }
-    const float cos_crease = std::cos(std::min(crease, 3.14159265f));
-    const SbVec3f* normals = normal_node && normal_node->vector.getNum() ? normal_node->vector.getValues(0) : nullptr;
-    const int normal_count = normal_node ? normal_node->vector.getNum() : 0;
-    for (size_t i = 0; i < triangles.size(); ++i) {
-      uint32_t base = uint32_t(part.positions.size());
-      for (const Corner& c : triangles[i]) {
-        const auto& p = points[c.point];
-        part.positions.push_back({p.x(), p.y(), p.z()});
-        Eigen::Vector3f n = face_normals[i];
-        if (normals) {
-          int k = ifs->normalPerVertex.getValue() ? (normal_index ? normal_index[c.slot] : c.point)
-                                                  : (normal_index ? normal_index[triangle_face[i]] : triangle_face[i]);
-          if (k >= 0 && k < normal_count) n = Eigen::Vector3f(normals[k][0], normals[k][1], normals[k][2]).normalized();
-        } else {
-          Eigen::Vector3f sum = Eigen::Vector3f::Zero();
-          for (uint32_t e = incident_begin[c.point]; e < incident_begin[c.point + 1]; ++e) {
-            auto [other, angle] = incident[e];
-            if (face_normals[other].dot(face_normals[i]) >= cos_crease - 1e-6f) sum += angle * face_normals[other];
-          }
-          if (sum.norm() > 0) n = sum.normalized();
-        }
-        part.normals.push_back({n.x(), n.y(), n.z()});
-        if (textured) part.uvs.push_back(corner_uv[3 * i + size_t(&c - &triangles[i][0])]);
-      }
-      part.triangles.push_back({base, base + 1, base + 2});
-    }
-  }
+  if (!smooth && textured)
+    add_flat_textured_triangles(points, triangles, corner_uv, part);
+  else if (!smooth)
+    add_flat_triangles(points, triangles, part);
+  else
+    add_smooth_triangles(*ifs, points, triangles, corner_uv, part);
   add_part(t, std::move(part), action, std::move(reflectivity));
   return SoCallbackAction::PRUNE;
 }

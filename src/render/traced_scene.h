@@ -42,9 +42,9 @@ struct PosedInstance {
 
 // The first surface along a ray.
 struct RayHit {
-  unsigned instance = 0, prim = 0;  // index into TracedScene::instances; the mesh's triangle
-  float t = 0;                      // along the (unit) direction
-  float u = 0, v = 0;               // barycentrics of the triangle's second and third vertex
+  unsigned instance = 0, prim = 0;          // index into TracedScene::instances; the mesh's triangle
+  float t = 0;                              // along the (unit) direction
+  float u = 0, v = 0;                       // barycentrics of the triangle's second and third vertex
   Eigen::Vector3f geometric_normal_object;  // in the instance's object space, not normalised
 };
 
@@ -58,11 +58,10 @@ struct TracedScene {
 //   first_hit(origin, unit direction, hit): the first surface at any t > 0 into `hit`, false for none;
 //   occluded(origin, unit direction, max_t): whether a surface lies along the ray before max_t.
 template <class S>
-concept TracedSceneType =
-    std::derived_from<S, TracedScene> &&
+concept TracedSceneType = std::derived_from<S, TracedScene> &&
     requires(const S& scene, const Eigen::Vector3f& origin, const Eigen::Vector3f& direction, RayHit& hit) {
-      { scene.first_hit(origin, direction, hit) } -> std::same_as<bool>;
-      { scene.occluded(origin, direction, 1.0f) } -> std::same_as<bool>;
-    };
+  { scene.first_hit(origin, direction, hit) } -> std::same_as<bool>;
+  { scene.occluded(origin, direction, 1.0f) } -> std::same_as<bool>;
+};
 
 }  // namespace tof

@@ -15,9 +15,9 @@ namespace tof {
 
 struct Surface {
   const MaterialModel* material = nullptr;
-  SurfaceParams params;      // the albedo is the hit's reflectivity times albedo_scale
+  SurfaceParams params;  // the albedo is the hit's reflectivity times albedo_scale
   float albedo_scale = 1.0f;
-  bool lambertian = true;    // then its direct light is the sample's light_* fields
+  bool lambertian = true;  // then its direct light is the sample's light_* fields
 };
 
 class SceneSurfaces {
