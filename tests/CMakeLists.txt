@@ -61,7 +61,7 @@ add_test(NAME stages_doc_in_sync
   COMMAND ${CMAKE_COMMAND} -DTOFSIM=$<TARGET_FILE:tofsim> -DSUBCOMMAND=stages -DDOC=${PROJECT_SOURCE_DIR}/docs/stages.md
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_generated_doc.cmake)
 add_test(NAME scene_keys_doc_in_sync
-  COMMAND ${CMAKE_COMMAND} -DTOFSIM=$<TARGET_FILE:tofsim> "-DGENERATORS=keys sensor;keys sampling;keys sequence;keys camera;keys light;keys object;keys transient;keys exposure"
+  COMMAND ${CMAKE_COMMAND} -DTOFSIM=$<TARGET_FILE:tofsim> "-DGENERATORS=keys sensor;keys sampling;keys sequence;keys camera;keys light;keys object;keys transient;keys exposure;materials"
           -DDOC=${PROJECT_SOURCE_DIR}/docs/scene-format.md -P ${CMAKE_CURRENT_SOURCE_DIR}/check_generated_block.cmake)
 add_test(NAME channels_doc_in_sync
   COMMAND ${CMAKE_COMMAND} -DTOFSIM=$<TARGET_FILE:tofsim> -DGENERATORS=channels

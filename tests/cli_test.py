@@ -659,7 +659,7 @@ class FirstContact(ScratchFolderTest):
 
     def test_a_file_with_several_mistakes_gets_them_all_in_file_order(self):
         scene = self.write("bad.toml", PLANE.replace("fov_deg = 50.0", 'fov_deg = "wide"\nphases = 2.5')
-                           .replace("nir_reflectivity = 0.5", "nir_reflectivity = 0.5\nbogus = 1"))
+                           .replace("nir_reflectivity = 0.5", "nir_reflectivity = 0.5\nbogus = true"))
         r = run("validate", scene)
         self.assertEqual(r.returncode, 2)
         lines = [l for l in r.stderr.splitlines() if ": error: " in l]

@@ -6,7 +6,10 @@
 #include <cmath>
 
 #include "tof/core/random.h"
+#include "tof/import/scene.h"
 #include "tof/render/material.h"
+#include "tof/render/surfaces.h"
+#include "tof/scene/scene_desc.h"
 
 namespace tof {
 namespace {
@@ -33,11 +36,36 @@ double hemisphere(Fn&& fn, int n = 600) {
 TEST(Materials, RegisteredWithTheirKeys) {
   const MaterialRegistry& r = MaterialRegistry::global();
   EXPECT_EQ(r.names(), (std::vector<std::string>{"diffuse", "glossy", "mirror"}));
-  EXPECT_FALSE(r.find("diffuse")->specular);
-  EXPECT_EQ(*r.find("glossy")->roughness, 0.2);
-  EXPECT_EQ(*r.find("mirror")->specular, 0.9);
+  EXPECT_TRUE(r.find("diffuse")->parameters.empty());
+  EXPECT_FALSE(r.find("diffuse")->parameter("specular"));
+  EXPECT_EQ(r.find("glossy")->parameter("roughness")->default_value, 0.2);
+  EXPECT_EQ(r.find("glossy")->parameter("roughness")->min, 1e-3);
+  EXPECT_EQ(r.find("mirror")->parameter("specular")->default_value, 0.9);
+  EXPECT_FALSE(r.find("mirror")->parameter("roughness"));
   EXPECT_TRUE(r.create("diffuse")->lambertian());
   EXPECT_TRUE(r.create("mirror")->purely_specular());
+}
+
+// An object's material keys reach the reflection model's SurfaceParams through the material's
+// declaration: the value given, else the declared default.
+TEST(Materials, DeclaredParametersReachTheSurface) {
+  const Scene scene =
+      build_scene(parse_scene_text("format = 1\n"
+                                   "[[object]]\nshape = \"plane\"\nmaterial = \"glossy\"\nroughness = 0.4\n"
+                                   "[[object]]\nshape = \"plane\"\nmaterial = \"glossy\"\n"
+                                   "[[object]]\nshape = \"plane\"\nmaterial = \"mirror\"\nspecular = 0.5\n"
+                                   "[[object]]\nshape = \"plane\"\nmaterial = \"mirror\"\n"
+                                   "[[object]]\nshape = \"plane\"\n",
+                                   "materials.toml"));
+  const SceneSurfaces surfaces(scene);
+  EXPECT_FLOAT_EQ(surfaces.object(0).params.roughness, 0.4f);
+  EXPECT_FLOAT_EQ(surfaces.object(0).params.specular, 0.04f);
+  EXPECT_FLOAT_EQ(surfaces.object(1).params.roughness, 0.2f);
+  EXPECT_FLOAT_EQ(surfaces.object(2).params.specular, 0.5f);
+  EXPECT_FLOAT_EQ(surfaces.object(3).params.specular, 0.9f);
+  EXPECT_FALSE(surfaces.object(0).lambertian);
+  EXPECT_TRUE(surfaces.object(4).lambertian);
+  EXPECT_EQ(surfaces.object(0).material, surfaces.object(1).material);  // one model per material and scene
 }
 
 TEST(Materials, DiffuseIsLambert) {

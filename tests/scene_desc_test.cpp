@@ -173,9 +173,16 @@ TEST(SceneDesc, UnknownKeyIsLocatedWithSuggestion) {
   std::string e = error_of("format = 1\n[sensor]\nfov_dge = 50.0\n[[object]]\nshape = \"plane\"\n");
   EXPECT_THAT(e, StartsWith("scene.toml:3:1: error: unknown key 'sensor.fov_dge'"));
   EXPECT_THAT(e, HasSubstr("did you mean 'fov_deg'?"));
-  e = error_of("format = 1\n[[object]]\nshape = \"plane\"\nreflectivity = 0.5\n");
+  e = error_of("format = 1\n[[object]]\nshape = \"plane\"\nreflectivity = \"high\"\n");
   EXPECT_THAT(e, HasSubstr("scene.toml:4:1: error: unknown key 'object.0.reflectivity'"));
   EXPECT_THAT(e, HasSubstr("did you mean 'nir_reflectivity'?"));
+  // A number of no [[object]] meaning may be its material's key (materials are the renderer's
+  // to declare): the scene check finds the typo, among the object's and the material's keys.
+  e = build_error_of("format = 1\n[[object]]\nshape = \"plane\"\nreflectivity = 0.5\n");
+  EXPECT_THAT(e, StartsWith("scene.toml:4:16: error: unknown key 'object.0.reflectivity' (did you mean "
+                            "'nir_reflectivity'?)"));
+  e = build_error_of("format = 1\n[[object]]\nshape = \"plane\"\nmaterial = \"glossy\"\nroughnes = 0.5\n");
+  EXPECT_THAT(e, StartsWith("scene.toml:5:12: error: unknown key 'object.0.roughnes' (did you mean 'roughness'?)"));
   e = error_of("format = 1\n[sensr]\n[[object]]\nshape = \"plane\"\n");
   EXPECT_THAT(e, HasSubstr("unknown key 'sensr' (did you mean 'sensor'?)"));
 }
@@ -410,7 +417,8 @@ TEST(SceneDesc, LightTransportKeysAndTheirErrors) {
   ASSERT_TRUE(s.transient);
   EXPECT_EQ(s.transient->bins, 64);
   EXPECT_DOUBLE_EQ(s.transient->bin_m, 0.05);
-  EXPECT_DOUBLE_EQ(*s.objects[0].roughness, 0.4);
+  EXPECT_DOUBLE_EQ(s.objects[0].material_parameters.at("roughness"), 0.4);
+  EXPECT_DOUBLE_EQ(s.objects[0].material_parameters.at("specular"), 0.1);
 
   EXPECT_THAT(error_of("format = 1\n[sampling]\nbounces = 17\n[[object]]\nshape = \"plane\"\n"),
               StartsWith("scene.toml:3:11: error: sampling.bounces"));
@@ -433,8 +441,16 @@ TEST(SceneDesc, LightTransportKeysAndTheirErrors) {
   e = build_error_of("format = 1\n[sampling]\nrenderer = \"embre\"\n[[object]]\nshape = \"plane\"\n");
   EXPECT_THAT(e, StartsWith("scene.toml:3:12: error: sampling.renderer must be one of 'embree', got 'embre'"));
   EXPECT_THAT(e, HasSubstr("did you mean 'embree'"));
-  e = error_of("format = 1\n[[object]]\nshape = \"plane\"\nmaterial = \"glossy\"\nroughness = 0.0\n");
-  EXPECT_THAT(e, StartsWith("scene.toml:5:13: error: object.0.roughness"));
+  e = build_error_of("format = 1\n[[object]]\nshape = \"plane\"\nmaterial = \"glossy\"\nroughness = 0.0\n");
+  EXPECT_THAT(e, StartsWith("scene.toml:5:13: error: object.0.roughness must be in [0.001, 1], got 0"));
+  e = build_error_of("format = 1\n[[object]]\nshape = \"plane\"\nmaterial = \"mirror\"\nspecular = 1.5\n");
+  EXPECT_THAT(e, StartsWith("scene.toml:5:12: error: object.0.specular must be in [0, 1], got 1.5"));
+  const test::TempDir dir;
+  const std::string model = dir.write("plate.wrl",
+                                      "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet { coord Coordinate { point "
+                                      "[0 0 0, 1 0 0, 0 1 0] } coordIndex [0 1 2 -1] } }\n");
+  e = build_error_of("format = 1\n[[object]]\nfile = \"" + model + "\"\nmaterial = \"model\"\nroughness = 0.3\n");
+  EXPECT_THAT(e, HasSubstr("object 'object0': material \"model\" takes roughness from the model file"));
   e = error_of("format = 1\n[transient]\nbins = 0\n[[object]]\nshape = \"plane\"\n");
   EXPECT_THAT(e, StartsWith("scene.toml:3:8: error: transient.bins"));
   e = error_of("format = 1\n[transient]\nbin_m = 0.0\n[[object]]\nshape = \"plane\"\n");

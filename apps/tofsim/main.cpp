@@ -37,6 +37,7 @@
 #include "tof/io/meta.h"
 #include "tof/io/output.h"
 #include "tof/io/progress.h"
+#include "tof/render/material.h"
 #include "tof/scene/sensor_presets.h"
 #include "tof/sensor/plugin.h"
 #include "tof/sensor/scene_code.h"
@@ -490,6 +491,21 @@ Command add_channels(CLI::App& app) {
           }};
 }
 
+Command add_materials(CLI::App& app) {
+  auto markdown = std::make_shared<bool>(false);
+  CLI::App* materials = app.add_subcommand(
+      "materials", "list the [[object]] materials with the keys each takes, units, defaults, ranges");
+  materials->add_flag("--markdown", *markdown, "print the materials table of docs/scene-format.md");
+  return {
+      materials, [markdown] {
+        const tof::MaterialRegistry& registry = tof::MaterialRegistry::global();
+        std::fputs(
+            (*markdown ? tof::describe_materials_markdown(registry) : tof::describe_materials_text(registry)).c_str(),
+            stdout);
+        return kExitOk;
+      }};
+}
+
 struct PresetsArgs {
   bool json = false, markdown = false;
   std::vector<std::string> conformance;
@@ -620,6 +636,7 @@ int main(int argc, char** argv) {
                                          add_stages(app),
                                          add_keys(app),
                                          add_channels(app),
+                                         add_materials(app),
                                          add_presets(app),
                                          add_calibrate(app, o, no_scene_code)};
 

@@ -161,8 +161,7 @@ json object_json(const ObjectDesc& o) {
   if (o.nir_reflectivity) j["nir_reflectivity"] = *o.nir_reflectivity;
   // Materials only where a scene uses them: a scene without them keeps its meta.json bytes.
   if (o.material != "diffuse") j["material"] = o.material;
-  if (o.specular) j["specular"] = *o.specular;
-  if (o.roughness) j["roughness"] = *o.roughness;
+  for (const auto& [key, value] : o.material_parameters) j[key] = value;
   return j;
 }
 

@@ -8,6 +8,7 @@
 
 #include "tof/core/error.h"
 #include "tof/core/text.h"
+#include "tof/scene/scene_keys.h"
 
 namespace tof {
 
@@ -53,6 +54,44 @@ Eigen::Vector3f cosine_direction(const Eigen::Vector3f& n, float u0, float u1) {
   return from_local(n, r * std::cos(phi), r * std::sin(phi), std::sqrt(std::max(0.0f, 1.0f - u0)));
 }
 
+namespace {
+
+std::string range_text(const MaterialParameter& p) { return fmt::format("[{:g}, {:g}]", p.min, p.max); }
+
+// The registered materials that declare `key`, quoted, for "applies to material ...".
+std::vector<std::string> materials_with(const MaterialRegistry& registry, const std::string& key) {
+  std::vector<std::string> out;
+  for (const std::string& n : registry.names())
+    if (registry.find(n)->parameter(key)) out.push_back('"' + n + '"');
+  return out;
+}
+
+void check_parameter(const MaterialRegistry& registry, const SceneDesc& scene, size_t index, const std::string& key,
+                     double value) {
+  const ObjectDesc& o = scene.objects[index];
+  const std::string path = fmt::format("object.{}.{}", index, key);
+  const SourceLoc where = scene.loc(path);
+  const std::vector<std::string> takers = materials_with(registry, key);
+  if (o.material == kMaterialFromModel && !takers.empty())
+    throw InputError(where, fmt::format("object '{}': material \"model\" takes {} from the model file", o.name, key));
+  const MaterialInfo* info = registry.find(o.material);
+  const MaterialParameter* p = info ? info->parameter(key) : nullptr;
+  if (!p && !takers.empty())
+    throw InputError(where, fmt::format("object '{}': {} applies to material {}; this object's material is \"{}\"",
+                                        o.name, key, fmt::join(takers, " or "), o.material));
+  if (!p) {
+    // Neither an [[object]] key nor any material's: a typo of either.
+    std::vector<std::string> candidates = object_key_names();
+    if (info)
+      for (const MaterialParameter& q : info->parameters) candidates.push_back(q.key);
+    throw InputError(where, fmt::format("unknown key '{}'{}", path, did_you_mean(key, candidates)));
+  }
+  if (!(value >= p->min && value <= p->max))
+    throw InputError(where, fmt::format("{} must be in {}, got {:g}", path, range_text(*p), value));
+}
+
+}  // namespace
+
 void check_object_materials(const SceneDesc& scene) {
   const MaterialRegistry& registry = MaterialRegistry::global();
   std::vector<std::string> names = registry.names();
@@ -61,27 +100,49 @@ void check_object_materials(const SceneDesc& scene) {
     const ObjectDesc& o = scene.objects[i];
     const std::string key = fmt::format("object.{}.", i);
     const MaterialInfo* info = registry.find(o.material);
-    if (!info) {
-      if (o.material == kMaterialFromModel) continue;  // its keys were checked when read
+    if (!info && o.material != kMaterialFromModel)
       throw InputError(scene.loc(key + "material"), not_one_of(key + "material", o.material, names));
-    }
-    auto key_applies = [&](const char* name, bool given, const std::optional<double>& default_value) {
-      if (!given || default_value) return;
-      std::vector<std::string> takers;
-      for (const std::string& n : registry.names())
-        if (const MaterialInfo* m = registry.find(n); (std::string(name) == "specular" ? m->specular : m->roughness))
-          takers.push_back('"' + n + '"');
-      throw InputError(scene.loc(key + name),
-                       fmt::format("object '{}': {} applies to material {}; this object's material is \"{}\"", o.name,
-                                   name, fmt::join(takers, " or "), o.material));
-    };
-    key_applies("specular", o.specular.has_value(), info->specular);
-    key_applies("roughness", o.roughness.has_value(), info->roughness);
-    if (!info->uses_albedo && o.nir_reflectivity)
+    for (const auto& [name, value] : o.material_parameters) check_parameter(registry, scene, i, name, value);
+    if (info && !info->uses_albedo && o.nir_reflectivity)
       throw InputError(scene.loc(key + "nir_reflectivity"),
                        fmt::format("object '{}': material \"{}\" has no diffuse part; its reflectance is `specular`",
                                    o.name, o.material));
   }
+}
+
+std::string describe_materials_markdown(const MaterialRegistry& registry) {
+  std::string out =
+      "| material | what it is | key | unit | default | range | meaning |\n|---|---|---|---|---|---|---|\n";
+  for (const std::string& name : registry.names()) {
+    const MaterialInfo& m = *registry.find(name);
+    const std::string first = fmt::format("| `{}` | {} ", name, m.summary);
+    if (m.parameters.empty()) out += first + "| – | | | | takes no keys |\n";
+    for (size_t i = 0; i < m.parameters.size(); ++i) {
+      const MaterialParameter& p = m.parameters[i];
+      out += fmt::format("{}| `{}` | {} | `{:g}` | {} | {} |\n", i == 0 ? first : "| | ", p.key,
+                         p.unit.empty() ? "–" : p.unit, p.default_value, range_text(p), p.meaning);
+    }
+  }
+  out +=
+      fmt::format("| `{}` | each of the model file's materials as the file says (below) | – | | | | takes no keys |\n",
+                  kMaterialFromModel);
+  return out;
+}
+
+std::string describe_materials_text(const MaterialRegistry& registry) {
+  std::string out = "Materials ([[object]] material = NAME) and the keys each takes (docs/scene-format.md):\n";
+  for (const std::string& name : registry.names()) {
+    const MaterialInfo& m = *registry.find(name);
+    out += fmt::format("  {}: {}\n", name, m.summary);
+    for (const MaterialParameter& p : m.parameters)
+      out += fmt::format("      {} [{}] = {:g}  (in {})  {}\n", p.key, p.unit.empty() ? "-" : p.unit, p.default_value,
+                         range_text(p), p.meaning);
+  }
+  out += fmt::format(
+      "  {}: each of the model file's materials as the file says (glossy where it gives a specular "
+      "part, diffuse elsewhere); takes no keys\n",
+      kMaterialFromModel);
+  return out;
 }
 
 }  // namespace tof

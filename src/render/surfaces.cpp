@@ -19,9 +19,13 @@ SceneSurfaces::SceneSurfaces(const Scene& scene) {
     surface.material = model(from_model ? "diffuse" : desc.material);
     surface.lambertian = surface.material->lambertian();
     if (!from_model) {
-      const MaterialInfo& info = *registry.find(desc.material);
-      surface.params.specular = float(desc.specular.value_or(info.specular.value_or(0.0)));
-      surface.params.roughness = float(desc.roughness.value_or(info.roughness.value_or(1.0)));
+      // A key the material does not declare keeps these (no model reads them then).
+      surface.params.specular = 0.0f;
+      surface.params.roughness = 1.0f;
+      for (const MaterialParameter& p : registry.find(desc.material)->parameters) {
+        const auto given = desc.material_parameters.find(p.key);
+        surface.params.*p.field = float(given != desc.material_parameters.end() ? given->second : p.default_value);
+      }
     } else if (!glossy_) {
       glossy_ = model("glossy");
     }

@@ -31,22 +31,15 @@ namespace tof::scene_tables {
 namespace fs = std::filesystem;
 namespace {
 
-// The object's material and its keys. Which materials there are and which keys each takes is
-// the renderer's knowledge: check_object_materials (tof/render/material.h) checks them when the
-// scene is built. "model" (the model file's own materials) is the description's own.
+// The object's material. Which materials there are and which keys each takes is the
+// renderer's knowledge: the object's remaining numeric keys are kept as the material's
+// (material_parameters, read last) and check_object_materials (tof/render/material.h) checks
+// them against its declaration when the scene is built, as the pipeline checks a stage's.
+// "model" (the model file's own materials) is the description's own.
 void read_material(TableReader& r, ObjectDesc& o) {
   o.material = r.string("material", "diffuse");
-  if (o.material == kMaterialFromModel) {
-    for (const char* key : {"specular", "roughness"})
-      if (r.has(key))
-        throw InputError(r.loc(key),
-                         fmt::format("object '{}': material \"model\" takes {} from the model file", o.name, key));
-    if (o.shape != BuiltinShape::none)
-      throw InputError(r.loc("material"), fmt::format("object '{}': material \"model\" needs a model file", o.name));
-    return;
-  }
-  o.specular = r.optional_number("specular", Range::unit());
-  o.roughness = r.optional_number("roughness", {1e-3, 1.0, false, false});
+  if (o.material == kMaterialFromModel && o.shape != BuiltinShape::none)
+    throw InputError(r.loc("material"), fmt::format("object '{}': material \"model\" needs a model file", o.name));
 }
 
 }  // namespace
@@ -160,6 +153,7 @@ ObjectDesc read_object(TableReader& r, size_t index, const std::string& director
   check_not_replaced_by_keys(r, "position", o.keys, [](const PoseKey& k) { return k.position.has_value(); });
   check_not_replaced_by_keys(r, "orientation", o.keys, [](const PoseKey& k) { return k.orientation.has_value(); });
   check_not_replaced_by_keys(r, "scale", o.keys, [](const PoseKey& k) { return k.scale.has_value(); });
+  o.material_parameters = r.remaining_numbers();
   r.finish();
   return o;
 }

@@ -678,17 +678,8 @@ const std::vector<KeyDecl<ObjectDesc>>& object_keys() {
        .default_text = "`\"diffuse\"`",
        .range_text = "`diffuse`, `glossy`, `mirror`, `model`",
        .meaning = "reflection model: `diffuse` (Lambert), `glossy` (GGX microfacet over a diffuse base), `mirror` "
-                  "(perfect specular), or `model` (what the model file's materials say); see below"},
-      {.key = "`specular`",
-       .unit = "–",
-       .default_text = "glossy `0.04`, mirror `0.9`",
-       .range_text = "[0, 1]",
-       .meaning = "reflectance at normal incidence (Schlick's F0), 0..1; glossy and mirror only"},
-      {.key = "`roughness`",
-       .unit = "–",
-       .default_text = "`0.2`",
-       .range_text = "[0.001, 1]",
-       .meaning = "GGX alpha in [0.001, 1]; glossy only"},
+                  "(perfect specular), or `model` (what the model file's materials say); its own keys (`specular`, "
+                  "`roughness`) are in the materials table below"},
       {.key = "`interpolation`",
        .unit = "–",
        .default_text = "`\"linear\"`",
@@ -741,6 +732,17 @@ const std::vector<KeyDecl<ExposureDesc>>& exposure_keys() {
        .meaning = "integration time"},
   };
   return keys;
+}
+
+std::vector<std::string> object_key_names() {
+  std::vector<std::string> names;
+  for (const auto& k : object_keys()) {
+    std::string name;
+    for (char c : k.key)
+      if (c != '`') name += c;
+    names.push_back(name);
+  }
+  return names;
 }
 
 const std::vector<std::string>& described_tables() {

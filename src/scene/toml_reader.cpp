@@ -158,6 +158,21 @@ void TableReader::accept(const std::string& key) {
   if (std::find(known_.begin(), known_.end(), key) == known_.end()) known_.push_back(key);
 }
 
+std::map<std::string, double> TableReader::remaining_numbers() {
+  std::map<std::string, double> out;
+  for (auto&& [k, v] : table_) {
+    const std::string key(k.str());
+    if (std::find(known_.begin(), known_.end(), key) != known_.end()) continue;
+    const std::optional<double> value = number_of(v);
+    if (!value) continue;
+    require_finite(*value, loc_of(v), path(key));
+    accept(key);
+    remember(key, v);
+    out[key] = *value;
+  }
+  return out;
+}
+
 void TableReader::remember(const std::string& key, const toml::node& n) { locations_[path(key)] = loc_of(n); }
 
 const toml::node* TableReader::node(const std::string& key) {

@@ -86,6 +86,11 @@ class TableReader {
   // Declares keys that are valid but read elsewhere.
   void accept(const std::string& key);
 
+  // Every key not asked for so far whose value is a (finite) number, read with its location:
+  // keys that a registry declares and checks when the scene is built (a material's
+  // parameters), as a [[pipeline]] table's are. Other keys stay unknown to finish().
+  std::map<std::string, double> remaining_numbers();
+
   // Throws on the first key that was never asked for (with an ErrorCollector: records each).
   void finish() const;
 

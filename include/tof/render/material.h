@@ -52,13 +52,31 @@ class MaterialModel {
   virtual bool lambertian() const { return false; }
 };
 
-// What a material declares about itself; docs/scene-format.md lists these.
+// One key a material takes on an [[object]], declared like a stage's parameter: the scene
+// reader keeps an object's numeric keys of no other meaning, the build step checks each
+// against its material's declarations (name, range), the docs' material table lists them, and
+// the value (or the default) goes into the SurfaceParams member `field`. A material with a new
+// parameter is its own file plus, where no member fits, one in SurfaceParams.
+struct MaterialParameter {
+  std::string key;
+  std::string unit;  // "" for dimensionless
+  double default_value;
+  double min, max;  // inclusive range
+  std::string meaning;
+  float SurfaceParams::*field;
+};
+
+// What a material declares about itself; `tofsim materials` and docs/scene-format.md list it.
 struct MaterialInfo {
   std::string name;
   std::string summary;
-  bool uses_albedo = true;          // nir_reflectivity
-  std::optional<double> specular;   // default of `specular`; absent: the key does not apply
-  std::optional<double> roughness;  // default of `roughness`; absent: the key does not apply
+  bool uses_albedo = true;  // nir_reflectivity
+  std::vector<MaterialParameter> parameters;
+  const MaterialParameter* parameter(const std::string& key) const {
+    for (const MaterialParameter& p : parameters)
+      if (p.key == key) return &p;
+    return nullptr;
+  }
 };
 
 class MaterialRegistry {
@@ -80,9 +98,15 @@ class MaterialRegistry {
 };
 
 // The objects' materials against the registry: a registered name (or "model"), and only the
-// keys the material takes (a key it does not use would silently change nothing). The build
-// step's check (Simulator), before any model is loaded; InputError at the key.
+// keys the material declares, each in its range (a key it does not use would silently change
+// nothing). The build step's check (Simulator), before any model is loaded; InputError at the
+// key.
 void check_object_materials(const SceneDesc& scene);
+
+// The materials and their parameters: `tofsim materials`, and its Markdown for the table of
+// docs/scene-format.md.
+std::string describe_materials_text(const MaterialRegistry& registry);
+std::string describe_materials_markdown(const MaterialRegistry& registry);
 
 // Schlick's approximation of the Fresnel reflectance at incidence cosine `cos_theta`.
 inline float schlick_fresnel(float f0, float cos_theta) {

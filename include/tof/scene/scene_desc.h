@@ -218,8 +218,9 @@ struct ObjectDesc {
   // The surface's reflection model, a name in the material registry (render/material.h), and
   // its keys; absent keys take the material's defaults.
   std::string material = "diffuse";
-  std::optional<double> specular;   // reflectance at normal incidence (glossy, mirror)
-  std::optional<double> roughness;  // GGX alpha (glossy)
+  // The material's own keys as given (specular, roughness, ...: its MaterialInfo declares
+  // them): the object's numeric keys of no other meaning, checked when the scene is built.
+  std::map<std::string, double> material_parameters;
   Interpolation interpolation = Interpolation::linear;
   RotationInterpolation rotation_interpolation = RotationInterpolation::slerp;
   bool loop = false;

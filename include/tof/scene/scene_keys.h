@@ -26,6 +26,9 @@ struct KeyDoc {
 };
 std::optional<KeyDoc> describe_key(const std::string& table, const std::string& key);
 
+// The [[object]] table's own keys (not its material's), for did-you-mean.
+std::vector<std::string> object_key_names();
+
 // Whether `key` is a [sensor] key (of any kind).
 bool is_sensor_key(const std::string& key);
 // A plain [sensor] number, integer or boolean (as 0 or 1) by its key name; nothing for other

@@ -34,7 +34,8 @@ class Diffuse final : public MaterialModel {
 
 void register_diffuse(MaterialRegistry& r) {
   r.add(
-      MaterialInfo{"diffuse", "Lambertian: f_r = nir_reflectivity / pi; the default", true, std::nullopt, std::nullopt},
+      MaterialInfo{
+          .name = "diffuse", .summary = "Lambertian: f_r = nir_reflectivity / pi; the default", .parameters = {}},
       [] { return std::make_unique<Diffuse>(); });
 }
 

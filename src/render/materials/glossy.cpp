@@ -93,10 +93,13 @@ class Glossy final : public MaterialModel {
 }  // namespace
 
 void register_glossy(MaterialRegistry& r) {
-  r.add(MaterialInfo{"glossy",
-                     "GGX microfacet reflection (alpha = `roughness`, default 0.2) with Schlick's Fresnel from "
-                     "`specular` (default 0.04) over a diffuse base of nir_reflectivity",
-                     true, 0.04, 0.2},
+  r.add(MaterialInfo{.name = "glossy",
+                     .summary = "GGX microfacet reflection (alpha = `roughness`) with Schlick's Fresnel from "
+                                "`specular` over a diffuse base of nir_reflectivity",
+                     .uses_albedo = true,
+                     .parameters = {{"specular", "", 0.04, 0.0, 1.0, "reflectance at normal incidence (Schlick's F0)",
+                                     &SurfaceParams::specular},
+                                    {"roughness", "", 0.2, 1e-3, 1.0, "GGX alpha", &SurfaceParams::roughness}}},
         [] { return std::make_unique<Glossy>(); });
 }
 

@@ -35,10 +35,12 @@ class Mirror final : public MaterialModel {
 }  // namespace
 
 void register_mirror(MaterialRegistry& r) {
-  r.add(MaterialInfo{"mirror",
-                     "perfect specular reflection with Schlick's Fresnel from `specular` (reflectance at normal "
-                     "incidence, default 0.9); nir_reflectivity is unused",
-                     false, 0.9, std::nullopt},
+  r.add(MaterialInfo{.name = "mirror",
+                     .summary = "perfect specular reflection with Schlick's Fresnel from `specular`; "
+                                "nir_reflectivity is unused",
+                     .uses_albedo = false,
+                     .parameters = {{"specular", "", 0.9, 0.0, 1.0, "reflectance at normal incidence (Schlick's F0)",
+                                     &SurfaceParams::specular}}},
         [] { return std::make_unique<Mirror>(); });
 }
 
