@@ -106,7 +106,7 @@ void Simulator::add_flow(Frame& frame, FlowChannels channels) const {
 Frame Simulator::gather_taps(int frame_index, int path_pass, const std::function<bool()>& cancelled) const {
   const SamplingDesc& sampling = scene_.desc.sampling;
   Frame frame = gather_pass(frame_index, path_pass, cancelled, sampling.indirect_samples, true);
-  if (sampling.bounces > 0 && sampling.indirect_estimator == "filtered" && !pipeline_->empty()) {
+  if (sampling.bounces > 0 && sampling.indirect_estimator == IndirectEstimator::filtered && !pipeline_->empty()) {
     const IndirectFilterSettings filter = indirect_filter_for(sampling.indirect_samples);
     if (filter.sigma_px > 0) {
       // The light that comes without sampled paths (direct light, mirror image sources), which

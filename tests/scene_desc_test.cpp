@@ -463,7 +463,7 @@ TEST(SceneDesc, LensModelsTakeTheirOwnNumberOfCoefficients) {
   // OpenCV's rational model from --set, as a factory calibration gives it.
   SceneDesc s = parse(kMinimal, {parse_override("sensor.distortion=[0.6,0.05,0.0004,-0.0007,0,0.9,0.15,0]")});
   EXPECT_EQ(s.sensor.distortion.size(), 8u);
-  EXPECT_EQ(s.sensor.distortion_model, "opencv");
+  EXPECT_EQ(s.sensor.distortion_model, DistortionModel::opencv);
   EXPECT_EQ(Intrinsics::from_sensor(s.sensor).distortion_names(),
             (std::vector<std::string>{"k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6"}));
   // The fisheye: 4 numbers, or none (the ideal equidistant fisheye).
@@ -661,6 +661,9 @@ void expect_list_reads_checks_and_writes(const std::string& table, const std::ve
           } else if constexpr (std::is_same_v<Member, std::string Desc::*>) {
             good = "\"" + k.words.at(1) + "\"";
             bad = "\"no_such_word\"";
+          } else if constexpr (std::is_same_v<Member, EnumMember<Desc>>) {  // a word other than the default's
+            good = "\"" + member.words.at(member.get(defaults) == 0 ? 1 : 0) + "\"";
+            bad = "\"no_such_word\"";
           }
         },
         k.member);
@@ -676,9 +679,11 @@ void expect_list_reads_checks_and_writes(const std::string& table, const std::ve
     const SceneDesc s = parse(scene, edit);
     // The member took the value.
     std::visit(
-        [&](auto member) {
-          using Member = decltype(member);
-          if constexpr (!std::is_same_v<Member, std::monostate>) {
+        [&](const auto& member) {
+          using Member = std::decay_t<decltype(member)>;
+          if constexpr (std::is_same_v<Member, EnumMember<Desc>>) {
+            EXPECT_EQ(nlohmann::json(member.words.at(member.get(table_of(s)))), nlohmann::json::parse(good)) << key;
+          } else if constexpr (!std::is_same_v<Member, std::monostate>) {
             EXPECT_EQ(nlohmann::json(table_of(s).*member), nlohmann::json::parse(good)) << key;
           }
         },

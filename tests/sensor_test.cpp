@@ -1524,7 +1524,7 @@ TEST(Pipeline, DeclaredSensorKeysReachTheStagesFactory) {
     info.sensor_keys = std::move(keys);
     tof::StageRegistry::global().add(info, tof::StageRegistry::PixelFactory([](const tof::StageParams& p) {
                                        seen = p.sensor;
-                                       correlation = p.sensor_desc->correlation;
+                                       correlation = tof::word_of(p.sensor_desc->correlation);
                                        return std::make_unique<Nothing>();
                                      }));
   };

@@ -175,7 +175,7 @@ json sampling_json(const SamplingDesc& s) {
   if (s.bounces > 0) {  // as materials: only where used
     sampling["bounces"] = s.bounces;
     sampling["indirect_samples"] = s.indirect_samples;
-    sampling["indirect_estimator"] = s.indirect_estimator;
+    sampling["indirect_estimator"] = word_of(s.indirect_estimator);
   }
   if (s.renderer != "embree") sampling["renderer"] = s.renderer;
   return sampling;

@@ -20,7 +20,7 @@ Intrinsics Intrinsics::from_sensor(const SensorDesc& sensor) {
   k.cx = sensor.cx.value_or((sensor.width - 1) / 2.0);
   k.cy = sensor.cy.value_or((sensor.height - 1) / 2.0);
   k.distortion = sensor.distortion;
-  k.distortion_model = sensor.distortion_model == "fisheye" ? DistortionModel::fisheye : DistortionModel::opencv;
+  k.distortion_model = sensor.distortion_model;
   return k;
 }
 

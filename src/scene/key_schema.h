@@ -6,6 +6,7 @@
 // by hand; their rows here carry the docs only.
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <string>
 #include <variant>
 #include <vector>
@@ -19,6 +20,33 @@ namespace tof {
 // scenes keep their meta.json bytes), or by hand (it is written with others).
 enum class KeyMeta { always, when_not_default, by_hand };
 
+// A word key stored as an enum (scene_desc.h's EnumWords): the member as its index into the
+// enum's words, so that one KeyDecl alternative serves every enum.
+template <class Desc>
+struct EnumMember {
+  int (*get)(const Desc&) = nullptr;
+  void (*set)(Desc&, int) = nullptr;
+  std::vector<std::string> words;  // in the enum's order
+};
+template <class T>
+struct MemberOf;
+template <class D, class E>
+struct MemberOf<E D::*> {
+  using Desc = D;
+  using Type = E;
+};
+// `.member = enum_member<&SensorDesc::correlation>()`: the key's words are the enum's.
+template <auto Member>
+EnumMember<typename MemberOf<decltype(Member)>::Desc> enum_member() {
+  using Desc = typename MemberOf<decltype(Member)>::Desc;
+  using E = typename MemberOf<decltype(Member)>::Type;
+  EnumMember<Desc> m;
+  m.get = [](const Desc& d) { return int(d.*Member); };
+  m.set = [](Desc& d, int v) { d.*Member = E(v); };
+  for (const char* w : EnumWords<E>::names) m.words.push_back(w);
+  return m;
+}
+
 template <class Desc>
 struct KeyDecl {
   // The docs' row: the key (or keys read together), unit, default, accepted values, meaning.
@@ -29,7 +57,7 @@ struct KeyDecl {
   std::string meaning;
   // A plain key: the member it sets, and its check (a number's range, an integer's bounds, a
   // word's choices). monostate: read and written by hand.
-  std::variant<std::monostate, double Desc::*, int Desc::*, bool Desc::*, std::string Desc::*> member;
+  std::variant<std::monostate, double Desc::*, int Desc::*, bool Desc::*, std::string Desc::*, EnumMember<Desc>> member;
   Range range;
   int integer_min = 0, integer_max = 0;
   std::vector<std::string> words;
@@ -71,6 +99,10 @@ void read_plain_keys(TableReader& r, Desc& desc, const std::vector<KeyDecl<Desc>
             desc.*member = r.boolean(name, desc.*member);
           else if constexpr (std::is_same_v<Member, std::string Desc::*>)
             desc.*member = r.string(name, desc.*member, k.words);
+          else if constexpr (std::is_same_v<Member, EnumMember<Desc>>) {
+            const std::string word = r.string(name, member.words[size_t(member.get(desc))], member.words);
+            member.set(desc, int(std::find(member.words.begin(), member.words.end(), word) - member.words.begin()));
+          }
         },
         k.member);
   }
@@ -84,9 +116,14 @@ void write_plain_keys(const Desc& desc, nlohmann::json& out, const std::vector<K
     if (k.meta == KeyMeta::by_hand) continue;
     const std::string name = k.name();
     std::visit(
-        [&](auto member) {
-          if constexpr (!std::is_same_v<decltype(member), std::monostate>)
+        [&](const auto& member) {
+          using Member = std::decay_t<decltype(member)>;
+          if constexpr (std::is_same_v<Member, EnumMember<Desc>>) {
+            if (k.meta == KeyMeta::always || member.get(desc) != member.get(defaults))
+              out[name] = member.words[size_t(member.get(desc))];
+          } else if constexpr (!std::is_same_v<Member, std::monostate>) {
             if (k.meta == KeyMeta::always || desc.*member != defaults.*member) out[name] = desc.*member;
+          }
         },
         k.member);
   }

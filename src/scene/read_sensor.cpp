@@ -44,7 +44,7 @@ const std::vector<std::string> kOpticsKeys = {"fov_deg", "fx", "fy", "focal_leng
 // OpenCV's 5 (Brown-Conrady) or 8 (rational), or the fisheye's 4. An ungiven, all-zero list
 // takes the model's own count, so `distortion_model = "fisheye"` alone is an ideal fisheye.
 void read_distortion(TableReader& r, SensorDesc& s) {
-  const bool fisheye = s.distortion_model == "fisheye";
+  const bool fisheye = s.distortion_model == DistortionModel::fisheye;
   if (r.has("distortion")) {
     s.distortion = read_finite_list(r, "distortion");
   } else if (std::all_of(s.distortion.begin(), s.distortion.end(), [](double k) { return k == 0; })) {
@@ -96,7 +96,7 @@ void read_sensor_keys(TableReader& r, SensorDesc& s) {
   if (r.has("modulation_frequencies_hz"))
     s.modulation_frequencies_hz = read_frequency_list(r, "modulation_frequencies_hz");
   if (const toml::array* table = r.optional_array("correlation_table")) {
-    if (s.correlation != "table")
+    if (s.correlation != CorrelationFunction::table)
       throw InputError(r.loc("correlation_table"), "sensor.correlation_table needs correlation = \"table\"");
     if (table->size() < 3 || table->size() > 65536)
       throw InputError(r.loc("correlation_table"),
@@ -111,11 +111,11 @@ void read_sensor_keys(TableReader& r, SensorDesc& s) {
     }
     const auto [lo, hi] = std::minmax_element(s.correlation_table.begin(), s.correlation_table.end());
     if (!(*hi > *lo)) throw InputError(r.loc("correlation_table"), "sensor.correlation_table must not be constant");
-  } else if (s.correlation == "table" && s.correlation_table.empty()) {
+  } else if (s.correlation == CorrelationFunction::table && s.correlation_table.empty()) {
     throw InputError(r.loc("correlation"), "correlation = \"table\" needs sensor.correlation_table");
   }
   if (r.has("correlation_harmonics")) {
-    if (s.correlation != "harmonics")
+    if (s.correlation != CorrelationFunction::harmonics)
       throw InputError(r.loc("correlation_harmonics"),
                        "sensor.correlation_harmonics needs correlation = \"harmonics\"");
     s.correlation_harmonics = read_finite_list(r, "correlation_harmonics");
@@ -125,17 +125,17 @@ void read_sensor_keys(TableReader& r, SensorDesc& s) {
           fmt::format("sensor.correlation_harmonics needs 1 to 1024 values, got {}", s.correlation_harmonics.size()));
     if (std::all_of(s.correlation_harmonics.begin(), s.correlation_harmonics.end(), [](double h) { return h == 0; }))
       throw InputError(r.loc("correlation_harmonics"), "sensor.correlation_harmonics must not all be 0");
-  } else if (s.correlation == "harmonics" && s.correlation_harmonics.empty()) {
+  } else if (s.correlation == CorrelationFunction::harmonics && s.correlation_harmonics.empty()) {
     throw InputError(r.loc("correlation"), "correlation = \"harmonics\" needs sensor.correlation_harmonics");
   }
   for (const char* key : {"light_duty_cycle", "light_rise_time_s", "light_fall_time_s"})
-    if (r.has(key) && s.correlation != "square")
+    if (r.has(key) && s.correlation != CorrelationFunction::square)
       throw InputError(r.loc(key),
                        fmt::format("sensor.{} shapes square-wave light: it needs correlation = \"square\"", key));
   // An ideal square gate reaches C_d = 2/pi against sine light and full contrast against square
   // light (C_d pi/2 at the correlation's peak, docs/physics.md): a larger C_d would drive tap B
   // negative.
-  if (s.correlation == "square" && s.demodulation_contrast > 2 / M_PI + 1e-9)
+  if (s.correlation == CorrelationFunction::square && s.demodulation_contrast > 2 / M_PI + 1e-9)
     throw InputError(r.loc(r.has("demodulation_contrast") ? "demodulation_contrast" : "correlation"),
                      fmt::format("sensor.demodulation_contrast {:g} with correlation = \"square\" is more than an "
                                  "ideal square gate (2/pi = 0.6366): square light would reach a contrast of {:.3g}",

@@ -64,8 +64,7 @@ const std::vector<KeyDecl<SensorDesc>>& sensor_keys() {
        .meaning = "the lens model `distortion` belongs to: `opencv` (cv::projectPoints: Brown-Conrady or rational by "
                   "the number of coefficients) or `fisheye` (cv::fisheye, Kannala-Brandt; fields of view below 180 "
                   "degrees)",
-       .member = &SensorDesc::distortion_model,
-       .words = {"opencv", "fisheye"},
+       .member = enum_member<&SensorDesc::distortion_model>(),
        .meta = KeyMeta::always},
       {.key = "`modulation_frequency_hz`",
        .unit = "Hz",
@@ -122,8 +121,7 @@ const std::vector<KeyDecl<SensorDesc>>& sensor_keys() {
                   "triangle (8/pi^2) sum cos(n x)/n^2 (wiggle +-8.5 cm at 20 MHz); `triangle` triangle-wave light and "
                   "square gating, the parabola (32/pi^3) sum (-1)^((n-1)/2) cos(n x)/n^3 (wiggle +-5.4 cm); `table` a "
                   "measured one, `correlation_table`; `harmonics` its Fourier coefficients, `correlation_harmonics`",
-       .member = &SensorDesc::correlation,
-       .words = {"sinusoidal", "square", "triangle", "table", "harmonics"},
+       .member = enum_member<&SensorDesc::correlation>(),
        .meta = KeyMeta::always},
       {.key = "`correlation_table`",
        .unit = "–",
@@ -398,8 +396,7 @@ const std::vector<KeyDecl<SamplingDesc>>& sampling_keys() {
                   "the path tracer has 40 mm, tending to `path_traced` as paths grow; `path_traced` takes the path "
                   "tracer's estimate as it is (unbiased, the reference) (docs/physics.md, \"Multipath at dataset "
                   "scale\")",
-       .member = &SamplingDesc::indirect_estimator,
-       .words = {"path_traced", "filtered"},
+       .member = enum_member<&SamplingDesc::indirect_estimator>(),
        .meta = KeyMeta::by_hand},
       {.key = "`renderer`",
        .unit = "–",
@@ -433,8 +430,7 @@ const std::vector<KeyDecl<SequenceDesc>>& sequence_keys() {
        .meaning = "what `start_time_s + k / frame_rate_hz` is for frame k: the start of its first exposure "
                   "(`start`), or its `gt_time_s`, the middle of its acquisition (`ground_truth`: the ground truth "
                   "then shows an animation's frame k exactly, docs/blender.md)",
-       .member = &SequenceDesc::time_origin,
-       .words = {"start", "ground_truth"}},
+       .member = enum_member<&SequenceDesc::time_origin>()},
   };
   return keys;
 }

@@ -45,7 +45,7 @@ FrameTiming frame_timing(const SceneDesc& scene, int frame_index, uint64_t seed)
   }
   const Exposure& last = f.exposures.back();
   f.gt_time_s = 0.5 * (f.exposures.front().start_time_s + last.start_time_s + last.duration_s);
-  if (scene.sequence.time_origin == "ground_truth") {
+  if (scene.sequence.time_origin == TimeOrigin::ground_truth) {
     // The same schedule, earlier by the ground truth's offset into it (the same for every
     // frame), so that gt_time_s is the frame's nominal time.
     const double nominal_s = scene.sequence.start_time_s + frame_index / sensor.frame_rate_hz;

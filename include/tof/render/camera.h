@@ -12,8 +12,6 @@
 
 namespace tof {
 
-enum class DistortionModel { opencv, fisheye };
-
 struct Intrinsics {
   int width = 0;
   int height = 0;

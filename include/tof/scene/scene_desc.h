@@ -26,16 +26,54 @@ struct AxisAngle {
   double angle_deg = 0.0;
 };
 
+// The scene's words that name one of a few choices, as enums: each enum's words, in its
+// order, are EnumWords<E>::names (the reader reads them, meta.json writes them, `tofsim keys`
+// lists them), so no code compares a key's value as a string.
+template <class E>
+struct EnumWords;
+template <class E>
+const char* word_of(E value) {
+  return EnumWords<E>::names[size_t(value)];
+}
+
+// sensor.distortion_model: OpenCV's lens models.
+enum class DistortionModel { opencv, fisheye };
+template <>
+struct EnumWords<DistortionModel> {
+  static constexpr std::array<const char*, 2> names = {"opencv", "fisheye"};
+};
+
+// sensor.correlation: the pixel's correlation function (docs/physics.md).
+enum class CorrelationFunction { sinusoidal, square, triangle, table, harmonics };
+template <>
+struct EnumWords<CorrelationFunction> {
+  static constexpr std::array<const char*, 5> names = {"sinusoidal", "square", "triangle", "table", "harmonics"};
+};
+
+// sampling.indirect_estimator.
+enum class IndirectEstimator { path_traced, filtered };
+template <>
+struct EnumWords<IndirectEstimator> {
+  static constexpr std::array<const char*, 2> names = {"path_traced", "filtered"};
+};
+
+// sequence.time_origin.
+enum class TimeOrigin { start, ground_truth };
+template <>
+struct EnumWords<TimeOrigin> {
+  static constexpr std::array<const char*, 2> names = {"start", "ground_truth"};
+};
+
 struct SensorDesc {
   std::string preset;  // `preset = "NAME"` (sensor_presets.h): the values it started from; empty: none
   int width = 176;
   int height = 144;
   double fov_deg = 60.0;  // used when fx/fy are absent
   std::optional<double> fx, fy, cx, cy;
-  // OpenCV's lens models (docs/scene-format.md): "opencv" with 5 coefficients (k1 k2 p1 p2 k3,
-  // Brown-Conrady) or 8 (k1 k2 p1 p2 k3 k4 k5 k6, the rational model); "fisheye" with 4
+  // OpenCV's lens models (docs/scene-format.md): opencv with 5 coefficients (k1 k2 p1 p2 k3,
+  // Brown-Conrady) or 8 (k1 k2 p1 p2 k3 k4 k5 k6, the rational model); fisheye with 4
   // (Kannala-Brandt k1 k2 k3 k4).
-  std::string distortion_model = "opencv";
+  DistortionModel distortion_model = DistortionModel::opencv;
   std::vector<double> distortion{0, 0, 0, 0, 0};
   double modulation_frequency_hz = 20e6;
   // Several frequencies, `phases` images each, back to back (read as [[exposure]] tables, which
@@ -45,7 +83,7 @@ struct SensorDesc {
   double frame_rate_hz = 30.0;
   double exposure_time_s = 1e-3;
   double readout_time_s = 0.0;
-  std::string correlation = "sinusoidal";
+  CorrelationFunction correlation = CorrelationFunction::sinusoidal;
   // correlation = "table": the correlation function at n equidistant phases over one period,
   // from phase 0 (interpolated periodically; zero mean and peak 1 after normalising).
   std::vector<double> correlation_table;
@@ -106,9 +144,9 @@ struct SamplingDesc {
   // surface a pixel sees (0: direct light only), and paths traced from each camera-ray hit.
   int bounces = 0;
   int indirect_samples = 16;
-  // How the indirect light is estimated (docs/physics.md): "filtered", the path tracer's
-  // sampled part smoothed over each surface; "path_traced", the path tracer's estimate as it is.
-  std::string indirect_estimator = "filtered";
+  // How the indirect light is estimated (docs/physics.md): filtered, the path tracer's sampled
+  // part smoothed over each surface; path_traced, the path tracer's estimate as it is.
+  IndirectEstimator indirect_estimator = IndirectEstimator::filtered;
   std::string renderer = "embree";  // a name in the renderer registry
 };
 
@@ -130,10 +168,10 @@ struct ExposureDesc {
 struct SequenceDesc {
   int frames = 1;
   double start_time_s = 0.0;
-  // What start_time_s is: "start", the start of frame 0's acquisition; "ground_truth", frame
-  // 0's gt_time_s (the middle of its acquisition), so that frame k's ground truth is at
+  // What start_time_s is: start, the start of frame 0's acquisition; ground_truth, frame 0's
+  // gt_time_s (the middle of its acquisition), so that frame k's ground truth is at
   // start_time_s + k / frame_rate_hz, as an animation's frame k is.
-  std::string time_origin = "start";
+  TimeOrigin time_origin = TimeOrigin::start;
 };
 
 // One keyframe; what it leaves out comes from the owner's static value.

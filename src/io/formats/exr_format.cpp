@@ -146,8 +146,7 @@ class Exr final : public OutputFormat {
       header.insert("tofsim.cx", Imf::DoubleAttribute(k.cx));
       header.insert("tofsim.cy", Imf::DoubleAttribute(k.cy));
       const std::vector<std::string> names = k.distortion_names();
-      header.insert("tofsim.distortionModel",
-                    Imf::StringAttribute(k.distortion_model == DistortionModel::fisheye ? "fisheye" : "opencv"));
+      header.insert("tofsim.distortionModel", Imf::StringAttribute(word_of(k.distortion_model)));
       for (size_t i = 0; i < names.size(); ++i)
         header.insert("tofsim." + names[i], Imf::DoubleAttribute(k.distortion[i]));
       header.insert("tofsim.units",

@@ -151,9 +151,10 @@ bool shaped_light(const SensorDesc& s) {
 enum class Model { sinusoidal, square, triangle, table };
 
 Model model_named(const SensorDesc& s) {
-  if (s.correlation == "square") return shaped_light(s) ? Model::table : Model::square;
-  if (s.correlation == "triangle") return Model::triangle;
-  if (s.correlation == "table" || s.correlation == "harmonics") return Model::table;
+  if (s.correlation == CorrelationFunction::square) return shaped_light(s) ? Model::table : Model::square;
+  if (s.correlation == CorrelationFunction::triangle) return Model::triangle;
+  if (s.correlation == CorrelationFunction::table || s.correlation == CorrelationFunction::harmonics)
+    return Model::table;
   return Model::sinusoidal;
 }
 
@@ -171,7 +172,7 @@ double waveform_gain(const SensorDesc& s, Model model) {
     case Model::triangle:
       return M_PI / 4;  // (16/pi^3) / (2/pi) / (32/pi^3)
     case Model::table:
-      return s.correlation == "square" ? M_PI / 2 : 1.0;  // shaped square-wave light
+      return s.correlation == CorrelationFunction::square ? M_PI / 2 : 1.0;  // shaped square-wave light
     case Model::sinusoidal:
       break;
   }
@@ -259,7 +260,7 @@ class Correlation final : public SampleStage {
       : sensor_(sensor),
         model_(model_named(sensor)),
         waveform_gain_(waveform_gain(sensor, model_)),
-        tables_per_frequency_(sensor.correlation == "square" &&
+        tables_per_frequency_(sensor.correlation == CorrelationFunction::square &&
                               (sensor.light_rise_time_s > 0 || sensor.light_fall_time_s > 0)) {}
   void run(const StageContext& ctx, int exposure, const SampleBuffer& b, SampleValues& values, TapSums& taps,
            float time_weight) const override {
@@ -334,9 +335,10 @@ class Correlation final : public SampleStage {
     std::lock_guard<std::mutex> lock(tables_mutex_);
     for (const auto& [f, t] : tables_)
       if (f == key) return t.get();
-    std::unique_ptr<CorrelationTable> t = s.correlation == "table"       ? measured_correlation(s.correlation_table)
-                                          : s.correlation == "harmonics" ? harmonic_correlation(s.correlation_harmonics)
-                                                                         : shaped_square_correlation(s, frequency_hz);
+    std::unique_ptr<CorrelationTable> t =
+        s.correlation == CorrelationFunction::table       ? measured_correlation(s.correlation_table)
+        : s.correlation == CorrelationFunction::harmonics ? harmonic_correlation(s.correlation_harmonics)
+                                                          : shaped_square_correlation(s, frequency_hz);
     tables_.emplace_back(key, std::move(t));
     return tables_.back().second.get();
   }
