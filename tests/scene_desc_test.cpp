@@ -542,8 +542,12 @@ TEST(SceneDesc, PresetsStartTheSensorAndSceneKeysOverrideThem) {
 
   // One frequency in the scene replaces the preset's several; [[exposure]] tables replace its schedule.
   SceneDesc single = parse("format = 1\n[sensor]\npreset = \"kinect_v2\"\nmodulation_frequency_hz = 30e6\n" + object);
-  EXPECT_TRUE(single.exposures.empty());
+  EXPECT_EQ(single.schedule_source, ScheduleSource::phases);
   EXPECT_EQ(single.sensor.phases, 3);
+  ASSERT_EQ(single.exposures.size(), 3u);  // the sensor's own schedule, made explicit
+  EXPECT_EQ(single.modulation_frequencies_hz(), std::vector<double>{30e6});
+  EXPECT_DOUBLE_EQ(single.exposures[2].phase_offset_rad, 2.0 * M_PI * 2 / 3);
+  EXPECT_DOUBLE_EQ(single.exposures[1].start_s, single.sensor.exposure_time_s + single.sensor.readout_time_s);
   SceneDesc own =
       parse("format = 1\n[sensor]\npreset = \"kinect_v2\"\n" + object +
             "[[exposure]]\nmodulation_frequency_hz = 50e6\n[[exposure]]\nphase_offset_deg = 90.0\nstart_s = 0.002\n");

@@ -89,7 +89,7 @@ class Simulator {
 
   // "DN" when the pipeline digitises (an adc stage), else "electrons".
   std::string phase_unit() const;
-  // Phase images per frame: the [[exposure]] list, or sensor.phases.
+  // Phase images per frame: the explicit schedule's (SceneDesc::exposures).
   int phase_images() const;
   // Every channel a rendered frame holds: the ground truth and what the pipeline writes.
   std::vector<std::string> available_channels() const;

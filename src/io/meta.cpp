@@ -195,12 +195,13 @@ json scene_to_json(const SceneDesc& d) {
     pipeline.push_back(j);
   }
   const json sensor = sensor_json(d.sensor), camera = camera_json(d.camera), sampling = sampling_json(d.sampling);
-  json exposures = json::array();
-  for (const auto& e : d.exposures)
-    exposures.push_back({{"modulation_frequency_hz", e.modulation_frequency_hz},
-                         {"phase_offset_deg", e.phase_offset_deg},
-                         {"start_s", e.start_s},
-                         {"duration_s", e.duration_s}});
+  json exposures = json::array();  // a schedule the scene gave (the sensor's own is its keys)
+  if (d.schedule_source != ScheduleSource::phases)
+    for (const auto& e : d.exposures)
+      exposures.push_back({{"modulation_frequency_hz", e.modulation_frequency_hz},
+                           {"phase_offset_deg", e.phase_offset_deg},
+                           {"start_s", e.start_s},
+                           {"duration_s", e.duration_s}});
   json sequence = json::object();
   write_plain_sequence_keys(d.sequence, sequence);
   json parameters = json::object();
@@ -355,7 +356,7 @@ json make_meta(const SceneDesc& scene, const Intrinsics& k, const RunInfo& run, 
                {"channels", channels},
                {"run", identity},
                {"scene", scene_to_json(scene)}};
-  if (!scene.exposures.empty()) {
+  if (scene.schedule_source != ScheduleSource::phases) {
     // What the schedule really is: its phase images, and its frequencies in order.
     meta["phases"] = scene.exposures.size();
     meta["modulation_frequency_hz"] = scene.exposures[0].modulation_frequency_hz;

@@ -307,6 +307,7 @@ std::vector<ExposureDesc> frequency_schedule(const SensorDesc& s) {
       ExposureDesc e;
       e.modulation_frequency_hz = f;
       e.phase_offset_deg = 360.0 * i / s.phases;
+      e.phase_offset_rad = e.phase_offset_deg * M_PI / 180.0;
       e.start_s = double(out.size()) * (s.exposure_time_s + s.readout_time_s);
       e.duration_s = s.exposure_time_s;
       out.push_back(e);
@@ -314,9 +315,26 @@ std::vector<ExposureDesc> frequency_schedule(const SensorDesc& s) {
   return out;
 }
 
-// The [[exposure]] tables (each within the frame period, in order), else the schedule of
-// sensor.modulation_frequencies_hz; and which [sensor] keys the schedule makes moot (meta.json
-// and the viewer say so).
+// The sensor's own schedule: `phases` images of modulation_frequency_hz, offsets 2 pi i /
+// phases, one after the other (each exposure_time_s, then readout_time_s).
+std::vector<ExposureDesc> phase_schedule(const SensorDesc& s) {
+  std::vector<ExposureDesc> out;
+  for (int i = 0; i < s.phases; ++i) {
+    ExposureDesc e;
+    e.modulation_frequency_hz = s.modulation_frequency_hz;
+    e.phase_offset_deg = 360.0 * i / s.phases;
+    e.phase_offset_rad = 2.0 * M_PI * i / s.phases;
+    e.start_s = i * (s.exposure_time_s + s.readout_time_s);
+    e.duration_s = s.exposure_time_s;
+    out.push_back(e);
+  }
+  return out;
+}
+
+// The frame's schedule, always explicit: the [[exposure]] tables (each within the frame
+// period, in order), else the schedule of sensor.modulation_frequencies_hz, else the sensor's
+// `phases` images; and which [sensor] keys a schedule of its own makes moot (meta.json and the
+// viewer say so).
 void read_exposure_tables(TableReader& r, SceneDesc& scene) {
   bool frequency_defaulted = false, duration_defaulted = false;  // some [[exposure]] takes the sensor's
   for_each_table(r, "exposure", [&](const toml::table& t, size_t i) {
@@ -327,6 +345,7 @@ void read_exposure_tables(TableReader& r, SceneDesc& scene) {
     e.modulation_frequency_hz =
         er.number("modulation_frequency_hz", scene.sensor.modulation_frequency_hz, Range{1e3, 1e11, false, false});
     e.phase_offset_deg = er.number("phase_offset_deg", 0.0);
+    e.phase_offset_rad = e.phase_offset_deg * M_PI / 180.0;
     e.start_s = er.number("start_s", 0.0, Range::non_negative());
     e.duration_s = er.number("duration_s", scene.sensor.exposure_time_s, Range::positive());
     er.finish();
@@ -346,13 +365,18 @@ void read_exposure_tables(TableReader& r, SceneDesc& scene) {
     }
     scene.exposures.push_back(e);
   });
+  if (!scene.exposures.empty()) scene.schedule_source = ScheduleSource::exposure_tables;
   if (!scene.sensor.modulation_frequencies_hz.empty()) {
     if (!scene.exposures.empty() && scene.locations.count("sensor.modulation_frequencies_hz"))
       throw InputError(scene.loc("sensor.modulation_frequencies_hz"),
                        "give either sensor.modulation_frequencies_hz or [[exposure]] tables, not both");
-    if (scene.exposures.empty()) scene.exposures = frequency_schedule(scene.sensor);
+    if (scene.exposures.empty()) {
+      scene.exposures = frequency_schedule(scene.sensor);
+      scene.schedule_source = ScheduleSource::frequency_list;
+    }
   }
-  if (!scene.exposures.empty()) {
+  if (scene.exposures.empty()) scene.exposures = phase_schedule(scene.sensor);  // ScheduleSource::phases
+  if (scene.schedule_source != ScheduleSource::phases) {
     if (!scene.sensor.modulation_frequencies_hz.empty()) {
       scene.unused_by_schedule = {"sensor.modulation_frequency_hz"};
     } else {

@@ -41,7 +41,6 @@ std::vector<double> SceneDesc::modulation_frequencies_hz() const {
   for (const auto& e : exposures)
     if (std::find(frequencies.begin(), frequencies.end(), e.modulation_frequency_hz) == frequencies.end())
       frequencies.push_back(e.modulation_frequency_hz);
-  if (frequencies.empty()) frequencies.push_back(sensor.modulation_frequency_hz);
   return frequencies;
 }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <stdexcept>
 
 #include "tof/core/constants.h"
 #include "tof/core/random.h"
@@ -14,24 +15,16 @@ FrameTiming frame_timing(const SceneDesc& scene, int frame_index, uint64_t seed)
   FrameTiming f;
   f.index = frame_index;
   f.start_time_s = scene.sequence.start_time_s + frame_index / sensor.frame_rate_hz;
-  if (scene.exposures.empty()) {
-    for (int i = 0; i < sensor.phases; ++i) {
-      Exposure e;
-      e.modulation_frequency_hz = sensor.modulation_frequency_hz;
-      e.phase_offset_rad = 2.0 * M_PI * i / sensor.phases;
-      e.start_time_s = f.start_time_s + i * (sensor.exposure_time_s + sensor.readout_time_s);
-      e.duration_s = sensor.exposure_time_s;
-      f.exposures.push_back(e);
-    }
-  } else {
-    for (const ExposureDesc& d : scene.exposures) {
-      Exposure e;
-      e.modulation_frequency_hz = d.modulation_frequency_hz;
-      e.phase_offset_rad = d.phase_offset_deg * M_PI / 180.0;
-      e.start_time_s = f.start_time_s + d.start_s;
-      e.duration_s = d.duration_s;
-      f.exposures.push_back(e);
-    }
+  // The description's schedule is explicit (the reader made it from [sensor] where the scene
+  // gave none).
+  if (scene.exposures.empty()) throw std::logic_error("frame_timing: a scene description without its schedule");
+  for (const ExposureDesc& d : scene.exposures) {
+    Exposure e;
+    e.modulation_frequency_hz = d.modulation_frequency_hz;
+    e.phase_offset_rad = d.phase_offset_rad;
+    e.start_time_s = f.start_time_s + d.start_s;
+    e.duration_s = d.duration_s;
+    f.exposures.push_back(e);
   }
   const int samples = scene.sampling.temporal;
   for (size_t i = 0; i < f.exposures.size(); ++i) {

@@ -157,13 +157,19 @@ struct TransientDesc {
   double start_m = 0.0;  // path length at the lower edge of bin 0
 };
 
-// One exposure of an explicit schedule (`[[exposure]]`), relative to the frame start.
+// One exposure (phase image) of the frame's schedule, relative to the frame start: an
+// `[[exposure]]` table, or one the reader made from [sensor] (ScheduleSource).
 struct ExposureDesc {
   double modulation_frequency_hz = 0;
   double phase_offset_deg = 0;
+  double phase_offset_rad = 0;  // as the timer unit uses it: 2 pi i / phases exactly for the sensor's own
   double start_s = 0;
   double duration_s = 0;
 };
+
+// Where the schedule came from: the sensor's `phases` equally spaced images of one frequency,
+// its modulation_frequencies_hz list, or [[exposure]] tables.
+enum class ScheduleSource { phases, frequency_list, exposure_tables };
 
 struct SequenceDesc {
   int frames = 1;
@@ -311,9 +317,12 @@ struct SceneDesc {
   CameraDesc camera;
   std::vector<LightDesc> lights;  // never empty after parsing: defaults to one at the camera
   std::vector<ObjectDesc> objects;
-  std::vector<ExposureDesc> exposures;  // empty: the sensor's `phases` equally spaced images
-  // With a schedule (exposures not empty): the [sensor] keys it makes moot, e.g.
-  // "sensor.phases" under [[exposure]] tables.
+  // The frame's schedule, always explicit after reading: every phase image with its frequency,
+  // offset, start and duration, whatever the scene wrote it as (schedule_source).
+  std::vector<ExposureDesc> exposures;
+  ScheduleSource schedule_source = ScheduleSource::phases;
+  // With a schedule of its own (not ScheduleSource::phases): the [sensor] keys it makes moot,
+  // e.g. "sensor.phases" under [[exposure]] tables.
   std::vector<std::string> unused_by_schedule;
   std::optional<TransientDesc> transient;  // absent: no transient channel
   std::vector<StageDesc> pipeline;
@@ -324,11 +333,9 @@ struct SceneDesc {
 
   // Location of a dotted key, or the scene file itself when the key was defaulted.
   SourceLoc loc(const std::string& dotted_key) const;
-  // Phase images per frame: the [[exposure]] tables (or the frequency list's schedule), else
-  // sensor.phases.
-  int phase_images() const { return exposures.empty() ? sensor.phases : int(exposures.size()); }
-  // The distinct modulation frequencies of the schedule in the order they are first used;
-  // sensor.modulation_frequency_hz alone without a schedule.
+  // Phase images per frame: the schedule's.
+  int phase_images() const { return int(exposures.size()); }
+  // The distinct modulation frequencies of the schedule in the order they are first used.
   std::vector<double> modulation_frequencies_hz() const;
 };
 

@@ -348,7 +348,7 @@ void register_demodulation(StageRegistry& r) {
        channel::depth.name, channel::valid.name, channel::distance_sigma.name},
       .example = "[[pipeline]]\nstage = \"demodulation\"\nmin_amplitude_e = 20.0"};
   info.check = [](const SceneDesc& scene, const SourceLoc&) {
-    if (scene.exposures.empty()) return;  // the sensor's `phases` images of one frequency
+    if (scene.schedule_source == ScheduleSource::phases) return;  // `phases` (>= 3) images of one frequency
     std::map<double, int> per_frequency;
     for (const auto& e : scene.exposures) ++per_frequency[e.modulation_frequency_hz];
     std::vector<double> frequencies;
