@@ -197,11 +197,11 @@ json scene_to_json(const SceneDesc& d) {
   const json sensor = sensor_json(d.sensor), camera = camera_json(d.camera), sampling = sampling_json(d.sampling);
   json exposures = json::array();  // a schedule the scene gave (the sensor's own is its keys)
   if (d.schedule_source != ScheduleSource::phases)
-    for (const auto& e : d.exposures)
-      exposures.push_back({{"modulation_frequency_hz", e.modulation_frequency_hz},
-                           {"phase_offset_deg", e.phase_offset_deg},
-                           {"start_s", e.start_s},
-                           {"duration_s", e.duration_s}});
+    for (const auto& e : d.exposures) {
+      json entry = json::object();
+      write_plain_exposure_keys(e, entry);
+      exposures.push_back(entry);
+    }
   json sequence = json::object();
   write_plain_sequence_keys(d.sequence, sequence);
   json parameters = json::object();

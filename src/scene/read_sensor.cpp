@@ -341,13 +341,11 @@ void read_exposure_tables(TableReader& r, SceneDesc& scene) {
     TableReader er(t, fmt::format("exposure.{}", i), loc_of(t), scene.locations);
     frequency_defaulted |= !er.has("modulation_frequency_hz");
     duration_defaulted |= !er.has("duration_s");
-    ExposureDesc e;
-    e.modulation_frequency_hz =
-        er.number("modulation_frequency_hz", scene.sensor.modulation_frequency_hz, Range{1e3, 1e11, false, false});
-    e.phase_offset_deg = er.number("phase_offset_deg", 0.0);
+    ExposureDesc e;  // what a table leaves out is the sensor's
+    e.modulation_frequency_hz = scene.sensor.modulation_frequency_hz;
+    e.duration_s = scene.sensor.exposure_time_s;
+    read_plain_keys(er, e, exposure_keys());
     e.phase_offset_rad = e.phase_offset_deg * M_PI / 180.0;
-    e.start_s = er.number("start_s", 0.0, Range::non_negative());
-    e.duration_s = er.number("duration_s", scene.sensor.exposure_time_s, Range::positive());
     er.finish();
     const double period = 1.0 / scene.sensor.frame_rate_hz;
     if (e.start_s + e.duration_s > period * (1 + 1e-12))

@@ -709,23 +709,30 @@ const std::vector<KeyDecl<ExposureDesc>>& exposure_keys() {
       {.key = "`modulation_frequency_hz`",
        .unit = "Hz",
        .default_text = "`sensor.modulation_frequency_hz`",
-       .range_text = "> 0",
-       .meaning = "modulation of this exposure"},
+       .range_text = "[1e3, 1e11]",
+       .meaning = "modulation of this exposure",
+       .member = &ExposureDesc::modulation_frequency_hz,
+       .range = Range{1e3, 1e11, false, false}},
       {.key = "`phase_offset_deg`",
        .unit = "degree",
        .default_text = "`0.0`",
        .range_text = "finite",
-       .meaning = "reference phase offset tau"},
+       .meaning = "reference phase offset tau",
+       .member = &ExposureDesc::phase_offset_deg},
       {.key = "`start_s`",
        .unit = "s",
        .default_text = "`0.0`",
        .range_text = ">= 0",
-       .meaning = "start after the frame's start"},
+       .meaning = "start after the frame's start",
+       .member = &ExposureDesc::start_s,
+       .range = Range::non_negative()},
       {.key = "`duration_s`",
        .unit = "s",
        .default_text = "`sensor.exposure_time_s`",
        .range_text = "> 0",
-       .meaning = "integration time"},
+       .meaning = "integration time",
+       .member = &ExposureDesc::duration_s,
+       .range = Range::positive()},
   };
   return keys;
 }
@@ -845,6 +852,9 @@ void write_plain_sequence_keys(const SequenceDesc& s, nlohmann::json& out) {
 }
 void write_plain_transient_keys(const TransientDesc& t, nlohmann::json& out) {
   write_plain_keys(t, out, transient_keys());
+}
+void write_plain_exposure_keys(const ExposureDesc& e, nlohmann::json& out) {
+  write_plain_keys(e, out, exposure_keys());
 }
 
 }  // namespace tof

@@ -40,5 +40,6 @@ void write_plain_sensor_keys(const SensorDesc& s, nlohmann::json& out);
 void write_plain_sampling_keys(const SamplingDesc& s, nlohmann::json& out);
 void write_plain_sequence_keys(const SequenceDesc& s, nlohmann::json& out);
 void write_plain_transient_keys(const TransientDesc& t, nlohmann::json& out);
+void write_plain_exposure_keys(const ExposureDesc& e, nlohmann::json& out);
 
 }  // namespace tof
