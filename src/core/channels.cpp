@@ -44,6 +44,42 @@ ChannelInfo phase_channel(int index) {
           fmt::format("raw phase image {}: the pixel's tap difference A - B", index)};
 }
 
+namespace {
+
+// The channels written on request (besides the taps), each described once.
+const std::vector<ChannelInfo>& on_request_table() {
+  static const std::vector<ChannelInfo> table = {
+      // (H, W, bins): the component count is the scene's transient.bins.
+      info(channel::transient, "electrons",
+           "the first exposure's signal electrons binned by optical path length, (H, W, transient.bins); "
+           "bin k covers [start_m + k bin_m, start_m + (k + 1) bin_m)"),
+      // Not written unless asked for (--channels), so that existing datasets keep their files.
+      info(channel::part_id, "",
+           "the index of the model file's shape the pixel-centre ray hits (a VRML Shape, numbered in the "
+           "order the file's Shape nodes are first met, so a USEd Shape keeps its number; an Assimp mesh "
+           "in the file's order, meshes of the same material kept apart), 0 for built-in shapes, -1 for "
+           "none: instance segmentation within one object"),
+      info(channel::flow, "px",
+           "optical flow (du, dv), u right, v down: where the surface point seen at the pixel centre at "
+           "gt_time_s projects at the next frame's gt_time_s (the last frame: gt_time_s + 1 / "
+           "frame_rate_hz), minus the pixel centre; exact for rigid motion of objects, model parts and "
+           "camera, with the lens's distortion; NaN where nothing is hit or the point is behind the "
+           "camera then"),
+      info(channel::scene_flow, "m",
+           "scene flow: that point's position at the next time minus its position now, each in the "
+           "OpenCV camera frame of its own time; NaN where nothing is hit"),
+      info(channel::saturated, "", "1 where a tap reached the full well (sensor.full_well_e)"),
+      info(channel::distance_sigma, "m",
+           "the standard deviation of `distance` that the pipeline's noise model predicts for the pixel "
+           "(shot, read and quantisation noise its stages declare, also when sensor.noise = false); "
+           "several frequencies: of the unwrapped, inverse-variance weighted distance; inf where the "
+           "amplitude is 0"),
+  };
+  return table;
+}
+
+}  // namespace
+
 std::optional<ChannelInfo> describe_channel(const std::string& name) {
   for (const auto& c : channel_table())
     if (c.name == name) return c;
@@ -52,36 +88,8 @@ std::optional<ChannelInfo> describe_channel(const std::string& name) {
     if (auto i = tap.index_of(name))
       return ChannelInfo{name, tap.dtype, 1, "electrons",
                          fmt::format("charge of tap {} in phase image {}", letter, *i)};
-  if (name == channel::transient.name)  // (H, W, bins): the component count is the scene's transient.bins
-    return info(channel::transient, "electrons",
-                "the first exposure's signal electrons binned by optical path length, (H, W, transient.bins); "
-                "bin k covers [start_m + k bin_m, start_m + (k + 1) bin_m)");
-  if (name ==
-      channel::part_id.name)  // not written unless asked for (--channels), so that existing datasets keep their files
-    return info(channel::part_id, "",
-                "the index of the model file's shape the pixel-centre ray hits (a VRML Shape, numbered in the "
-                "order the file's Shape nodes are first met, so a USEd Shape keeps its number; an Assimp mesh "
-                "in the file's order, meshes of the same material kept apart), 0 for built-in shapes, -1 for "
-                "none: instance segmentation within one object");
-  if (name == channel::flow.name)
-    return info(channel::flow, "px",
-                "optical flow (du, dv), u right, v down: where the surface point seen at the pixel centre at "
-                "gt_time_s projects at the next frame's gt_time_s (the last frame: gt_time_s + 1 / "
-                "frame_rate_hz), minus the pixel centre; exact for rigid motion of objects, model parts and "
-                "camera, with the lens's distortion; NaN where nothing is hit or the point is behind the "
-                "camera then");
-  if (name == channel::scene_flow.name)
-    return info(channel::scene_flow, "m",
-                "scene flow: that point's position at the next time minus its position now, each in the "
-                "OpenCV camera frame of its own time; NaN where nothing is hit");
-  if (name == channel::saturated.name)
-    return info(channel::saturated, "", "1 where a tap reached the full well (sensor.full_well_e)");
-  if (name == channel::distance_sigma.name)
-    return info(channel::distance_sigma, "m",
-                "the standard deviation of `distance` that the pipeline's noise model predicts for the pixel "
-                "(shot, read and quantisation noise its stages declare, also when sensor.noise = false); "
-                "several frequencies: of the unwrapped, inverse-variance weighted distance; inf where the "
-                "amplitude is 0");
+  for (const auto& c : on_request_table())
+    if (c.name == name) return c;
   return std::nullopt;
 }
 

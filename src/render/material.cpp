@@ -83,7 +83,7 @@ void check_parameter(const MaterialRegistry& registry, const SceneDesc& scene, s
     // Neither an [[object]] key nor any material's: a typo of either.
     std::vector<std::string> candidates = object_key_names();
     if (info)
-      for (const MaterialParameter& q : info->parameters) candidates.push_back(q.key);
+      for (const MaterialParameter& q : info->parameters) candidates.push_back(q.name);
     throw InputError(where, fmt::format("unknown key '{}'{}", path, did_you_mean(key, candidates)));
   }
   if (!(value >= p->min && value <= p->max))
@@ -119,7 +119,7 @@ std::string describe_materials_markdown(const MaterialRegistry& registry) {
     if (m.parameters.empty()) out += first + "| – | | | | takes no keys |\n";
     for (size_t i = 0; i < m.parameters.size(); ++i) {
       const MaterialParameter& p = m.parameters[i];
-      out += fmt::format("{}| `{}` | {} | `{:g}` | {} | {} |\n", i == 0 ? first : "| | ", p.key,
+      out += fmt::format("{}| `{}` | {} | `{:g}` | {} | {} |\n", i == 0 ? first : "| | ", p.name,
                          p.unit.empty() ? "–" : p.unit, p.default_value, range_text(p), p.meaning);
     }
   }
@@ -135,7 +135,7 @@ std::string describe_materials_text(const MaterialRegistry& registry) {
     const MaterialInfo& m = *registry.find(name);
     out += fmt::format("  {}: {}\n", name, m.summary);
     for (const MaterialParameter& p : m.parameters)
-      out += fmt::format("      {} [{}] = {:g}  (in {})  {}\n", p.key, p.unit.empty() ? "-" : p.unit, p.default_value,
+      out += fmt::format("      {} [{}] = {:g}  (in {})  {}\n", p.name, p.unit.empty() ? "-" : p.unit, p.default_value,
                          range_text(p), p.meaning);
   }
   out += fmt::format(

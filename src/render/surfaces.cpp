@@ -23,7 +23,7 @@ SceneSurfaces::SceneSurfaces(const Scene& scene) {
       surface.params.specular = 0.0f;
       surface.params.roughness = 1.0f;
       for (const MaterialParameter& p : registry.find(desc.material)->parameters) {
-        const auto given = desc.material_parameters.find(p.key);
+        const auto given = desc.material_parameters.find(p.name);
         surface.params.*p.field = float(given != desc.material_parameters.end() ? given->second : p.default_value);
       }
     } else if (!glossy_) {

@@ -12,6 +12,7 @@
 
 #include <Eigen/Core>
 
+#include "tof/core/parameter.h"
 #include "tof/core/registry.h"
 #include "tof/scene/scene_desc.h"
 
@@ -57,12 +58,7 @@ class MaterialModel {
 // against its material's declarations (name, range), the docs' material table lists them, and
 // the value (or the default) goes into the SurfaceParams member `field`. A material with a new
 // parameter is its own file plus, where no member fits, one in SurfaceParams.
-struct MaterialParameter {
-  std::string key;
-  std::string unit;  // "" for dimensionless
-  double default_value;
-  double min, max;  // inclusive range
-  std::string meaning;
+struct MaterialParameter : NumberParameter {  // its name is the object's key
   float SurfaceParams::*field;
 };
 
@@ -74,7 +70,7 @@ struct MaterialInfo {
   std::vector<MaterialParameter> parameters;
   const MaterialParameter* parameter(const std::string& key) const {
     for (const MaterialParameter& p : parameters)
-      if (p.key == key) return &p;
+      if (p.name == key) return &p;
     return nullptr;
   }
 };

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "tof/core/frame.h"
+#include "tof/core/parameter.h"
 #include "tof/core/source_loc.h"
 
 namespace tof {
@@ -30,13 +31,7 @@ struct TransientDesc;
 
 enum class StageKind { sample, pixel };
 
-struct StageParameter {
-  std::string name;
-  std::string unit;  // "" for dimensionless
-  double default_value;
-  double min, max;  // inclusive range
-  std::string meaning;
-};
+using StageParameter = NumberParameter;
 
 // What a pixel stage does to the taps' unit and noise, for the stages after it (the
 // demodulation's validity rule, meta.json's phase_unit): taps out = gain x taps in + offset,

@@ -97,9 +97,9 @@ void register_glossy(MaterialRegistry& r) {
                      .summary = "GGX microfacet reflection (alpha = `roughness`) with Schlick's Fresnel from "
                                 "`specular` over a diffuse base of nir_reflectivity",
                      .uses_albedo = true,
-                     .parameters = {{"specular", "", 0.04, 0.0, 1.0, "reflectance at normal incidence (Schlick's F0)",
+                     .parameters = {{{"specular", "", 0.04, 0.0, 1.0, "reflectance at normal incidence (Schlick's F0)"},
                                      &SurfaceParams::specular},
-                                    {"roughness", "", 0.2, 1e-3, 1.0, "GGX alpha", &SurfaceParams::roughness}}},
+                                    {{"roughness", "", 0.2, 1e-3, 1.0, "GGX alpha"}, &SurfaceParams::roughness}}},
         [] { return std::make_unique<Glossy>(); });
 }
 

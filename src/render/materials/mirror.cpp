@@ -39,7 +39,7 @@ void register_mirror(MaterialRegistry& r) {
                      .summary = "perfect specular reflection with Schlick's Fresnel from `specular`; "
                                 "nir_reflectivity is unused",
                      .uses_albedo = false,
-                     .parameters = {{"specular", "", 0.9, 0.0, 1.0, "reflectance at normal incidence (Schlick's F0)",
+                     .parameters = {{{"specular", "", 0.9, 0.0, 1.0, "reflectance at normal incidence (Schlick's F0)"},
                                      &SurfaceParams::specular}}},
         [] { return std::make_unique<Mirror>(); });
 }
