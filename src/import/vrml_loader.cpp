@@ -737,64 +737,53 @@ std::vector<Eigen::Affine3d> VrmlAnimation::frames_of(const std::vector<SoPath*>
 
 }  // namespace
 
-Model load_vrml_model(const std::string& path) {
+namespace {
+
+// The file's text when it is gzipped (inflated here, so that reading it does not depend on
+// Coin finding zlib); nothing for a plain file, which Coin reads by name (no copy of a file
+// that may be hundreds of MB). Refuses what does not start as VRML97 (or Inventor) does.
+std::optional<std::string> vrml_text_if_gzipped(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec))
     throw InputError(SourceLoc{path}, std::filesystem::exists(path, ec) ? "is not a regular file" : "no such file");
-  // Plain files are handed to Coin by name (no copy of a file that may be hundreds of MB);
-  // gzipped ones are inflated here, so that reading them does not depend on Coin finding zlib.
   std::string head(16, '\0');
   {
     std::ifstream in(path, std::ios::binary);
     in.read(head.data(), std::streamsize(head.size()));
     head.resize(size_t(in.gcount()));
   }
-  const bool gzipped = head.size() >= 2 && uint8_t(head[0]) == 0x1f && uint8_t(head[1]) == 0x8b;
-  std::string text;
-  if (gzipped) {
+  std::optional<std::string> text;
+  if (head.size() >= 2 && uint8_t(head[0]) == 0x1f && uint8_t(head[1]) == 0x8b) {
     text = read_maybe_gzipped(path);
-    head = text.substr(0, 16);
+    head = text->substr(0, 16);
   }
   if (head.rfind("#VRML V2.0", 0) != 0 && head.rfind("#VRML V1.0", 0) != 0 && head.rfind("#Inventor", 0) != 0)
     throw InputError(SourceLoc{path, 1, 1}, "not a VRML97 file: it must start with '#VRML V2.0 utf8'");
+  return text;
+}
 
-  const CoinLock lock;
-  init_coin();
-  Collected collected;
-  SoReadError::setHandlerCallback(on_error, &collected);
-  SoDebugError::setHandlerCallback(on_error, &collected);
+// Coin's graph of the file (referenced), its Inlines read relative to its folder; Coin's
+// messages go to `collected` (the caller's handlers).
+SoVRMLGroup* read_vrml_graph(const std::string& path, const std::optional<std::string>& gzipped_text,
+                             Collected& collected) {
   const std::string directory = std::filesystem::absolute(path).parent_path().string();
   SoInput::addDirectoryFirst(directory.c_str());
   SoInput input;
-  bool opened = true;
-  if (gzipped)
-    input.setBuffer(text.data(), text.size());
-  else
-    opened = input.openFile(std::filesystem::absolute(path).c_str());
+  const bool opened = gzipped_text ? (input.setBuffer(gzipped_text->data(), gzipped_text->size()), true)
+                                   : bool(input.openFile(std::filesystem::absolute(path).c_str()));
   if (!opened) {
     SoInput::removeDirectory(directory.c_str());
-    SoReadError::setHandlerCallback(nullptr, nullptr);
-    SoDebugError::setHandlerCallback(nullptr, nullptr);
     throw InputError(SourceLoc{path}, "cannot open the file");
   }
   SoVRMLGroup* root = SoDB::readAllVRML(&input);
   SoInput::removeDirectory(directory.c_str());
-  if (!root) {
-    SoReadError::setHandlerCallback(nullptr, nullptr);
-    SoDebugError::setHandlerCallback(nullptr, nullptr);
-    throw read_error(path, collected.errors, "the file is not valid VRML97");
-  }
+  if (!root) throw read_error(path, collected.errors, "the file is not valid VRML97");
   root->ref();
-  auto graph = std::make_shared<CoinGraph>();  // unrefs the graph (under the lock) when done
-  graph->root = root;
-  struct ResetHandlers {
-    ~ResetHandlers() {
-      SoReadError::setHandlerCallback(nullptr, nullptr);
-      SoDebugError::setHandlerCallback(nullptr, nullptr);
-    }
-  } reset_handlers;
+  return root;
+}
 
-  // An Inline that did not resolve leaves no children; Coin only warns about it.
+// An Inline that did not resolve leaves no children; Coin only warns about it.
+void check_inlines_resolved(SoNode* root, const std::string& path) {
   SoSearchAction search;
   search.setType(SoVRMLInline::getClassTypeId());
   search.setInterest(SoSearchAction::ALL);
@@ -808,12 +797,11 @@ Model load_vrml_model(const std::string& path) {
       throw InputError(SourceLoc{path}, fmt::format("Inline url \"{}\" cannot be read (looked next to {})", url, path));
     }
   }
+}
 
-  std::vector<std::string> ignored;
-  std::vector<TransformDriver> drivers = take_over_transform_animation(root, ignored);
-  std::vector<std::string> notes = ignored;
-  // Nodes tofsim does not use, one note per kind (by name, so that no Coin header is needed).
-  // Viewpoints and lights are read: the scene reports those it does not take.
+// Nodes tofsim does not use, one note per kind (by name, so that no Coin header is needed).
+// Viewpoints and lights are read: the scene reports those it does not take.
+std::vector<std::string> unused_node_notes(SoNode* root) {
   const std::pair<const char*, const char*> unused[] = {
       {"VRMLScript", "scripts are not run"},
       {"VRMLSound", "sound has no place in a ToF image"},
@@ -824,6 +812,7 @@ Model load_vrml_model(const std::string& path) {
       {"VRMLTouchSensor", "no interaction"},
       {"VRMLProximitySensor", "no interaction"},
       {"VRMLPlaneSensor", "no interaction"}};
+  std::vector<std::string> notes;
   for (const auto& [type_name, why] : unused) {
     const SoType type = SoType::fromName(type_name);
     if (type.isBad()) continue;
@@ -837,32 +826,65 @@ Model load_vrml_model(const std::string& path) {
       notes.push_back(
           fmt::format("{} {} node{} not used ({})", n, std::string(type_name).substr(4), n == 1 ? "" : "s", why));
   }
+  return notes;
+}
+
+// One pass of Coin's callback action over the graph: shapes, materials, textures, viewpoints
+// and lights into `t` (its parts: the static mesh first, then one per animated transform).
+void traverse_vrml(SoNode* root, const std::vector<TransformDriver>& drivers, Traversal& t) {
+  map_texture_directories(root, t.directory, t);
+  t.current_material.name = "default";
+  for (const TransformDriver& d : drivers) t.animated.insert(d.transform);
+  SoCallbackAction action;
+  action.addPreCallback(SoVRMLShape::getClassTypeId(), on_shape, &t);
+  action.addPreCallback(SoVRMLMaterial::getClassTypeId(), on_material, &t);
+  action.addPreCallback(SoVRMLImageTexture::getClassTypeId(), on_texture, &t);
+  action.addPreCallback(SoVRMLViewpoint::getClassTypeId(), on_viewpoint, &t);
+  action.addPreCallback(SoVRMLLight::getClassTypeId(), on_light, &t);
+  action.addPreCallback(SoVRMLPixelTexture::getClassTypeId(), on_texture, &t);
+  action.addPreCallback(SoVRMLIndexedFaceSet::getClassTypeId(), on_indexed_face_set, &t);
+  for (SoType type : {SoVRMLSphere::getClassTypeId(), SoVRMLBox::getClassTypeId(), SoVRMLCylinder::getClassTypeId(),
+                      SoVRMLCone::getClassTypeId()})
+    action.addPreCallback(type, on_primitive, &t);
+  action.addPreCallback(SoShape::getClassTypeId(), on_coin_shape_begin, &t);
+  action.addTriangleCallback(SoShape::getClassTypeId(), on_coin_triangle, &t);
+  action.addPostCallback(SoShape::getClassTypeId(), on_coin_shape_end, &t);
+  action.apply(root);
+}
+
+}  // namespace
+
+Model load_vrml_model(const std::string& path) {
+  const std::optional<std::string> gzipped_text = vrml_text_if_gzipped(path);
+
+  const CoinLock lock;
+  init_coin();
+  Collected collected;
+  SoReadError::setHandlerCallback(on_error, &collected);
+  SoDebugError::setHandlerCallback(on_error, &collected);
+  struct ResetHandlers {
+    ~ResetHandlers() {
+      SoReadError::setHandlerCallback(nullptr, nullptr);
+      SoDebugError::setHandlerCallback(nullptr, nullptr);
+    }
+  } reset_handlers;
+  auto graph = std::make_shared<CoinGraph>();  // unrefs the graph (under the lock) when done
+  graph->root = read_vrml_graph(path, gzipped_text, collected);
+  SoNode* root = graph->root;
+
+  check_inlines_resolved(root, path);
+  std::vector<std::string> notes;
+  std::vector<TransformDriver> drivers = take_over_transform_animation(root, notes);
+  for (std::string& note : unused_node_notes(root)) notes.push_back(std::move(note));
 
   Traversal traversal;
   traversal.path = path;
   traversal.directory = std::filesystem::path(path).parent_path().string();
-  map_texture_directories(root, traversal.directory, traversal);
-  traversal.current_material.name = "default";
-  for (const TransformDriver& d : drivers) traversal.animated.insert(d.transform);
-  SoCallbackAction action;
-  action.addPreCallback(SoVRMLShape::getClassTypeId(), on_shape, &traversal);
-  action.addPreCallback(SoVRMLMaterial::getClassTypeId(), on_material, &traversal);
-  action.addPreCallback(SoVRMLImageTexture::getClassTypeId(), on_texture, &traversal);
-  action.addPreCallback(SoVRMLViewpoint::getClassTypeId(), on_viewpoint, &traversal);
-  action.addPreCallback(SoVRMLLight::getClassTypeId(), on_light, &traversal);
-  action.addPreCallback(SoVRMLPixelTexture::getClassTypeId(), on_texture, &traversal);
-  action.addPreCallback(SoVRMLIndexedFaceSet::getClassTypeId(), on_indexed_face_set, &traversal);
-  for (SoType type : {SoVRMLSphere::getClassTypeId(), SoVRMLBox::getClassTypeId(), SoVRMLCylinder::getClassTypeId(),
-                      SoVRMLCone::getClassTypeId()})
-    action.addPreCallback(type, on_primitive, &traversal);
-  action.addPreCallback(SoShape::getClassTypeId(), on_coin_shape_begin, &traversal);
-  action.addTriangleCallback(SoShape::getClassTypeId(), on_coin_triangle, &traversal);
-  action.addPostCallback(SoShape::getClassTypeId(), on_coin_shape_end, &traversal);
-  action.apply(root);
+  traverse_vrml(root, drivers, traversal);
   for (size_t i = 1; i < traversal.parts.size(); ++i) graph->prefixes.push_back(traversal.parts[i].prefix);
   graph->anchor_prefixes = traversal.anchor_prefixes;
-
   if (!traversal.error.empty()) throw InputError(SourceLoc{path}, traversal.error);
+
   Model model;
   model.notes = std::move(notes);
   model.cameras = std::move(traversal.cameras);
