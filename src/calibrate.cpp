@@ -467,13 +467,15 @@ double cost_of(const std::vector<MeasurementRow>& rows, const std::vector<double
 
 }  // namespace
 
-CalibrationResult calibrate(const CalibrationOptions& o, const std::vector<MeasurementRow>& rows) {
+namespace {
+
+// The keys' start values, after checking the keys, the scene at the start and every row's
+// condition before any fitting: a bad key or a refused condition is an error at its place.
+std::vector<double> checked_start(const CalibrationOptions& o, const std::vector<MeasurementRow>& rows) {
   if (o.fit_keys.empty()) throw InputError("--fit: name at least one scene key to fit");
   std::set<std::string> seen;
   for (const std::string& key : o.fit_keys)
     if (!seen.insert(key).second) throw InputError(fmt::format("--fit: {} is named twice", key));
-  // The scene and every condition are checked before any fitting: a bad key or a refused
-  // condition is an error at its place.
   const SceneDesc scene = parse_scene_file(o.scene, o.overrides);
   std::vector<double> x0;
   for (const std::string& key : o.fit_keys) x0.push_back(start_value(o, scene, key));
@@ -494,137 +496,169 @@ CalibrationResult calibrate(const CalibrationOptions& o, const std::vector<Measu
       throw InputError(row.overrides_loc, fmt::format("this row's condition is refused: {}", e.what()));
     }
   }
-  // Positive keys are fitted in log space (a power, a noise, a contrast: scale-free steps).
-  const size_t n = x0.size();
-  std::vector<bool> logarithmic(n);
-  for (size_t i = 0; i < n; ++i) logarithmic[i] = x0[i] > 0;
-  auto to_values = [&](const Eigen::VectorXd& p) {
-    std::vector<double> v(n);
-    for (size_t i = 0; i < n; ++i) v[i] = logarithmic[i] ? std::exp(p(Eigen::Index(i))) : p(Eigen::Index(i));
+  return x0;
+}
+
+// The fit's parameters p: positive keys in log space (a power, a noise, a contrast:
+// scale-free steps), the others as they are; and the cost of a trial.
+struct FitProblem {
+  const CalibrationOptions& o;
+  const std::vector<MeasurementRow>& rows;
+  std::vector<bool> logarithmic;
+
+  size_t size() const { return logarithmic.size(); }
+  std::vector<double> values(const Eigen::VectorXd& p) const {
+    std::vector<double> v(size());
+    for (size_t i = 0; i < size(); ++i) v[i] = logarithmic[i] ? std::exp(p(Eigen::Index(i))) : p(Eigen::Index(i));
     return v;
-  };
-  Eigen::VectorXd p = Eigen::VectorXd::Zero(Eigen::Index(n));
-  for (size_t i = 0; i < n; ++i) p(Eigen::Index(i)) = logarithmic[i] ? std::log(x0[i]) : x0[i];
+  }
   // A trial that a scene check refuses (a value outside its key's range) costs infinity.
-  auto evaluate = [&](const Eigen::VectorXd& q, Eigen::VectorXd* r, std::vector<double>* simulated) {
+  double evaluate(const Eigen::VectorXd& q, Eigen::VectorXd* r, std::vector<double>* simulated) const {
     try {
-      std::vector<double> s = simulate_rows(o, rows, to_values(q));
+      std::vector<double> s = simulate_rows(o, rows, values(q));
       const double c = cost_of(rows, s, r);
       if (simulated) *simulated = s;
       return c;
     } catch (const InputError&) {
       return double(INFINITY);
     }
-  };
-  auto report = [&](const std::string& line) {
-    if (o.progress) o.progress(line);
-  };
-  auto describe = [&](const Eigen::VectorXd& q) {
-    const std::vector<double> v = to_values(q);
+  }
+  std::string describe(const Eigen::VectorXd& q) const {
+    const std::vector<double> v = values(q);
     std::vector<std::string> parts;
-    for (size_t i = 0; i < n; ++i) parts.push_back(fmt::format("{} = {:.6g}", o.fit_keys[i], v[i]));
+    for (size_t i = 0; i < size(); ++i) parts.push_back(fmt::format("{} = {:.6g}", o.fit_keys[i], v[i]));
     return fmt::format("{}", fmt::join(parts, ", "));
-  };
-  Eigen::VectorXd r;
+  }
+  void report(const std::string& line) const {
+    if (o.progress) o.progress(line);
+  }
+};
+
+// Where the fit stands: the point, its residuals and simulated statistics, its cost, the
+// point before the last accepted step, and Levenberg-Marquardt's damping.
+struct FitState {
+  Eigen::VectorXd p, r, previous;
   std::vector<double> simulated;
-  double cost = evaluate(p, &r, &simulated);
-  if (!std::isfinite(cost)) {
-    // Not a trial: the start itself; let its error speak.
-    simulate_rows(o, rows, to_values(p));
+  double cost = 0, lambda = 1e-2;
+
+  // Takes q when it costs less; true then.
+  bool take_if_better(const FitProblem& fit, const Eigen::VectorXd& q, bool remember_previous) {
+    Eigen::VectorXd rq;
+    std::vector<double> sq;
+    const double c = fit.evaluate(q, &rq, &sq);
+    if (!(c < cost)) return false;
+    if (remember_previous) previous = p;
+    p = q, r = rq, simulated = sq, cost = c;
+    return true;
   }
-  report(fmt::format("start: cost {:.6g}; {}", cost, describe(p)));
-  double lambda = 1e-2;
+};
+
+// Forward differences of the residuals: 1 % in log space, 1e-3 of the scale otherwise (backward
+// where the forward trial is refused).
+Eigen::MatrixXd jacobian(const FitProblem& fit, const FitState& s) {
+  Eigen::MatrixXd J(s.r.size(), Eigen::Index(fit.size()));
+  for (size_t j = 0; j < fit.size(); ++j) {
+    Eigen::VectorXd q = s.p;
+    const double step = fit.logarithmic[j] ? 0.01 : 1e-3 * std::max(1.0, std::fabs(s.p(Eigen::Index(j))));
+    q(Eigen::Index(j)) += step;
+    Eigen::VectorXd rq;
+    if (!std::isfinite(fit.evaluate(q, &rq, nullptr))) {
+      q(Eigen::Index(j)) -= 2 * step;
+      fit.evaluate(q, &rq, nullptr);
+      J.col(Eigen::Index(j)) = (s.r - rq) / step;
+    } else {
+      J.col(Eigen::Index(j)) = (rq - s.r) / step;
+    }
+  }
+  return J;
+}
+
+// Up to 12 damped Gauss-Newton steps, the damping rising tenfold after each that does not
+// lower the cost and falling after one that does. Sets `converged` when the gain or the step
+// became negligible.
+bool damped_step(const FitProblem& fit, FitState& s, int iteration, bool& converged) {
+  const Eigen::MatrixXd J = jacobian(fit, s);
+  const Eigen::MatrixXd JtJ = J.transpose() * J;
+  const Eigen::VectorXd g = J.transpose() * s.r;
+  for (int attempt = 0; attempt < 12; ++attempt) {
+    Eigen::MatrixXd A = JtJ;
+    for (Eigen::Index k = 0; k < A.rows(); ++k) A(k, k) += s.lambda * std::max(JtJ(k, k), 1e-12);
+    const Eigen::VectorXd step = A.ldlt().solve(-g);
+    if (!step.allFinite()) {
+      s.lambda *= 10;
+      continue;
+    }
+    const double before = s.cost;
+    if (s.take_if_better(fit, s.p + step, true)) {
+      const double gain = before - s.cost;
+      s.lambda = std::max(s.lambda / 10, 1e-9);
+      fit.report(fmt::format("iteration {}: cost {:.6g}; {}", iteration + 1, s.cost, fit.describe(s.p)));
+      converged = gain <= 1e-9 * std::max(1.0, s.cost) || step.norm() < 1e-7;
+      return true;
+    }
+    s.lambda *= 10;
+  }
+  return false;
+}
+
+// When no damped step helps. A statistic that counts pixels (valid_fraction) is flat on
+// plateaus: a step may have jumped past the measured value onto one, so search back along the
+// last step; where every statistic is flat (nothing valid at all, say), look further out, a
+// factor of e, e^2, e^4, e^8 each way in each key.
+bool off_the_plateau(const FitProblem& fit, FitState& s, int iteration) {
+  for (double t : {0.5, 0.75, 0.25, 0.875, 0.625, 0.375, 0.125, 0.9375, 0.8125, 0.6875, 0.5625})
+    if (s.take_if_better(fit, s.previous + t * (s.p - s.previous), false)) {
+      fit.report(fmt::format("iteration {}: cost {:.6g}; {} (back along the last step)", iteration + 1, s.cost,
+                             fit.describe(s.p)));
+      return true;
+    }
+  for (size_t j = 0; j < fit.size(); ++j)
+    for (double step : {1.0, -1.0, 2.0, -2.0, 4.0, -4.0, 8.0, -8.0}) {
+      Eigen::VectorXd q = s.p;
+      q(Eigen::Index(j)) += fit.logarithmic[j] ? step : step * std::max(1.0, std::fabs(s.p(Eigen::Index(j))));
+      if (s.take_if_better(fit, q, true)) {
+        fit.report(
+            fmt::format("iteration {}: cost {:.6g}; {} (a wider search)", iteration + 1, s.cost, fit.describe(s.p)));
+        return true;
+      }
+    }
+  return false;
+}
+
+}  // namespace
+
+CalibrationResult calibrate(const CalibrationOptions& o, const std::vector<MeasurementRow>& rows) {
+  const std::vector<double> x0 = checked_start(o, rows);
+  const size_t n = x0.size();
+  FitProblem fit{o, rows, std::vector<bool>(n)};
+  for (size_t i = 0; i < n; ++i) fit.logarithmic[i] = x0[i] > 0;
+  FitState s;
+  s.p = Eigen::VectorXd::Zero(Eigen::Index(n));
+  for (size_t i = 0; i < n; ++i) s.p(Eigen::Index(i)) = fit.logarithmic[i] ? std::log(x0[i]) : x0[i];
+  s.previous = s.p;
+  s.cost = fit.evaluate(s.p, &s.r, &s.simulated);
+  if (!std::isfinite(s.cost)) simulate_rows(o, rows, fit.values(s.p));  // the start itself: let its error speak
+  fit.report(fmt::format("start: cost {:.6g}; {}", s.cost, fit.describe(s.p)));
+
   int iteration = 0;
-  Eigen::VectorXd previous = p;  // the point before the last accepted step
   for (; iteration < o.max_iterations; ++iteration) {
-    // Forward differences: 1 % in log space, 1e-3 of the scale otherwise.
-    Eigen::MatrixXd J(r.size(), Eigen::Index(n));
-    for (size_t j = 0; j < n; ++j) {
-      Eigen::VectorXd q = p;
-      const double step = logarithmic[j] ? 0.01 : 1e-3 * std::max(1.0, std::fabs(p(Eigen::Index(j))));
-      q(Eigen::Index(j)) += step;
-      Eigen::VectorXd rq;
-      if (!std::isfinite(evaluate(q, &rq, nullptr))) {
-        q(Eigen::Index(j)) -= 2 * step;
-        evaluate(q, &rq, nullptr);
-        J.col(Eigen::Index(j)) = (r - rq) / step;
-      } else {
-        J.col(Eigen::Index(j)) = (rq - r) / step;
-      }
+    bool converged = false;
+    if (damped_step(fit, s, iteration, converged)) {
+      if (converged) iteration = o.max_iterations;
+      continue;
     }
-    const Eigen::MatrixXd JtJ = J.transpose() * J;
-    const Eigen::VectorXd g = J.transpose() * r;
-    bool improved = false;
-    for (int attempt = 0; attempt < 12 && !improved; ++attempt) {
-      Eigen::MatrixXd A = JtJ;
-      for (Eigen::Index k = 0; k < A.rows(); ++k) A(k, k) += lambda * std::max(JtJ(k, k), 1e-12);
-      const Eigen::VectorXd step = A.ldlt().solve(-g);
-      if (!step.allFinite()) {
-        lambda *= 10;
-        continue;
-      }
-      const Eigen::VectorXd q = p + step;
-      Eigen::VectorXd rq;
-      std::vector<double> sq;
-      const double c = evaluate(q, &rq, &sq);
-      if (c < cost) {
-        const double gain = cost - c;
-        previous = p;
-        p = q, r = rq, simulated = sq;
-        cost = c;
-        lambda = std::max(lambda / 10, 1e-9);
-        improved = true;
-        report(fmt::format("iteration {}: cost {:.6g}; {}", iteration + 1, cost, describe(p)));
-        if (gain <= 1e-9 * std::max(1.0, cost) || step.norm() < 1e-7) iteration = o.max_iterations;
-      } else {
-        lambda *= 10;
-      }
-    }
-    if (!improved) {
-      // A statistic that counts pixels (valid_fraction) is flat on plateaus: a step may have
-      // jumped past the measured value onto one. Search back along the last step.
-      for (double t : {0.5, 0.75, 0.25, 0.875, 0.625, 0.375, 0.125, 0.9375, 0.8125, 0.6875, 0.5625}) {
-        const Eigen::VectorXd q = previous + t * (p - previous);
-        Eigen::VectorXd rq;
-        std::vector<double> sq;
-        const double c = evaluate(q, &rq, &sq);
-        if (c < cost) {
-          p = q, r = rq, simulated = sq, cost = c;
-          improved = true;
-          report(fmt::format("iteration {}: cost {:.6g}; {} (back along the last step)", iteration + 1, cost,
-                             describe(p)));
-          break;
-        }
-      }
-      // Where every statistic is flat (nothing valid at all, say), look further out, a factor of
-      // e, e^2, e^4, e^8 each way in each key.
-      for (size_t j = 0; j < n && !improved; ++j)
-        for (double s : {1.0, -1.0, 2.0, -2.0, 4.0, -4.0, 8.0, -8.0}) {
-          Eigen::VectorXd q = p;
-          q(Eigen::Index(j)) += logarithmic[j] ? s : s * std::max(1.0, std::fabs(p(Eigen::Index(j))));
-          Eigen::VectorXd rq;
-          std::vector<double> sq;
-          const double c = evaluate(q, &rq, &sq);
-          if (c < cost) {
-            previous = p;
-            p = q, r = rq, simulated = sq, cost = c;
-            improved = true;
-            report(fmt::format("iteration {}: cost {:.6g}; {} (a wider search)", iteration + 1, cost, describe(p)));
-            break;
-          }
-        }
-      if (!improved) break;
-      lambda = 1e-2;
-    }
+    if (!off_the_plateau(fit, s, iteration)) break;
+    s.lambda = 1e-2;
   }
+
   CalibrationResult result;
-  const std::vector<double> values = to_values(p);
+  const std::vector<double> values = fit.values(s.p);
   for (size_t i = 0; i < n; ++i) result.fitted.emplace_back(o.fit_keys[i], values[i]);
-  for (size_t i = 0; i < rows.size(); ++i) result.rows.push_back({rows[i], simulated[i]});
-  result.cost = cost;
+  for (size_t i = 0; i < rows.size(); ++i) result.rows.push_back({rows[i], s.simulated[i]});
+  result.cost = s.cost;
   result.iterations = std::min(iteration, o.max_iterations);
   result.fitted_overrides = fitted_overrides(o, values);
-  report(fmt::format("done: cost {:.6g}; {}", cost, describe(p)));
+  fit.report(fmt::format("done: cost {:.6g}; {}", s.cost, fit.describe(s.p)));
   return result;
 }
 
