@@ -23,9 +23,6 @@ using nlohmann::json;
 
 json axis_angle(const AxisAngle& a) { return {{"axis", a.axis}, {"angle_deg", a.angle_deg}}; }
 
-const char* interpolation_name(Interpolation i) { return i == Interpolation::linear ? "linear" : "catmull-rom"; }
-const char* rotation_name(RotationInterpolation r) { return r == RotationInterpolation::slerp ? "slerp" : "squad"; }
-
 json keys_json(const std::vector<PoseKey>& keys) {
   json out = json::array();
   for (const auto& k : keys) {
@@ -86,8 +83,8 @@ json sensor_json(const SensorDesc& s) {
 json camera_json(const CameraDesc& c) {
   json camera = {{"position", c.position},
                  {"up", c.up},
-                 {"interpolation", interpolation_name(c.interpolation)},
-                 {"rotation_interpolation", rotation_name(c.rotation_interpolation)},
+                 {"interpolation", word_of(c.interpolation)},
+                 {"rotation_interpolation", word_of(c.rotation_interpolation)},
                  {"loop", c.loop},
                  {"keys", keys_json(c.keys)}};
   if (c.from_model) camera["from_model"] = {{"object", c.from_model->object}, {"name", c.from_model->name}};
@@ -105,7 +102,7 @@ json light_json(const LightDesc& l) {
     keys.push_back({{"time_s", k.time_s}, {l.world ? "position" : "offset", k.position.value_or(l.offset)}});
   json j = {{l.world ? "position" : "offset", l.offset},
             {"power_w", l.power_w},
-            {"interpolation", interpolation_name(l.interpolation)},
+            {"interpolation", word_of(l.interpolation)},
             {"loop", l.loop},
             {"keys", keys}};
   if (l.cone_deg) j["cone_deg"] = *l.cone_deg;
@@ -137,8 +134,8 @@ json object_json(const ObjectDesc& o) {
             {"position", o.position},
             {"orientation", axis_angle(o.orientation)},
             {"scale", o.scale},
-            {"interpolation", interpolation_name(o.interpolation)},
-            {"rotation_interpolation", rotation_name(o.rotation_interpolation)},
+            {"interpolation", word_of(o.interpolation)},
+            {"rotation_interpolation", word_of(o.rotation_interpolation)},
             {"loop", o.loop},
             {"keys", keys_json(o.keys)}};
   switch (o.shape) {
@@ -166,9 +163,7 @@ json object_json(const ObjectDesc& o) {
 }
 
 json sampling_json(const SamplingDesc& s) {
-  const char* weights = s.weights == SampleWeights::box        ? "box"
-                        : s.weights == SampleWeights::gaussian ? "gaussian"
-                                                               : "matrix";
+  const char* weights = word_of(s.weights);
   json sampling = {{"weights", weights}};
   write_plain_sampling_keys(s, sampling);
   if (!s.weight_matrix.empty()) sampling["weight_matrix"] = s.weight_matrix;

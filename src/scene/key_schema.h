@@ -25,8 +25,8 @@ enum class KeyMeta { always, when_not_default, by_hand };
 template <class Desc>
 struct EnumMember {
   int (*get)(const Desc&) = nullptr;
-  void (*set)(Desc&, int) = nullptr;
-  std::vector<std::string> words;  // in the enum's order
+  void (*read)(TableReader&, const std::string& key, Desc&) = nullptr;  // TableReader::word
+  std::vector<std::string> words;                                       // in the enum's order
 };
 template <class T>
 struct MemberOf;
@@ -42,7 +42,7 @@ EnumMember<typename MemberOf<decltype(Member)>::Desc> enum_member() {
   using E = typename MemberOf<decltype(Member)>::Type;
   EnumMember<Desc> m;
   m.get = [](const Desc& d) { return int(d.*Member); };
-  m.set = [](Desc& d, int v) { d.*Member = E(v); };
+  m.read = [](TableReader& r, const std::string& key, Desc& d) { d.*Member = r.word(key, d.*Member); };
   for (const char* w : EnumWords<E>::names) m.words.push_back(w);
   return m;
 }
@@ -99,10 +99,8 @@ void read_plain_keys(TableReader& r, Desc& desc, const std::vector<KeyDecl<Desc>
             desc.*member = r.boolean(name, desc.*member);
           else if constexpr (std::is_same_v<Member, std::string Desc::*>)
             desc.*member = r.string(name, desc.*member, k.words);
-          else if constexpr (std::is_same_v<Member, EnumMember<Desc>>) {
-            const std::string word = r.string(name, member.words[size_t(member.get(desc))], member.words);
-            member.set(desc, int(std::find(member.words.begin(), member.words.end(), word) - member.words.begin()));
-          }
+          else if constexpr (std::is_same_v<Member, EnumMember<Desc>>)
+            member.read(r, name, desc);
         },
         k.member);
   }

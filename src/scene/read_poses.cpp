@@ -57,14 +57,10 @@ std::optional<Vec3d> read_scale(TableReader& r) {
   return to_vec3(r.numbers("scale", 3, Range::extent()));
 }
 
-Interpolation read_interpolation(TableReader& r) {
-  std::string s = r.string("interpolation", "linear", {"linear", "catmull-rom"});
-  return s == "linear" ? Interpolation::linear : Interpolation::catmull_rom;
-}
+Interpolation read_interpolation(TableReader& r) { return r.word("interpolation", Interpolation::linear); }
 
 RotationInterpolation read_rotation_interpolation(TableReader& r) {
-  return r.string("rotation_interpolation", "slerp", {"slerp", "squad"}) == "slerp" ? RotationInterpolation::slerp
-                                                                                    : RotationInterpolation::squad;
+  return r.word("rotation_interpolation", RotationInterpolation::slerp);
 }
 
 std::vector<PoseKey> read_keys(TableReader& owner, KeyOwner who, std::map<std::string, SourceLoc>& locs) {

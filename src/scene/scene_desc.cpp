@@ -53,10 +53,7 @@ void read_sampling(TableReader& r, SamplingDesc& s) {
   if (s.spatial * s.spatial * s.lens * s.lens > 4096)
     throw InputError(r.loc("lens"), fmt::format("sampling: spatial^2 x lens^2 = {} rays per pixel is more than 4096",
                                                 s.spatial * s.spatial * s.lens * s.lens));
-  std::string weights = r.string("weights", "box", {"box", "gaussian", "matrix"});
-  s.weights = weights == "box"        ? SampleWeights::box
-              : weights == "gaussian" ? SampleWeights::gaussian
-                                      : SampleWeights::matrix;
+  s.weights = r.word("weights", SampleWeights::box);
   if (const toml::array* rows = r.optional_array("weight_matrix")) {
     if (s.weights != SampleWeights::matrix)
       throw InputError(r.loc("weight_matrix"), "sampling.weight_matrix needs weights = \"matrix\"");

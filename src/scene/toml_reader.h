@@ -2,6 +2,7 @@
 // Reads one TOML table with every key tracked: each accessor marks its key as known, and
 // finish() reports the keys nobody asked for, with a did-you-mean hint (pbrt's and
 // Mitsuba's rule: an unused parameter is a mistake, not something to ignore).
+#include <algorithm>
 #include <map>
 #include <optional>
 #include <string>
@@ -9,6 +10,7 @@
 
 #include <toml++/toml.h>
 
+#include "tof/core/enum_words.h"
 #include "tof/core/error.h"
 #include "tof/core/source_loc.h"
 
@@ -74,6 +76,13 @@ class TableReader {
   std::optional<bool> optional_boolean(const std::string& key);
   std::string string(const std::string& key, const std::string& fallback, const std::vector<std::string>& allowed = {});
   std::optional<std::string> optional_string(const std::string& key, const std::vector<std::string>& allowed = {});
+  // A word of EnumWords<E> (scene_desc.h) as its enum value; `fallback` when absent.
+  template <class E>
+  E word(const std::string& key, E fallback) {
+    const std::vector<std::string> words(EnumWords<E>::names.begin(), EnumWords<E>::names.end());
+    const std::string w = string(key, words[size_t(fallback)], words);
+    return E(std::find(words.begin(), words.end(), w) - words.begin());
+  }
   // A fixed-length array of numbers.
   std::vector<double> numbers(const std::string& key, size_t count, Range range = {});
   // A fixed-length array of integers.

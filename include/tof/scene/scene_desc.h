@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "tof/anim/pose.h"  // Interpolation, RotationInterpolation
+#include "tof/core/enum_words.h"
 #include "tof/core/source_loc.h"
 
 namespace tof {
@@ -27,14 +28,18 @@ struct AxisAngle {
 };
 
 // The scene's words that name one of a few choices, as enums: each enum's words, in its
-// order, are EnumWords<E>::names (the reader reads them, meta.json writes them, `tofsim keys`
-// lists them), so no code compares a key's value as a string.
-template <class E>
-struct EnumWords;
-template <class E>
-const char* word_of(E value) {
-  return EnumWords<E>::names[size_t(value)];
-}
+// order, are EnumWords<E>::names (tof/core/enum_words.h: the reader reads them, meta.json
+// writes them, `tofsim keys` lists them), so no code compares a key's value as a string.
+
+// The keyframe tracks' interpolation (`interpolation`, `rotation_interpolation`).
+template <>
+struct EnumWords<Interpolation> {
+  static constexpr std::array<const char*, 2> names = {"linear", "catmull-rom"};
+};
+template <>
+struct EnumWords<RotationInterpolation> {
+  static constexpr std::array<const char*, 2> names = {"slerp", "squad"};
+};
 
 // sensor.distortion_model: OpenCV's lens models.
 enum class DistortionModel { opencv, fisheye };
@@ -130,6 +135,10 @@ struct SensorDesc {
 };
 
 enum class SampleWeights { box, gaussian, matrix };
+template <>
+struct EnumWords<SampleWeights> {
+  static constexpr std::array<const char*, 3> names = {"box", "gaussian", "matrix"};
+};
 
 struct SamplingDesc {
   int spatial = 1;
