@@ -5,6 +5,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "tof/sensor/pipeline.h"
 #include "tof/sensor/stage.h"
 
 namespace tof {

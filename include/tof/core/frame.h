@@ -2,7 +2,7 @@
 // A frame: named, typed, planar image channels (row 0 at the top), as the renderer and the
 // sensor stages produce them and the exporters write them.
 #include <cstddef>
-#include <algorithm>
+#include <cstring>
 #include <cstdint>
 #include <map>
 #include <new>
@@ -70,7 +70,7 @@ struct Channel {
   Channel() = default;
   // Zeroed.
   Channel(DType type, int w, int h, int c = 1) : Channel(type, w, h, c, Unfilled{}) {
-    std::fill(bytes.begin(), bytes.end(), std::byte{0});
+    if (!bytes.empty()) std::memset(bytes.data(), 0, bytes.size());
   }
   // Not zeroed, for a channel whose writer sets every element before anything reads it (the
   // zeroing was a pass over every byte of every frame).

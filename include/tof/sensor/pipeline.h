@@ -17,6 +17,11 @@
 
 namespace tof {
 
+// Runs `stages` over a frame in order, consecutive pointwise stages fused into one pass over
+// blocks of rows.
+void run_pixel_stages(const std::vector<std::unique_ptr<PixelStage>>& stages, const StageContext& context,
+                      Frame& frame);
+
 class Pipeline {
  public:
   // Throws InputError (at the [[pipeline]] table or key) for an unknown stage or parameter, an

@@ -2,11 +2,9 @@
 // The Sensor Simulation Unit's building block (Keller et al. 2007, III-D): a named, documented,
 // parameterised step. Sample stages see every gathered sample of every exposure (taps are
 // summed over samples before any noise); pixel stages see whole frames of channels.
-#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <map>
-#include <memory>
 #include <string>
 #include <span>
 #include <vector>
@@ -53,7 +51,8 @@ struct TapChain {
   double variance_per_electron = 0.0, variance_e2 = 0.0;  // added in electrons, before the gain
   // The variance of one tap difference A - B in output units, for a tap sum `tap_sum` (output units).
   double difference_variance(double tap_sum) const {
-    const double electrons = std::max(0.0, (tap_sum - 2 * offset) / gain);
+    const double above_offset = (tap_sum - 2 * offset) / gain;
+    const double electrons = above_offset > 0.0 ? above_offset : 0.0;
     return gain * gain * (variance_per_electron * electrons + 2 * variance_e2) + 2 * quantisation_variance;
   }
 };
@@ -196,10 +195,5 @@ class PointwiseStage : public PixelStage {
   // prepare, then every row, in parallel blocks.
   void run(const StageContext& context, Frame& frame) const final;
 };
-
-// Runs `stages` over a frame in order, consecutive pointwise stages fused into one pass over
-// blocks of rows.
-void run_pixel_stages(const std::vector<std::unique_ptr<PixelStage>>& stages, const StageContext& context,
-                      Frame& frame);
 
 }  // namespace tof
