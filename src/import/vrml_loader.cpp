@@ -769,8 +769,11 @@ SoVRMLGroup* read_vrml_graph(const std::string& path, const std::optional<std::s
   const std::string directory = std::filesystem::absolute(path).parent_path().string();
   SoInput::addDirectoryFirst(directory.c_str());
   SoInput input;
-  const bool opened = gzipped_text ? (input.setBuffer(gzipped_text->data(), gzipped_text->size()), true)
-                                   : bool(input.openFile(std::filesystem::absolute(path).c_str()));
+  bool opened = true;
+  if (gzipped_text)
+    input.setBuffer(gzipped_text->data(), gzipped_text->size());
+  else
+    opened = input.openFile(std::filesystem::absolute(path).c_str());
   if (!opened) {
     SoInput::removeDirectory(directory.c_str());
     throw InputError(SourceLoc{path}, "cannot open the file");

@@ -739,12 +739,7 @@ const std::vector<KeyDecl<ExposureDesc>>& exposure_keys() {
 
 std::vector<std::string> object_key_names() {
   std::vector<std::string> names;
-  for (const auto& k : object_keys()) {
-    std::string name;
-    for (char c : k.key)
-      if (c != '`') name += c;
-    names.push_back(name);
-  }
+  for (const auto& k : object_keys()) names.push_back(k.name());
   return names;
 }
 
