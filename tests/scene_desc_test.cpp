@@ -632,30 +632,46 @@ TEST(SceneDesc, AmbientLightFromASpectrumThroughTheBandpass) {
 
 namespace {
 
+template <class T>
+nlohmann::json json_of(const T& value) {
+  return nlohmann::json(value);
+}
+template <class T>
+nlohmann::json json_of(const std::optional<T>& value) {
+  return value ? nlohmann::json(*value) : nlohmann::json();
+}
+
 // Every plain key of a table's list is read into its member, checked against its declared
 // range, and written to meta.json under its name: the list is the reader and the writer, not
-// a description beside them.
+// a description beside them. `table` is the table's path ("sensor", "light.0": the first
+// [[light]]); `skip`, keys that need another table to be given at all (tested where that is).
 template <class Desc, class Of>
 void expect_list_reads_checks_and_writes(const std::string& table, const std::vector<KeyDecl<Desc>>& keys,
-                                         const std::string& scene, Of table_of) {
+                                         const std::string& scene, Of table_of,
+                                         const std::vector<std::string>& skip = {}) {
   // The defaults as the reader leaves them (a scene without the keys).
   const SceneDesc plain_scene = parse(scene);
   const Desc& defaults = table_of(plain_scene);
   for (const KeyDecl<Desc>& k : keys) {
-    if (!k.plain()) continue;
+    if (!k.plain() || std::count(skip.begin(), skip.end(), k.name())) continue;
     const std::string name = k.name();
     // A value other than the default that the key accepts, and one it refuses.
     std::string good, bad;
     std::visit(
         [&](auto member) {
           using Member = decltype(member);
-          if constexpr (std::is_same_v<Member, double Desc::*>) {
-            const double d = defaults.*member;
+          if constexpr (std::is_same_v<Member, double Desc::*> ||
+                        std::is_same_v<Member, std::optional<double> Desc::*>) {
+            const double d = json_of(defaults.*member).is_null() ? 0.0 : double(json_of(defaults.*member));
             double v = d > 0 ? d * 0.5 : 1e-6;
             if (!k.range.contains(v)) v = (k.range.min + std::min(k.range.max, k.range.min + 1.0)) / 2;
             good = fmt::format("{:.17g}", v);
             if (good.find_first_of(".e") == std::string::npos) good += ".0";
             bad = k.range.min > -1e299 ? fmt::format("{:.17g}", k.range.min - 1.0) : "\"text\"";
+          } else if constexpr (std::is_same_v<Member, Vec3d Desc::*>) {  // moved off the default, kept in range
+            const Vec3d d = defaults.*member;
+            good = fmt::format("[{:.17g}, {:.17g}, {:.17g}]", d[0] + 0.25, d[1] + 0.5, d[2] + 0.75);
+            bad = k.range.min > -1e299 ? fmt::format("[{:.17g}, 0.0, 0.0]", k.range.min - 1.0) : "[1.0]";
           } else if constexpr (std::is_same_v<Member, int Desc::*>) {
             good = std::to_string(defaults.*member < k.integer_max ? defaults.*member + 1 : defaults.*member - 1);
             bad = std::to_string(k.integer_max + 1);
@@ -671,13 +687,14 @@ void expect_list_reads_checks_and_writes(const std::string& table, const std::ve
           }
         },
         k.member);
+    const std::string key = table + "." + name;
     // What some keys need beside them (their own rules, checked elsewhere).
     std::vector<Override> with;
     if (name.rfind("light_", 0) == 0) with.push_back(parse_override("sensor.correlation=square"));
     if (name == "depth_of_field") with.push_back(parse_override("sampling.lens=2"));
     if (name == "correlation") with.push_back(parse_override("sensor.light_duty_cycle=0.5"));
+    if (key == "light.0.frame") with.push_back(parse_override("light.0.position=[0.0, 0.0, 0.0]"));
     std::vector<Override> edit = with, refused = with;
-    const std::string key = table + "." + name;
     edit.push_back(parse_override(key + "=" + good));
     refused.push_back(parse_override(key + "=" + bad));
     const SceneDesc s = parse(scene, edit);
@@ -688,12 +705,14 @@ void expect_list_reads_checks_and_writes(const std::string& table, const std::ve
           if constexpr (std::is_same_v<Member, EnumMember<Desc>>) {
             EXPECT_EQ(nlohmann::json(member.words.at(member.get(table_of(s)))), nlohmann::json::parse(good)) << key;
           } else if constexpr (!std::is_same_v<Member, std::monostate>) {
-            EXPECT_EQ(nlohmann::json(table_of(s).*member), nlohmann::json::parse(good)) << key;
+            EXPECT_EQ(json_of(table_of(s).*member), nlohmann::json::parse(good)) << key;
           }
         },
         k.member);
     if (k.meta != KeyMeta::by_hand) {
-      const nlohmann::json meta = scene_to_json(s)[table];
+      std::string pointer = "/" + table;  // "light.0" -> "/light/0"
+      std::replace(pointer.begin(), pointer.end(), '.', '/');
+      const nlohmann::json meta = scene_to_json(s)[nlohmann::json::json_pointer(pointer)];
       ASSERT_TRUE(meta.contains(name)) << key << " is not in meta.json";
       EXPECT_EQ(meta[name], nlohmann::json::parse(good)) << key;
     }
@@ -712,6 +731,15 @@ TEST(SceneKeys, EachPlainKeyIsReadCheckedAndWrittenUnderItsName) {
                                       [](const SceneDesc& d) -> const SequenceDesc& { return d.sequence; });
   expect_list_reads_checks_and_writes("transient", transient_keys(), std::string(kMinimal) + "[transient]\n",
                                       [](const SceneDesc& d) -> const TransientDesc& { return *d.transient; });
+  expect_list_reads_checks_and_writes("camera", camera_keys(), kMinimal,
+                                      [](const SceneDesc& d) -> const CameraDesc& { return d.camera; });
+  // power_w_per_intensity goes with from_model (tests/from_model_test.cpp reads and writes it).
+  expect_list_reads_checks_and_writes("light.0", light_keys(), std::string(kMinimal) + "[[light]]\npower_w = 1.0\n",
+                                      [](const SceneDesc& d) -> const LightDesc& { return d.lights[0]; },
+                                      {"power_w_per_intensity"});
+  // A sphere, as radius is a sphere's key.
+  expect_list_reads_checks_and_writes("object.0", object_keys(), "format = 1\n[[object]]\nshape = \"sphere\"\n",
+                                      [](const SceneDesc& d) -> const ObjectDesc& { return d.objects[0]; });
   size_t plain = 0;
   for (const auto& k : sensor_keys()) plain += k.plain();
   EXPECT_GE(plain, 20u);

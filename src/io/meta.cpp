@@ -81,12 +81,8 @@ json sensor_json(const SensorDesc& s) {
 }
 
 json camera_json(const CameraDesc& c) {
-  json camera = {{"position", c.position},
-                 {"up", c.up},
-                 {"interpolation", word_of(c.interpolation)},
-                 {"rotation_interpolation", word_of(c.rotation_interpolation)},
-                 {"loop", c.loop},
-                 {"keys", keys_json(c.keys)}};
+  json camera = {{"keys", keys_json(c.keys)}};
+  write_plain_camera_keys(c, camera);  // position, up, interpolation, rotation_interpolation, loop
   if (c.from_model) camera["from_model"] = {{"object", c.from_model->object}, {"name", c.from_model->name}};
   if (c.orientation)
     camera["orientation"] = axis_angle(*c.orientation);
@@ -99,23 +95,14 @@ json camera_json(const CameraDesc& c) {
 json light_json(const LightDesc& l) {
   json keys = json::array();
   for (const auto& k : l.keys)
-    keys.push_back({{"time_s", k.time_s}, {l.world ? "position" : "offset", k.position.value_or(l.offset)}});
-  json j = {{l.world ? "position" : "offset", l.offset},
-            {"power_w", l.power_w},
-            {"interpolation", word_of(l.interpolation)},
-            {"loop", l.loop},
-            {"keys", keys}};
-  if (l.cone_deg) j["cone_deg"] = *l.cone_deg;
-  // Keys a scene without them does not write (its meta.json bytes stay).
-  if (l.world) j["frame"] = "world";
-  if (l.from_model) {  // a light of a model file: its place at time 0 above, the file's light here
-    j["from_model"] = {{"object", l.from_model->object}, {"name", l.from_model_light}};
-    if (l.power_w_per_intensity) j["power_w_per_intensity"] = *l.power_w_per_intensity;
-  }
-  if (l.emitter_of >= 0) {  // one point of an extended emitter
-    j["emitter_of"] = l.emitter_of;
-    j["emitter_radius_m"] = l.emitter_radius_m;
-  }
+    keys.push_back({{"time_s", k.time_s}, {l.world() ? "position" : "offset", k.position.value_or(l.offset)}});
+  json j = {{l.world() ? "position" : "offset", l.offset}, {"keys", keys}};
+  // power_w, interpolation, loop; frame for a world light, cone_deg and power_w_per_intensity where
+  // given, emitter_radius_m on an extended emitter's points.
+  write_plain_light_keys(l, j);
+  // A light of a model file: its place at time 0 above, the file's light here.
+  if (l.from_model) j["from_model"] = {{"object", l.from_model->object}, {"name", l.from_model_light}};
+  if (l.emitter_of >= 0) j["emitter_of"] = l.emitter_of;  // one point of an extended emitter
   if (l.direction) j["direction"] = *l.direction;
   if (l.up) j["up"] = *l.up;
   if (l.profile) {
@@ -130,32 +117,16 @@ json light_json(const LightDesc& l) {
 }
 
 json object_json(const ObjectDesc& o) {
-  json j = {{"name", o.name},
-            {"position", o.position},
-            {"orientation", axis_angle(o.orientation)},
-            {"scale", o.scale},
-            {"interpolation", word_of(o.interpolation)},
-            {"rotation_interpolation", word_of(o.rotation_interpolation)},
-            {"loop", o.loop},
-            {"keys", keys_json(o.keys)}};
-  switch (o.shape) {
-    case BuiltinShape::plane:
-      j["shape"] = "plane";
-      j["size"] = {o.size[0], o.size[1]};
-      break;
-    case BuiltinShape::box:
-      j["shape"] = "box";
-      j["size"] = o.size;
-      break;
-    case BuiltinShape::sphere:
-      j["shape"] = "sphere";
-      j["radius"] = o.radius;
-      break;
-    case BuiltinShape::none:
-      j["file"] = o.file;
-      break;
-  }
-  if (o.nir_reflectivity) j["nir_reflectivity"] = *o.nir_reflectivity;
+  json j = {
+      {"name", o.name}, {"orientation", axis_angle(o.orientation)}, {"scale", o.scale}, {"keys", keys_json(o.keys)}};
+  write_plain_object_keys(o, j);  // position, nir_reflectivity where given, interpolation, rotation_interpolation, loop
+  if (o.shape == BuiltinShape::none)
+    j["file"] = o.file;
+  else
+    j["shape"] = word_of(o.shape);
+  if (o.shape == BuiltinShape::plane) j["size"] = {o.size[0], o.size[1]};
+  if (o.shape == BuiltinShape::box) j["size"] = o.size;
+  if (o.shape == BuiltinShape::sphere) j["radius"] = o.radius;
   // Materials only where a scene uses them: a scene without them keeps its meta.json bytes.
   if (o.material != "diffuse") j["material"] = o.material;
   for (const auto& [key, value] : o.material_parameters) j[key] = value;

@@ -43,9 +43,9 @@ std::vector<LightPlacement> place_lights(const std::vector<LightDesc>& lights, c
     LightPlacement p;
     // A world light's frame of reference is the world's (or the model's that carries it); a
     // rig light's turns with the camera (by the quaternion itself, as the camera's rays do).
-    const Eigen::Quaterniond frame = light.world ? poses[i].orientation : camera_to_world.orientation;
-    p.at_optical_centre = !light.world && position.squaredNorm() == 0.0;
-    p.position_world = light.world ? position : Eigen::Vector3d(camera_to_world.position + frame * position);
+    const Eigen::Quaterniond frame = light.world() ? poses[i].orientation : camera_to_world.orientation;
+    p.at_optical_centre = !light.world() && position.squaredNorm() == 0.0;
+    p.position_world = light.world() ? position : Eigen::Vector3d(camera_to_world.position + frame * position);
     const Eigen::Vector3d direction =
         light.direction ? Eigen::Vector3d((*light.direction)[0], (*light.direction)[1], (*light.direction)[2])
                         : Eigen::Vector3d(0, 0, -1);

@@ -2,11 +2,12 @@
 // A scene table's keys, declared once (scene_keys.cpp has the lists): the reader reads the
 // plain ones from the list, meta.json writes them from it, and the key tables of
 // docs/scene-format.md are generated from it (`tofsim keys TABLE --markdown`, sync-tested).
-// Keys with more structure (resolution, the optics group, lists, tables) are read and written
-// by hand; their rows here carry the docs only.
+// Keys with more structure (resolution, the optics group, poses, lists, tables) are read and
+// written by hand; their rows here carry the docs only.
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <optional>
 #include <string>
 #include <variant>
 #include <vector>
@@ -17,7 +18,8 @@
 namespace tof {
 
 // meta.json: always, only when it differs from the default (keys added later, so that older
-// scenes keep their meta.json bytes), or by hand (it is written with others).
+// scenes keep their meta.json bytes), or by hand (it is written with others). An optional
+// number (absent: the key's own meaning, e.g. an isotropic light) is written only when given.
 enum class KeyMeta { always, when_not_default, by_hand };
 
 // A word key stored as an enum (scene_desc.h's EnumWords): the member as its index into the
@@ -57,7 +59,9 @@ struct KeyDecl {
   std::string meaning;
   // A plain key: the member it sets, and its check (a number's range, an integer's bounds, a
   // word's choices). monostate: read and written by hand.
-  std::variant<std::monostate, double Desc::*, int Desc::*, bool Desc::*, std::string Desc::*, EnumMember<Desc>> member;
+  std::variant<std::monostate, double Desc::*, std::optional<double> Desc::*, Vec3d Desc::*, int Desc::*, bool Desc::*,
+               std::string Desc::*, EnumMember<Desc>>
+      member;
   Range range;
   int integer_min = 0, integer_max = 0;
   std::vector<std::string> words;
@@ -76,8 +80,8 @@ const std::vector<KeyDecl<SensorDesc>>& sensor_keys();
 const std::vector<KeyDecl<SamplingDesc>>& sampling_keys();
 const std::vector<KeyDecl<SequenceDesc>>& sequence_keys();
 const std::vector<KeyDecl<TransientDesc>>& transient_keys();
-// The tables with poses and keyframes: their keys are read by hand (structure everywhere);
-// these lists are their documentation and `tofsim keys`.
+// The tables with poses and keyframes: their poses, keys, shapes and models are read by hand
+// (structure everywhere), their plain keys from these lists.
 const std::vector<KeyDecl<CameraDesc>>& camera_keys();
 const std::vector<KeyDecl<LightDesc>>& light_keys();
 const std::vector<KeyDecl<ObjectDesc>>& object_keys();
@@ -93,7 +97,11 @@ void read_plain_keys(TableReader& r, Desc& desc, const std::vector<KeyDecl<Desc>
           using Member = decltype(member);
           if constexpr (std::is_same_v<Member, double Desc::*>)
             desc.*member = r.number(name, desc.*member, k.range);
-          else if constexpr (std::is_same_v<Member, int Desc::*>)
+          else if constexpr (std::is_same_v<Member, std::optional<double> Desc::*>) {
+            if (auto v = r.optional_number(name, k.range)) desc.*member = v;
+          } else if constexpr (std::is_same_v<Member, Vec3d Desc::*>) {  // [x, y, z], each in the range
+            if (auto v = r.optional_numbers(name, 3, k.range)) desc.*member = {(*v)[0], (*v)[1], (*v)[2]};
+          } else if constexpr (std::is_same_v<Member, int Desc::*>)
             desc.*member = static_cast<int>(r.integer(name, desc.*member, k.integer_min, k.integer_max));
           else if constexpr (std::is_same_v<Member, bool Desc::*>)
             desc.*member = r.boolean(name, desc.*member);
@@ -119,6 +127,8 @@ void write_plain_keys(const Desc& desc, nlohmann::json& out, const std::vector<K
           if constexpr (std::is_same_v<Member, EnumMember<Desc>>) {
             if (k.meta == KeyMeta::always || member.get(desc) != member.get(defaults))
               out[name] = member.words[size_t(member.get(desc))];
+          } else if constexpr (std::is_same_v<Member, std::optional<double> Desc::*>) {
+            if (desc.*member) out[name] = *(desc.*member);
           } else if constexpr (!std::is_same_v<Member, std::monostate>) {
             if (k.meta == KeyMeta::always || desc.*member != defaults.*member) out[name] = desc.*member;
           }

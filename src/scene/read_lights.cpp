@@ -67,12 +67,10 @@ std::vector<double> read_profile_values(TableReader& r, size_t& columns) {
 LightDesc read_light_from_model(TableReader& r, std::map<std::string, SourceLoc>& locs) {
   LightDesc l;
   l.from_model = read_from_model(r, r.prefix(), locs);
-  l.world = true;
+  l.frame = LightFrame::world;
   if (r.has("power_w") && r.has("power_w_per_intensity"))
     throw InputError(r.loc("power_w_per_intensity"),
                      "give a light from a model either power_w or power_w_per_intensity");
-  l.power_w = r.number("power_w", l.power_w, Range{0.0, 1e9, false, false});
-  l.power_w_per_intensity = r.optional_number("power_w_per_intensity", Range{0.0, 1e9, false, false});
   for (const char* key :
        {"frame", "position", "offset", "direction", "up", "cone_deg", "profile", "profile_theta_deg", "profile_phi_deg",
         "profile_file", "emitter_radius_m", "emitter_points", "keys", "interpolation", "loop"})
@@ -81,6 +79,7 @@ LightDesc read_light_from_model(TableReader& r, std::map<std::string, SourceLoc>
                        fmt::format("{}: a light from a model file takes its place, axis, cone and motion from "
                                    "the file (and its object); only power_w or power_w_per_intensity go with it",
                                    r.path(key)));
+  read_plain_keys(r, l, light_keys());  // power_w, power_w_per_intensity: the others were refused above
   r.finish();
   return l;
 }
@@ -140,8 +139,9 @@ LightDesc read_light(TableReader& r, const std::string& directory, std::map<std:
                                  "own takes power_w)",
                                  r.path("power_w_per_intensity")));
   LightDesc l;
-  l.world = r.string("frame", "rig", {"rig", "world"}) == "world";
-  if (l.world) {
+  // frame, power_w, cone_deg, emitter_radius_m, interpolation, loop (power_w_per_intensity was refused above)
+  read_plain_keys(r, l, light_keys());
+  if (l.world()) {
     if (r.has("offset")) throw InputError(r.loc("offset"), "a light with frame = \"world\" takes position, not offset");
     if (auto p = r.optional_numbers("position", 3, Range::coordinate()))
       l.offset = to_vec3(*p);
@@ -153,8 +153,6 @@ LightDesc read_light(TableReader& r, const std::string& directory, std::map<std:
                        "a light on the rig takes offset (rig frame); position is for frame = \"world\"");
     if (auto p = r.optional_numbers("offset", 3, Range::coordinate())) l.offset = to_vec3(*p);
   }
-  l.power_w = r.number("power_w", l.power_w, Range{0.0, 1e9, false, false});
-  l.cone_deg = r.optional_number("cone_deg", {0.0, 360.0, true, false});
   auto unit = [&](const char* key) -> std::optional<Vec3d> {
     auto v = r.optional_numbers(key, 3);
     if (!v) return std::nullopt;
@@ -213,16 +211,13 @@ LightDesc read_light(TableReader& r, const std::string& directory, std::map<std:
     }
   }
   if (l.up && !l.profile) throw InputError(r.loc("up"), "light.up orients a profile: it needs one");
-  if (l.world && (l.cone_deg || l.profile) && !l.direction)
+  if (l.world() && (l.cone_deg || l.profile) && !l.direction)
     throw InputError(r.table_loc(), "a light with frame = \"world\" and a cone or profile needs direction = [x, y, z]");
-  l.emitter_radius_m = r.number("emitter_radius_m", 0.0, {0.0, 10.0, false, false});
   if (r.has("emitter_points") && !r.has("emitter_radius_m"))
     throw InputError(r.loc("emitter_points"), "light.emitter_points needs emitter_radius_m");
   l.emitter_points = int(r.integer("emitter_points", l.emitter_radius_m > 0 ? 8 : 1, 2, 16));
-  l.interpolation = read_interpolation(r);
-  l.loop = r.boolean("loop", false);
-  l.keys = read_keys(r, l.world ? KeyOwner::world_light : KeyOwner::light, locs);
-  check_not_replaced_by_keys(r, l.world ? "position" : "offset", l.keys,
+  l.keys = read_keys(r, l.world() ? KeyOwner::world_light : KeyOwner::light, locs);
+  check_not_replaced_by_keys(r, l.world() ? "position" : "offset", l.keys,
                              [](const PoseKey& k) { return k.position.has_value(); });
   r.finish();
   return l;

@@ -70,16 +70,11 @@ void read_camera(TableReader& r, CameraDesc& c, std::map<std::string, SourceLoc>
                          fmt::format("camera.{} and camera.from_model both place the camera: give one", key));
     c.from_model = from;
   }
-  if (auto p = r.optional_numbers("position", 3, Range::coordinate())) c.position = to_vec3(*p);
-  if (auto p = r.optional_numbers("look_at", 3, Range::coordinate())) c.look_at = to_vec3(*p);
-  if (auto p = r.optional_numbers("up", 3)) c.up = to_vec3(*p);
+  read_plain_keys(r, c, camera_keys());  // position, look_at, up, interpolation, rotation_interpolation, loop
   if (auto o = r.node("orientation")) {
     if (r.has("look_at")) throw InputError(r.loc("orientation"), "camera: give look_at or orientation, not both");
     c.orientation = read_axis_angle(*o, "camera.orientation", locs);
   }
-  c.interpolation = read_interpolation(r);
-  c.rotation_interpolation = read_rotation_interpolation(r);
-  c.loop = r.boolean("loop", false);
   c.keys = read_keys(r, KeyOwner::camera, locs);
   check_not_replaced_by_keys(r, "position", c.keys, [](const PoseKey& k) { return k.position.has_value(); });
   check_not_replaced_by_keys(r, "look_at", c.keys,
@@ -113,7 +108,10 @@ ObjectDesc read_object(TableReader& r, size_t index, const std::string& director
   ObjectDesc o;
   o.name = r.string("name", fmt::format("object{}", index));
   if (o.name.empty()) throw InputError(r.loc("name"), "object name must not be empty");
-  auto shape = r.optional_string("shape", {"plane", "box", "sphere"});
+  // The shape's words, BuiltinShape::none's (a model file: no `shape`) left out.
+  const std::vector<std::string> shape_words(EnumWords<BuiltinShape>::names.begin() + 1,
+                                             EnumWords<BuiltinShape>::names.end());
+  auto shape = r.optional_string("shape", shape_words);
   auto file = r.optional_string("file");
   if (shape && file) throw InputError(r.loc("file"), fmt::format("object '{}': give shape or file, not both", o.name));
   if (!shape && !file)
@@ -124,9 +122,8 @@ ObjectDesc read_object(TableReader& r, size_t index, const std::string& director
     fs::path p(*file);
     o.resolved_file = (p.is_absolute() ? p : fs::path(directory) / p).lexically_normal().string();
   }
-  if (shape) {
-    o.shape = *shape == "plane" ? BuiltinShape::plane : *shape == "box" ? BuiltinShape::box : BuiltinShape::sphere;
-  }
+  if (shape)
+    o.shape = BuiltinShape(1 + std::find(shape_words.begin(), shape_words.end(), *shape) - shape_words.begin());
   const bool takes_size = o.shape == BuiltinShape::plane || o.shape == BuiltinShape::box;
   if (r.has("size") && !takes_size)
     throw InputError(r.loc("size"), fmt::format("object '{}': size applies to a plane or a box{}", o.name,
@@ -138,17 +135,12 @@ ObjectDesc read_object(TableReader& r, size_t index, const std::string& director
     if (auto sz = r.optional_numbers("size", 2, Range::extent())) o.size = {(*sz)[0], (*sz)[1], 0.0};
   } else if (o.shape == BuiltinShape::box) {
     if (auto sz = r.optional_numbers("size", 3, Range::extent())) o.size = to_vec3(*sz);
-  } else if (o.shape == BuiltinShape::sphere) {
-    o.radius = r.number("radius", o.radius, Range::extent());
   }
-  if (auto p = r.optional_numbers("position", 3, Range::coordinate())) o.position = to_vec3(*p);
+  // position, radius, nir_reflectivity, interpolation, rotation_interpolation, loop
+  read_plain_keys(r, o, object_keys());
   if (auto n = r.node("orientation")) o.orientation = read_axis_angle(*n, r.path("orientation"), locs);
   if (auto s = read_scale(r)) o.scale = *s;
-  o.nir_reflectivity = r.optional_number("nir_reflectivity", Range::unit());
   read_material(r, o);
-  o.interpolation = read_interpolation(r);
-  o.rotation_interpolation = read_rotation_interpolation(r);
-  o.loop = r.boolean("loop", false);
   o.keys = read_keys(r, KeyOwner::object, locs);
   check_not_replaced_by_keys(r, "position", o.keys, [](const PoseKey& k) { return k.position.has_value(); });
   check_not_replaced_by_keys(r, "orientation", o.keys, [](const PoseKey& k) { return k.orientation.has_value(); });

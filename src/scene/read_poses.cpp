@@ -57,12 +57,6 @@ std::optional<Vec3d> read_scale(TableReader& r) {
   return to_vec3(r.numbers("scale", 3, Range::extent()));
 }
 
-Interpolation read_interpolation(TableReader& r) { return r.word("interpolation", Interpolation::linear); }
-
-RotationInterpolation read_rotation_interpolation(TableReader& r) {
-  return r.word("rotation_interpolation", RotationInterpolation::slerp);
-}
-
 std::vector<PoseKey> read_keys(TableReader& owner, KeyOwner who, std::map<std::string, SourceLoc>& locs) {
   std::vector<PoseKey> keys;
   const toml::array* arr = owner.optional_array("keys");

@@ -62,10 +62,6 @@ AxisAngle read_axis_angle(const toml::node& n, const std::string& path, std::map
 // scale = 2.0 or scale = [sx, sy, sz]
 std::optional<Vec3d> read_scale(TableReader& r);
 
-Interpolation read_interpolation(TableReader& r);
-
-RotationInterpolation read_rotation_interpolation(TableReader& r);
-
 std::vector<PoseKey> read_keys(TableReader& owner, KeyOwner who, std::map<std::string, SourceLoc>& locs);
 
 // read_sensor.cpp: [sensor] over its preset.

@@ -221,6 +221,13 @@ struct CameraDesc {
 // Illuminators per scene: the renderer's per-sample light arrays are that wide.
 constexpr size_t kMaxLights = 16;
 
+// light.frame: what a light's position and direction are given in.
+enum class LightFrame { rig, world };
+template <>
+struct EnumWords<LightFrame> {
+  static constexpr std::array<const char*, 2> names = {"rig", "world"};
+};
+
 struct LightDesc {
   // The file's light(s) this [[light]] takes (resolved into world lights, one per light of the
   // file, when the models load: see model_light); `from_model_light` then names each one.
@@ -232,7 +239,8 @@ struct LightDesc {
   std::optional<double> power_w_per_intensity;
   // frame = "world": fixed in the scene (position, direction and keys in world coordinates)
   // instead of riding on the camera rig.
-  bool world = false;
+  LightFrame frame = LightFrame::rig;
+  bool world() const { return frame == LightFrame::world; }
   Vec3d offset{0, 0, 0};  // metres, camera rig frame (a world light: its world position)
   double power_w = 1.0;
   std::optional<double> cone_deg;  // full angle; absent: isotropic
@@ -256,6 +264,11 @@ struct LightDesc {
 };
 
 enum class BuiltinShape { none, plane, box, sphere };
+// `shape`'s words; `none` is no word of a scene's: an object without `shape` is a model file.
+template <>
+struct EnumWords<BuiltinShape> {
+  static constexpr std::array<const char*, 4> names = {"none", "plane", "box", "sphere"};
+};
 
 struct ObjectDesc {
   std::string name;

@@ -41,5 +41,8 @@ void write_plain_sampling_keys(const SamplingDesc& s, nlohmann::json& out);
 void write_plain_sequence_keys(const SequenceDesc& s, nlohmann::json& out);
 void write_plain_transient_keys(const TransientDesc& t, nlohmann::json& out);
 void write_plain_exposure_keys(const ExposureDesc& e, nlohmann::json& out);
+void write_plain_camera_keys(const CameraDesc& c, nlohmann::json& out);
+void write_plain_light_keys(const LightDesc& l, nlohmann::json& out);
+void write_plain_object_keys(const ObjectDesc& o, nlohmann::json& out);
 
 }  // namespace tof
