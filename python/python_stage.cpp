@@ -115,7 +115,8 @@ void register_python_stage(StageRegistry& registry, const std::string& name, py:
   });
   // Defined again (a notebook's cell run twice) replaces the last definition.
   registry.replace_pixel(std::move(info), StageRegistry::PixelFactory([shared, name](const StageParams& p) {
-                           return std::make_unique<PythonStage>(shared, name, p.values);
+                           return std::make_unique<PythonStage>(
+                               shared, name, std::map<std::string, double>(p.values.begin(), p.values.end()));
                          }));
 }
 

@@ -350,9 +350,9 @@ std::vector<std::string> Simulator::default_channels() const {
   // So do the channels its stages add (an expression's output, a plugin's), but not the
   // intermediates every pipeline has (taps, the saturation mask) or part_id, which is asked for.
   for (const auto& c : available) {
-    const bool intermediate = channel::tap_a.index_of(c) || channel::tap_b.index_of(c) ||
-                              c == channel::saturated.name || c == channel::distance_sigma.name ||
-                              c == channel::part_id.name || c == channel::transient.name ||
+    const bool intermediate = channel::tap_a.names(c) || channel::tap_b.names(c) || c == channel::saturated.name ||
+                              c == channel::distance_sigma.name || c == channel::part_id.name ||
+                              c == channel::transient.name ||
                               std::find(flow_channels().begin(), flow_channels().end(), c) != flow_channels().end();
     if (!intermediate && std::find(standard.begin(), standard.end(), c) == standard.end()) out.push_back(c);
   }

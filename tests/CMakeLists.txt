@@ -22,6 +22,7 @@ add_executable(tof_tests
   image_stats_test.cpp
   calibrate_test.cpp
   channels_test.cpp
+  plugin_types_test.cpp
   path_tracer_backend_test.cpp
   flow_test.cpp
   test_util.cpp

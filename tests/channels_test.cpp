@@ -58,11 +58,13 @@ TEST(ChannelIds, IndexedNamesAndTheirIndices) {
   EXPECT_EQ(channel::phase.name(12), "phase_12");
   EXPECT_EQ(channel::tap_b.index_of("tap_b_12"), 12);
   EXPECT_EQ(channel::tap_b.index_of("tap_b_0"), 0);
-  EXPECT_FALSE(channel::tap_b.index_of("tap_b_"));
-  EXPECT_FALSE(channel::tap_b.index_of("tap_b_x"));
-  EXPECT_FALSE(channel::tap_b.index_of("tap_b_12345"));  // more than four digits
-  EXPECT_FALSE(channel::tap_b.index_of("tap_a_1"));
-  EXPECT_FALSE(channel::phase.index_of("phases_1"));
+  EXPECT_EQ(channel::tap_b.index_of("tap_b_"), -1);
+  EXPECT_EQ(channel::tap_b.index_of("tap_b_x"), -1);
+  EXPECT_EQ(channel::tap_b.index_of("tap_b_12345"), -1);  // more than four digits
+  EXPECT_TRUE(channel::tap_b.names("tap_b_0"));
+  EXPECT_FALSE(channel::tap_b.names("tap_a_0"));
+  EXPECT_EQ(channel::tap_b.index_of("tap_a_1"), -1);
+  EXPECT_EQ(channel::phase.index_of("phases_1"), -1);
   EXPECT_TRUE(is_indexed_pattern("x_<i>"));
   EXPECT_FALSE(is_indexed_pattern("<i>"));
   EXPECT_FALSE(is_indexed_pattern("x_<i>_y"));

@@ -1523,7 +1523,7 @@ TEST(Pipeline, DeclaredSensorKeysReachTheStagesFactory) {
     tof::StageInfo info{.name = name, .kind = tof::StageKind::pixel, .summary = "test"};
     info.sensor_keys = std::move(keys);
     tof::StageRegistry::global().add(info, tof::StageRegistry::PixelFactory([](const tof::StageParams& p) {
-                                       seen = p.sensor;
+                                       seen = std::map<std::string, double>(p.sensor.begin(), p.sensor.end());
                                        correlation = tof::word_of(p.sensor_desc->correlation);
                                        return std::make_unique<Nothing>();
                                      }));

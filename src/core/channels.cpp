@@ -83,11 +83,10 @@ const std::vector<ChannelInfo>& on_request_table() {
 std::optional<ChannelInfo> describe_channel(const std::string& name) {
   for (const auto& c : channel_table())
     if (c.name == name) return c;
-  if (auto i = channel::phase.index_of(name)) return phase_channel(*i);
+  if (const int i = channel::phase.index_of(name); i >= 0) return phase_channel(i);
   for (const auto& [tap, letter] : {std::pair{channel::tap_a, "A"}, std::pair{channel::tap_b, "B"}})
-    if (auto i = tap.index_of(name))
-      return ChannelInfo{name, tap.dtype, 1, "electrons",
-                         fmt::format("charge of tap {} in phase image {}", letter, *i)};
+    if (const int i = tap.index_of(name); i >= 0)
+      return ChannelInfo{name, tap.dtype, 1, "electrons", fmt::format("charge of tap {} in phase image {}", letter, i)};
   for (const auto& c : on_request_table())
     if (c.name == name) return c;
   return std::nullopt;

@@ -86,10 +86,11 @@ StageParams resolve(const StageInfo& info, const SceneDesc& scene, const StageDe
   params.scene_directory = scene.directory;
   params.width = scene.sensor.width;
   params.height = scene.sensor.height;
-  if (desc) params.value_locations = desc->value_locations;
+  if (desc)
+    for (const auto& [key, loc] : desc->value_locations) params.value_locations.emplace(key, loc);
   if (info.takes_any_number) {
     for (const auto& [key, value] : scene.parameters)
-      if (std::holds_alternative<double>(value)) params.values.try_emplace(key, std::get<double>(value));
+      if (std::holds_alternative<double>(value)) params.values.emplace(key, std::get<double>(value));
     if (desc)
       for (const auto& [key, value] : desc->values)
         if (std::holds_alternative<double>(value)) params.values[key] = std::get<double>(value);

@@ -107,7 +107,7 @@ void SimulationWorker::refine(SimulationResult result, Frame base) {
   // The sums of the tap (and transient) channels over the passes so far.
   std::vector<std::string> averaged;
   for (const auto& [name, channel] : base.channels)
-    if (channel::tap_a.index_of(name) || channel::tap_b.index_of(name) || name == channel::transient.name)
+    if (channel::tap_a.names(name) || channel::tap_b.names(name) || name == channel::transient.name)
       averaged.push_back(name);
   auto stop_asked = [&] {
     std::lock_guard lock(mutex_);

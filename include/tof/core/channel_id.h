@@ -5,7 +5,6 @@
 // uint8_t*). The numbered channels of a frame's exposures (tap_a_0, tap_a_1, ...) have one id
 // with the "<i>" pattern that stage declarations use.
 #include <cstddef>
-#include <optional>
 #include <string>
 #include <string_view>
 
@@ -45,18 +44,20 @@ struct IndexedChannelId {
     return p.substr(0, p.size() - 3);
   }
   std::string name(size_t index) const { return indexed_name(pattern, index); }
-  // The index in `channel` ("tap_a_12" -> 12), nothing for another name. Up to four digits.
-  std::optional<int> index_of(std::string_view channel) const {
+  // The index in `channel` ("tap_a_12" -> 12), -1 for another name. Up to four digits. (Not
+  // std::optional: this header is part of the plugin interface, kept to few standard headers.)
+  int index_of(std::string_view channel) const {
     const std::string_view p = prefix();
-    if (channel.substr(0, p.size()) != p || channel.size() == p.size() || channel.size() > p.size() + 4)
-      return std::nullopt;
+    if (channel.substr(0, p.size()) != p || channel.size() == p.size() || channel.size() > p.size() + 4) return -1;
     int index = 0;
     for (char c : channel.substr(p.size())) {
-      if (c < '0' || c > '9') return std::nullopt;
+      if (c < '0' || c > '9') return -1;
       index = index * 10 + (c - '0');
     }
     return index;
   }
+  // Whether `channel` is one of this id's channels ("tap_a_3" of tap_a).
+  bool names(std::string_view channel) const { return index_of(channel) >= 0; }
 };
 
 // Every channel tofsim's own code writes or reads by name (their meanings: channels.h's table).

@@ -4,7 +4,6 @@
 #include <cstddef>
 #include <cstring>
 #include <cstdint>
-#include <map>
 #include <new>
 #include <stdexcept>
 #include <string>
@@ -13,6 +12,7 @@
 
 #include "tof/core/channel_id.h"
 #include "tof/core/dtype.h"
+#include "tof/core/name_map.h"
 
 // TBB's scalable allocator (libtbbmalloc), its C interface only: <tbb/scalable_allocator.h>
 // would bring some 100,000 lines into every file that sees a frame, plugins included.
@@ -100,7 +100,7 @@ struct Channel {
 
 struct Frame {
   int index = 0;
-  std::map<std::string, Channel> channels;
+  NameMap<Channel> channels;  // in name order
 
   // A zeroed channel (replacing one of the same name).
   Channel& add(const std::string& name, DType type, int w, int h, int components = 1) {

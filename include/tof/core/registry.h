@@ -3,10 +3,11 @@
 // of these, with one rule for a name given twice: it is an error naming the kind, whoever adds
 // it (a built-in, a plugin), so that nothing silently replaces a built-in. A redefinition that
 // is meant (a Python stage defined again in a notebook) says so with replace().
-#include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "tof/core/name_map.h"
 
 namespace tof {
 
@@ -49,7 +50,7 @@ class Registry {
 
  private:
   std::string kind_;
-  std::map<std::string, Entry> entries_;
+  NameMap<Entry> entries_;  // tens of entries, looked up while a scene is built
   std::vector<std::string> order_;
 };
 

@@ -1,12 +1,11 @@
 #pragma once
 // Stages by name. Built-ins register in one place (src/sensor/stages/registration.cpp); a
 // plugin or the Python module adds its own through the same calls.
-#include <functional>
-#include <map>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "tof/core/function.h"
 #include "tof/core/registry.h"
 #include "tof/sensor/stage.h"
 
@@ -14,8 +13,8 @@ namespace tof {
 
 class StageRegistry {
  public:
-  using SampleFactory = std::function<std::unique_ptr<SampleStage>(const StageParams&)>;
-  using PixelFactory = std::function<std::unique_ptr<PixelStage>(const StageParams&)>;
+  using SampleFactory = Function<std::unique_ptr<SampleStage>(const StageParams&)>;
+  using PixelFactory = Function<std::unique_ptr<PixelStage>(const StageParams&)>;
 
   StageRegistry() : entries_("stage") {}
   // The process-wide registry, built-ins included.

@@ -3,13 +3,13 @@
 // parameterised step. Sample stages see every gathered sample of every exposure (taps are
 // summed over samples before any noise); pixel stages see whole frames of channels.
 #include <cstdint>
-#include <functional>
-#include <map>
 #include <string>
 #include <span>
 #include <vector>
 
 #include "tof/core/frame.h"
+#include "tof/core/function.h"
+#include "tof/core/name_map.h"
 #include "tof/core/parameter.h"
 #include "tof/core/source_loc.h"
 
@@ -72,10 +72,10 @@ struct StageInfo {
   std::string example;  // a [[pipeline]] table
   // Text parameters (name -> meaning), all required; and whether any other number in the
   // stage's table or in [parameters] is passed on (as the expression stage's constants).
-  std::map<std::string, std::string> text_parameters;
+  NameMap<std::string> text_parameters;
   // Text parameters a table may leave out (name -> meaning); absent ones are not in
   // StageParams::texts.
-  std::map<std::string, std::string> optional_text_parameters;
+  NameMap<std::string> optional_text_parameters;
   // The text parameters that name files (relative to the scene's folder): the run's identity
   // hashes what they name.
   std::vector<std::string> file_parameters;
@@ -84,14 +84,14 @@ struct StageInfo {
   // inputs are then checked when they run instead of when the pipeline is built.
   bool adds_undeclared_channels = false;
   // Optional: the channels a configured instance writes, when they depend on its parameters.
-  std::function<std::vector<std::string>(const class StageParams&)> writes_of;
+  Function<std::vector<std::string>(const class StageParams&)> writes_of;
   // Optional: refuses scenes the stage cannot serve (throws InputError at `where`).
-  std::function<void(const SceneDesc& scene, const SourceLoc& where)> check;
+  Function<void(const SceneDesc& scene, const SourceLoc& where)> check;
   // Optional: a stage that must run before this one. A [[pipeline]] table that adds the stage
   // to the default pipeline places it just before that stage; any other order is refused.
   std::string runs_before;
   // Optional, pixel stages that change the taps' unit or add noise to them.
-  std::function<TapModel(const StageParams&, const SceneDesc&)> tap_model;
+  Function<TapModel(const StageParams&, const SceneDesc&)> tap_model;
 };
 
 // A stage's resolved parameters: its own table's values over the scene's [parameters] over
@@ -101,10 +101,10 @@ class StageParams {
   double number(const std::string& name) const;
   const std::string& text(const std::string& name) const;
   bool has_text(const std::string& name) const { return texts.count(name) > 0; }
-  std::map<std::string, double> values;
-  std::map<std::string, std::string> texts;
+  NameMap<double> values;
+  NameMap<std::string> texts;
   // The declared sensor keys' values: numbers, and booleans as 0 or 1.
-  std::map<std::string, double> sensor;
+  NameMap<double> sensor;
   double sensor_value(const std::string& key) const;
   // The whole [sensor] description, for a stage whose declared keys have structure (the
   // correlation model's tables); valid while the pipeline is built (copy what is kept).
@@ -114,7 +114,7 @@ class StageParams {
   std::string scene_directory;
   int width = 0, height = 0;
   // The location of one of the table's values (the table itself when it is not given).
-  std::map<std::string, SourceLoc> value_locations;
+  NameMap<SourceLoc> value_locations;
   SourceLoc loc_of(const std::string& name) const {
     auto it = value_locations.find(name);
     return it == value_locations.end() ? loc : it->second;
@@ -166,7 +166,7 @@ class SampleStage {
 
 // Which channels exist before a stage runs, and with how many components (0: none), as the
 // pipeline's wiring knows them when it is built.
-using ChannelLookup = std::function<int(const std::string& name)>;
+using ChannelLookup = Function<int(const std::string& name)>;
 
 class PixelStage {
  public:
@@ -179,7 +179,7 @@ class PixelStage {
 
 // The work of a pointwise stage on rows [row_begin, row_end) of a frame; called on any thread,
 // for disjoint rows at once.
-using RowWork = std::function<void(int row_begin, int row_end)>;
+using RowWork = Function<void(int row_begin, int row_end)>;
 
 // A pixel stage whose values at a pixel depend on that pixel's values only (per-pixel
 // arithmetic, noise keyed by the pixel's index). The simulator runs consecutive pointwise

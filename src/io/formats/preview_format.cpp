@@ -110,7 +110,7 @@ class Preview final : public OutputFormat {
     float lo = 0, hi = 1;
     if (is_distance(name)) {
       hi = float(c_.unambiguous_range_m);
-    } else if (channel::phase.index_of(name)) {
+    } else if (channel::phase.names(name)) {
       float m = 0;
       for (float x : v) m = std::max(m, std::fabs(x));
       lo = -m, hi = m;
