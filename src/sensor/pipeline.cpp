@@ -217,87 +217,110 @@ void Pipeline::load_scene_code(const SceneDesc& scene, StageRegistry& registry) 
   }
 }
 
-Pipeline::Pipeline(const SceneDesc& scene, StageRegistry& registry) {
-  load_scene_code(scene, registry);
-  std::vector<std::string> known;
-  for (const StageInfo* s : registry.all()) known.push_back(s->name);
+// What the stages so far provide while the pipeline is built: the gathering's per-sample
+// values and the ground truth's channels, then what each stage writes.
+struct Pipeline::Wiring {
+  const SceneDesc& scene;
+  std::set<std::string> sample_values, channels;
+  bool undeclared_channels = false;  // a stage before may have added any channel
 
-  const std::vector<std::pair<std::string, const StageDesc*>> order = stage_order(scene, registry);
-
-  // Wiring: what the gathering stage provides per sample, then what stages add.
-  std::set<std::string> sample_values;
-  for (const SampleValueInfo& v : gathered_sample_values()) sample_values.insert(v.name);
-  std::set<std::string> channels(ground_truth_channels().begin(), ground_truth_channels().end());
-  auto record_channel = [&](const std::string& c) {
-    if (std::find(written_channels_.begin(), written_channels_.end(), c) == written_channels_.end())
-      written_channels_.push_back(c);
-  };
+  explicit Wiring(const SceneDesc& s) : scene(s) {
+    for (const SampleValueInfo& v : gathered_sample_values()) sample_values.insert(v.name);
+    channels.insert(ground_truth_channels().begin(), ground_truth_channels().end());
+  }
+  SourceLoc where(const StageDesc* desc) const { return desc ? desc->loc : SourceLoc{scene.path}; }
+  // Every value a stage reads is one an earlier stage (or the gathering) writes.
+  void check_reads(const StageInfo& info, const StageDesc* desc) const {
+    const auto& available = info.kind == StageKind::sample ? sample_values : channels;
+    for (const auto& r : info.reads)
+      if (!available.count(r))
+        throw InputError(where(desc),
+                         fmt::format("stage '{}' reads '{}', which no earlier stage writes", info.name, r));
+  }
   // Where a stage declares what it writes, the names are checked: they become file names.
-  auto check_names = [&](const std::vector<std::string>& writes, const StageDesc* desc, const std::string& name) {
+  void check_names(const std::vector<std::string>& writes, const StageDesc* desc, const std::string& name) const {
     for (const std::string& w : writes)
       if (const std::string problem = channel_name_problem(w); !problem.empty()) {
-        SourceLoc where = desc ? desc->loc : SourceLoc{scene.path};
+        SourceLoc at = where(desc);
         if (desc)
           for (const char* key : {"output", "writes"})
-            if (auto it = desc->value_locations.find(key); it != desc->value_locations.end()) where = it->second;
-        throw InputError(where, fmt::format("stage '{}': {}", name, problem));
+            if (auto it = desc->value_locations.find(key); it != desc->value_locations.end()) at = it->second;
+        throw InputError(at, fmt::format("stage '{}': {}", name, problem));
       }
-  };
-  bool undeclared_channels = false;  // a stage before may have added any channel
-  for (const auto& [name, desc] : order) {
-    const size_t index = desc ? size_t(desc - scene.pipeline.data()) : 0;
-    const StageInfo* info = registry.find(name);
-    if (!info)
-      throw InputError(
-          desc ? desc->loc : SourceLoc{scene.path},
-          fmt::format("unknown stage '{}'{}; `tofsim stages` lists them", name, did_you_mean(name, known)));
-    const StageParams params = resolve(*info, scene, desc, index);
-    for (const std::string& key : info->file_parameters)
+  }
+};
+
+Pipeline::Pipeline(const SceneDesc& scene, StageRegistry& registry) {
+  load_scene_code(scene, registry);
+  Wiring wiring(scene);
+  for (const auto& [name, desc] : stage_order(scene, registry)) {
+    const StageInfo& info = registered(registry, name, wiring.where(desc));
+    const StageParams params = resolve(info, scene, desc, desc ? size_t(desc - scene.pipeline.data()) : 0);
+    for (const std::string& key : info.file_parameters)
       if (params.has_text(key)) {
         const std::filesystem::path file(params.text(key));
         input_files_.push_back(
             (file.is_absolute() ? file : std::filesystem::path(scene.directory) / file).lexically_normal().string());
       }
-    if (!info->runs_before.empty() && std::find(names_.begin(), names_.end(), info->runs_before) != names_.end())
-      throw InputError(desc ? desc->loc : SourceLoc{scene.path},
-                       fmt::format("stage '{}' must come before '{}'", name, info->runs_before));
-    if (info->check) info->check(scene, desc ? desc->loc : SourceLoc{scene.path});
-    auto& available = info->kind == StageKind::sample ? sample_values : channels;
-    for (const auto& r : info->reads)
-      if (!available.count(r))
-        throw InputError(desc ? desc->loc : SourceLoc{scene.path},
-                         fmt::format("stage '{}' reads '{}', which no earlier stage writes", name, r));
-    if (info->kind == StageKind::sample) {
-      for (const auto& r : info->reads)
-        if (auto field = SampleFields::named(r)) sample_fields_.add(*field);
-      if (!pixel_.empty())
-        throw InputError(desc ? desc->loc : SourceLoc{scene.path},
-                         fmt::format("sample stage '{}' comes after a pixel stage: sample stages see the gathered "
-                                     "samples and run first",
-                                     name));
-      check_names(info->writes, desc, name);
-      sample_.push_back(registry.make_sample(name, params));
-      for (const auto& w : info->writes) {
-        // Taps (and the transient) leave the sample stages as channels.
-        const bool channel = w == channel::tap_a.pattern || w == channel::tap_b.pattern || w == channel::transient.name;
-        (channel ? channels : sample_values).insert(w);
-        if (channel) record_channel(w);
-      }
-    } else {
-      const std::vector<std::string> writes = info->writes_of ? info->writes_of(params) : info->writes;
-      check_names(writes, desc, name);
-      pixel_.push_back(registry.make_pixel(name, params));
-      if (info->tap_model) add_to_tap_chain(tap_chain_, info->tap_model(params, scene));
-      if (!undeclared_channels)
-        pixel_.back()->check_inputs([&](const std::string& c) { return channel_components(channels, c, scene); });
-      undeclared_channels |= info->adds_undeclared_channels;
-      for (const auto& w : writes) {
-        channels.insert(w);
-        record_channel(w);
-      }
-    }
+    if (!info.runs_before.empty() && std::find(names_.begin(), names_.end(), info.runs_before) != names_.end())
+      throw InputError(wiring.where(desc), fmt::format("stage '{}' must come before '{}'", name, info.runs_before));
+    if (info.check) info.check(scene, wiring.where(desc));
+    wiring.check_reads(info, desc);
+    if (info.kind == StageKind::sample)
+      add_sample_stage(info, params, desc, wiring, registry);
+    else
+      add_pixel_stage(info, params, desc, wiring, registry);
     names_.push_back(name);
   }
+}
+
+// The stage registered as `name`, or a located error with the names there are.
+const StageInfo& Pipeline::registered(const StageRegistry& registry, const std::string& name, const SourceLoc& where) {
+  if (const StageInfo* info = registry.find(name)) return *info;
+  std::vector<std::string> known;
+  for (const StageInfo* s : registry.all()) known.push_back(s->name);
+  throw InputError(where,
+                   fmt::format("unknown stage '{}'{}; `tofsim stages` lists them", name, did_you_mean(name, known)));
+}
+
+void Pipeline::add_sample_stage(const StageInfo& info, const StageParams& params, const StageDesc* desc, Wiring& wiring,
+                                const StageRegistry& registry) {
+  for (const auto& r : info.reads)
+    if (auto field = SampleFields::named(r)) sample_fields_.add(*field);
+  if (!pixel_.empty())
+    throw InputError(wiring.where(desc),
+                     fmt::format("sample stage '{}' comes after a pixel stage: sample stages see the gathered "
+                                 "samples and run first",
+                                 info.name));
+  wiring.check_names(info.writes, desc, info.name);
+  sample_.push_back(registry.make_sample(info.name, params));
+  for (const auto& w : info.writes) {
+    // Taps (and the transient) leave the sample stages as channels.
+    const bool channel = w == channel::tap_a.pattern || w == channel::tap_b.pattern || w == channel::transient.name;
+    (channel ? wiring.channels : wiring.sample_values).insert(w);
+    if (channel) record_written(w);
+  }
+}
+
+void Pipeline::add_pixel_stage(const StageInfo& info, const StageParams& params, const StageDesc* desc, Wiring& wiring,
+                               const StageRegistry& registry) {
+  const std::vector<std::string> writes = info.writes_of ? info.writes_of(params) : info.writes;
+  wiring.check_names(writes, desc, info.name);
+  pixel_.push_back(registry.make_pixel(info.name, params));
+  if (info.tap_model) add_to_tap_chain(tap_chain_, info.tap_model(params, wiring.scene));
+  if (!wiring.undeclared_channels)
+    pixel_.back()->check_inputs(
+        [&](const std::string& c) { return channel_components(wiring.channels, c, wiring.scene); });
+  wiring.undeclared_channels |= info.adds_undeclared_channels;
+  for (const auto& w : writes) {
+    wiring.channels.insert(w);
+    record_written(w);
+  }
+}
+
+void Pipeline::record_written(const std::string& channel) {
+  if (std::find(written_channels_.begin(), written_channels_.end(), channel) == written_channels_.end())
+    written_channels_.push_back(channel);
 }
 
 }  // namespace tof

@@ -47,6 +47,15 @@ class Pipeline {
  private:
   // Loads the plugins and Python modules the scene's tables name (their stages join `registry`).
   void load_scene_code(const SceneDesc& scene, StageRegistry& registry);
+  // Building: each stage's reads are checked against what the stages before it write (Wiring),
+  // then it is made and what it writes is added.
+  struct Wiring;
+  static const StageInfo& registered(const StageRegistry& registry, const std::string& name, const SourceLoc& where);
+  void add_sample_stage(const StageInfo& info, const StageParams& params, const StageDesc* desc, Wiring& wiring,
+                        const StageRegistry& registry);
+  void add_pixel_stage(const StageInfo& info, const StageParams& params, const StageDesc* desc, Wiring& wiring,
+                       const StageRegistry& registry);
+  void record_written(const std::string& channel);  // once, in the order first written
 
   std::vector<std::string> input_files_;
   std::vector<std::unique_ptr<SampleStage>> sample_;
