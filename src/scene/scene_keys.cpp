@@ -463,6 +463,39 @@ const std::vector<KeyDecl<TransientDesc>>& transient_keys() {
   return keys;
 }
 
+namespace {
+
+// The keyframe track's keys, as [camera], [[light]] and [[object]] each have them.
+template <auto Member>
+KeyDecl<typename MemberOf<decltype(Member)>::Desc> interpolation_key(std::string meaning) {
+  return {.key = "`interpolation`",
+          .unit = "–",
+          .default_text = "`\"linear\"`",
+          .range_text = "`linear`, `catmull-rom`",
+          .meaning = std::move(meaning),
+          .member = enum_member<Member>()};
+}
+template <auto Member>
+KeyDecl<typename MemberOf<decltype(Member)>::Desc> rotation_interpolation_key(std::string meaning) {
+  return {.key = "`rotation_interpolation`",
+          .unit = "–",
+          .default_text = "`\"slerp\"`",
+          .range_text = "`slerp`, `squad`",
+          .meaning = std::move(meaning),
+          .member = enum_member<Member>()};
+}
+template <auto Member>
+KeyDecl<typename MemberOf<decltype(Member)>::Desc> loop_key(std::string meaning) {
+  return {.key = "`loop`",
+          .unit = "–",
+          .default_text = "`false`",
+          .range_text = "bool",
+          .meaning = std::move(meaning),
+          .member = Member};
+}
+
+}  // namespace
+
 const std::vector<KeyDecl<CameraDesc>>& camera_keys() {
   static const std::vector<KeyDecl<CameraDesc>> keys = {
       {.key = "`position`",
@@ -491,24 +524,9 @@ const std::vector<KeyDecl<CameraDesc>>& camera_keys() {
        .default_text = "–",
        .range_text = "axis not zero",
        .meaning = "instead of `look_at`: rotation of the rig frame (x right, y up, looking down -z)"},
-      {.key = "`interpolation`",
-       .unit = "–",
-       .default_text = "`\"linear\"`",
-       .range_text = "`linear`, `catmull-rom`",
-       .meaning = "`linear` or `catmull-rom` for key positions",
-       .member = enum_member<&CameraDesc::interpolation>()},
-      {.key = "`rotation_interpolation`",
-       .unit = "–",
-       .default_text = "`\"slerp\"`",
-       .range_text = "`slerp`, `squad`",
-       .meaning = "`slerp` or `squad` between key orientations",
-       .member = enum_member<&CameraDesc::rotation_interpolation>()},
-      {.key = "`loop`",
-       .unit = "–",
-       .default_text = "`false`",
-       .range_text = "bool",
-       .meaning = "repeat the key track (period: first to last key)",
-       .member = &CameraDesc::loop},
+      interpolation_key<&CameraDesc::interpolation>("`linear` or `catmull-rom` for key positions"),
+      rotation_interpolation_key<&CameraDesc::rotation_interpolation>("`slerp` or `squad` between key orientations"),
+      loop_key<&CameraDesc::loop>("repeat the key track (period: first to last key)"),
       {.key = "`keys`",
        .unit = "–",
        .default_text = "`[]`",
@@ -553,18 +571,8 @@ const std::vector<KeyDecl<LightDesc>>& light_keys() {
        .default_text = "– (required)",
        .range_text = "each within ±1e6",
        .meaning = "a world light's position, world coordinates (not with `offset`)"},
-      {.key = "`interpolation`",
-       .unit = "–",
-       .default_text = "`\"linear\"`",
-       .range_text = "`linear`, `catmull-rom`",
-       .meaning = "as for objects",
-       .member = enum_member<&LightDesc::interpolation>()},
-      {.key = "`loop`",
-       .unit = "–",
-       .default_text = "`false`",
-       .range_text = "bool",
-       .meaning = "as for objects",
-       .member = &LightDesc::loop},
+      interpolation_key<&LightDesc::interpolation>("as for objects"),
+      loop_key<&LightDesc::loop>("as for objects"),
       {.key = "`keys`",
        .unit = "–",
        .default_text = "`[]`",
@@ -714,25 +722,13 @@ const std::vector<KeyDecl<ObjectDesc>>& object_keys() {
        .meaning = "reflection model: `diffuse` (Lambert), `glossy` (GGX microfacet over a diffuse base), `mirror` "
                   "(perfect specular), or `model` (what the model file's materials say); its own keys (`specular`, "
                   "`roughness`) are in the materials table below"},
-      {.key = "`interpolation`",
-       .unit = "–",
-       .default_text = "`\"linear\"`",
-       .range_text = "`linear`, `catmull-rom`",
-       .meaning = "`linear` or `catmull-rom` (time-parameterised, through every key) for key positions and scales",
-       .member = enum_member<&ObjectDesc::interpolation>()},
-      {.key = "`rotation_interpolation`",
-       .unit = "–",
-       .default_text = "`\"slerp\"`",
-       .range_text = "`slerp`, `squad`",
-       .meaning = "`slerp` (constant angular speed, shortest path) or `squad` (C1) between key orientations",
-       .member = enum_member<&ObjectDesc::rotation_interpolation>()},
-      {.key = "`loop`",
-       .unit = "–",
-       .default_text = "`false`",
-       .range_text = "bool",
-       .meaning = "repeat the key track (period: first to last key); otherwise the pose is held before the first and "
-                  "after the last key",
-       .member = &ObjectDesc::loop},
+      interpolation_key<&ObjectDesc::interpolation>(
+          "`linear` or `catmull-rom` (time-parameterised, through every key) for key positions and scales"),
+      rotation_interpolation_key<&ObjectDesc::rotation_interpolation>(
+          "`slerp` (constant angular speed, shortest path) or `squad` (C1) between key orientations"),
+      loop_key<&ObjectDesc::loop>(
+          "repeat the key track (period: first to last key); otherwise the pose is held before the first and "
+          "after the last key"),
       {.key = "`keys`",
        .unit = "–",
        .default_text = "`[]`",
