@@ -33,11 +33,13 @@ TEST(NameMap, ReferencesStayValidWhenOthersAreAddedOrErased) {
   std::vector<float>& kept = m["m"];
   kept.assign(3, 2.0f);
   const float* data = kept.data();
-  for (int i = 0; i < 100; ++i) m["a" + std::to_string(i)].assign(10, float(i));  // before and after "m"
-  for (int i = 0; i < 100; i += 2) m.erase("a" + std::to_string(i));
+  // Names before and after "m" ("a0".."a99", "z0".."z99"), then every other one erased.
+  auto name = [](char first, int i) { return std::string(1, first).append(std::to_string(i)); };
+  for (int i = 0; i < 100; ++i) m[name(i % 2 ? 'z' : 'a', i)].assign(10, float(i));
+  for (int i = 0; i < 100; i += 4) m.erase(name('a', i));
   EXPECT_EQ(&m.at("m"), &kept);
   EXPECT_EQ(m.at("m").data(), data);
-  EXPECT_EQ(m.size(), 51u);
+  EXPECT_EQ(m.size(), 76u);
 }
 
 TEST(NameMap, LooksUpAddsAndReplacesAsStdMapDoes) {
