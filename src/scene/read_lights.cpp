@@ -71,14 +71,15 @@ LightDesc read_light_from_model(TableReader& r, std::map<std::string, SourceLoc>
   if (r.has("power_w") && r.has("power_w_per_intensity"))
     throw InputError(r.loc("power_w_per_intensity"),
                      "give a light from a model either power_w or power_w_per_intensity");
-  for (const char* key :
-       {"frame", "position", "offset", "direction", "up", "cone_deg", "profile", "profile_theta_deg", "profile_phi_deg",
-        "profile_file", "emitter_radius_m", "emitter_points", "keys", "interpolation", "loop"})
-    if (r.has(key))
+  // Every other key of the light's list is the file's to say (each row names one key).
+  for (const KeyDecl<LightDesc>& k : light_keys()) {
+    const std::string key = k.name();
+    if (key != "from_model" && key != "power_w" && key != "power_w_per_intensity" && r.has(key))
       throw InputError(r.loc(key),
                        fmt::format("{}: a light from a model file takes its place, axis, cone and motion from "
                                    "the file (and its object); only power_w or power_w_per_intensity go with it",
                                    r.path(key)));
+  }
   read_plain_keys(r, l, light_keys());  // power_w, power_w_per_intensity: the others were refused above
   r.finish();
   return l;
