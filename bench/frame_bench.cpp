@@ -33,6 +33,7 @@
 #include "tof/render/embree_device.h"
 #include "tof/render/embree_renderer.h"
 #include "tof/render_job.h"
+#include "tof/sensor/pipeline.h"
 #include "tof/simulator.h"
 
 namespace {
@@ -59,21 +60,31 @@ void write_height_field(const fs::path& path) {
   });
 }
 
+// The first `stages` stages of the default pipeline (tof::default_stage_names) as a scene's own
+// [[pipeline]] tables (0: the ground truth only); -1: the default pipeline itself.
+std::string pipeline_tables(int stages) {
+  std::string tables;
+  for (int i = 0; i < stages; ++i)
+    tables += "[[pipeline]]\nstage = \"" + tof::default_stage_names()[size_t(i)] + "\"\n";
+  return tables;
+}
+
 // The scene: the height field 2 m in front filling the 60-degree view; `moving`: it slides
-// sideways (keys), so every phase image is traced at its own time.
-tof::Simulator& simulator(bool moving) {
-  static std::map<bool, std::unique_ptr<tof::Simulator>> sims;
-  auto& sim = sims[moving];
+// sideways (keys), so every phase image is traced at its own time. `stages`: see pipeline_tables.
+tof::Simulator& simulator(bool moving, int stages = -1) {
+  static std::map<std::pair<bool, int>, std::unique_ptr<tof::Simulator>> sims;
+  auto& sim = sims[{moving, stages}];
   if (!sim) {
     const fs::path mesh = work_dir() / "field.ply";
     if (!fs::exists(mesh)) write_height_field(mesh);
-    std::string scene = "format = 1\n[sensor]\nresolution = [640, 480]\nfov_deg = 60.0\n[sequence]\nframes = " +
-                        std::to_string(kFrames) +
+    std::string scene = std::string(stages >= 0 ? "default_pipeline = false\n" : "") +
+                        "format = 1\n[sensor]\nresolution = [640, 480]\nfov_deg = 60.0\n[sequence]\nframes = " +
+                        std::to_string(kFrames) + "\n" + pipeline_tables(stages) +
                         "\n[[object]]\nname = \"field\"\nfile = \"field.ply\"\nposition = [0.0, 0.0, -2.0]\n";
     if (moving)
       scene +=
           "keys = [ { time_s = 0.0, position = [0.0, 0.0, -2.0] }, { time_s = 10.0, position = [1.0, 0.0, -2.0] } ]\n";
-    const fs::path file = work_dir() / (moving ? "moving.toml" : "still.toml");
+    const fs::path file = work_dir() / ((moving ? "moving" : "still") + std::to_string(stages) + ".toml");
     std::ofstream(file) << scene;
     sim = std::make_unique<tof::Simulator>(tof::parse_scene_file(file.string()), 1);
   }
@@ -114,15 +125,18 @@ void BM_StillFrameWritten(benchmark::State& state) { render_and_write(state, fal
 void BM_StillFrameWrittenTracedApart(benchmark::State& state) { render_and_write(state, false, true, false); }
 void BM_MovingFrameWritten(benchmark::State& state) { render_and_write(state, true, false, false); }
 
-void render_only(benchmark::State& state, bool moving) {
-  tof::Simulator& sim = simulator(moving);
+void render_only(benchmark::State& state, tof::Simulator& sim) {
   for (auto _ : state)
     for (int f = 0; f < kFrames; ++f) benchmark::DoNotOptimize(sim.render(f));
   count_frames(state);
 }
 
-void BM_StillFrameRendered(benchmark::State& state) { render_only(state, false); }
-void BM_MovingFrameRendered(benchmark::State& state) { render_only(state, true); }
+void BM_StillFrameRendered(benchmark::State& state) { render_only(state, simulator(false)); }
+
+// A still frame rendered with only the first `stages` stages of the default pipeline
+// (pipeline_tables): the gathering and ground truth alone, then what each stage adds.
+void BM_StillFramePipelinePrefix(benchmark::State& state) { render_only(state, simulator(false, int(state.range(0)))); }
+void BM_MovingFrameRendered(benchmark::State& state) { render_only(state, simulator(true)); }
 
 // The writing alone: the same frames' default channels, rendered beforehand.
 void BM_WriteOnly(benchmark::State& state) {
@@ -225,6 +239,11 @@ BENCHMARK(BM_BareCameraRays)->Arg(1)->Arg(4)->ArgName("images")->Unit(benchmark:
 BENCHMARK(BM_StillFrameWritten)->Arg(0)->Arg(1)->ArgName("new_files")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_StillFrameWrittenTracedApart)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_StillFrameRendered)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StillFramePipelinePrefix)
+    ->DenseRange(0, int(tof::default_stage_names().size()))
+    ->ArgName("stages")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK(BM_MovingFrameWritten)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_MovingFrameRendered)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_WriteOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
