@@ -239,11 +239,27 @@ TOF_TARGET_CLONES void tap_shares(int n, const uint8_t* __restrict hit, const fl
   }
 }
 
+// Whether the 16 samples from `pixel` are 16 consecutive pixels, one sample each.
+bool one_per_pixel(const int32_t* __restrict pixel) {
+  bool consecutive = true;
+  for (int k = 1; k < 16; ++k) consecutive &= pixel[k] == pixel[0] + k;
+  return consecutive;
+}
+
 // Adds the shares into the taps. A pixel's samples are consecutive in a tile: sum them in
-// registers first, instead of a chain of loads and stores to the same two addresses.
-void accumulate(int n, const int32_t* __restrict pixel, const float* __restrict share_a,
-                const float* __restrict share_b, float* __restrict a, float* __restrict b) {
+// registers first, instead of a chain of loads and stores to the same two addresses. Where
+// 16 samples are 16 consecutive pixels (a tile's row with one sample per pixel), their shares
+// are added as a vector (the same sums: 0 + x is x).
+TOF_TARGET_CLONES void accumulate(int n, const int32_t* __restrict pixel, const float* __restrict share_a,
+                                  const float* __restrict share_b, float* __restrict a, float* __restrict b) {
   for (int i = 0; i < n;) {
+    if (i + 16 <= n && one_per_pixel(pixel + i)) {
+      float* __restrict row_a = a + pixel[i];
+      float* __restrict row_b = b + pixel[i];
+      for (int k = 0; k < 16; ++k) row_a[k] += share_a[i + k], row_b[k] += share_b[i + k];
+      i += 16;
+      continue;
+    }
     const int32_t p = pixel[i];
     float sum_a = 0.0f, sum_b = 0.0f;
     for (; i < n && pixel[i] == p; ++i) sum_a += share_a[i], sum_b += share_b[i];
