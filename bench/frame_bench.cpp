@@ -5,9 +5,10 @@
 // camera rays of one image in 16-wide packets, no shading. Rows without writing, the old way
 // of tracing a still frame (each exposure and the ground truth apart), the writing alone through
 // tofsim's writers, and the bare write (the same npy bytes with plain write + rename, one file
-// per channel and frame: the floor the file system sets) say where the time goes. The rows that
-// write replace the last iteration's files, and with new_files:1 (the still frame and the bare
-// write) write new ones each iteration (the last ones removed untimed).
+// per channel and frame: the floor the file system sets) say where the time goes, and the
+// still frame rendered with only the first N stages of the default pipeline what each stage
+// adds. The rows that write replace the last iteration's files, and with new_files:1 (the still
+// frame and the bare write) write new ones each iteration (the last ones removed untimed).
 //   ./build/bench/frame_bench
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>
