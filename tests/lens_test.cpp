@@ -6,7 +6,9 @@
 
 #include "test_util.h"
 #include "tof/render/lens.h"
+#include "tof/render/camera_rays.h"
 #include "tof/render/pixel_samples.h"
+#include "tof/render/renderer.h"
 
 using namespace tof;
 
@@ -225,4 +227,62 @@ TEST(SamplePattern, LensSamplesAreStratifiedOnTheAperture) {
   EXPECT_LT(mean.norm(), 1e-9);  // stratum centres of the concentric map are symmetric
   for (int i = 0; i < 36; ++i)
     for (int j = i + 1; j < 36; ++j) EXPECT_GT((p[i].lens - p[j].lens).norm(), 1e-6) << "two samples share a stratum";
+}
+
+// A tile's samples against their definition, sample by sample: pixel v W + u, the pattern's
+// index and weight, the undistorted image-plane point of (u + du, v + dv) (the pixel centre's
+// from the ray table), the area scale under distortion, and zeros in the padding, for a tile
+// away from the image's corner, with one sample per pixel and with four.
+TEST(TileSamples, EverySampleIsItsPixelsPatternPoint) {
+  for (bool distorted : {false, true})
+    for (int spatial : {1, 2}) {
+      Intrinsics k = strong_barrel();
+      if (!distorted) k.distortion = {0, 0, 0, 0, 0};
+      const Lens lens(k, LensOptions{});
+      ASSERT_EQ(lens.distorted(), distorted);
+      SamplingDesc sampling;
+      sampling.spatial = spatial;
+      const SamplePattern pattern = SamplePattern::from_scene(sampling, SensorDesc{});
+      const Tile tile{.x0 = 48, .y0 = 32, .x1 = 61, .y1 = 44};  // 13 x 12, not a multiple of 16
+      const int per_pixel = pattern.count(), count = tile.pixel_count() * per_pixel;
+      const size_t padded = size_t(count + 16);
+      std::vector<int32_t> pixel(padded, 7);
+      std::vector<uint16_t> sample(padded, 7);
+      std::vector<float> weight(padded, 7.0f);
+      TileSamples out;
+      tile_samples(lens, pattern, tile, padded, pixel.data(), sample.data(), weight.data(), out);
+      ASSERT_EQ(out.x.size(), padded);
+      ASSERT_EQ(out.y.size(), padded);
+      ASSERT_EQ(out.area_scale.size(), distorted ? padded : 0u);
+      size_t i = 0;
+      for (int v = tile.y0; v < tile.y1; ++v)
+        for (int u = tile.x0; u < tile.x1; ++u)
+          for (int s = 0; s < per_pixel; ++s, ++i) {
+            SCOPED_TRACE(testing::Message() << "distorted " << distorted << " spatial " << spatial << " u " << u
+                                            << " v " << v << " s " << s);
+            const PixelSample& ps = pattern[s];
+            EXPECT_EQ(pixel[i], v * k.width + u);
+            EXPECT_EQ(sample[i], s);
+            EXPECT_EQ(weight[i], float(ps.weight));
+            const Eigen::Vector2d xy = !distorted
+                                           ? Eigen::Vector2d((u + ps.du - k.cx) / k.fx, (v + ps.dv - k.cy) / k.fy)
+                                       : ps.du == 0 && ps.dv == 0 ? lens.undistort_pixel(u, v)
+                                                                  : lens.undistort(u + ps.du, v + ps.dv);
+            EXPECT_EQ(out.x[i], float(xy.x()));
+            EXPECT_EQ(out.y[i], float(xy.y()));
+            if (distorted) {
+              EXPECT_EQ(out.area_scale[i], float(lens.area_scale(xy.x(), xy.y())));
+            }
+          }
+      for (; i < padded; ++i) {
+        EXPECT_EQ(pixel[i], 0);
+        EXPECT_EQ(sample[i], 0);
+        EXPECT_EQ(weight[i], 0.0f);
+        EXPECT_EQ(out.x[i], 0.0f);
+        EXPECT_EQ(out.y[i], 0.0f);
+        if (distorted) {
+          EXPECT_EQ(out.area_scale[i], 0.0f);
+        }
+      }
+    }
 }
