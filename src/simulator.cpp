@@ -21,6 +21,7 @@
 #include "tof/render/indirect_filter.h"
 #include "tof/core/channels.h"
 #include "tof/sensor/pipeline.h"
+#include "tof/scene/scene_keys.h"
 #include "tof/scene/tracks.h"
 
 #include <tbb/blocked_range.h>
@@ -105,9 +106,10 @@ void Simulator::add_flow(Frame& frame, FlowChannels channels) const {
 
 Frame Simulator::gather_taps(int frame_index, int path_pass, const std::function<bool()>& cancelled) const {
   const SamplingDesc& sampling = scene_.desc.sampling;
-  Frame frame = gather_pass(frame_index, path_pass, cancelled, sampling.indirect_samples, true);
+  const int paths = indirect_samples_used(sampling);
+  Frame frame = gather_pass(frame_index, path_pass, cancelled, paths, true);
   if (sampling.bounces > 0 && sampling.indirect_estimator == IndirectEstimator::filtered && !pipeline_->empty()) {
-    const IndirectFilterSettings filter = indirect_filter_for(sampling.indirect_samples);
+    const IndirectFilterSettings filter = indirect_filter_for(paths);
     if (filter.sigma_px > 0) {
       // The light that comes without sampled paths (direct light, mirror image sources), which
       // is exact, so that only the sampled paths' light is smoothed.
@@ -428,7 +430,7 @@ View Simulator::view_at(double time_s) const {
   view.lights = lights_at(time_s);
   view.shadows = scene_.desc.sampling.shadows;
   view.bounces = scene_.desc.sampling.bounces;
-  view.indirect_samples = scene_.desc.sampling.indirect_samples;
+  view.indirect_samples = indirect_samples_used(scene_.desc.sampling);
   return view;
 }
 

@@ -253,6 +253,24 @@ TEST(Multipath, BouncesZeroIsTheSceneWithoutTheKey) {
     EXPECT_EQ(0, std::memcmp(channel.bytes.data(), with.channels.at(name).bytes.data(), channel.bytes.size())) << name;
 }
 
+// Without indirect_samples a frame traces the estimator's default paths (scene_keys.h): the
+// bytes of the same scene with 24 paths for one bounce, 48 for two, 16 for the path tracer,
+// and not those of the other counts.
+TEST(Multipath, WithoutIndirectSamplesAFrameTracesTheEstimatorsDefault) {
+  auto same = [](const Frame& a, const Frame& b) {
+    const Channel& x = a.channels.at("distance");
+    const Channel& y = b.channels.at("distance");
+    return x.bytes.size() == y.bytes.size() && std::memcmp(x.bytes.data(), y.bytes.data(), x.bytes.size()) == 0;
+  };
+  for (const auto& [sampling, paths] : std::vector<std::pair<std::string, int>>{
+           {"bounces = 1", 24}, {"bounces = 2", 48}, {"bounces = 1\nindirect_estimator = \"path_traced\"", 16}}) {
+    const Frame by_default = render(corner(-0.5, 0.8, sampling));
+    EXPECT_TRUE(same(by_default, render(corner(-0.5, 0.8, sampling + fmt::format("\nindirect_samples = {}", paths)))))
+        << sampling;
+    EXPECT_FALSE(same(by_default, render(corner(-0.5, 0.8, sampling + "\nindirect_samples = 20")))) << sampling;
+  }
+}
+
 // Inside a closed sphere with the light and camera at its centre, every point receives the
 // same direct irradiance and sees the whole sphere: each bounce multiplies the radiance by
 // rho, so k bounces give the intensity 1 + rho + ... + rho^k times the direct one.

@@ -403,10 +403,40 @@ TEST(SceneDesc, FileErrors) {
   EXPECT_EQ(s.objects[0].resolved_file, dir.path() + "/m/x.obj");
 }
 
+// Without indirect_samples the paths follow the estimator and the bounces: the filtered
+// estimator's 24 (one bounce) and 48 (more), at which it meets its targets on the room of
+// docs/physics.md; the path tracer's 16, as before; what the scene gives stands, and
+// meta.json says what was used.
+TEST(SceneDesc, IndirectSamplesDefaultToWhatTheEstimatorNeeds) {
+  auto used = [](const std::string& sampling) {
+    const SceneDesc s = parse("format = 1\n[sampling]\n" + sampling + "\n[[object]]\nshape = \"plane\"\n");
+    EXPECT_EQ(scene_to_json(s)["sampling"].value("indirect_samples", -1),
+              s.sampling.bounces > 0 ? indirect_samples_used(s.sampling) : -1)
+        << sampling;
+    return indirect_samples_used(s.sampling);
+  };
+  EXPECT_EQ(used("bounces = 0"), 16);
+  EXPECT_EQ(used("bounces = 1"), 24);
+  EXPECT_EQ(used("bounces = 2"), 48);
+  EXPECT_EQ(used("bounces = 5"), 48);
+  EXPECT_EQ(used("bounces = 1\nindirect_estimator = \"path_traced\""), 16);
+  EXPECT_EQ(used("bounces = 2\nindirect_estimator = \"path_traced\""), 16);
+  EXPECT_EQ(used("bounces = 2\nindirect_samples = 16"), 16);
+  EXPECT_EQ(used("bounces = 1\nindirect_samples = 7\nindirect_estimator = \"path_traced\""), 7);
+  // An override sets it, and the default follows an override of the bounces.
+  const std::string plain = "format = 1\n[[object]]\nshape = \"plane\"\n";
+  EXPECT_EQ(indirect_samples_used(parse(plain, {parse_override("sampling.bounces=2")}).sampling), 48);
+  EXPECT_EQ(
+      indirect_samples_used(
+          parse(plain, {parse_override("sampling.bounces=2"), parse_override("sampling.indirect_samples=5")}).sampling),
+      5);
+}
+
 TEST(SceneDesc, LightTransportKeysAndTheirErrors) {
   SceneDesc s = parse(kMinimal);
   EXPECT_EQ(s.sampling.bounces, 0);
-  EXPECT_EQ(s.sampling.indirect_samples, 16);
+  EXPECT_FALSE(s.sampling.indirect_samples);
+  EXPECT_EQ(indirect_samples_used(s.sampling), 16);
   EXPECT_EQ(s.objects[0].material, "diffuse");
   EXPECT_FALSE(s.transient);
   s = parse(
@@ -414,6 +444,7 @@ TEST(SceneDesc, LightTransportKeysAndTheirErrors) {
       "[[object]]\nshape = \"plane\"\nmaterial = \"glossy\"\nroughness = 0.4\nspecular = 0.1\n");
   EXPECT_EQ(s.sampling.bounces, 3);
   EXPECT_EQ(s.sampling.indirect_samples, 128);
+  EXPECT_EQ(indirect_samples_used(s.sampling), 128);
   ASSERT_TRUE(s.transient);
   EXPECT_EQ(s.transient->bins, 64);
   EXPECT_DOUBLE_EQ(s.transient->bin_m, 0.05);
@@ -674,6 +705,9 @@ void expect_list_reads_checks_and_writes(const std::string& table, const std::ve
             bad = k.range.min > -1e299 ? fmt::format("[{:.17g}, 0.0, 0.0]", k.range.min - 1.0) : "[1.0]";
           } else if constexpr (std::is_same_v<Member, int Desc::*>) {
             good = std::to_string(defaults.*member < k.integer_max ? defaults.*member + 1 : defaults.*member - 1);
+            bad = std::to_string(k.integer_max + 1);
+          } else if constexpr (std::is_same_v<Member, std::optional<int> Desc::*>) {  // absent by default
+            good = std::to_string(k.integer_min + 1);
             bad = std::to_string(k.integer_max + 1);
           } else if constexpr (std::is_same_v<Member, bool Desc::*>) {
             good = defaults.*member ? "false" : "true";

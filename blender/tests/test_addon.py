@@ -141,6 +141,15 @@ class AddonAgainstBlender(unittest.TestCase):
             print("frame {}: flow of {} moving-object pixels within {:.2g} px of Blender's".format(k, checked, worst))
             self.assertGreater(checked, 20, "frame {}".format(k))
 
+    def test_paths_are_tofsims_default_unless_set(self):
+        settings = {"bounces": 2, "indirect_samples": 0}
+        text = export.scene_toml(self.scene, 1, 2, settings)
+        self.assertIn("bounces = 2", text)
+        self.assertNotIn("indirect_samples", text)  # tofsim's default for two bounces
+        settings["indirect_samples"] = 32
+        self.assertIn("indirect_samples = 32", export.scene_toml(self.scene, 1, 2, settings))
+        self.assertEqual(self.scene.tofsim.indirect_samples, 0)  # the panel's default
+
     def test_a_missing_tofsim_is_a_clear_error(self):
         kept = os.environ.get("TOFSIM")
         os.environ["TOFSIM"] = "/nonexistent/tofsim"

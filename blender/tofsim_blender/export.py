@@ -96,8 +96,10 @@ def scene_toml(scene, frame_start, frame_end, settings):
     lines.append("noise = " + ("true" if settings.get("noise", True) else "false"))
     bounces = int(settings.get("bounces", 0))
     if bounces > 0:
-        lines += ["", "[sampling]", "bounces = {}".format(bounces),
-                  "indirect_samples = {}".format(int(settings.get("indirect_samples", 16)))]
+        lines += ["", "[sampling]", "bounces = {}".format(bounces)]
+        paths = int(settings.get("indirect_samples", 0))
+        if paths > 0:  # else tofsim's default for the estimator and bounces
+            lines.append("indirect_samples = {}".format(paths))
     lines += [
         "",
         "[sequence]",

@@ -35,8 +35,10 @@ class TofsimSettings(bpy.types.PropertyGroup):
                                   description="shot and read noise; off gives the noise-free measurement")
     bounces: bpy.props.IntProperty(name="Bounces", default=0, min=0, max=8,
                                    description="indirect reflections (multipath); 0: direct light only")
-    indirect_samples: bpy.props.IntProperty(name="Paths", default=16, min=1, max=4096,
-                                            description="light paths per camera sample when bounces > 0")
+    indirect_samples: bpy.props.IntProperty(
+        name="Paths", default=0, min=0, max=4096,
+        description="light paths per camera sample when bounces > 0; 0: tofsim's default (24 for one bounce, "
+                    "48 for more)")
     use_scene_lights: bpy.props.BoolProperty(
         name="Lamps as illuminators", default=False,
         description="point and spot lamps become the camera's illuminators (else one at the lens)")

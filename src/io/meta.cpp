@@ -140,7 +140,7 @@ json sampling_json(const SamplingDesc& s) {
   if (!s.weight_matrix.empty()) sampling["weight_matrix"] = s.weight_matrix;
   if (s.bounces > 0) {  // as materials: only where used
     sampling["bounces"] = s.bounces;
-    sampling["indirect_samples"] = s.indirect_samples;
+    sampling["indirect_samples"] = indirect_samples_used(s);
     sampling["indirect_estimator"] = word_of(s.indirect_estimator);
   }
   if (s.renderer != "embree") sampling["renderer"] = s.renderer;

@@ -19,7 +19,8 @@ namespace tof {
 
 // meta.json: always, only when it differs from the default (keys added later, so that older
 // scenes keep their meta.json bytes), or by hand (it is written with others). An optional
-// number (absent: the key's own meaning, e.g. an isotropic light) is written only when given.
+// number (absent: the key's own meaning, e.g. an isotropic light, or a default that depends on
+// other keys) is written only when given.
 enum class KeyMeta { always, when_not_default, by_hand };
 
 // A word key stored as an enum (scene_desc.h's EnumWords): the member as its index into the
@@ -59,8 +60,8 @@ struct KeyDecl {
   std::string meaning;
   // A plain key: the member it sets, and its check (a number's range, an integer's bounds, a
   // word's choices). monostate: read and written by hand.
-  std::variant<std::monostate, double Desc::*, std::optional<double> Desc::*, Vec3d Desc::*, int Desc::*, bool Desc::*,
-               std::string Desc::*, EnumMember<Desc>>
+  std::variant<std::monostate, double Desc::*, std::optional<double> Desc::*, Vec3d Desc::*, int Desc::*,
+               std::optional<int> Desc::*, bool Desc::*, std::string Desc::*, EnumMember<Desc>>
       member;
   Range range;
   int integer_min = 0, integer_max = 0;
@@ -101,9 +102,12 @@ void read_plain_keys(TableReader& r, Desc& desc, const std::vector<KeyDecl<Desc>
             if (auto v = r.optional_number(name, k.range)) desc.*member = v;
           } else if constexpr (std::is_same_v<Member, Vec3d Desc::*>) {  // [x, y, z], each in the range
             if (auto v = r.optional_numbers(name, 3, k.range)) desc.*member = {(*v)[0], (*v)[1], (*v)[2]};
-          } else if constexpr (std::is_same_v<Member, int Desc::*>)
+          } else if constexpr (std::is_same_v<Member, int Desc::*>) {
             desc.*member = static_cast<int>(r.integer(name, desc.*member, k.integer_min, k.integer_max));
-          else if constexpr (std::is_same_v<Member, bool Desc::*>)
+          } else if constexpr (std::is_same_v<Member, std::optional<int> Desc::*>) {
+            if (r.has(name))
+              desc.*member = static_cast<int>(r.integer(name, k.integer_min, k.integer_min, k.integer_max));
+          } else if constexpr (std::is_same_v<Member, bool Desc::*>)
             desc.*member = r.boolean(name, desc.*member);
           else if constexpr (std::is_same_v<Member, std::string Desc::*>)
             desc.*member = r.string(name, desc.*member, k.words);
@@ -127,7 +131,8 @@ void write_plain_keys(const Desc& desc, nlohmann::json& out, const std::vector<K
           if constexpr (std::is_same_v<Member, EnumMember<Desc>>) {
             if (k.meta == KeyMeta::always || member.get(desc) != member.get(defaults))
               out[name] = member.words[size_t(member.get(desc))];
-          } else if constexpr (std::is_same_v<Member, std::optional<double> Desc::*>) {
+          } else if constexpr (std::is_same_v<Member, std::optional<double> Desc::*> ||
+                               std::is_same_v<Member, std::optional<int> Desc::*>) {
             if (desc.*member) out[name] = *(desc.*member);
           } else if constexpr (!std::is_same_v<Member, std::monostate>) {
             if (k.meta == KeyMeta::always || desc.*member != defaults.*member) out[name] = desc.*member;

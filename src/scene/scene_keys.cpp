@@ -378,10 +378,11 @@ const std::vector<KeyDecl<SamplingDesc>>& sampling_keys() {
        .meta = KeyMeta::by_hand},
       {.key = "`indirect_samples`",
        .unit = "–",
-       .default_text = "`16`",
+       .default_text = "`24` (1 bounce), `48` (2 or more) with `filtered`; `16` with `path_traced`",
        .range_text = "1..65536",
        .meaning = "light paths traced from each camera-ray hit (per spatial x lens x temporal sample); error falls as "
-                  "1 / sqrt(paths) or faster (measured in docs/physics.md, \"Light transport\")",
+                  "1 / sqrt(paths) or faster (measured in docs/physics.md, \"Light transport\"); the default is what "
+                  "the estimator needs for its noise and bias targets on a room (\"Multipath at dataset scale\")",
        .member = &SamplingDesc::indirect_samples,
        .integer_min = 1,
        .integer_max = kMaxIndirectSamples,
@@ -392,8 +393,9 @@ const std::vector<KeyDecl<SamplingDesc>>& sampling_keys() {
        .range_text = "`filtered`, `path_traced`",
        .meaning = "how `bounces >= 1` light is estimated: `filtered` smooths the light of the sampled paths over "
                   "each surface (an edge-aware local quadratic regression guided by the ground truth; direct light "
-                  "and mirror image sources stay exact): on a room, 1.6 mm of noise at 16 paths (1 bounce) where "
-                  "the path tracer has 40 mm, tending to `path_traced` as paths grow; `path_traced` takes the path "
+                  "and mirror image sources stay exact): on a room, 1.5 mm of noise at its default 24 paths (1 "
+                  "bounce) where the path tracer has 29 mm, tending to `path_traced` as paths grow; `path_traced` "
+                  "takes the path "
                   "tracer's estimate as it is (unbiased, the reference) (docs/physics.md, \"Multipath at dataset "
                   "scale\")",
        .member = enum_member<&SamplingDesc::indirect_estimator>(),
@@ -405,6 +407,12 @@ const std::vector<KeyDecl<SamplingDesc>>& sampling_keys() {
        .meaning = "the backend that traces the scene"},
   };
   return keys;
+}
+
+int indirect_samples_used(const SamplingDesc& s) {
+  if (s.indirect_samples) return *s.indirect_samples;
+  if (s.indirect_estimator == IndirectEstimator::filtered && s.bounces >= 1) return s.bounces == 1 ? 24 : 48;
+  return 16;
 }
 
 const std::vector<KeyDecl<SequenceDesc>>& sequence_keys() {

@@ -97,7 +97,7 @@ bool EditorPanel::sensor_and_sampling(const Simulator& sim, SceneEdits& edits) {
     if (std::string(section) == "sampling" && !scene[section].contains("bounces")) {
       changed |= text_field("bounces", "sampling.bounces", std::to_string(sim.desc().sampling.bounces), edits);
       changed |= text_field("indirect_samples", "sampling.indirect_samples",
-                            std::to_string(sim.desc().sampling.indirect_samples), edits);
+                            std::to_string(indirect_samples_used(sim.desc().sampling)), edits);
     }
     ImGui::PopID();
   }

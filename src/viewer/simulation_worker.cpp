@@ -2,6 +2,7 @@
 
 #include "tof/core/error.h"
 #include "tof/core/channel_id.h"
+#include "tof/scene/scene_keys.h"
 
 namespace tof {
 
@@ -85,7 +86,7 @@ void SimulationWorker::work() {
       result.image = std::make_shared<const Frame>(std::move(shown));
       const SamplingDesc& sampling = simulator_->desc().sampling;
       if (sampling.bounces > 0) {
-        result.paths_per_sample = sampling.indirect_samples;
+        result.paths_per_sample = indirect_samples_used(sampling);
         base = std::move(taps);
       }
     } catch (const std::exception& e) {

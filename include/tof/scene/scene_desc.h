@@ -152,7 +152,8 @@ struct SamplingDesc {
   // Light transport (docs/physics.md): reflections allowed between the illuminator and the
   // surface a pixel sees (0: direct light only), and paths traced from each camera-ray hit.
   int bounces = 0;
-  int indirect_samples = 16;
+  // Paths per camera-ray hit as the scene gives them; absent: indirect_samples_used()'s default.
+  std::optional<int> indirect_samples;
   // How the indirect light is estimated (docs/physics.md): filtered, the path tracer's sampled
   // part smoothed over each surface; path_traced, the path tracer's estimate as it is.
   IndirectEstimator indirect_estimator = IndirectEstimator::filtered;

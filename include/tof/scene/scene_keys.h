@@ -35,6 +35,12 @@ bool is_sensor_key(const std::string& key);
 // keys (words, lists, groups, unknown names).
 std::optional<double> sensor_number(const SensorDesc& s, const std::string& key);
 
+// Light paths traced from each camera-ray hit: sampling.indirect_samples where the scene gives
+// it, else the default for its estimator and bounces, chosen so that the `filtered` estimator
+// meets its noise and bias targets on a room (docs/physics.md, "Multipath at dataset scale"):
+// 24 for one bounce, 48 for more; 16 for `path_traced` (its bytes as before) and without bounces.
+int indirect_samples_used(const SamplingDesc& s);
+
 // The plain keys of each table into meta.json's scene object, as the lists say.
 void write_plain_sensor_keys(const SensorDesc& s, nlohmann::json& out);
 void write_plain_sampling_keys(const SamplingDesc& s, nlohmann::json& out);
