@@ -395,9 +395,8 @@ const std::vector<KeyDecl<SamplingDesc>>& sampling_keys() {
                   "each surface (an edge-aware local quadratic regression guided by the ground truth; direct light "
                   "and mirror image sources stay exact): on a room, 1.5 mm of noise at its default 24 paths (1 "
                   "bounce) where the path tracer has 29 mm, tending to `path_traced` as paths grow; `path_traced` "
-                  "takes the path "
-                  "tracer's estimate as it is (unbiased, the reference) (docs/physics.md, \"Multipath at dataset "
-                  "scale\")",
+                  "takes the path tracer's estimate as it is (unbiased, the reference) (docs/physics.md, "
+                  "\"Multipath at dataset scale\")",
        .member = enum_member<&SamplingDesc::indirect_estimator>(),
        .meta = KeyMeta::by_hand},
       {.key = "`renderer`",
@@ -410,9 +409,13 @@ const std::vector<KeyDecl<SamplingDesc>>& sampling_keys() {
 }
 
 int indirect_samples_used(const SamplingDesc& s) {
+  // The smallest counts measured (bench/multipath_error.py) at which the filtered estimator
+  // meets every target on the room; the path tracer's default as it always was.
+  constexpr int kFilteredOneBounce = 24, kFilteredMoreBounces = 48, kPathTraced = 16;
   if (s.indirect_samples) return *s.indirect_samples;
-  if (s.indirect_estimator == IndirectEstimator::filtered && s.bounces >= 1) return s.bounces == 1 ? 24 : 48;
-  return 16;
+  if (s.indirect_estimator == IndirectEstimator::filtered && s.bounces >= 1)
+    return s.bounces == 1 ? kFilteredOneBounce : kFilteredMoreBounces;
+  return kPathTraced;
 }
 
 const std::vector<KeyDecl<SequenceDesc>>& sequence_keys() {
