@@ -394,7 +394,8 @@ const std::vector<KeyDecl<SamplingDesc>>& sampling_keys() {
        .meaning = "how `bounces >= 1` light is estimated: `filtered` smooths the light of the sampled paths over "
                   "each surface (an edge-aware local quadratic regression guided by the ground truth; direct light "
                   "and mirror image sources stay exact): on a room, 1.5 mm of noise at its default 24 paths (1 "
-                  "bounce) where the path tracer has 29 mm, tending to `path_traced` as paths grow; `path_traced` "
+                  "bounce) where the path tracer with as many paths has 29 mm, tending to `path_traced` as paths grow; "
+                  "`path_traced` "
                   "takes the path tracer's estimate as it is (unbiased, the reference) (docs/physics.md, "
                   "\"Multipath at dataset scale\")",
        .member = enum_member<&SamplingDesc::indirect_estimator>(),
