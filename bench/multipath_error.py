@@ -24,14 +24,19 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 SCENE = os.path.join(HERE, "scenes", "multipath_room.toml")
 
 
-def render(tofsim, out, estimator, paths, seed, bounces, resolution, frames=1):
-    folder = os.path.join(out, f"{estimator}_{bounces}_{paths}_{seed}")
+def render(tofsim, out, estimator, paths, seed, bounces, resolution, frames=1, scene=SCENE):
+    """Frame 0's distance, validity and object ids, and the seconds per frame. `paths` None: the
+    estimator's default. Each frame its own light paths (sampling.pool_still_paths = false), so
+    that a frame's error and cost are those of one frame."""
+    folder = os.path.join(out, f"{estimator}_{bounces}_{paths or 'default'}_{seed}")
     if not os.path.isfile(os.path.join(folder, "distance", "000000.npy")):
         started = time.perf_counter()
-        subprocess.run([tofsim, "render", SCENE, "-o", folder, "-q", "--seed", str(seed),
+        paths_key = ["--set", f"sampling.indirect_samples={paths}"] if paths else []
+        subprocess.run([tofsim, "render", scene, "-o", folder, "-q", "--seed", str(seed),
                         "--channels", "distance,gt_distance,valid,object_id",
-                        "--set", f"sampling.bounces={bounces}", "--set", f"sampling.indirect_samples={paths}",
+                        "--set", f"sampling.bounces={bounces}", *paths_key,
                         "--set", f"sampling.indirect_estimator=\"{estimator}\"",
+                        "--set", "sampling.pool_still_paths=false",
                         "--set", f"sensor.resolution=[{resolution[0]},{resolution[1]}]",
                         "--set", f"sequence.frames={frames}"], check=True)
         with open(os.path.join(folder, "seconds"), "w") as f:
@@ -55,6 +60,16 @@ def block_means(distance, usable, objects, block=8):
     return out
 
 
+def errors_mm(a, valid_a, ids, b, valid_b, ref_valid, ref_blocks):
+    """Noise (median |a - b| / sqrt 2 of two seeds' frames) and the bias of a's 8 x 8 block means
+    against the reference's (median, 95th percentile), in mm."""
+    both = valid_a & valid_b & ref_valid
+    noise_mm = np.median(np.abs(a - b)[both]) / np.sqrt(2) * 1e3
+    blocks = block_means(a, both, ids)
+    errors = np.array([abs(blocks[k] - ref_blocks[k]) for k in blocks if k in ref_blocks]) * 1e3
+    return noise_mm, float(np.median(errors)), float(np.percentile(errors, 95))
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("tofsim")
@@ -76,11 +91,8 @@ def main():
         for paths in [int(p) for p in args.paths.split(",")]:
             a, va, ids, ta = render(args.tofsim, args.out, estimator, paths, 1, args.bounces, resolution, args.frames)
             b, vb, _, tb = render(args.tofsim, args.out, estimator, paths, 2, args.bounces, resolution, args.frames)
-            both = va & vb & ref_valid
-            noise_mm = np.median(np.abs(a - b)[both]) / np.sqrt(2) * 1e3
-            blocks = block_means(a, both, ids)
-            errors = np.array([abs(blocks[k] - ref_blocks[k]) for k in blocks if k in ref_blocks]) * 1e3
-            rows.append((estimator, paths, min(ta, tb), noise_mm, np.median(errors), np.percentile(errors, 95)))
+            noise_mm, bias_mm, bias95_mm = errors_mm(a, va, ids, b, vb, ref_valid, ref_blocks)
+            rows.append((estimator, paths, min(ta, tb), noise_mm, bias_mm, bias95_mm))
     print(f"room, {args.bounces} bounce(s), {resolution[0]}x{resolution[1]}; reference: path_traced, "
           f"{args.reference} paths, {ref_seconds:.2f} s")
     print("| estimator | paths | s / frame | cost / reference | noise (mm) | bias median (mm) | bias p95 (mm) |")

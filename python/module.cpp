@@ -15,6 +15,7 @@
 #include "tof/core/error.h"
 #include "tof/io/meta.h"
 #include "tof/io/output.h"
+#include "tof/sensor/pipeline.h"
 #include "tof/sensor/registry.h"
 #include "python_stage.h"
 #include "tof/render_job.h"
@@ -177,6 +178,8 @@ Raises SceneError (a ValueError) with FILE:LINE:COL for anything wrong in the sc
           [](const Simulator& sim) {
             RunInfo run{sim.seed(), sim.default_channels(), sim.phase_unit(), {"npy"}, {}, sim.input_files()};
             run.objects = sim.object_names();
+            run.stages = sim.pipeline().names();
+            run.pooled_frames = sim.pooled_frames();
             run.camera_to_world = [&sim](double time_s) { return sim.camera_to_world(time_s); };
             return json_to_python(make_meta(sim.desc(), sim.intrinsics(), run));
           },
@@ -226,6 +229,8 @@ them does. The GIL is released while the frame renders.)doc")
             OutputDirectory out(context, formats);
             RunInfo run{sim.seed(), selected, sim.phase_unit(), formats, out.non_default_options(), sim.input_files()};
             run.objects = sim.object_names();
+            run.stages = sim.pipeline().names();
+            run.pooled_frames = sim.pooled_frames();
             py::gil_scoped_release release;
             const nlohmann::json head = make_meta(sim.desc(), sim.intrinsics(), run, false);
             const FolderLock lock = out.claim(head, FolderLock::Mode::exclusive);

@@ -113,6 +113,7 @@ add_library(tof
   sensor/stages/lens_scatter.cpp
   sensor/stages/crosstalk.cpp
   sensor/stages/kinect_v2_decoding.cpp
+  sensor/stages/indirect_filter.cpp
 )
 target_include_directories(tof PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 

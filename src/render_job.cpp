@@ -7,6 +7,7 @@
 #include "tof/core/error.h"
 #include "tof/io/background_writer.h"
 #include "tof/io/meta.h"
+#include "tof/sensor/pipeline.h"
 
 namespace tof {
 
@@ -42,6 +43,8 @@ RenderJobResult run_render_job(const Simulator& sim, const RenderJob& job) {
   OutputDirectory out(context, job.formats);
   RunInfo run{sim.seed(), channels, sim.phase_unit(), job.formats, out.non_default_options(), sim.input_files()};
   run.objects = sim.object_names();
+  run.stages = sim.pipeline().names();
+  run.pooled_frames = sim.pooled_frames();
   // One writer per folder, and never another run's folder (held until the last file is written).
   const nlohmann::json meta_head = make_meta(sim.desc(), sim.intrinsics(), run, false);
   const FolderLock lock = out.claim(meta_head, job.lock);

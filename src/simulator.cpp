@@ -29,6 +29,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 namespace tof {
 namespace {
@@ -84,6 +85,7 @@ Simulator::Simulator(SceneDesc desc, uint64_t seed)
   for (size_t i = 0; i < placed_lights_.size(); ++i)
     if (i < scene_.light_anchors.size() && scene_.light_anchors[i] && placed_lights_[i].direction)
       placed_lights_[i].direction = Vec3d{0, 0, -1};
+  pooled_passes_ = pooled_passes();
 }
 
 Simulator::~Simulator() = default;
@@ -91,9 +93,78 @@ Simulator::~Simulator() = default;
 FrameTiming Simulator::timing(int frame_index) const { return frame_timing(scene_.desc, frame_index, seed_); }
 
 Frame Simulator::render(int frame_index, const std::function<bool()>& cancelled) const {
+  if (pooled_passes_ > 0) {
+    // A still sequence: this frame's exact light, and the sampled light of the whole sequence.
+    Frame frame = gather_pass(frame_index, 0, cancelled, 0, true);
+    const Frame& pooled = pooled_sampled_light(cancelled);
+    for (const auto& [name, channel] : pooled.channels) frame.channels[name] = channel;
+    run_pixel_stages(frame, cancelled, pooled_passes_);
+    return frame;
+  }
   Frame frame = gather_taps(frame_index, 0, cancelled);
   if (!pipeline_->empty()) run_pixel_stages(frame, cancelled);
   return frame;
+}
+
+const Frame& Simulator::pooled_sampled_light(const std::function<bool()>& cancelled) const {
+  std::lock_guard lock(pooled_mutex_);
+  if (pooled_) return *pooled_;
+  // Isolated: while this thread waits for the passes' tasks it runs none of another caller's,
+  // which might wait for this lock.
+  Frame sum;
+  tbb::this_task_arena::isolate([&] {
+    for (int g = 0; g < pooled_passes_; ++g) {
+      Frame pass = gather_pass(g, 0, cancelled, indirect_samples_used(desc().sampling), false);
+      for (auto& [name, channel] : pass.channels) {
+        if (name.rfind("sampled_", 0) != 0) continue;
+        if (g == 0) {
+          sum.channels[name] = std::move(channel);
+          continue;
+        }
+        float* into = sum.channels.at(name).data<float>();
+        const float* add = channel.data<float>();
+        for (size_t i = 0, n = channel.element_count(); i < n; ++i) into[i] += add[i];
+      }
+    }
+  });
+  const float mean = 1.0f / float(pooled_passes_);
+  for (auto& [name, channel] : sum.channels) {
+    float* v = channel.data<float>();
+    for (size_t i = 0, n = channel.element_count(); i < n; ++i) v[i] *= mean;
+  }
+  pooled_ = std::make_unique<Frame>(std::move(sum));
+  return *pooled_;
+}
+
+int Simulator::pooled_passes() const {
+  const SamplingDesc& sampling = desc().sampling;
+  const int paths = indirect_samples_used(sampling);
+  if (!sampling.pool_still_paths || sampling.bounces < 1 || !pipeline_->keeps_sampled_light_apart() ||
+      frame_count() < 2 || paths >= kPooledPathsLimit)
+    return 0;
+  // Nothing moves over the whole sequence, and every frame's exposures are frame 0's (the same
+  // light at the same times within the frame): then every frame sees the same light paths.
+  const FrameTiming first = timing(0);
+  if (!static_over_frame(first)) return 0;
+  const Pose camera = camera_pose(first.exposures[0].sample_times_s[0]);
+  const std::vector<LightPlacement> lights = lights_at(first.exposures[0].sample_times_s[0]);
+  const int passes = std::min(frame_count(), std::max(1, kPooledPathsLimit / paths));
+  for (int f = 1; f < frame_count(); ++f) {
+    const FrameTiming t = timing(f);
+    if (t.exposures.size() != first.exposures.size() || !static_over_frame(t)) return 0;
+    for (size_t i = 0; i < t.exposures.size(); ++i) {
+      const Exposure &a = t.exposures[i], &b = first.exposures[i];
+      if (a.modulation_frequency_hz != b.modulation_frequency_hz || a.phase_offset_rad != b.phase_offset_rad ||
+          a.duration_s != b.duration_s || a.sample_times_s.size() != b.sample_times_s.size())
+        return 0;
+    }
+    const double at = t.exposures[0].sample_times_s[0];
+    if (!same_pose(camera_pose(at), camera)) return 0;
+    const std::vector<LightPlacement> l = lights_at(at);
+    for (size_t i = 0; i < l.size(); ++i)
+      if (l[i].position_world != lights[i].position_world || l[i].axis_world != lights[i].axis_world) return 0;
+  }
+  return passes;
 }
 
 double Simulator::flow_time_s(int frame_index) const {
@@ -107,19 +178,7 @@ void Simulator::add_flow(Frame& frame, FlowChannels channels) const {
 }
 
 Frame Simulator::gather_taps(int frame_index, int path_pass, const std::function<bool()>& cancelled) const {
-  const SamplingDesc& sampling = scene_.desc.sampling;
-  const int paths = indirect_samples_used(sampling);
-  Frame frame = gather_pass(frame_index, path_pass, cancelled, paths, true);
-  if (sampling.bounces > 0 && sampling.indirect_estimator == IndirectEstimator::filtered && !pipeline_->empty()) {
-    const IndirectFilterSettings filter = indirect_filter_for(paths);
-    if (filter.sigma_px > 0) {
-      // The light that comes without sampled paths (direct light, mirror image sources), which
-      // is exact, so that only the sampled paths' light is smoothed.
-      const Frame exact = gather_pass(frame_index, path_pass, cancelled, 0, false);
-      filter_indirect_taps(frame, exact, lens_, filter);
-    }
-  }
-  return frame;
+  return gather_pass(frame_index, path_pass, cancelled, indirect_samples_used(scene_.desc.sampling), true);
 }
 
 Frame Simulator::gather_pass(int frame_index, int path_pass, const std::function<bool()>& cancelled,
@@ -144,7 +203,7 @@ Frame Simulator::gather_pass(int frame_index, int path_pass, const std::function
   frame.index = frame_index;
   if (pipeline_->empty()) return frame;
 
-  const StageContext context = stage_context(t);
+  const StageContext context = stage_context(t, 0);
   // The sample stages add straight into the frame's (zeroed) tap channels.
   TapSums taps;
   const size_t pixels = size_t(intrinsics_.width) * intrinsics_.height;
@@ -152,11 +211,23 @@ Frame Simulator::gather_pass(int frame_index, int path_pass, const std::function
     taps.a.emplace_back(frame.add(channel::tap_a, i, intrinsics_.width, intrinsics_.height), pixels);
     taps.b.emplace_back(frame.add(channel::tap_b, i, intrinsics_.width, intrinsics_.height), pixels);
   }
-  const bool transient = with_truth && t.exposures.size() > 0 && scene_.desc.transient && pipeline_->has("transient");
+  const bool transient = t.exposures.size() > 0 && scene_.desc.transient && pipeline_->has("transient");
   if (transient) {
     const int bins = scene_.desc.transient->bins;
     taps.transient = {frame.add(channel::transient, intrinsics_.width, intrinsics_.height, bins),
                       pixels * size_t(bins)};
+  }
+  // The sampled paths' light apart from the exact light, for the stage that reads it.
+  if (scene_.desc.sampling.bounces >= 1 && pipeline_->keeps_sampled_light_apart()) {
+    for (size_t i = 0; i < t.exposures.size(); ++i) {
+      taps.sampled_a.emplace_back(frame.add(channel::sampled_tap_a, i, intrinsics_.width, intrinsics_.height), pixels);
+      taps.sampled_b.emplace_back(frame.add(channel::sampled_tap_b, i, intrinsics_.width, intrinsics_.height), pixels);
+    }
+    if (transient) {
+      const int bins = scene_.desc.transient->bins;
+      taps.sampled_transient = {frame.add(channel::sampled_transient, intrinsics_.width, intrinsics_.height, bins),
+                                pixels * size_t(bins)};
+    }
   }
   tbb::enumerable_thread_specific<SampleValues> scratch;
   const uint64_t paths = path_key(frame_index, path_pass);
@@ -200,7 +271,7 @@ Frame Simulator::gather_pass(int frame_index, int path_pass, const std::function
   return frame;
 }
 
-StageContext Simulator::stage_context(const FrameTiming& timing) const {
+StageContext Simulator::stage_context(const FrameTiming& timing, int sampled_paths) const {
   return {.lights = &scene_.desc.lights,
           .transient = scene_.desc.transient ? &*scene_.desc.transient : nullptr,
           .timing = &timing,
@@ -208,7 +279,8 @@ StageContext Simulator::stage_context(const FrameTiming& timing) const {
           .seed = seed_,
           .width = intrinsics_.width,
           .height = intrinsics_.height,
-          .tap_chain = &pipeline_->tap_chain()};
+          .tap_chain = &pipeline_->tap_chain(),
+          .sampled_paths = sampled_paths};
 }
 
 namespace {
@@ -263,10 +335,12 @@ void mark_non_finite_not_valid(Frame& frame) {
 
 }  // namespace
 
-void Simulator::run_pixel_stages(Frame& frame, const std::function<bool()>& cancelled) const {
+void Simulator::run_pixel_stages(Frame& frame, const std::function<bool()>& cancelled, int path_passes) const {
   if (cancelled && cancelled()) throw Cancelled();
   const FrameTiming t = timing(frame.index);
-  const StageContext context = stage_context(t);
+  const bool sampled = frame.has(channel::sampled_tap_a.name(0));
+  const StageContext context =
+      stage_context(t, sampled ? indirect_samples_used(desc().sampling) * std::max(1, path_passes) : 0);
   tof::run_pixel_stages(pipeline_->pixel_stages(), context, frame);
   mark_non_finite_not_valid(frame);
 }
@@ -385,9 +459,10 @@ std::vector<std::string> Simulator::default_channels() const {
   // So do the channels its stages add (an expression's output, a plugin's), but not the
   // intermediates every pipeline has (taps, the saturation mask) or part_id, which is asked for.
   for (const auto& c : available) {
-    const bool intermediate = channel::tap_a.names(c) || channel::tap_b.names(c) || c == channel::saturated.name ||
-                              c == channel::distance_sigma.name || c == channel::part_id.name ||
-                              c == channel::transient.name ||
+    const bool intermediate = channel::tap_a.names(c) || channel::tap_b.names(c) || channel::sampled_tap_a.names(c) ||
+                              channel::sampled_tap_b.names(c) || c == channel::sampled_transient.name ||
+                              c == channel::saturated.name || c == channel::distance_sigma.name ||
+                              c == channel::part_id.name || c == channel::transient.name ||
                               std::find(flow_channels().begin(), flow_channels().end(), c) != flow_channels().end();
     if (!intermediate && std::find(standard.begin(), standard.end(), c) == standard.end()) out.push_back(c);
   }

@@ -15,6 +15,7 @@ add_executable(tof_tests
   import_isolation_test.cpp
   simulation_worker_test.cpp
   multipath_test.cpp
+  indirect_filter_test.cpp
   material_test.cpp
   texture_test.cpp
   texture_checks_test.cpp

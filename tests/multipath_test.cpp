@@ -317,6 +317,8 @@ TEST(Multipath, AMirrorShowsTheUnfoldedPath) {
   EXPECT_NEAR(at(two, "distance", 2, 2), distance_of(sum), 1e-4);
 }
 
+// The transient correlates to the taps it ships with, for the path tracer and for the filtered
+// estimator (whose filter smooths the transient's sampled light with the taps' weights).
 TEST(Multipath, TransientSumsToTheTapsAndStartsAtTheDirectPath) {
   const double bin_m = 0.01;
   auto scene = [&](const char* estimator) {
@@ -324,32 +326,38 @@ TEST(Multipath, TransientSumsToTheTapsAndStartsAtTheDirectPath) {
                   fmt::format("bounces = 2\nindirect_samples = 64\nindirect_estimator = \"{}\"", estimator)) +
            "[transient]\nbins = 1500\nbin_m = " + std::to_string(bin_m) + "\n";
   };
-  const Frame f = render(scene("path_traced"));
-  const Channel& t = f.channels.at("transient");
-  // The filtered estimator's transient is the path tracer's, as documented (its taps are not).
-  const Frame with_filter = render(scene("filtered"));
-  const Channel& filtered = with_filter.channels.at("transient");
-  ASSERT_EQ(filtered.bytes.size(), t.bytes.size());
-  EXPECT_EQ(0, std::memcmp(filtered.bytes.data(), t.bytes.data(), t.bytes.size()));
-  ASSERT_EQ(t.components, 1500);
-  const float* a = f.channels.at("tap_a_0").data<float>();
-  const float* b = f.channels.at("tap_b_0").data<float>();
-  for (int pixel = 0; pixel < 25; ++pixel) {
-    const float* histogram = t.data<float>() + size_t(pixel) * 1500;
-    double sum = 0, re_a_minus_b = 0;
-    const double direct_path = 2 * f.channels.at("gt_distance").data<float>()[pixel];
-    for (int k = 0; k < 1500; ++k) {
-      sum += histogram[k];
-      if ((k + 1) * bin_m < direct_path - 1e-4) {
-        EXPECT_EQ(histogram[k], 0.0f) << "light before the direct path";
+  const Frame path_traced = render(scene("path_traced"));
+  const Frame filtered = render(scene("filtered"));
+  ASSERT_TRUE(filtered.has("sampled_transient")) << "the filter's input, kept apart";
+  // The filter changed the transient (it is not the path tracer's any more) ...
+  const Channel &t_traced = path_traced.channels.at("transient"), &t_filtered = filtered.channels.at("transient");
+  ASSERT_EQ(t_filtered.bytes.size(), t_traced.bytes.size());
+  EXPECT_NE(0, std::memcmp(t_filtered.bytes.data(), t_traced.bytes.data(), t_traced.bytes.size()));
+  for (const Frame* f : {&path_traced, &filtered}) {
+    const Channel& t = f->channels.at("transient");
+    ASSERT_EQ(t.components, 1500);
+    const float* a = f->channels.at("tap_a_0").data<float>();
+    const float* b = f->channels.at("tap_b_0").data<float>();
+    for (int pixel = 0; pixel < 25; ++pixel) {
+      const float* histogram = t.data<float>() + size_t(pixel) * 1500;
+      double sum = 0, re_a_minus_b = 0;
+      const double direct_path = 2 * f->channels.at("gt_distance").data<float>()[pixel];
+      for (int k = 0; k < 1500; ++k) {
+        sum += histogram[k];
+        if ((k + 1) * bin_m < direct_path - 1e-4) {
+          // (The filter's local fit may leave a few electrons of rounding in an empty bin.)
+          EXPECT_LE(std::abs(histogram[k]), 1e-4f * float(a[pixel] + b[pixel])) << "light before the direct path";
+        }
+        // Correlated again at the bin's centre (exposure 0: phase offset 0; the default contrast 2 / pi).
+        re_a_minus_b +=
+            2 / M_PI * histogram[k] * std::cos(2 * M_PI * kFrequency * (k + 0.5) * bin_m / kSpeedOfLight_m_s);
       }
-      // Correlated again at the bin's centre (exposure 0: phase offset 0; the default contrast 2 / pi).
-      re_a_minus_b += 2 / M_PI * histogram[k] * std::cos(2 * M_PI * kFrequency * (k + 0.5) * bin_m / kSpeedOfLight_m_s);
+      EXPECT_NEAR(sum, a[pixel] + b[pixel], 1e-4 * (a[pixel] + b[pixel])) << (f == &filtered ? "filtered" : "");
+      // Half a bin of path is at most 0.0047 rad at 20 MHz: the re-correlated difference is off
+      // by at most that fraction of the tap sum.
+      EXPECT_NEAR(re_a_minus_b, a[pixel] - b[pixel], 0.005 * (a[pixel] + b[pixel]))
+          << (f == &filtered ? "filtered" : "");
     }
-    EXPECT_NEAR(sum, a[pixel] + b[pixel], 1e-4 * (a[pixel] + b[pixel]));
-    // Half a bin of path is at most 0.0047 rad at 20 MHz: the re-correlated difference is off
-    // by at most that fraction of the tap sum.
-    EXPECT_NEAR(re_a_minus_b, a[pixel] - b[pixel], 0.005 * (a[pixel] + b[pixel]));
   }
 }
 

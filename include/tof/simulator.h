@@ -3,6 +3,7 @@
 // Any frame can be rendered on its own (random access), from any thread.
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -56,8 +57,19 @@ class Simulator {
   // traces another, independent set of light paths of the frame (pass 0 is render()'s), so
   // that averaging the taps of passes refines a multipath frame progressively.
   // run_pixel_stages: the rest of render() on such a frame.
+  // With the indirect filter in the pipeline the frame holds the sampled paths' light apart
+  // (sampled_tap_*), and run_pixel_stages adds it to the taps; `path_passes` says how many
+  // passes' light the frame's sampled channels average (their mean), so that the filter
+  // narrows with their paths. (render() of a still sequence pools the sampled light of the
+  // sequence's frames; gather_taps gives one frame's.)
   Frame gather_taps(int frame_index, int path_pass = 0, const std::function<bool()>& cancelled = {}) const;
-  void run_pixel_stages(Frame& frame, const std::function<bool()>& cancelled = {}) const;
+  void run_pixel_stages(Frame& frame, const std::function<bool()>& cancelled = {}, int path_passes = 1) const;
+  // The frames whose light paths render() pools into every frame's sampled light: 0 unless the
+  // sequence is still (nothing moves over any frame and between frames, every frame's exposures
+  // alike), the indirect filter is in the pipeline and sampling.pool_still_paths holds; then
+  // min(frames, kPooledPathsLimit / paths per sample).
+  int pooled_frames() const { return pooled_passes_; }
+  static constexpr int kPooledPathsLimit = 1024;
 
   // Gathers every temporal sample of exposure `exposure` of a frame: the scene is posed at
   // each sample's own time. `consume` gets the tile, its samples (with `fields` filled) and
@@ -111,7 +123,11 @@ class Simulator {
   // The key of a frame's light paths, shared by its exposures.
   uint64_t path_key(int frame_index, int path_pass = 0) const;
   // What the stages see of a frame with this timing (valid while `timing` lives).
-  StageContext stage_context(const FrameTiming& timing) const;
+  StageContext stage_context(const FrameTiming& timing, int sampled_paths) const;
+  // The mean sampled light (sampled_tap_*, sampled_transient) of the first pooled_frames()
+  // frames' paths, computed once, by the first render() that asks.
+  const Frame& pooled_sampled_light(const std::function<bool()>& cancelled) const;
+  int pooled_passes() const;  // what pooled_frames() says, worked out once
   // Whether nothing (objects, camera, lights) moves over the frame's acquisition, so that
   // every exposure's temporal samples see the same rays.
   bool static_over_frame(const FrameTiming& timing) const;
@@ -128,6 +144,9 @@ class Simulator {
   std::vector<LightDesc> placed_lights_;  // desc.lights, with the axes of model-carried lights in their own frames
   std::unique_ptr<Renderer> renderer_;
   std::unique_ptr<Pipeline> pipeline_;
+  int pooled_passes_ = 0;
+  mutable std::mutex pooled_mutex_;
+  mutable std::unique_ptr<Frame> pooled_;
 };
 
 }  // namespace tof

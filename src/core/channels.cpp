@@ -53,6 +53,9 @@ const std::vector<ChannelInfo>& on_request_table() {
       info(channel::transient, "electrons",
            "the first exposure's signal electrons binned by optical path length, (H, W, transient.bins); "
            "bin k covers [start_m + k bin_m, start_m + (k + 1) bin_m)"),
+      info(channel::sampled_transient, "electrons",
+           "the part of the transient that sampled light paths carry, before the indirect filter adds it "
+           "(filtered) to `transient`; with the indirect_filter stage"),
       // Not written unless asked for (--channels), so that existing datasets keep their files.
       info(channel::part_id, "",
            "the index of the model file's shape the pixel-centre ray hits (a VRML Shape, numbered in the "
@@ -87,6 +90,13 @@ std::optional<ChannelInfo> describe_channel(const std::string& name) {
   for (const auto& [tap, letter] : {std::pair{channel::tap_a, "A"}, std::pair{channel::tap_b, "B"}})
     if (const int i = tap.index_of(name); i >= 0)
       return ChannelInfo{name, tap.dtype, 1, "electrons", fmt::format("charge of tap {} in phase image {}", letter, i)};
+  for (const auto& [tap, letter] : {std::pair{channel::sampled_tap_a, "A"}, std::pair{channel::sampled_tap_b, "B"}})
+    if (const int i = tap.index_of(name); i >= 0)
+      return ChannelInfo{name, tap.dtype, 1, "electrons",
+                         fmt::format("the part of tap {} in phase image {} that sampled light paths carry, before "
+                                     "the indirect filter adds it (filtered) to the tap; with the indirect_filter "
+                                     "stage",
+                                     letter, i)};
   for (const auto& c : on_request_table())
     if (c.name == name) return c;
   return std::nullopt;
@@ -117,8 +127,8 @@ ChannelRow row_of(const ChannelInfo& c, const std::string& name) {
   const std::string type = c.components > 1    ? fmt::format("{} (H, W, {})", dtype_name(c.dtype), c.components)
                            : c.components == 0 ? fmt::format("{} (H, W, bins)", dtype_name(c.dtype))
                                                : dtype_name(c.dtype);
-  // The transient is binned before any stage that digitises.
-  const std::string unit = c.unit == "electrons" && name != channel::transient.name
+  // The transient and the sampled light are gathered before any stage that digitises.
+  const std::string unit = c.unit == "electrons" && name != channel::transient.name && name.rfind("sampled_", 0) != 0
                                ? "electrons (DN with an `adc` stage)"
                            : c.unit.empty() ? "-"
                                             : c.unit;
@@ -139,6 +149,15 @@ std::pair<std::vector<ChannelRow>, std::vector<ChannelRow>> channel_rows() {
     tap_info.meaning = fmt::format("charge of tap {} in phase image i", letter);
     on_request.push_back(row_of(tap_info, tap.pattern));
   }
+  for (const auto& [tap, letter] : {std::pair{channel::sampled_tap_a, "A"}, std::pair{channel::sampled_tap_b, "B"}}) {
+    ChannelInfo tap_info = *describe_channel(tap.name(0));
+    tap_info.meaning = fmt::format(
+        "the part of tap {} in phase image i that sampled light paths carry, before the indirect filter adds it "
+        "(filtered) to the tap; with the indirect_filter stage",
+        letter);
+    on_request.push_back(row_of(tap_info, tap.pattern));
+  }
+  on_request.push_back(described(channel::sampled_transient.name));
   on_request.push_back(described(channel::saturated.name));
   on_request.push_back(described(channel::distance_sigma.name));
   on_request.push_back(described(channel::transient.name));

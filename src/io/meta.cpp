@@ -144,6 +144,7 @@ json sampling_json(const SamplingDesc& s) {
     sampling["bounces"] = s.bounces;
     sampling["indirect_samples"] = indirect_samples_used(s);
     sampling["indirect_estimator"] = word_of(s.indirect_estimator);
+    if (s.indirect_estimator == IndirectEstimator::filtered) sampling["pool_still_paths"] = s.pool_still_paths;
   }
   if (s.renderer != "embree") sampling["renderer"] = s.renderer;
   return sampling;
@@ -341,6 +342,8 @@ json make_meta(const SceneDesc& scene, const Intrinsics& k, const RunInfo& run, 
     }
     meta["objects"] = std::move(objects);
   }
+  if (!run.stages.empty()) meta["stages"] = run.stages;
+  if (run.pooled_frames > 0) meta["pooled_frames"] = run.pooled_frames;
   if (with_frames) meta["frames"] = std::move(frames);
   return meta;
 }

@@ -103,6 +103,8 @@ json run_identity(const json& meta) {
   identity.erase("tofsim_version");  // a release that renders the same bytes continues a run
   identity.erase("frames");          // derived from the scene and the seed
   identity.erase("objects");         // the models' names, which "run" fingerprints
+  identity.erase("stages");          // derived from the scene (its pipeline tables and sampling)
+  identity.erase("pooled_frames");   // derived from the scene
   identity.erase("formats");         // as given; "run" holds them as a set
   identity.erase("channels");        // described for readers; "run" holds them as a set
   if (identity.contains("run") && identity["run"].is_object())

@@ -13,11 +13,11 @@
 
 namespace tof {
 
-IndirectFilterSettings indirect_filter_for(int paths) {
+IndirectFilterSettings indirect_filter_for(int paths, double sigma_at_32_paths, double max_sigma_px) {
   IndirectFilterSettings s;
-  s.sigma_px = 9.0 * std::sqrt(32.0 / std::max(1, paths));
+  s.sigma_px = sigma_at_32_paths * std::sqrt(32.0 / std::max(1, paths));
   if (s.sigma_px < 0.35) return {};  // a neighbour's weight would be below 2e-2 of the pixel's
-  s.sigma_px = std::min(s.sigma_px, 16.0);
+  s.sigma_px = std::min(s.sigma_px, max_sigma_px);
   // About two samples per sigma, an odd stride, so that each sample's box average is centred on it.
   s.stride = std::max(1, 2 * int(std::lround((s.sigma_px / 2 - 1) / 2)) + 1);
   return s;
@@ -229,27 +229,28 @@ Samples box_average(const FilterInput& in, const std::vector<float>& values, int
 
 }  // namespace
 
-void filter_indirect_taps(Frame& traced, const Frame& exact, const Lens& lens, const IndirectFilterSettings& settings) {
-  if (!(settings.sigma_px > 0)) return;
+void add_filtered_sampled_light(const Frame& guide, const Lens& lens, const IndirectFilterSettings& settings,
+                                std::span<const SampledLight> light) {
   const int width = lens.intrinsics().width, height = lens.intrinsics().height;
   const size_t pixels = size_t(width) * size_t(height);
-  // The tap channels, each as (filtered) traced and exact.
-  std::vector<float*> taps;
-  std::vector<const float*> exact_taps;
-  for (size_t i = 0; traced.has(channel::tap_a.name(i)); ++i) {
-    for (const auto& tap : {channel::tap_a, channel::tap_b}) {
-      taps.push_back(traced.at(tap, i));
-      exact_taps.push_back(exact.at(tap, i));
-    }
-  }
-  if (taps.empty()) return;
-  const size_t channels = taps.size();
+  size_t channels = 0;
+  for (const SampledLight& c : light) channels += size_t(c.components);
+  if (channels == 0) return;
+  auto add_unfiltered = [&] {
+    for (const SampledLight& c : light)
+      for (size_t k = 0; k < pixels * size_t(c.components); ++k) c.into[k] += c.sampled[k];
+  };
+  if (!(settings.sigma_px > 0)) return add_unfiltered();
 
-  const float* distance = traced.at(channel::gt_distance);
-  const float* normal = traced.at(channel::gt_normal);
-  const int32_t* object = traced.at(channel::object_id);
-  const int32_t* part = traced.at(channel::part_id);
+  const float* distance = guide.at(channel::gt_distance);
+  const float* normal = guide.at(channel::gt_normal);
+  const int32_t* object = guide.at(channel::object_id);
+  const int32_t* part = guide.at(channel::part_id);
+  const float* reflectivity = settings.by_reflectivity ? guide.find(channel::reflectivity) : nullptr;
   std::vector<Surfel> surfels(pixels);
+  // What a pixel's sampled light is divided by before the fit and multiplied by after: its
+  // reflectivity (where the surface reflects anything), else 1.
+  std::vector<float> albedo(pixels, 1.0f);
   for (int v = 0; v < height; ++v)
     for (int u = 0; u < width; ++u) {
       const size_t p = size_t(v) * size_t(width) + size_t(u);
@@ -259,25 +260,37 @@ void filter_indirect_taps(Frame& traced, const Frame& exact, const Lens& lens, c
       s.normal = Eigen::Vector3f(normal[3 * p], normal[3 * p + 1], normal[3 * p + 2]);
       s.object = object[p], s.part = part[p];
       s.tolerance_m = float(settings.plane_tolerance_m + settings.plane_tolerance_per_m * distance[p]);
+      if (reflectivity && reflectivity[p] > 1e-3f) albedo[p] = reflectivity[p];
     }
   const FilterInput in{surfels, width, height, channels,
                        std::max(0, int(std::lround(std::log2(std::max(1.0, settings.normal_power)))))};
-  // The sampled paths' taps, traced minus exact.
-  std::vector<float> indirect(channels * pixels);
-  for (size_t c = 0; c < channels; ++c)
-    for (size_t p = 0; p < pixels; ++p) indirect[p * channels + c] = taps[c][p] - exact_taps[c][p];
+  // The sampled light, pixel-major, per unit reflectivity.
+  std::vector<float> sampled(channels * pixels);
+  tbb::parallel_for(size_t(0), pixels, [&](size_t p) {
+    const float per_albedo = 1.0f / albedo[p];
+    size_t at = p * channels;
+    for (const SampledLight& c : light)
+      for (int k = 0; k < c.components; ++k)
+        sampled[at++] = c.sampled[p * size_t(c.components) + size_t(k)] * per_albedo;
+  });
 
   const int stride = std::max(1, settings.stride);
-  std::vector<float> fitted(indirect.size(), 0.0f);
-  const Samples raw{std::move(indirect), {}};
+  std::vector<float> fitted(sampled.size(), 0.0f);
+  const Samples raw{std::move(sampled), {}};
   const Window coarse(settings.sigma_px, stride, settings.reach_sigmas);
   // The fine window reaches two strides: where the coarse one found too few samples, the
   // surface is no wider than about that.
   const Window fine(settings.sigma_px, 1, settings.reach_sigmas, 2 * stride);
   fit_all(in, stride > 1 ? box_average(in, raw.values, stride) : raw, coarse, raw, fine, fitted);
-  for (size_t c = 0; c < channels; ++c)
-    for (size_t p = 0; p < pixels; ++p)
-      if (surfels[p].object >= 0) taps[c][p] = exact_taps[c][p] + fitted[p * channels + c];
+  tbb::parallel_for(size_t(0), pixels, [&](size_t p) {
+    size_t at = p * channels;
+    for (const SampledLight& c : light)
+      for (int k = 0; k < c.components; ++k, ++at) {
+        const size_t q = p * size_t(c.components) + size_t(k);
+        // A pixel that hits nothing has no light of any kind (its sampled part is zero).
+        c.into[q] += surfels[p].object >= 0 ? fitted[at] * albedo[p] : c.sampled[q];
+      }
+  });
 }
 
 }  // namespace tof

@@ -165,7 +165,6 @@ void PathTracer<Scene>::trace(const CameraHit& hit, std::vector<PathReturn>& out
   const float shift0 = path_tracing::unit_float(shift), shift1 = path_tracing::unit_float(mix64(shift));
   const int paths = settings_.paths;
   const float share = 1.0f / float(paths);
-
   for (int path = 0; path < paths; ++path) {
     const uint64_t path_bits = random_bits(settings_.key, stream, uint64_t(hit.pixel), sample_key, uint64_t(path));
     uint64_t dimension = 0;
@@ -175,6 +174,8 @@ void PathTracer<Scene>::trace(const CameraHit& hit, std::vector<PathReturn>& out
     Vertex v = first;
     float throughput = share;  // this path's share of the pixel's radiance estimate
     float path_m = hit.camera_path_m;
+    const size_t path_begin = out.size();
+    uint8_t smooth = 0;  // how much of the path's light x_0 reflects diffusely, in 1/255
     for (int bounce = 1; bounce <= settings_.bounces; ++bounce) {
       float u0, u1;
       if (bounce == 1) {
@@ -186,6 +187,10 @@ void PathTracer<Scene>::trace(const CameraHit& hit, std::vector<PathReturn>& out
       const float u2 = next_uniform();
       const std::optional<MaterialSample> s = v.material->sample(v.surface, v.n, v.wo, u0, u1, u2);
       if (!s || v.g.dot(s->wi) <= 0) break;
+      if (bounce == 1)
+        smooth = uint8_t(std::lround(
+            255.0f *
+            (s->delta ? 0.0f : std::clamp(v.material->diffuse_share(v.surface, v.n, v.wo, s->wi), 0.0f, 1.0f))));
       throughput *= s->weight;
       if (!(throughput > 0)) break;
 
@@ -235,6 +240,7 @@ void PathTracer<Scene>::trace(const CameraHit& hit, std::vector<PathReturn>& out
         throughput /= survive;
       }
     }
+    for (size_t r = path_begin; r < out.size(); ++r) out[r].smooth_share = smooth;
   }
 }
 

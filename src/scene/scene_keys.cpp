@@ -400,6 +400,16 @@ const std::vector<KeyDecl<SamplingDesc>>& sampling_keys() {
                   "\"Multipath at dataset scale\")",
        .member = enum_member<&SamplingDesc::indirect_estimator>(),
        .meta = KeyMeta::by_hand},
+      {.key = "`pool_still_paths`",
+       .unit = "–",
+       .default_text = "`true`",
+       .range_text = "bool",
+       .meaning = "with `filtered`, in a sequence where nothing moves: every frame takes the same sampled light, the "
+                  "mean of the paths of the first min(frames, 1024 / indirect_samples) frames (computed once), so "
+                  "frames differ only by sensor noise and more frames give less Monte Carlo error; `false`: each "
+                  "frame its own paths",
+       .member = &SamplingDesc::pool_still_paths,
+       .meta = KeyMeta::by_hand},
       {.key = "`renderer`",
        .unit = "–",
        .default_text = "`\"embree\"`",

@@ -26,6 +26,14 @@ const std::vector<std::string>& default_stage_names() {
   return names;
 }
 
+std::vector<std::string> default_stage_names(const SceneDesc& scene) {
+  std::vector<std::string> names = default_stage_names();
+  // The default multipath estimator is the path tracer's sampled light, filtered.
+  if (scene.sampling.bounces >= 1 && scene.sampling.indirect_estimator == IndirectEstimator::filtered)
+    names.insert(std::find(names.begin(), names.end(), "correlation") + 1, "indirect_filter");
+  return names;
+}
+
 namespace {
 
 // Declared defaults, under the scene's [parameters], under the stage's own table.
@@ -148,7 +156,7 @@ std::vector<std::pair<std::string, const StageDesc*>> stage_order(const SceneDes
   std::vector<std::pair<std::string, const StageDesc*>> order;
   std::set<size_t> used;
   if (scene.default_pipeline)
-    for (const auto& name : default_stage_names()) {
+    for (const auto& name : default_stage_names(scene)) {
       const StageDesc* desc = nullptr;
       for (size_t i = 0; i < scene.pipeline.size(); ++i)
         if (scene.pipeline[i].stage == name && !used.count(i)) {
@@ -234,6 +242,8 @@ struct Pipeline::Wiring {
   explicit Wiring(const SceneDesc& s) : scene(s) {
     for (const SampleValueInfo& v : gathered_sample_values()) sample_values.insert(v.name);
     channels.insert(ground_truth_channels().begin(), ground_truth_channels().end());
+    // The sampled paths' light, which the gathering keeps apart for a stage that reads it.
+    for (const std::string& c : sampled_light_channels(s)) channels.insert(c);
   }
   SourceLoc where(const StageDesc* desc) const { return desc ? desc->loc : SourceLoc{scene.path}; }
   // Every value a stage reads is one an earlier stage (or the gathering) writes.
@@ -286,7 +296,18 @@ Pipeline::Pipeline(const SceneDesc& scene, StageRegistry& registry) {
     else
       add_pixel_stage(info, params, desc, wiring, registry);
     names_.push_back(name);
+    if (!info.reads.empty() && info.kind == StageKind::pixel &&
+        std::find(info.reads.begin(), info.reads.end(), channel::sampled_tap_a.pattern) != info.reads.end())
+      keeps_sampled_light_apart_ = true;
   }
+  if (keeps_sampled_light_apart_)
+    for (const std::string& c : sampled_light_channels(scene)) record_written(c);
+}
+
+std::vector<std::string> sampled_light_channels(const SceneDesc& scene) {
+  std::vector<std::string> out = {channel::sampled_tap_a.pattern, channel::sampled_tap_b.pattern};
+  if (scene.transient) out.push_back(channel::sampled_transient.name);
+  return out;
 }
 
 // The stage registered as `name`, or a located error with the names there are.

@@ -108,7 +108,9 @@ void SimulationWorker::refine(SimulationResult result, Frame base) {
   // The sums of the tap (and transient) channels over the passes so far.
   std::vector<std::string> averaged;
   for (const auto& [name, channel] : base.channels)
-    if (channel::tap_a.names(name) || channel::tap_b.names(name) || name == channel::transient.name)
+    if (channel::tap_a.names(name) || channel::tap_b.names(name) || name == channel::transient.name ||
+        channel::sampled_tap_a.names(name) || channel::sampled_tap_b.names(name) ||
+        name == channel::sampled_transient.name)
       averaged.push_back(name);
   auto stop_asked = [&] {
     std::lock_guard lock(mutex_);
@@ -129,7 +131,8 @@ void SimulationWorker::refine(SimulationResult result, Frame base) {
         float* v = shown.channels.at(name).data<float>();
         for (size_t i = 0, n = shown.channels.at(name).element_count(); i < n; ++i) v[i] *= mean;
       }
-      result.simulator->run_pixel_stages(shown, stop_asked);
+      // The indirect filter narrows with the passes' paths.
+      result.simulator->run_pixel_stages(shown, stop_asked, pass + 1);
       result.image = std::make_shared<const Frame>(std::move(shown));
       result.passes = pass + 1;
       result.paths_per_sample = per_pass * (pass + 1);

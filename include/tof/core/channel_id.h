@@ -69,6 +69,11 @@ inline constexpr IndexedChannelId<float> tap_b{"tap_b_<i>"};
 inline constexpr IndexedChannelId<float> phase{"phase_<i>"};
 inline constexpr ChannelId<uint8_t> saturated{"saturated"};
 inline constexpr ChannelId<float, 0> transient{"transient"};  // (H, W, bins): the scene's transient.bins
+// The part of the taps and of the transient that sampled light paths carry, apart from the
+// rest when a stage reads them (the indirect filter).
+inline constexpr IndexedChannelId<float> sampled_tap_a{"sampled_tap_a_<i>"};
+inline constexpr IndexedChannelId<float> sampled_tap_b{"sampled_tap_b_<i>"};
+inline constexpr ChannelId<float, 0> sampled_transient{"sampled_transient"};
 
 // The demodulated measurement.
 inline constexpr ChannelId<float> intensity{"intensity"};

@@ -37,6 +37,10 @@ struct RunInfo {
   CameraPath camera_to_world;
   // The scene's objects in object_id order (Simulator::object_names); empty: no "objects".
   std::vector<ObjectName> objects;
+  // The pipeline's stages in the order they run (Pipeline::names), and how many frames' light
+  // paths every frame's sampled light pools (Simulator::pooled_frames; 0: none). Empty: no "stages".
+  std::vector<std::string> stages;
+  int pooled_frames = 0;
 };
 
 // The resolved scene with every default filled in.

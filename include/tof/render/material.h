@@ -51,6 +51,14 @@ class MaterialModel {
   // True for f_r = albedo / pi: radiometry then computes the direct light from the sample's
   // light_* fields by Lambert's law, and the renderer adds no direct return.
   virtual bool lambertian() const { return false; }
+  // The share of f_r(wo, wi) that is diffuse (varies slowly over a surface, whatever the
+  // direction it is seen from): the part of a sampled path's light that the indirect filter may
+  // smooth over the surface. 1 for a Lambertian material; 0 (the default) keeps a material's
+  // sampled light as traced.
+  virtual float diffuse_share(const SurfaceParams& s, const Eigen::Vector3f& n, const Eigen::Vector3f& wo,
+                              const Eigen::Vector3f& wi) const {
+    return lambertian() ? 1.0f : 0.0f;
+  }
 };
 
 // One key a material takes on an [[object]], declared like a stage's parameter: the scene

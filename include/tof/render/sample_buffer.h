@@ -33,10 +33,17 @@ enum class SampleField : uint32_t {
 // transport"): from illuminator `light` over `path_m` metres of optical path in total
 // (illuminator -> surfaces -> optical centre) with radiance at x_0 towards the camera of
 // `gain_per_m2` times the illuminator's radiant intensity (W/m^2/sr per W/sr).
+// `smooth_share` / 255 of it is light that the indirect filter may smooth over x_0's surface: a
+// Monte Carlo path's (1 .. bounces reflections drawn at random) as far as x_0 reflects it
+// diffusely (MaterialModel::diffuse_share of its first direction: 255 on a Lambertian surface,
+// 0 on a mirror). Exact returns (a non-Lambertian surface's direct light, light through planar
+// mirrors) have 0; the sample stages keep the two parts apart for the filter.
 struct PathReturn {
   float path_m = 0;
   float gain_per_m2 = 0;
   uint16_t light = 0;
+  uint8_t smooth_share = 0;
+  static constexpr float kSmoothShareUnit = 1.0f / 255.0f;
 };
 
 class SampleFields {

@@ -157,6 +157,8 @@ struct SamplingDesc {
   // How the indirect light is estimated (docs/physics.md): filtered, the path tracer's sampled
   // part smoothed over each surface; path_traced, the path tracer's estimate as it is.
   IndirectEstimator indirect_estimator = IndirectEstimator::filtered;
+  // A still sequence's frames share the sampled light of all their paths (Simulator::pooled_frames).
+  bool pool_still_paths = true;
   std::string renderer = "embree";  // a name in the renderer registry
 };
 

@@ -40,6 +40,9 @@ class Pipeline {
   SampleFields sample_fields() const { return sample_fields_; }
   // The pixel stages' tap models composed in order: the taps' unit and noise after them.
   const TapChain& tap_chain() const { return tap_chain_; }
+  // Whether a pixel stage reads the sampled paths' light apart (sampled_tap_a_<i>, ...: the
+  // indirect filter): the gathering then keeps it out of the taps.
+  bool keeps_sampled_light_apart() const { return keeps_sampled_light_apart_; }
   // The files the stages read (their file parameters), the plugins' libraries and the Python
   // stages' module files where they lie beside the scene (else the module's name), resolved.
   const std::vector<std::string>& input_files() const { return input_files_; }
@@ -64,9 +67,16 @@ class Pipeline {
   std::vector<std::string> written_channels_;
   SampleFields sample_fields_ = SampleFields::none();
   TapChain tap_chain_;
+  bool keeps_sampled_light_apart_ = false;
 };
 
 // The default PMD stages, in order.
 const std::vector<std::string>& default_stage_names();
+// Those of a scene: with the indirect filter after correlation where its multipath estimator
+// is the default one (bounces >= 1, indirect_estimator "filtered").
+std::vector<std::string> default_stage_names(const SceneDesc& scene);
+// The channels of the sampled paths' light kept apart: sampled_tap_a_<i>, sampled_tap_b_<i>,
+// and sampled_transient with [transient].
+std::vector<std::string> sampled_light_channels(const SceneDesc& scene);
 
 }  // namespace tof

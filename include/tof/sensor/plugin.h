@@ -17,7 +17,8 @@
 // they hand a stage (Frame, StageContext, StageParams, SampleBuffer, Lens, FrameTiming,
 // SceneDesc). Raised with any change to them that a compiled plugin would not survive; the
 // loader refuses a plugin built for another one with a clear error instead of crashing.
-#define TOFSIM_PLUGIN_ABI_VERSION 2  // 2: Frame and StageInfo hold tof::NameMap and tof::Function
+#define TOFSIM_PLUGIN_ABI_VERSION \
+  3  // 3: StageContext::sampled_paths, TapSums::sampled_*; 2: tof::NameMap and tof::Function
 
 // Put once in a plugin: exports the version it was compiled against.
 #define TOFSIM_PLUGIN_ABI                                                             \

@@ -132,6 +132,9 @@ struct StageContext {
   uint64_t seed = 0;
   int width = 0, height = 0;
   const TapChain* tap_chain = nullptr;  // the pipeline's pixel stages, composed
+  // Light paths per camera sample behind the frame's sampled_tap_* channels (the scene's
+  // indirect samples, times the frames a still sequence pools); 0 without them.
+  int sampled_paths = 0;
 };
 
 // Per-sample values that sample stages hand to each other within one tile.
@@ -153,6 +156,12 @@ struct TapSums {
   // [pixel * bins + bin]: the first exposure's signal electrons over path length, when the
   // scene has [transient] (channel `transient`; else empty).
   std::span<float> transient;
+  // Where a pixel stage reads the sampled light apart (the indirect filter): the part of the
+  // taps and of the transient that Monte Carlo paths carry (PathReturn::sampled) goes here
+  // instead (sampled_tap_a_<i>, sampled_tap_b_<i>, sampled_transient); empty otherwise, and
+  // then every return goes into the taps.
+  std::vector<std::span<float>> sampled_a, sampled_b;
+  std::span<float> sampled_transient;
 };
 
 class SampleStage {

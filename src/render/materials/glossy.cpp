@@ -45,6 +45,16 @@ class Glossy final : public MaterialModel {
     return specular + base;
   }
 
+  float diffuse_share(const SurfaceParams& s, const Eigen::Vector3f& n, const Eigen::Vector3f& wo,
+                      const Eigen::Vector3f& wi) const override {
+    const float cos_o = n.dot(wo), cos_i = n.dot(wi);
+    if (cos_o <= 0 || cos_i <= 0) return 0.0f;
+    const float base =
+        s.albedo * float(M_1_PI) * (1 - schlick_fresnel(s.specular, cos_o)) * (1 - schlick_fresnel(s.specular, cos_i));
+    const float total = eval(s, n, wo, wi);
+    return total > 0 ? std::clamp(base / total, 0.0f, 1.0f) : 0.0f;
+  }
+
   float pdf(const SurfaceParams& s, const Eigen::Vector3f& n, const Eigen::Vector3f& wo,
             const Eigen::Vector3f& wi) const override {
     const float cos_o = n.dot(wo), cos_i = n.dot(wi);

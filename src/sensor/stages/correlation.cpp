@@ -315,7 +315,7 @@ class Correlation final : public SampleStage {
                  c + 2 * n);
       accumulate(b.count, b.pixel.data(), c + n, c + 2 * n, a, bb);
       if (b.has_returns() && values.return_signal_e.size() == b.returns.size())
-        add_returns(b, values, e, contrast, model, measured, time_weight, a, bb);
+        add_returns(b, values, e, contrast, model, measured, time_weight, a, bb, sampled_taps(taps, exposure));
       return;
     }
     for (int i = 0; i < b.count; ++i) {
@@ -339,7 +339,7 @@ class Correlation final : public SampleStage {
       bb[b.pixel[i]] += w * 0.5f * (sum - difference);
     }
     if (b.has_returns() && values.return_signal_e.size() == b.returns.size())
-      add_returns(b, values, e, contrast, model, measured, time_weight, a, bb);
+      add_returns(b, values, e, contrast, model, measured, time_weight, a, bb, sampled_taps(taps, exposure));
   }
 
  private:
@@ -365,12 +365,24 @@ class Correlation final : public SampleStage {
   mutable std::mutex tables_mutex_;
   mutable std::vector<std::pair<double, std::unique_ptr<CorrelationTable>>> tables_;
 
+  // The taps that sampled paths' returns go to: apart (sampled_tap_*) where the frame keeps
+  // them apart, else the taps themselves (both null).
+  struct SampledTaps {
+    float* a = nullptr;
+    float* b = nullptr;
+  };
+  static SampledTaps sampled_taps(const TapSums& taps, int exposure) {
+    if (size_t(exposure) >= taps.sampled_a.size()) return {};
+    return {taps.sampled_a[size_t(exposure)].data(), taps.sampled_b[size_t(exposure)].data()};
+  }
+
   // Every return correlated at its own path length, then summed (a phasor sum: the taps of a
-  // pixel that sees several paths, never the taps of an averaged path).
+  // pixel that sees several paths, never the taps of an averaged path). Sampled paths' returns
+  // are summed apart and go to `sampled` where it is given.
   // (The cosines of a tile's returns in one vector pass, as for the direct light; `scratch` is
   // this call's own.)
   static void add_returns(const SampleBuffer& b, SampleValues& values, const Exposure& e, double contrast, Model model,
-                          const CorrelationTable* table, float time_weight, float* a, float* bb) {
+                          const CorrelationTable* table, float time_weight, float* a, float* bb, SampledTaps sampled) {
     const bool sinusoidal = model == Model::sinusoidal;
     const double k = 2 * M_PI * e.modulation_frequency_hz / kSpeedOfLight_m_s;
     std::vector<float>& cosine = values.scratch;
@@ -384,18 +396,32 @@ class Correlation final : public SampleStage {
     for (int i = 0; i < b.count; ++i) {
       const uint32_t first = b.return_begin[size_t(i)], last = b.return_begin[size_t(i) + 1];
       if (first == last) continue;
-      double sum = 0, difference = 0;
+      // [0]: the light that goes to the taps, [1]: the smooth share of sampled paths kept apart.
+      double sum[2] = {0, 0}, difference[2] = {0, 0};
       for (uint32_t r = first; r < last; ++r) {
         const double signal = values.return_signal_e[r];
-        sum += signal;
         const double path_m = double(b.returns[r].path_m) + (delayed ? double(values.path_delay_m[size_t(i)]) : 0.0);
-        difference += contrast * signal *
-                      (sinusoidal && !delayed ? double(cosine[r])
-                                              : correlation_of(model, k * path_m + e.phase_offset_rad, table));
+        const double c =
+            sinusoidal && !delayed ? double(cosine[r]) : correlation_of(model, k * path_m + e.phase_offset_rad, table);
+        if (sampled.a && b.returns[r].smooth_share) {
+          const uint8_t share = b.returns[r].smooth_share;
+          const double apart = share == 255 ? signal : signal * double(float(share) * PathReturn::kSmoothShareUnit);
+          sum[1] += apart;
+          difference[1] += contrast * apart * c;
+          sum[0] += signal - apart;
+          difference[0] += contrast * (signal - apart) * c;
+          continue;
+        }
+        sum[0] += signal;
+        difference[0] += contrast * signal * c;
       }
       const double w = double(b.weight[i]) * time_weight;
-      a[b.pixel[i]] += float(w * 0.5 * (sum + difference));
-      bb[b.pixel[i]] += float(w * 0.5 * (sum - difference));
+      a[b.pixel[i]] += float(w * 0.5 * (sum[0] + difference[0]));
+      bb[b.pixel[i]] += float(w * 0.5 * (sum[0] - difference[0]));
+      if (sampled.a) {
+        sampled.a[b.pixel[i]] += float(w * 0.5 * (sum[1] + difference[1]));
+        sampled.b[b.pixel[i]] += float(w * 0.5 * (sum[1] - difference[1]));
+      }
     }
   }
 };

@@ -20,6 +20,7 @@ void register_builtin_stages(StageRegistry& r) {
   register_lens_scatter(r);
   register_crosstalk(r);
   register_kinect_v2_decoding(r);
+  register_indirect_filter(r);
 }
 
 }  // namespace tof

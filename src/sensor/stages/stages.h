@@ -37,6 +37,7 @@ void register_crosstalk(StageRegistry& r);
 void register_subframe_average(StageRegistry& r);
 void register_expression(StageRegistry& r);
 void register_kinect_v2_decoding(StageRegistry& r);
+void register_indirect_filter(StageRegistry& r);
 // The Kinect v2's 11-bit companded raw value nearest to `raw` (the kinect_v2_decoding stage's
 // ADC; here for its test).
 float kinect_v2_companded(float raw);

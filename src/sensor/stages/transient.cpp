@@ -18,23 +18,36 @@ class Transient final : public SampleStage {
     const double per_bin = 1.0 / t.bin_m;
     const size_t bins = size_t(t.bins);
     float* histogram = taps.transient.data();
+    // Sampled paths' electrons apart where the frame keeps them apart (the indirect filter's).
+    float* sampled_histogram = taps.sampled_transient.empty() ? nullptr : taps.sampled_transient.data();
     const bool returns = b.has_returns() && values.return_signal_e.size() == b.returns.size();
-    auto add = [&](int32_t pixel, double path_m, float electrons) {
+    auto add = [&](float* into, int32_t pixel, double path_m, float electrons) {
       if (electrons == 0.0f) return;
       const double at = std::floor((path_m - t.start_m) * per_bin);
       if (at < 0 || at >= double(bins)) return;  // outside the histogram's range
-      histogram[size_t(pixel) * bins + size_t(at)] += electrons;
+      into[size_t(pixel) * bins + size_t(at)] += electrons;
     };
     for (int i = 0; i < b.count; ++i) {
       if (!b.hit[i]) continue;
       const float w = b.weight[i] * time_weight;
       for (int l = 0; l < b.lights; ++l) {
         const size_t slot = size_t(i) * b.lights + l;
-        add(b.pixel[i], double(b.light_distance_m[slot]) + double(b.distance_m[i]), w * values.light_signal_e[slot]);
+        add(histogram, b.pixel[i], double(b.light_distance_m[slot]) + double(b.distance_m[i]),
+            w * values.light_signal_e[slot]);
       }
       if (returns)
-        for (uint32_t r = b.return_begin[size_t(i)]; r < b.return_begin[size_t(i) + 1]; ++r)
-          add(b.pixel[i], b.returns[r].path_m, w * values.return_signal_e[r]);
+        for (uint32_t r = b.return_begin[size_t(i)]; r < b.return_begin[size_t(i) + 1]; ++r) {
+          const float electrons = w * values.return_signal_e[r];
+          if (!sampled_histogram || !b.returns[r].smooth_share) {
+            add(histogram, b.pixel[i], b.returns[r].path_m, electrons);
+            continue;
+          }
+          // The smooth share apart, as the correlation keeps it apart from the taps.
+          const uint8_t share = b.returns[r].smooth_share;
+          const float apart = share == 255 ? electrons : electrons * (float(share) * PathReturn::kSmoothShareUnit);
+          add(sampled_histogram, b.pixel[i], b.returns[r].path_m, apart);
+          add(histogram, b.pixel[i], b.returns[r].path_m, electrons - apart);
+        }
     }
   }
 };

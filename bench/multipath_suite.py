@@ -1,0 +1,107 @@
+#!/usr/bin/env python3
+"""The default multipath estimator on the scene suite (bench/scenes/multipath/ and the room of
+bench/scenes/multipath_room.toml): noise, block bias and cost against a path-traced reference,
+per scene, for one bounce at 320 x 240 and two bounces at 160 x 120 (docs/physics.md,
+"Multipath at dataset scale"), measured as bench/multipath_error.py measures the room.
+
+Usage: /usr/bin/python3 bench/multipath_suite.py TOFSIM OUTDIR [--scenes a,b] [--bounces 1,2]
+       [--scale 1] [--reference 1024,4096] [--frames 3] [--plot docs/images/NAME.png] [--check]
+
+--scale 0.5 halves both resolutions (the README's test command runs a small version). --check
+exits 1 when a scene misses a target (noise <= 2 / 3 mm, bias median <= 2 / 3 mm, p95 <= 8 /
+12 mm, cost <= 1/20 / 1/50 of the reference; cost is checked only at --scale 1, where the
+per-frame time is the figure's).
+"""
+import argparse
+import glob
+import os
+import sys
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+from multipath_error import block_means, errors_mm, render  # noqa: E402
+
+# bounces -> (resolution, reference paths, noise, bias median, bias p95 in mm, cost ratio)
+TARGETS = {1: ((320, 240), 1024, 2.0, 2.0, 8.0, 20), 2: ((160, 120), 4096, 3.0, 3.0, 12.0, 50)}
+
+
+def suite_scenes():
+    scenes = sorted(glob.glob(os.path.join(HERE, "scenes", "multipath", "*.toml")))
+    return scenes + [os.path.join(HERE, "scenes", "multipath_room.toml")]
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("tofsim")
+    parser.add_argument("out")
+    parser.add_argument("--scenes", default="")
+    parser.add_argument("--bounces", default="1,2")
+    parser.add_argument("--scale", type=float, default=1.0)
+    parser.add_argument("--reference", default="")
+    parser.add_argument("--frames", type=int, default=3)
+    parser.add_argument("--plot", default="")
+    parser.add_argument("--check", action="store_true")
+    args = parser.parse_args()
+    scenes = suite_scenes()
+    if args.scenes:
+        wanted = args.scenes.split(",")
+        scenes = [s for s in scenes if os.path.splitext(os.path.basename(s))[0] in wanted]
+    rows, missed = [], []
+    for bounces in [int(b) for b in args.bounces.split(",")]:
+        resolution, reference_paths, noise_max, bias_max, bias95_max, cost_min = TARGETS[bounces]
+        if args.reference:
+            reference_paths = int(args.reference.split(",")[bounces - 1])
+        resolution = tuple(max(16, int(round(v * args.scale))) for v in resolution)
+        for scene in scenes:
+            name = os.path.splitext(os.path.basename(scene))[0]
+            out = os.path.join(args.out, name)
+            ref, ref_valid, ref_ids, ref_s = render(args.tofsim, out, "path_traced", reference_paths, 0, bounces,
+                                                    resolution, scene=scene)
+            ref_blocks = block_means(ref, ref_valid, ref_ids)
+            a, va, ids, ta = render(args.tofsim, out, "filtered", None, 1, bounces, resolution, args.frames, scene)
+            b, vb, _, tb = render(args.tofsim, out, "filtered", None, 2, bounces, resolution, args.frames, scene)
+            noise, bias, bias95 = errors_mm(a, va, ids, b, vb, ref_valid, ref_blocks)
+            seconds = min(ta, tb)
+            cost = ref_s / seconds
+            row = (name, bounces, resolution, seconds, cost, noise, bias, bias95)
+            rows.append(row)
+            misses = [what for what, bad in [("noise", noise > noise_max), ("bias median", bias > bias_max),
+                                             ("bias p95", bias95 > bias95_max),
+                                             ("cost", args.scale == 1.0 and cost < cost_min)] if bad]
+            if misses:
+                missed.append(f"{name}, {bounces} bounce(s): {', '.join(misses)}")
+    print("| scene | bounces | resolution | s / frame | cost / reference | noise (mm) | bias median (mm) | "
+          "bias p95 (mm) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for name, bounces, res, seconds, cost, noise, bias, bias95 in rows:
+        print(f"| {name} | {bounces} | {res[0]}x{res[1]} | {seconds:.2f} | 1/{cost:.0f} | {noise:.2f} | {bias:.2f} | "
+              f"{bias95:.2f} |")
+    if args.plot:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+        for k, bounces in enumerate(sorted({r[1] for r in rows})):
+            picked = [r for r in rows if r[1] == bounces]
+            ax = axes[k] if len(axes) > k else axes[-1]
+            for name, _, _, _, cost, noise, bias, bias95 in picked:
+                ax.errorbar([1 / cost], [bias], yerr=[[0], [bias95 - bias]], fmt="o", capsize=3, label=name)
+            _, _, noise_max, bias_max, bias95_max, cost_min = TARGETS[bounces]
+            ax.axhline(bias_max, color="k", lw=0.8, ls="--")
+            ax.axhline(bias95_max, color="k", lw=0.8, ls=":")
+            ax.axvline(1 / cost_min, color="r", lw=0.8, ls="--")
+            ax.set(xscale="log", xlabel="cost (time per frame / reference's)", ylabel="bias: median to p95 (mm)",
+                   title=f"{bounces} bounce(s)")
+            ax.grid(True, which="both", alpha=0.3)
+            ax.legend(fontsize=6)
+        fig.tight_layout()
+        fig.savefig(args.plot, dpi=110)
+    if missed:
+        print("missed targets:\n  " + "\n  ".join(missed))
+    return 1 if args.check and missed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
