@@ -62,7 +62,8 @@ TEST(IndirectFilter, IsADefaultStageOfTheFilteredEstimatorOnly) {
 // paths. Leaving the stage out (default_pipeline = false) is the path tracer's estimate.
 TEST(IndirectFilter, TheExactAndSampledPartsSumToThePathTracersTaps) {
   const std::string sampling = "bounces = 1\nindirect_samples = 16\nindirect_estimator = \"{}\"";
-  const Simulator filtered(parse_scene_text(corner_scene(fmt::format(fmt::runtime(sampling), "filtered")), "f.toml"), 3);
+  const Simulator filtered(parse_scene_text(corner_scene(fmt::format(fmt::runtime(sampling), "filtered")), "f.toml"),
+                           3);
   const Simulator traced(parse_scene_text(corner_scene(fmt::format(fmt::runtime(sampling), "path_traced")), "t.toml"),
                          3);
   const Frame parts = filtered.gather_taps(0), whole = traced.gather_taps(0);
@@ -85,10 +86,11 @@ TEST(IndirectFilter, TheExactAndSampledPartsSumToThePathTracersTaps) {
   std::string stages;
   for (const std::string& name : default_stage_names()) stages += "[[pipeline]]\nstage = \"" + name + "\"\n";
   const Frame unfiltered =
-      Simulator(parse_scene_text(
-                    corner_scene(fmt::format(fmt::runtime(sampling), "filtered"), "default_pipeline = false\n") + stages,
-                    "u.toml"),
-                3)
+      Simulator(
+          parse_scene_text(
+              corner_scene(fmt::format(fmt::runtime(sampling), "filtered"), "default_pipeline = false\n") + stages,
+              "u.toml"),
+          3)
           .render(0);
   EXPECT_TRUE(same_bytes(unfiltered.channels.at("distance"), traced.render(0).channels.at("distance")));
   // A window too small to filter (sigma below 0.35 px) adds the sampled light as traced.
@@ -108,10 +110,12 @@ TEST(IndirectFilter, SmoothsTheSampledLightWithoutMovingItsMean) {
   const std::string sampling = "bounces = 1\nindirect_samples = 16\nindirect_estimator = \"{}\"";
   auto sampled_mean_and_noise = [&](const char* estimator) {
     double mean = 0, noise = 0;
-    const Frame a = Simulator(parse_scene_text(corner_scene(fmt::format(fmt::runtime(sampling), estimator)), "s.toml"), 1)
-                        .render(0);
-    const Frame b = Simulator(parse_scene_text(corner_scene(fmt::format(fmt::runtime(sampling), estimator)), "s.toml"), 2)
-                        .render(0);
+    const Frame a =
+        Simulator(parse_scene_text(corner_scene(fmt::format(fmt::runtime(sampling), estimator)), "s.toml"), 1)
+            .render(0);
+    const Frame b =
+        Simulator(parse_scene_text(corner_scene(fmt::format(fmt::runtime(sampling), estimator)), "s.toml"), 2)
+            .render(0);
     const float *ta = a.channels.at("tap_a_0").data<float>(), *tb = b.channels.at("tap_a_0").data<float>();
     const int32_t* object = a.channels.at("object_id").data<int32_t>();
     int n = 0;

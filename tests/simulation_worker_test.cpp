@@ -63,20 +63,22 @@ namespace tof {
 namespace {
 
 // What a refined multipath frame must be, built here from the simulator's own halves: the
-// taps of passes 0 .. passes-1 averaged, then the pixel stages.
+// taps (the exact light, and the sampled light kept apart for the indirect filter) of passes
+// 0 .. passes-1 averaged, then the pixel stages, told how many passes' paths they see.
 Frame refined(const Simulator& sim, int passes) {
+  auto averaged = [](const std::string& name) { return name.rfind("tap_", 0) == 0 || name.rfind("sampled_", 0) == 0; };
   Frame out = sim.gather_taps(0, 0);
   for (int pass = 1; pass < passes; ++pass) {
     const Frame more = sim.gather_taps(0, pass);
     for (auto& [name, channel] : out.channels)
-      if (name.rfind("tap_", 0) == 0)
+      if (averaged(name))
         for (size_t i = 0; i < channel.element_count(); ++i)
           channel.data<float>()[i] += more.channels.at(name).data<float>()[i];
   }
   for (auto& [name, channel] : out.channels)
-    if (name.rfind("tap_", 0) == 0)
+    if (averaged(name))
       for (size_t i = 0; i < channel.element_count(); ++i) channel.data<float>()[i] *= 1.0f / float(passes);
-  sim.run_pixel_stages(out);
+  sim.run_pixel_stages(out, {}, passes);
   return out;
 }
 

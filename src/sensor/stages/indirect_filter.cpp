@@ -33,8 +33,7 @@ class IndirectFilter final : public PixelStage {
       light.push_back({frame.at(channel::sampled_tap_b, i), frame.at(channel::tap_b, i), 1});
     }
     if (ctx.transient && frame.has(channel::sampled_transient) && frame.has(channel::transient))
-      light.push_back(
-          {frame.at(channel::sampled_transient), frame.at(channel::transient), ctx.transient->bins});
+      light.push_back({frame.at(channel::sampled_transient), frame.at(channel::transient), ctx.transient->bins});
     add_filtered_sampled_light(frame, *ctx.lens, settings(ctx.sampled_paths), light);
   }
 
@@ -69,18 +68,17 @@ void register_indirect_filter(StageRegistry& r) {
           "reflectivity) and adds it to the taps and the transient, all with the same weights. The window's "
           "sigma shrinks as 1/sqrt(paths), so more paths mean less filtering. Leave the stage out "
           "(default_pipeline = false) for the unfiltered estimate.",
-      .parameters =
-          {{"sigma_px", "px", 0.0, 0.0, 1000.0,
-            "the window's Gaussian sigma; 0: sigma_px_at_32_paths sqrt(32 / paths), at most max_sigma_px"},
-           {"sigma_px_at_32_paths", "px", 9.0, 0.1, 1000.0, "the sigma at 32 paths per camera sample"},
-           {"max_sigma_px", "px", 16.0, 0.35, 1000.0, "the largest sigma it takes for few paths"},
-           {"reach_sigmas", "", 2.0, 0.5, 10.0, "the window's half width in sigmas"},
-           {"plane_tolerance_m", "m", 0.002, 1e-6, 10.0,
-            "a neighbour this far off the pixel's tangent plane weighs about 1/e as much"},
-           {"plane_tolerance_per_m", "1/m", 0.004, 0.0, 1.0, "the tolerance's growth with the distance"},
-           {"normal_power", "", 16.0, 1.0, 1024.0, "a neighbour's weight falls as (n_p . n_q)^power"},
-           {"by_reflectivity", "", 1.0, 0.0, 1.0,
-            "1: smooth the light per unit reflectivity (textures stay sharp), 0: the light itself"}},
+      .parameters = {{"sigma_px", "px", 0.0, 0.0, 1000.0,
+                      "the window's Gaussian sigma; 0: sigma_px_at_32_paths sqrt(32 / paths), at most max_sigma_px"},
+                     {"sigma_px_at_32_paths", "px", 9.0, 0.1, 1000.0, "the sigma at 32 paths per camera sample"},
+                     {"max_sigma_px", "px", 16.0, 0.35, 1000.0, "the largest sigma it takes for few paths"},
+                     {"reach_sigmas", "", 2.0, 0.5, 10.0, "the window's half width in sigmas"},
+                     {"plane_tolerance_m", "m", 0.002, 1e-6, 10.0,
+                      "a neighbour this far off the pixel's tangent plane weighs about 1/e as much"},
+                     {"plane_tolerance_per_m", "1/m", 0.004, 0.0, 1.0, "the tolerance's growth with the distance"},
+                     {"normal_power", "", 16.0, 1.0, 1024.0, "a neighbour's weight falls as (n_p . n_q)^power"},
+                     {"by_reflectivity", "", 1.0, 0.0, 1.0,
+                      "1: smooth the light per unit reflectivity (textures stay sharp), 0: the light itself"}},
       .reads = {channel::gt_distance.name, channel::gt_normal.name, channel::object_id.name, channel::part_id.name,
                 channel::reflectivity.name, channel::sampled_tap_a.pattern, channel::sampled_tap_b.pattern,
                 channel::tap_a.pattern, channel::tap_b.pattern},
