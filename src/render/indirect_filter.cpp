@@ -114,34 +114,45 @@ struct LocalFit {
       for (size_t c = 0; c < channels; ++c) sum[c] += wx[k] * value[c];
   }
 
-  // The intercepts of every channel into `out`.
-  void intercepts(float* out) const {
+  // The fitted model of every channel: `terms` (6, 3 or 1) coefficients per channel into
+  // `theta` [term * channels + c]; returns the terms.
+  int solve(float* theta) const {
     const Eigen::Matrix<double, kTerms, kTerms> m =
         moments.selfadjointView<Eigen::Lower>().toDenseMatrix().cast<double>();
-    if (const auto row = intercept_row<kTerms>(m)) return finish<kTerms>(*row, out);
-    if (const auto row = intercept_row<3>(m.topLeftCorner<3, 3>())) return finish<3>(*row, out);
-    for (size_t c = 0; c < channels; ++c) out[c] = sums[c] / moments(0, 0);
+    if (solved<kTerms>(m, theta)) return kTerms;
+    if (solved<3>(m.topLeftCorner<3, 3>(), theta)) return 3;
+    for (size_t c = 0; c < channels; ++c) theta[c] = sums[c] / moments(0, 0);
+    return 1;
   }
 
  private:
-  // Row 0 of the inverse moments of the first N terms, or nullopt where they are singular.
+  // theta = M^-1 sums for the first N terms, or false where M is singular.
   template <int N>
-  static std::optional<Eigen::Matrix<double, N, 1>> intercept_row(const Eigen::Matrix<double, N, N>& m) {
+  bool solved(const Eigen::Matrix<double, N, N>& m, float* theta) const {
     const Eigen::LDLT<Eigen::Matrix<double, N, N>> ldlt(m);
-    if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return std::nullopt;
-    if (!(ldlt.vectorD().minCoeff() > 1e-7 * m(0, 0))) return std::nullopt;
-    return Eigen::Matrix<double, N, 1>(ldlt.solve(Eigen::Matrix<double, N, 1>::Unit(0)));
-  }
-
-  template <int N>
-  void finish(const Eigen::Matrix<double, N, 1>& row, float* out) const {
-    for (size_t c = 0; c < channels; ++c) {
-      double a = 0;
-      for (int k = 0; k < N; ++k) a += row[k] * double(sums[size_t(k) * channels + c]);
-      out[c] = float(a);
-    }
+    if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return false;
+    if (!(ldlt.vectorD().minCoeff() > 1e-7 * m(0, 0))) return false;
+    const Eigen::Matrix<double, N, N> inverse = ldlt.solve(Eigen::Matrix<double, N, N>::Identity());
+    for (int k = 0; k < N; ++k)
+      for (size_t c = 0; c < channels; ++c) {
+        double a = 0;
+        for (int j = 0; j < N; ++j) a += inverse(k, j) * double(sums[size_t(j) * channels + c]);
+        theta[size_t(k) * channels + c] = float(a);
+      }
+    return true;
   }
 };
+
+// A fitted local model, evaluated at (du, dv) from its centre in units of the reach: the value
+// of every channel into `out` (added, times `weight`).
+void add_model(const float* theta, int terms, size_t channels, float du, float dv, float weight, float* out) {
+  const float x[LocalFit::kTerms] = {1, du, dv, du * du, du * dv, dv * dv};
+  for (int k = 0; k < terms; ++k) {
+    const float wx = weight * x[k];
+    const float* t = theta + size_t(k) * channels;
+    for (size_t c = 0; c < channels; ++c) out[c] += wx * t[c];
+  }
+}
 
 // Adds the neighbours of pixel (u, v) in `window` to `fit`, positions in units of `unit_px`;
 // returns how many it took.
@@ -170,25 +181,99 @@ int add_window(LocalFit& fit, const FilterInput& in, const Samples& samples, con
   return taken;
 }
 
-// The fits of every pixel: over the `coarse` window of box averages, or, where that finds too
-// few samples on the pixel's surface for a quadratic (a small object or part, a narrow strip,
-// a tiny image), over every pixel of its neighbourhood (`fine`, of the raw values) instead.
-// Their intercepts into `out` (pixel-major).
+// One pixel's model: over the `coarse` window of box averages, or, where that finds too few
+// samples on the pixel's surface for a quadratic (a small object or part, a narrow strip, a
+// tiny image), over every pixel of its neighbourhood (`fine`, of the raw values) instead.
+// Returns the model's terms (its coefficients into `theta`).
+int fit_pixel(LocalFit& fit, const FilterInput& in, const Samples& coarse_samples, const Window& coarse,
+              const Samples& raw, const Window& fine, int u, int v, float* theta) {
+  const float unit_px = float(coarse.reach);  // positions in units of the reach: a well-conditioned fit
+  fit.clear();
+  const int taken = add_window(fit, in, coarse_samples, coarse, u, v, unit_px);
+  if (taken < 2 * LocalFit::kTerms && coarse.stride > 1) {
+    fit.clear();
+    add_window(fit, in, raw, fine, u, v, unit_px);
+  }
+  return fit.solve(theta);
+}
+
+// Whether pixel q may take the model fitted at pixel g: the same surface, facing alike, near
+// g's tangent plane (as a box average's neighbours).
+bool shares_surface(const Surfel& g, const Surfel& q) {
+  return g.object >= 0 && q.object == g.object && q.part == g.part && g.normal.dot(q.normal) > 0.9f &&
+         std::abs(g.normal.dot(q.position - g.position)) < 3 * g.tolerance_m;
+}
+
+// The filtered values of every pixel into `out` (pixel-major). The local models are fitted at
+// the pixels of a grid `stride` apart (each model holds over its whole window, a few strides
+// wide) and every pixel takes the bilinear blend of the models of the grid's four pixels
+// around it that lie on its surface, evaluated at its own position; a pixel with none of
+// them on its surface (a thin part, a small object) is fitted on its own. At stride 5 this
+// fits one pixel in 25 instead of each.
 void fit_all(const FilterInput& in, const Samples& coarse_samples, const Window& coarse, const Samples& raw,
              const Window& fine, std::vector<float>& out) {
-  const float unit_px = float(coarse.reach);  // positions in units of the reach: a well-conditioned fit
-  tbb::parallel_for(0, in.height, [&](int v) {
-    LocalFit fit(in.channels);
-    for (int u = 0; u < in.width; ++u) {
-      const size_t p = size_t(v) * size_t(in.width) + size_t(u);
-      if (in.surfels[p].object < 0) continue;  // nothing hit: no light of any kind
-      fit.clear();
-      const int taken = add_window(fit, in, coarse_samples, coarse, u, v, unit_px);
-      if (taken < 2 * LocalFit::kTerms && coarse.stride > 1) {
-        fit.clear();
-        add_window(fit, in, raw, fine, u, v, unit_px);
+  const int stride = coarse.stride;
+  const float unit = 1.0f / float(coarse.reach);
+  const size_t channels = in.channels, model_size = LocalFit::kTerms * channels;
+  // Grid columns and rows: every stride-th pixel, and the last.
+  auto grid = [&](int size) {
+    std::vector<int> at;
+    for (int x = 0; x < size; x += stride) at.push_back(x);
+    if (at.back() != size - 1) at.push_back(size - 1);
+    return at;
+  };
+  const std::vector<int> columns = grid(in.width), rows = grid(in.height);
+  const size_t row_count = rows.size();
+  auto surfel = [&](int u, int v) -> const Surfel& { return in.surfels[size_t(v) * size_t(in.width) + size_t(u)]; };
+  // Each band between two grid rows fits the models of both (a row's models twice: the bands
+  // run in parallel without sharing).
+  tbb::parallel_for(size_t(0), row_count > 1 ? row_count - 1 : size_t(1), [&](size_t band) {
+    LocalFit fit(channels);
+    const size_t top = band, bottom = std::min(band + 1, row_count - 1);
+    std::vector<float> theta(2 * columns.size() * model_size);
+    std::vector<int> terms(2 * columns.size(), 0);
+    for (size_t r = 0; r < 2; ++r) {
+      const int v = rows[r == 0 ? top : bottom];
+      for (size_t k = 0; k < columns.size(); ++k)
+        if (surfel(columns[k], v).object >= 0)
+          terms[r * columns.size() + k] = fit_pixel(fit, in, coarse_samples, coarse, raw, fine, columns[k], v,
+                                                    &theta[(r * columns.size() + k) * model_size]);
+    }
+    std::vector<float> own(model_size);
+    const int v_begin = band == 0 ? rows[top] : rows[top] + 1, v_end = rows[bottom];
+    for (int v = v_begin; v <= v_end; ++v) {
+      const float fy = rows[bottom] > rows[top] ? float(v - rows[top]) / float(rows[bottom] - rows[top]) : 0.0f;
+      for (size_t k = 0; k + 1 < columns.size() || (k == 0 && columns.size() == 1); ++k) {
+        const size_t k1 = std::min(k + 1, columns.size() - 1);
+        const int u_begin = k == 0 ? 0 : columns[k] + 1, u_end = columns[k1];
+        for (int u = u_begin; u <= u_end; ++u) {
+          const size_t p = size_t(v) * size_t(in.width) + size_t(u);
+          const Surfel& s = in.surfels[p];
+          if (s.object < 0) continue;  // nothing hit: no light of any kind
+          float* value = &out[p * channels];
+          const float fx = columns[k1] > columns[k] ? float(u - columns[k]) / float(columns[k1] - columns[k]) : 0.0f;
+          const struct {
+            size_t model;
+            int gu, gv;
+            float weight;
+          } corners[4] = {{k, columns[k], rows[top], (1 - fx) * (1 - fy)},
+                          {k1, columns[k1], rows[top], fx * (1 - fy)},
+                          {columns.size() + k, columns[k], rows[bottom], (1 - fx) * fy},
+                          {columns.size() + k1, columns[k1], rows[bottom], fx * fy}};
+          float total = 0;
+          for (const auto& c : corners)
+            if (c.weight > 0 && terms[c.model] > 0 && shares_surface(surfel(c.gu, c.gv), s)) total += c.weight;
+          if (!(total > 1e-3f)) {  // no grid model on this surface: its own
+            const int n = fit_pixel(fit, in, coarse_samples, coarse, raw, fine, u, v, own.data());
+            add_model(own.data(), n, channels, 0, 0, 1, value);
+            continue;
+          }
+          for (const auto& c : corners)
+            if (c.weight > 0 && terms[c.model] > 0 && shares_surface(surfel(c.gu, c.gv), s))
+              add_model(&theta[c.model * model_size], terms[c.model], channels, float(u - c.gu) * unit,
+                        float(v - c.gv) * unit, c.weight / total, value);
+        }
       }
-      fit.intercepts(&out[p * in.channels]);
     }
   });
 }
