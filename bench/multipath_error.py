@@ -31,7 +31,7 @@ def render(tofsim, out, estimator, paths, seed, bounces, resolution, frames=1, s
     folder = os.path.join(out, f"{estimator}_{bounces}_{paths or 'default'}_{seed}")
     if not os.path.isfile(os.path.join(folder, "distance", "000000.npy")):
         started = time.perf_counter()
-        paths_key = ["--set", f"sampling.indirect_samples={paths}"] if paths else []
+        paths_key = ["--set", f"sampling.indirect_samples={paths}"] if paths else ["--unset", "sampling.indirect_samples"]
         subprocess.run([tofsim, "render", scene, "-o", folder, "-q", "--seed", str(seed),
                         "--channels", "distance,gt_distance,valid,object_id",
                         "--set", f"sampling.bounces={bounces}", *paths_key,

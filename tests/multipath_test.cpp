@@ -223,10 +223,10 @@ TEST(Multipath, TheFilteredEstimatorHasLessNoiseAndTheSameAnswer) {
   for (const auto& [name, channel] : one.channels)
     EXPECT_EQ(0, std::memcmp(channel.bytes.data(), two.channels.at(name).bytes.data(), channel.bytes.size())) << name;
   // With many paths there is nothing left to smooth: the path tracer's bytes.
-  EXPECT_EQ(indirect_filter_for(22000).sigma_px, 0.0);
-  EXPECT_GT(indirect_filter_for(20000).sigma_px, 0.0);
+  EXPECT_EQ(indirect_filter_for(29000).sigma_px, 0.0);
+  EXPECT_GT(indirect_filter_for(28000).sigma_px, 0.0);
   auto small = [&](const char* estimator) {
-    std::string text = wide_corner(sampling(estimator, 22000));
+    std::string text = wide_corner(sampling(estimator, 29000));
     text.replace(text.find("[48, 48]"), 8, "[6, 6]");
     return render(text);
   };

@@ -39,7 +39,8 @@ struct FilterInput {
   const std::vector<Surfel>& surfels;
   int width = 0, height = 0;
   size_t channels = 0;
-  int squarings = 4;  // (n_p . n_q)^(2^squarings) weighs a neighbour's normal
+  int squarings = 4;   // (n_p . n_q)^(2^squarings) weighs a neighbour's normal
+  float focal_px = 1;  // the lens's: a pixel's footprint on a surface facing the camera is distance / focal_px
 };
 
 // A window: a spatial Gaussian of sigma_px sampled every `stride` pixels out to `reach`.
@@ -75,11 +76,32 @@ float surface_weight(const Surfel& s, const Surfel& n, int squarings) {
   return facing / (1.0f + x2 * (1.0f + x2 * (0.5f + x2 * (1.0f / 6.0f))));
 }
 
-// Values over the image, each at a position: a pixel's own, or (box averages) the centroid of
-// the pixels averaged, as an offset from the pixel (du, dv per pixel; empty: none).
+// Values over the image, each at a point: a pixel's surface point, or (box averages) the
+// centroid of the points averaged (3 per pixel; empty: the pixels' own).
 struct Samples {
-  std::vector<float> values;   // pixel-major
-  std::vector<float> offsets;  // 2 per pixel, or empty
+  std::vector<float> values;     // pixel-major
+  std::vector<float> centroids;  // 3 per pixel, or empty
+};
+
+// Coordinates on a pixel's tangent plane: the local models are quadratics over the surface
+// (metres along two tangents, in units of the window's reach there), not over the image, whose
+// perspective compresses a slanted surface's far side (a grazing floor or corridor wall spans
+// metres in a few pixels).
+struct SurfaceFrame {
+  Eigen::Vector3f origin = Eigen::Vector3f::Zero(), t1 = Eigen::Vector3f::UnitX(), t2 = Eigen::Vector3f::UnitY();
+  float per_unit = 1;  // 1 / (the reach in metres on a surface facing the camera)
+
+  SurfaceFrame() = default;
+  SurfaceFrame(const Surfel& s, float reach_px, float focal_px) : origin(s.position) {
+    const Eigen::Vector3f helper = std::abs(s.normal.x()) < 0.9f ? Eigen::Vector3f::UnitX() : Eigen::Vector3f::UnitY();
+    t1 = s.normal.cross(helper).normalized();
+    t2 = s.normal.cross(t1);
+    per_unit = focal_px / std::max(1e-9f, reach_px * s.position.norm());
+  }
+  std::pair<float, float> at(const Eigen::Vector3f& p) const {
+    const Eigen::Vector3f d = p - origin;
+    return {t1.dot(d) * per_unit, t2.dot(d) * per_unit};
+  }
 };
 
 // One pixel's weighted least squares fit of every channel, value = theta . x, over the basis
@@ -154,13 +176,12 @@ void add_model(const float* theta, int terms, size_t channels, float du, float d
   }
 }
 
-// Adds the neighbours of pixel (u, v) in `window` to `fit`, positions in units of `unit_px`;
+// Adds the neighbours of pixel (u, v) in `window` to `fit`, at their coordinates in `frame`;
 // returns how many it took.
 int add_window(LocalFit& fit, const FilterInput& in, const Samples& samples, const Window& window, int u, int v,
-               float unit_px) {
+               const SurfaceFrame& frame) {
   const Surfel& s = in.surfels[size_t(v) * size_t(in.width) + size_t(u)];
-  const float* offsets = samples.offsets.empty() ? nullptr : samples.offsets.data();
-  const float unit = 1.0f / unit_px;
+  const float* centroids = samples.centroids.empty() ? nullptr : samples.centroids.data();
   int taken = 0;
   for (int dv = -window.reach; dv <= window.reach; dv += window.stride) {
     const int y = v + dv;
@@ -172,9 +193,14 @@ int add_window(LocalFit& fit, const FilterInput& in, const Samples& samples, con
       const size_t q = size_t(y) * size_t(in.width) + size_t(x);
       const float w = spatial_row[(du + window.reach) / window.stride] * surface_weight(s, in.surfels[q], in.squarings);
       if (!(w > 1e-6f)) continue;
-      const float at_u = float(du) + (offsets ? offsets[2 * q] : 0.0f);
-      const float at_v = float(dv) + (offsets ? offsets[2 * q + 1] : 0.0f);
-      fit.add(w, at_u * unit, at_v * unit, &samples.values[q * in.channels]);
+      const auto [a, b] =
+          frame.at(centroids ? Eigen::Vector3f(centroids[3 * q], centroids[3 * q + 1], centroids[3 * q + 2])
+                             : in.surfels[q].position);
+      // The same Gaussian over the surface: on a slanted surface the window's pixels reach
+      // further, and only as far as the surface facing the camera would is taken.
+      const float on_surface = std::exp(-0.5f * (a * a + b * b));
+      if (!(w * on_surface > 1e-6f)) continue;
+      fit.add(w * on_surface, a, b, &samples.values[q * in.channels]);
       ++taken;
     }
   }
@@ -186,13 +212,14 @@ int add_window(LocalFit& fit, const FilterInput& in, const Samples& samples, con
 // tiny image), over every pixel of its neighbourhood (`fine`, of the raw values) instead.
 // Returns the model's terms (its coefficients into `theta`).
 int fit_pixel(LocalFit& fit, const FilterInput& in, const Samples& coarse_samples, const Window& coarse,
-              const Samples& raw, const Window& fine, int u, int v, float* theta) {
-  const float unit_px = float(coarse.reach);  // positions in units of the reach: a well-conditioned fit
+              const Samples& raw, const Window& fine, int u, int v, float* theta, SurfaceFrame& frame) {
+  // Coordinates in units of the reach: a well-conditioned fit.
+  frame = SurfaceFrame(in.surfels[size_t(v) * size_t(in.width) + size_t(u)], float(coarse.reach), in.focal_px);
   fit.clear();
-  const int taken = add_window(fit, in, coarse_samples, coarse, u, v, unit_px);
+  const int taken = add_window(fit, in, coarse_samples, coarse, u, v, frame);
   if (taken < 2 * LocalFit::kTerms && coarse.stride > 1) {
     fit.clear();
-    add_window(fit, in, raw, fine, u, v, unit_px);
+    add_window(fit, in, raw, fine, u, v, frame);
   }
   return fit.solve(theta);
 }
@@ -213,7 +240,6 @@ bool shares_surface(const Surfel& g, const Surfel& q) {
 void fit_all(const FilterInput& in, const Samples& coarse_samples, const Window& coarse, const Samples& raw,
              const Window& fine, std::vector<float>& out) {
   const int stride = coarse.stride;
-  const float unit = 1.0f / float(coarse.reach);
   const size_t channels = in.channels, model_size = LocalFit::kTerms * channels;
   // Grid columns and rows: every stride-th pixel, and the last.
   auto grid = [&](int size) {
@@ -232,14 +258,17 @@ void fit_all(const FilterInput& in, const Samples& coarse_samples, const Window&
     const size_t top = band, bottom = std::min(band + 1, row_count - 1);
     std::vector<float> theta(2 * columns.size() * model_size);
     std::vector<int> terms(2 * columns.size(), 0);
+    std::vector<SurfaceFrame> frames(2 * columns.size());
     for (size_t r = 0; r < 2; ++r) {
       const int v = rows[r == 0 ? top : bottom];
       for (size_t k = 0; k < columns.size(); ++k)
         if (surfel(columns[k], v).object >= 0)
-          terms[r * columns.size() + k] = fit_pixel(fit, in, coarse_samples, coarse, raw, fine, columns[k], v,
-                                                    &theta[(r * columns.size() + k) * model_size]);
+          terms[r * columns.size() + k] =
+              fit_pixel(fit, in, coarse_samples, coarse, raw, fine, columns[k], v,
+                        &theta[(r * columns.size() + k) * model_size], frames[r * columns.size() + k]);
     }
     std::vector<float> own(model_size);
+    SurfaceFrame own_frame;
     const int v_begin = band == 0 ? rows[top] : rows[top] + 1, v_end = rows[bottom];
     for (int v = v_begin; v <= v_end; ++v) {
       const float fy = rows[bottom] > rows[top] ? float(v - rows[top]) / float(rows[bottom] - rows[top]) : 0.0f;
@@ -264,14 +293,15 @@ void fit_all(const FilterInput& in, const Samples& coarse_samples, const Window&
           for (const auto& c : corners)
             if (c.weight > 0 && terms[c.model] > 0 && shares_surface(surfel(c.gu, c.gv), s)) total += c.weight;
           if (!(total > 1e-3f)) {  // no grid model on this surface: its own
-            const int n = fit_pixel(fit, in, coarse_samples, coarse, raw, fine, u, v, own.data());
+            const int n = fit_pixel(fit, in, coarse_samples, coarse, raw, fine, u, v, own.data(), own_frame);
             add_model(own.data(), n, channels, 0, 0, 1, value);
             continue;
           }
           for (const auto& c : corners)
-            if (c.weight > 0 && terms[c.model] > 0 && shares_surface(surfel(c.gu, c.gv), s))
-              add_model(&theta[c.model * model_size], terms[c.model], channels, float(u - c.gu) * unit,
-                        float(v - c.gv) * unit, c.weight / total, value);
+            if (c.weight > 0 && terms[c.model] > 0 && shares_surface(surfel(c.gu, c.gv), s)) {
+              const auto [a, b] = frames[c.model].at(s.position);
+              add_model(&theta[c.model * model_size], terms[c.model], channels, a, b, c.weight / total, value);
+            }
         }
       }
     }
@@ -283,7 +313,7 @@ void fit_all(const FilterInput& in, const Samples& coarse_samples, const Window&
 // neighbourhood is cut (an edge, the image's border) the average belongs to the centroid of
 // what it took, not to the pixel: the fit places it there, so that a gradient stays unbiased.
 Samples box_average(const FilterInput& in, const std::vector<float>& values, int stride) {
-  Samples out{std::vector<float>(values.size()), std::vector<float>(2 * in.surfels.size(), 0.0f)};
+  Samples out{std::vector<float>(values.size()), std::vector<float>(3 * in.surfels.size(), 0.0f)};
   std::vector<float>& averaged = out.values;
   const int half = stride / 2;
   tbb::parallel_for(0, in.height, [&](int v) {
@@ -292,7 +322,8 @@ Samples box_average(const FilterInput& in, const std::vector<float>& values, int
       const size_t p = size_t(v) * size_t(in.width) + size_t(u);
       const Surfel& s = in.surfels[p];
       std::fill(sum.begin(), sum.end(), 0.0f);
-      int count = 0, du_sum = 0, dv_sum = 0;
+      int count = 0;
+      Eigen::Vector3f position_sum = Eigen::Vector3f::Zero();
       for (int y = std::max(0, v - half); y <= std::min(in.height - 1, v - half + stride - 1); ++y)
         for (int x = std::max(0, u - half); x <= std::min(in.width - 1, u - half + stride - 1); ++x) {
           const size_t q = size_t(y) * size_t(in.width) + size_t(x);
@@ -301,12 +332,12 @@ Samples box_average(const FilterInput& in, const std::vector<float>& values, int
               !(std::abs(s.normal.dot(n.position - s.position)) < 3 * s.tolerance_m))
             continue;
           for (size_t c = 0; c < in.channels; ++c) sum[c] += values[q * in.channels + c];
-          ++count, du_sum += x - u, dv_sum += y - v;
+          ++count, position_sum += n.position;
         }
       for (size_t c = 0; c < in.channels; ++c)
         averaged[p * in.channels + c] = count ? sum[c] / float(count) : values[p * in.channels + c];
-      if (count)
-        out.offsets[2 * p] = float(du_sum) / float(count), out.offsets[2 * p + 1] = float(dv_sum) / float(count);
+      const Eigen::Vector3f centroid = count ? Eigen::Vector3f(position_sum / float(count)) : s.position;
+      for (int k = 0; k < 3; ++k) out.centroids[3 * p + size_t(k)] = centroid[k];
     }
   });
   return out;
@@ -347,8 +378,12 @@ void add_filtered_sampled_light(const Frame& guide, const Lens& lens, const Indi
       s.tolerance_m = float(settings.plane_tolerance_m + settings.plane_tolerance_per_m * distance[p]);
       if (reflectivity && reflectivity[p] > 1e-3f) albedo[p] = reflectivity[p];
     }
-  const FilterInput in{surfels, width, height, channels,
-                       std::max(0, int(std::lround(std::log2(std::max(1.0, settings.normal_power)))))};
+  const FilterInput in{surfels,
+                       width,
+                       height,
+                       channels,
+                       std::max(0, int(std::lround(std::log2(std::max(1.0, settings.normal_power))))),
+                       float(lens.intrinsics().fx)};
   // The sampled light, pixel-major, per unit reflectivity.
   std::vector<float> sampled(channels * pixels);
   tbb::parallel_for(size_t(0), pixels, [&](size_t p) {

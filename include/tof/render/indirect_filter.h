@@ -33,8 +33,8 @@ struct IndirectFilterSettings {
 // The window for `paths` light paths per camera sample: sigma = sigma_at_32_paths
 // sqrt(32 / paths), at most max_sigma_px, shrinking as 1 / sqrt(paths) so that with more paths
 // the estimator tends to the plain path tracer's answer (none below 0.35 px: with the defaults
-// beyond about 21,000 paths).
-IndirectFilterSettings indirect_filter_for(int paths, double sigma_at_32_paths = 9.0, double max_sigma_px = 16.0);
+// beyond about 29,000 paths).
+IndirectFilterSettings indirect_filter_for(int paths, double sigma_at_32_paths = 10.5, double max_sigma_px = 16.0);
 
 // One channel of sampled light to filter and the channel it is added to, `components` floats
 // per pixel (pixel-major, as a frame's channels).

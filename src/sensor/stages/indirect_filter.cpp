@@ -70,7 +70,7 @@ void register_indirect_filter(StageRegistry& r) {
           "(default_pipeline = false) for the unfiltered estimate.",
       .parameters = {{"sigma_px", "px", 0.0, 0.0, 1000.0,
                       "the window's Gaussian sigma; 0: sigma_px_at_32_paths sqrt(32 / paths), at most max_sigma_px"},
-                     {"sigma_px_at_32_paths", "px", 9.0, 0.1, 1000.0, "the sigma at 32 paths per camera sample"},
+                     {"sigma_px_at_32_paths", "px", 10.5, 0.1, 1000.0, "the sigma at 32 paths per camera sample"},
                      {"max_sigma_px", "px", 16.0, 0.35, 1000.0, "the largest sigma it takes for few paths"},
                      {"reach_sigmas", "", 2.0, 0.5, 10.0, "the window's half width in sigmas"},
                      {"plane_tolerance_m", "m", 0.002, 1e-6, 10.0,
