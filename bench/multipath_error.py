@@ -24,21 +24,21 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 SCENE = os.path.join(HERE, "scenes", "multipath_room.toml")
 
 
-def render(tofsim, out, estimator, paths, seed, bounces, resolution, frames=1, scene=SCENE):
+def render(tofsim, out, estimator, paths, seed, bounces, resolution, frames=1, scene=SCENE, extra=()):
     """Frame 0's distance, validity and object ids, and the seconds per frame. `paths` None: the
     estimator's default. Each frame its own light paths (sampling.pool_still_paths = false), so
     that a frame's error and cost are those of one frame."""
     folder = os.path.join(out, f"{estimator}_{bounces}_{paths or 'default'}_{seed}")
     if not os.path.isfile(os.path.join(folder, "distance", "000000.npy")):
         started = time.perf_counter()
-        paths_key = ["--set", f"sampling.indirect_samples={paths}"] if paths else ["--unset", "sampling.indirect_samples"]
+        paths_key = ["--set", f"sampling.indirect_samples={paths}"] if paths else []
         subprocess.run([tofsim, "render", scene, "-o", folder, "-q", "--seed", str(seed),
                         "--channels", "distance,gt_distance,valid,object_id",
                         "--set", f"sampling.bounces={bounces}", *paths_key,
                         "--set", f"sampling.indirect_estimator=\"{estimator}\"",
                         "--set", "sampling.pool_still_paths=false",
                         "--set", f"sensor.resolution=[{resolution[0]},{resolution[1]}]",
-                        "--set", f"sequence.frames={frames}"], check=True)
+                        "--set", f"sequence.frames={frames}", *extra], check=True)
         with open(os.path.join(folder, "seconds"), "w") as f:
             f.write(str((time.perf_counter() - started) / frames))
     with open(os.path.join(folder, "seconds")) as f:
@@ -60,13 +60,15 @@ def block_means(distance, usable, objects, block=8):
     return out
 
 
-def errors_mm(a, valid_a, ids, b, valid_b, ref_valid, ref_blocks):
-    """Noise (median |a - b| / sqrt 2 of two seeds' frames) and the bias of a's 8 x 8 block means
-    against the reference's (median, 95th percentile), in mm."""
+def errors_mm(a, valid_a, ids, b, valid_b, ref_valid, ref_blocks, block=8):
+    """Noise (median |a - b| / sqrt 2 of two seeds' frames) and the bias of a's block x block
+    means against the reference's (median, 95th percentile; NaN without a block), in mm."""
     both = valid_a & valid_b & ref_valid
     noise_mm = np.median(np.abs(a - b)[both]) / np.sqrt(2) * 1e3
-    blocks = block_means(a, both, ids)
+    blocks = block_means(a, both, ids, block)
     errors = np.array([abs(blocks[k] - ref_blocks[k]) for k in blocks if k in ref_blocks]) * 1e3
+    if errors.size == 0:
+        return noise_mm, float("nan"), float("nan")
     return noise_mm, float(np.median(errors)), float(np.percentile(errors, 95))
 
 

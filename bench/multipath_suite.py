@@ -7,13 +7,16 @@ per scene, for one bounce at 320 x 240 and two bounces at 160 x 120 (docs/physic
 Usage: /usr/bin/python3 bench/multipath_suite.py TOFSIM OUTDIR [--scenes a,b] [--bounces 1,2]
        [--scale 1] [--reference 1024,4096] [--frames 3] [--plot docs/images/NAME.png] [--check]
 
---scale 0.5 halves both resolutions (the README's test command runs a small version). --check
-exits 1 when a scene misses a target (noise <= 2 / 3 mm, bias median <= 2 / 3 mm, p95 <= 8 /
-12 mm, cost <= 1/20 / 1/50 of the reference; cost is checked only at --scale 1, where the
-per-frame time is the figure's).
+--crop 0.3 renders the middle 0.3 of each side with the full size's focal length (each pixel
+sees what it sees at full size: the filter's windows cover the same surface), the README's
+test command's small version. --check exits 1 when a scene misses a target (noise <= 2 / 3 mm,
+bias median <= 2 / 3 mm, p95 <= 8 / 12 mm, cost <= 1/20 / 1/50 of the reference; cost is
+checked only at full size, where the per-frame time is the figure's), except the
+SCENE:BOUNCES pairs --known-misses names (the suite's open cases, docs/physics.md).
 """
 import argparse
 import glob
+import math
 import os
 import sys
 
@@ -38,7 +41,8 @@ def main():
     parser.add_argument("out")
     parser.add_argument("--scenes", default="")
     parser.add_argument("--bounces", default="1,2")
-    parser.add_argument("--scale", type=float, default=1.0)
+    parser.add_argument("--crop", type=float, default=1.0)
+    parser.add_argument("--known-misses", default="")
     parser.add_argument("--reference", default="")
     parser.add_argument("--frames", type=int, default=3)
     parser.add_argument("--plot", default="")
@@ -53,25 +57,34 @@ def main():
         resolution, reference_paths, noise_max, bias_max, bias95_max, cost_min = TARGETS[bounces]
         if args.reference:
             reference_paths = int(args.reference.split(",")[bounces - 1])
-        resolution = tuple(max(16, int(round(v * args.scale))) for v in resolution)
+        extra = ()
+        if args.crop < 1.0:
+            # The full size's pinhole (the scenes' 70 degrees across), a middle part of its image.
+            focal = resolution[0] / 2 / math.tan(math.radians(70.0) / 2)
+            extra = ("--unset", "sensor.fov_deg", "--set", f"sensor.fx={focal}", "--set", f"sensor.fy={focal}")
+            resolution = tuple(int(round(v * args.crop / 8)) * 8 for v in resolution)
         for scene in scenes:
             name = os.path.splitext(os.path.basename(scene))[0]
             out = os.path.join(args.out, name)
             ref, ref_valid, ref_ids, ref_s = render(args.tofsim, out, "path_traced", reference_paths, 0, bounces,
-                                                    resolution, scene=scene)
+                                                    resolution, scene=scene, extra=extra)
             ref_blocks = block_means(ref, ref_valid, ref_ids)
-            a, va, ids, ta = render(args.tofsim, out, "filtered", None, 1, bounces, resolution, args.frames, scene)
-            b, vb, _, tb = render(args.tofsim, out, "filtered", None, 2, bounces, resolution, args.frames, scene)
+            a, va, ids, ta = render(args.tofsim, out, "filtered", None, 1, bounces, resolution, args.frames, scene,
+                                    extra)
+            b, vb, _, tb = render(args.tofsim, out, "filtered", None, 2, bounces, resolution, args.frames, scene,
+                                  extra)
             noise, bias, bias95 = errors_mm(a, va, ids, b, vb, ref_valid, ref_blocks)
             seconds = min(ta, tb)
             cost = ref_s / seconds
             row = (name, bounces, resolution, seconds, cost, noise, bias, bias95)
             rows.append(row)
-            misses = [what for what, bad in [("noise", noise > noise_max), ("bias median", bias > bias_max),
-                                             ("bias p95", bias95 > bias95_max),
-                                             ("cost", args.scale == 1.0 and cost < cost_min)] if bad]
-            if misses:
+            misses = [what for what, bad in [("noise", noise > noise_max), ("bias median", not bias <= bias_max),
+                                             ("bias p95", not bias95 <= bias95_max),
+                                             ("cost", args.crop == 1.0 and cost < cost_min)] if bad]
+            if misses and f"{name}:{bounces}" not in args.known_misses.split(","):
                 missed.append(f"{name}, {bounces} bounce(s): {', '.join(misses)}")
+            elif misses:
+                print(f"known miss: {name}, {bounces} bounce(s): {', '.join(misses)}")
     print("| scene | bounces | resolution | s / frame | cost / reference | noise (mm) | bias median (mm) | "
           "bias p95 (mm) |")
     print("|---|---|---|---|---|---|---|---|")

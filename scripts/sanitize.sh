@@ -34,7 +34,7 @@ case $kind in
     # The Python module and the viewer run inside uninstrumented programs (python3, Mesa):
     # they are covered by the plain build.
     ctest --test-dir build-check --output-on-failure --timeout 900 -j "$(nproc)" \
-      -E 'python_module|viewer_screenshots|stages_doc_in_sync|install_and_out_of_tree_plugin'
+      -E 'python_module|viewer_screenshots|stages_doc_in_sync|install_and_out_of_tree_plugin|multipath_suite_small'
     ;;
   tsan)
     configure build-tsan -DTOF_SANITIZE=thread

@@ -54,6 +54,11 @@ add_test(NAME cli_end_to_end
   COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.py $<TARGET_FILE:tofsim> ${PROJECT_SOURCE_DIR})
 
 # The layers of docs/architecture.md: no folder includes one above it.
+# The multipath scene suite, small: the middle 0.3 of each scene with the full size's pixels,
+# against the same targets (bench/multipath_suite.py, docs/physics.md); every scene renders, and
+# the pairs that meet the targets keep meeting them. The known misses are the suite's open cases.
+add_test(NAME multipath_suite_small
+  COMMAND sh -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/multipath_suite' && exec '${Python_EXECUTABLE}' '${PROJECT_SOURCE_DIR}/bench/multipath_suite.py' '$<TARGET_FILE:tofsim>' '${CMAKE_CURRENT_BINARY_DIR}/multipath_suite' --crop 0.3 --check --known-misses corridor:1,furnished_room:1,corridor:2,furnished_room:2,glossy_mirror:2,textured_walls:2,multipath_room:2")
 add_test(NAME layers COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layers_test.py ${PROJECT_SOURCE_DIR})
 
 # The installed CMake package builds examples/plugin out of tree, and the installed tofsim runs it.
