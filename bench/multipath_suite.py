@@ -28,6 +28,7 @@ from multipath_error import block_means, errors_mm, render  # noqa: E402
 
 # bounces -> (resolution, reference paths, noise, bias median, bias p95 in mm, cost ratio)
 TARGETS = {1: ((320, 240), 1024, 2.0, 2.0, 8.0, 20), 2: ((160, 120), 4096, 3.0, 3.0, 12.0, 50)}
+DEFAULT_PATHS = {1: 24, 2: 48}  # the filtered estimator's defaults (scene_keys.cpp, indirect_samples_used)
 
 
 def suite_scenes():
@@ -43,6 +44,8 @@ def main():
     parser.add_argument("--bounces", default="1,2")
     parser.add_argument("--crop", type=float, default=1.0)
     parser.add_argument("--known-misses", default="")
+    parser.add_argument("--sweep", default="1",
+                        help="multiples of the default paths to render (1: the default), e.g. 0.5,1,2")
     parser.add_argument("--reference", default="")
     parser.add_argument("--frames", type=int, default=3)
     parser.add_argument("--plot", default="")
@@ -69,44 +72,50 @@ def main():
             ref, ref_valid, ref_ids, ref_s = render(args.tofsim, out, "path_traced", reference_paths, 0, bounces,
                                                     resolution, scene=scene, extra=extra)
             ref_blocks = block_means(ref, ref_valid, ref_ids)
-            a, va, ids, ta = render(args.tofsim, out, "filtered", None, 1, bounces, resolution, args.frames, scene,
-                                    extra)
-            b, vb, _, tb = render(args.tofsim, out, "filtered", None, 2, bounces, resolution, args.frames, scene,
-                                  extra)
-            noise, bias, bias95 = errors_mm(a, va, ids, b, vb, ref_valid, ref_blocks)
-            seconds = min(ta, tb)
-            cost = ref_s / seconds
-            row = (name, bounces, resolution, seconds, cost, noise, bias, bias95)
-            rows.append(row)
-            misses = [what for what, bad in [("noise", noise > noise_max), ("bias median", not bias <= bias_max),
-                                             ("bias p95", not bias95 <= bias95_max),
-                                             ("cost", args.crop == 1.0 and cost < cost_min)] if bad]
-            if misses and f"{name}:{bounces}" not in args.known_misses.split(","):
-                missed.append(f"{name}, {bounces} bounce(s): {', '.join(misses)}")
-            elif misses:
-                print(f"known miss: {name}, {bounces} bounce(s): {', '.join(misses)}")
-    print("| scene | bounces | resolution | s / frame | cost / reference | noise (mm) | bias median (mm) | "
+            for multiple in [float(m) for m in args.sweep.split(",")]:
+                paths = None if multiple == 1 else max(1, int(round(multiple * DEFAULT_PATHS[bounces])))
+                a, va, ids, ta = render(args.tofsim, out, "filtered", paths, 1, bounces, resolution, args.frames,
+                                        scene, extra)
+                b, vb, _, tb = render(args.tofsim, out, "filtered", paths, 2, bounces, resolution, args.frames,
+                                      scene, extra)
+                noise, bias, bias95 = errors_mm(a, va, ids, b, vb, ref_valid, ref_blocks)
+                seconds = min(ta, tb)
+                cost = ref_s / seconds
+                rows.append((name, bounces, resolution, paths or DEFAULT_PATHS[bounces], seconds, cost, noise, bias,
+                             bias95))
+                if paths is not None:
+                    continue
+                misses = [what for what, bad in [("noise", noise > noise_max), ("bias median", not bias <= bias_max),
+                                                 ("bias p95", not bias95 <= bias95_max),
+                                                 ("cost", args.crop == 1.0 and cost < cost_min)] if bad]
+                if misses and f"{name}:{bounces}" not in args.known_misses.split(","):
+                    missed.append(f"{name}, {bounces} bounce(s): {', '.join(misses)}")
+                elif misses:
+                    print(f"known miss: {name}, {bounces} bounce(s): {', '.join(misses)}")
+    print("| scene | bounces | resolution | paths | s / frame | cost / reference | noise (mm) | bias median (mm) | "
           "bias p95 (mm) |")
-    print("|---|---|---|---|---|---|---|---|")
-    for name, bounces, res, seconds, cost, noise, bias, bias95 in rows:
-        print(f"| {name} | {bounces} | {res[0]}x{res[1]} | {seconds:.2f} | 1/{cost:.0f} | {noise:.2f} | {bias:.2f} | "
-              f"{bias95:.2f} |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for name, bounces, res, paths, seconds, cost, noise, bias, bias95 in rows:
+        print(f"| {name} | {bounces} | {res[0]}x{res[1]} | {paths} | {seconds:.2f} | 1/{cost:.0f} | {noise:.2f} | "
+              f"{bias:.2f} | {bias95:.2f} |")
     if args.plot:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
         fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
         for k, bounces in enumerate(sorted({r[1] for r in rows})):
-            picked = [r for r in rows if r[1] == bounces]
             ax = axes[k] if len(axes) > k else axes[-1]
-            for name, _, _, _, cost, noise, bias, bias95 in picked:
-                ax.errorbar([1 / cost], [bias], yerr=[[0], [bias95 - bias]], fmt="o", capsize=3, label=name)
+            for i, name in enumerate(dict.fromkeys(r[0] for r in rows)):
+                picked = sorted((r for r in rows if r[1] == bounces and r[0] == name), key=lambda r: r[5])
+                colour = f"C{i}"
+                ax.plot([1 / r[5] for r in picked], [r[8] for r in picked], "o-", color=colour, label=name + " p95")
+                ax.plot([1 / r[5] for r in picked], [r[7] for r in picked], "s--", color=colour, ms=3)
             _, _, noise_max, bias_max, bias95_max, cost_min = TARGETS[bounces]
             ax.axhline(bias_max, color="k", lw=0.8, ls="--")
             ax.axhline(bias95_max, color="k", lw=0.8, ls=":")
             ax.axvline(1 / cost_min, color="r", lw=0.8, ls="--")
-            ax.set(xscale="log", xlabel="cost (time per frame / reference's)", ylabel="bias: median to p95 (mm)",
-                   title=f"{bounces} bounce(s)")
+            ax.set(xscale="log", yscale="log", xlabel="cost: time per frame / the reference's",
+                   ylabel="block bias (mm): p95 (solid), median (dashed)", title=f"{bounces} bounce(s)")
             ax.grid(True, which="both", alpha=0.3)
             ax.legend(fontsize=6)
         fig.tight_layout()

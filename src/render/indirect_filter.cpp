@@ -18,8 +18,12 @@ IndirectFilterSettings indirect_filter_for(int paths, double sigma_at_32_paths, 
   s.sigma_px = sigma_at_32_paths * std::sqrt(32.0 / std::max(1, paths));
   if (s.sigma_px < 0.35) return {};  // a neighbour's weight would be below 2e-2 of the pixel's
   s.sigma_px = std::min(s.sigma_px, max_sigma_px);
-  // About two samples per sigma, an odd stride, so that each sample's box average is centred on it.
-  s.stride = std::max(1, 2 * int(std::lround((s.sigma_px / 2 - 1) / 2)) + 1);
+  // About two samples per sigma, an odd stride, so that each sample's box average is centred on
+  // it; 3 from sigma 3 on (a 3 x 3 mean is far finer than the window).
+  s.stride = std::max(s.sigma_px >= 3 ? 3 : 1, 2 * int(std::lround((s.sigma_px / 2 - 1) / 2)) + 1);
+  // Models about every sigma / 2 pixels: each holds over its window (two sigmas), and a pixel
+  // takes those at most that far away.
+  s.grid_px = std::max(s.stride, s.sigma_px >= 1.5 ? std::max(2, int(std::lround(s.sigma_px / 2))) : 1);
   return s;
 }
 
@@ -232,14 +236,14 @@ bool shares_surface(const Surfel& g, const Surfel& q) {
 }
 
 // The filtered values of every pixel into `out` (pixel-major). The local models are fitted at
-// the pixels of a grid `stride` apart (each model holds over its whole window, a few strides
+// the pixels of a grid `grid_px` apart (each model holds over its whole window, a few spacings
 // wide) and every pixel takes the bilinear blend of the models of the grid's four pixels
 // around it that lie on its surface, evaluated at its own position; a pixel with none of
-// them on its surface (a thin part, a small object) is fitted on its own. At stride 5 this
+// them on its surface (a thin part, a small object) is fitted on its own. At a spacing of 5 this
 // fits one pixel in 25 instead of each.
 void fit_all(const FilterInput& in, const Samples& coarse_samples, const Window& coarse, const Samples& raw,
-             const Window& fine, std::vector<float>& out) {
-  const int stride = coarse.stride;
+             const Window& fine, int grid_px, std::vector<float>& out) {
+  const int stride = std::max(1, grid_px);
   const size_t channels = in.channels, model_size = LocalFit::kTerms * channels;
   // Grid columns and rows: every stride-th pixel, and the last.
   auto grid = [&](int size) {
@@ -401,7 +405,7 @@ void add_filtered_sampled_light(const Frame& guide, const Lens& lens, const Indi
   // The fine window reaches two strides: where the coarse one found too few samples, the
   // surface is no wider than about that.
   const Window fine(settings.sigma_px, 1, settings.reach_sigmas, 2 * stride);
-  fit_all(in, stride > 1 ? box_average(in, raw.values, stride) : raw, coarse, raw, fine, fitted);
+  fit_all(in, stride > 1 ? box_average(in, raw.values, stride) : raw, coarse, raw, fine, settings.grid_px, fitted);
   tbb::parallel_for(size_t(0), pixels, [&](size_t p) {
     size_t at = p * channels;
     for (const SampledLight& c : light)

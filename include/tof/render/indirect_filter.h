@@ -22,6 +22,7 @@ struct IndirectFilterSettings {
   // its stride x stride neighbourhood on the same surface).
   double reach_sigmas = 2.0;
   int stride = 1;
+  int grid_px = 1;  // the spacing of the pixels whose local models the others blend
   // Neighbours off the pixel's tangent plane by more than about this (m, plus this share of
   // the depth) count less; neighbours on another object, part or facing elsewhere not at all.
   double plane_tolerance_m = 0.002;
