@@ -152,13 +152,19 @@ struct LocalFit {
   }
 
  private:
-  // theta = M^-1 sums for the first N terms, or false where M is singular.
+  // theta = M^-1 sums for the first N terms, or false where M is singular or the fit would
+  // be too noisy: its intercept's variance is (M^-1)_00 sum(w) times the weighted mean's (for
+  // samples of equal noise, to first order), large where the window is one-sided or thin (a
+  // crease seen at a grazing angle, the image's border); a fit is taken where that is at most
+  // kMaxNoiseGain, twice the mean's noise.
+  static constexpr double kMaxNoiseGain = 4.0;
   template <int N>
   bool solved(const Eigen::Matrix<double, N, N>& m, float* theta) const {
     const Eigen::LDLT<Eigen::Matrix<double, N, N>> ldlt(m);
     if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return false;
     if (!(ldlt.vectorD().minCoeff() > 1e-7 * m(0, 0))) return false;
     const Eigen::Matrix<double, N, N> inverse = ldlt.solve(Eigen::Matrix<double, N, N>::Identity());
+    if (!(inverse(0, 0) * m(0, 0) <= kMaxNoiseGain)) return false;
     for (int k = 0; k < N; ++k)
       for (size_t c = 0; c < channels; ++c) {
         double a = 0;
@@ -228,6 +234,10 @@ int fit_pixel(LocalFit& fit, const FilterInput& in, const Samples& coarse_sample
   return fit.solve(theta);
 }
 
+// How far from its centre a grid pixel's model serves, squared, in units of its reach (two
+// sigmas): one sigma.
+constexpr float kModelReach2 = 0.25f;
+
 // Whether pixel q may take the model fitted at pixel g: the same surface, facing alike, near
 // g's tangent plane (as a box average's neighbours).
 bool shares_surface(const Surfel& g, const Surfel& q) {
@@ -293,16 +303,27 @@ void fit_all(const FilterInput& in, const Samples& coarse_samples, const Window&
                           {k1, columns[k1], rows[top], fx * (1 - fy)},
                           {columns.size() + k, columns[k], rows[bottom], (1 - fx) * fy},
                           {columns.size() + k1, columns[k1], rows[bottom], fx * fy}};
+          // A corner's model serves where it is on the pixel's surface and the pixel lies within
+          // a sigma of it over the surface (a few pixels on a grazing surface are metres: a
+          // quadratic extrapolated that far is no estimate).
+          bool usable[4];
           float total = 0;
-          for (const auto& c : corners)
-            if (c.weight > 0 && terms[c.model] > 0 && shares_surface(surfel(c.gu, c.gv), s)) total += c.weight;
+          for (int i = 0; i < 4; ++i) {
+            const auto& c = corners[i];
+            usable[i] = false;
+            if (!(c.weight > 0) || terms[c.model] == 0 || !shares_surface(surfel(c.gu, c.gv), s)) continue;
+            const auto [a, b] = frames[c.model].at(s.position);
+            usable[i] = a * a + b * b <= kModelReach2;
+            if (usable[i]) total += c.weight;
+          }
           if (!(total > 1e-3f)) {  // no grid model on this surface: its own
             const int n = fit_pixel(fit, in, coarse_samples, coarse, raw, fine, u, v, own.data(), own_frame);
             add_model(own.data(), n, channels, 0, 0, 1, value);
             continue;
           }
-          for (const auto& c : corners)
-            if (c.weight > 0 && terms[c.model] > 0 && shares_surface(surfel(c.gu, c.gv), s)) {
+          for (int i = 0; i < 4; ++i)
+            if (usable[i]) {
+              const auto& c = corners[i];
               const auto [a, b] = frames[c.model].at(s.position);
               add_model(&theta[c.model * model_size], terms[c.model], channels, a, b, c.weight / total, value);
             }
