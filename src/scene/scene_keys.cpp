@@ -391,10 +391,11 @@ const std::vector<KeyDecl<SamplingDesc>>& sampling_keys() {
        .unit = "–",
        .default_text = "`\"filtered\"`",
        .range_text = "`filtered`, `path_traced`",
-       .meaning = "how `bounces >= 1` light is estimated: `filtered` smooths the light of the sampled paths over "
-                  "each surface (an edge-aware local quadratic regression guided by the ground truth; direct light "
-                  "and mirror image sources stay exact): on a room, 1.5 mm of noise at its default 24 paths (1 "
-                  "bounce) where the path tracer with as many paths has 29 mm, tending to `path_traced` as paths grow; "
+       .meaning = "how `bounces >= 1` light is estimated: `filtered` adds the `indirect_filter` stage after "
+                  "`correlation`, which smooths the light of the sampled paths over each surface (an edge-aware local "
+                  "quadratic regression guided by the ground truth; direct light, mirror image sources and glossy "
+                  "reflections stay as traced): on a room, 1.3 mm of noise at its default 24 paths (1 bounce) where "
+                  "the path tracer with as many paths has 29 mm, tending to `path_traced` as paths grow; "
                   "`path_traced` "
                   "takes the path tracer's estimate as it is (unbiased, the reference) (docs/physics.md, "
                   "\"Multipath at dataset scale\")",
