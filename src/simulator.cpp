@@ -4,12 +4,11 @@
 #include <atomic>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <set>
 
 #include <fmt/format.h>
-
-#include <map>
 #include <spdlog/spdlog.h>
 
 #include "tof/core/channel_id.h"
@@ -146,8 +145,6 @@ int Simulator::pooled_passes() const {
   // light at the same times within the frame): then every frame sees the same light paths.
   const FrameTiming first = timing(0);
   if (!static_over_frame(first)) return 0;
-  const Pose camera = camera_pose(first.exposures[0].sample_times_s[0]);
-  const std::vector<LightPlacement> lights = lights_at(first.exposures[0].sample_times_s[0]);
   const int passes = std::min(frame_count(), std::max(1, kPooledPathsLimit / paths));
   for (int f = 1; f < frame_count(); ++f) {
     const FrameTiming t = timing(f);
@@ -158,11 +155,7 @@ int Simulator::pooled_passes() const {
           a.duration_s != b.duration_s || a.sample_times_s.size() != b.sample_times_s.size())
         return 0;
     }
-    const double at = t.exposures[0].sample_times_s[0];
-    if (!same_pose(camera_pose(at), camera)) return 0;
-    const std::vector<LightPlacement> l = lights_at(at);
-    for (size_t i = 0; i < l.size(); ++i)
-      if (l[i].position_world != lights[i].position_world || l[i].axis_world != lights[i].axis_world) return 0;
+    if (!same_view(t.exposures[0].sample_times_s[0], first.exposures[0].sample_times_s[0])) return 0;
   }
   return passes;
 }
@@ -512,20 +505,19 @@ bool Simulator::static_over_frame(const FrameTiming& timing) const {
   // poses (asked of the tracks, without posing anything).
   if (trace_each_exposure_ || timing.exposures.empty() || !renderer_->static_scene()) return false;
   const std::vector<double>& first = timing.exposures[0].sample_times_s;
-  const Pose camera = camera_pose(first[0]);
-  const std::vector<LightPlacement> lights = lights_at(first[0]);
-  auto same_as_first = [&](double time_s) {
-    if (!same_pose(camera_pose(time_s), camera)) return false;
-    const std::vector<LightPlacement> l = lights_at(time_s);
-    for (size_t i = 0; i < l.size(); ++i)
-      if (l[i].position_world != lights[i].position_world || l[i].axis_world != lights[i].axis_world) return false;
-    return true;
-  };
   for (const Exposure& e : timing.exposures) {
     if (e.sample_times_s.size() != first.size()) return false;
     for (size_t j = 0; j < e.sample_times_s.size(); ++j)
-      if (!same_as_first(e.sample_times_s[j])) return false;
+      if (!same_view(e.sample_times_s[j], first[0])) return false;
   }
+  return true;
+}
+
+bool Simulator::same_view(double time_s, double other_time_s) const {
+  if (!same_pose(camera_pose(time_s), camera_pose(other_time_s))) return false;
+  const std::vector<LightPlacement> l = lights_at(time_s), other = lights_at(other_time_s);
+  for (size_t i = 0; i < l.size(); ++i)
+    if (l[i].position_world != other[i].position_world || l[i].axis_world != other[i].axis_world) return false;
   return true;
 }
 

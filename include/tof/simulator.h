@@ -116,8 +116,8 @@ class Simulator {
 
  private:
   // gather_taps with `indirect_samples` paths per camera sample (the scene's, or 0 for the
-  // light that comes without sampled paths); without `with_truth` the frame holds the taps
-  // only (no ground truth, no transient).
+  // light that comes without sampled paths); without `with_truth` the frame holds no ground
+  // truth (the taps, the transient and the sampled light only).
   Frame gather_pass(int frame_index, int path_pass, const std::function<bool()>& cancelled, int indirect_samples,
                     bool with_truth) const;
   // The key of a frame's light paths, shared by its exposures.
@@ -131,6 +131,8 @@ class Simulator {
   // Whether nothing (objects, camera, lights) moves over the frame's acquisition, so that
   // every exposure's temporal samples see the same rays.
   bool static_over_frame(const FrameTiming& timing) const;
+  // Whether the camera and the lights are where they are at `other_time_s` (the same bits).
+  bool same_view(double time_s, double other_time_s) const;
 
   uint64_t seed_;
   Scene scene_;

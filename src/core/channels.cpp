@@ -83,6 +83,18 @@ const std::vector<ChannelInfo>& on_request_table() {
 
 }  // namespace
 
+namespace {
+
+// What sampled_tap_a_<i> and sampled_tap_b_<i> hold, for phase image `image`.
+std::string sampled_tap_meaning(const char* letter, const std::string& image) {
+  return fmt::format(
+      "the part of tap {} in phase image {} that sampled light paths carry, before the indirect filter adds it "
+      "(filtered) to the tap; with the indirect_filter stage",
+      letter, image);
+}
+
+}  // namespace
+
 std::optional<ChannelInfo> describe_channel(const std::string& name) {
   for (const auto& c : channel_table())
     if (c.name == name) return c;
@@ -92,11 +104,7 @@ std::optional<ChannelInfo> describe_channel(const std::string& name) {
       return ChannelInfo{name, tap.dtype, 1, "electrons", fmt::format("charge of tap {} in phase image {}", letter, i)};
   for (const auto& [tap, letter] : {std::pair{channel::sampled_tap_a, "A"}, std::pair{channel::sampled_tap_b, "B"}})
     if (const int i = tap.index_of(name); i >= 0)
-      return ChannelInfo{name, tap.dtype, 1, "electrons",
-                         fmt::format("the part of tap {} in phase image {} that sampled light paths carry, before "
-                                     "the indirect filter adds it (filtered) to the tap; with the indirect_filter "
-                                     "stage",
-                                     letter, i)};
+      return ChannelInfo{name, tap.dtype, 1, "electrons", sampled_tap_meaning(letter, std::to_string(i))};
   for (const auto& c : on_request_table())
     if (c.name == name) return c;
   return std::nullopt;
@@ -151,10 +159,7 @@ std::pair<std::vector<ChannelRow>, std::vector<ChannelRow>> channel_rows() {
   }
   for (const auto& [tap, letter] : {std::pair{channel::sampled_tap_a, "A"}, std::pair{channel::sampled_tap_b, "B"}}) {
     ChannelInfo tap_info = *describe_channel(tap.name(0));
-    tap_info.meaning = fmt::format(
-        "the part of tap {} in phase image i that sampled light paths carry, before the indirect filter adds it "
-        "(filtered) to the tap; with the indirect_filter stage",
-        letter);
+    tap_info.meaning = sampled_tap_meaning(letter, "i");
     on_request.push_back(row_of(tap_info, tap.pattern));
   }
   on_request.push_back(described(channel::sampled_transient.name));

@@ -13,11 +13,12 @@
 
 namespace tof {
 
-IndirectFilterSettings indirect_filter_for(int paths, double sigma_at_32_paths, double max_sigma_px) {
-  IndirectFilterSettings s;
-  s.sigma_px = sigma_at_32_paths * std::sqrt(32.0 / std::max(1, paths));
-  if (s.sigma_px < 0.35) return {};  // a neighbour's weight would be below 2e-2 of the pixel's
-  s.sigma_px = std::min(s.sigma_px, max_sigma_px);
+IndirectFilterSettings with_window(IndirectFilterSettings s, double sigma_px) {
+  if (sigma_px < 0.35) {  // a neighbour's weight would be below 2e-2 of the pixel's
+    s.sigma_px = 0, s.stride = 1, s.grid_px = 1;
+    return s;
+  }
+  s.sigma_px = sigma_px;
   // About two samples per sigma, an odd stride, so that each sample's box average is centred on
   // it; 3 from sigma 3 on (a 3 x 3 mean is far finer than the window).
   s.stride = std::max(s.sigma_px >= 3 ? 3 : 1, 2 * int(std::lround((s.sigma_px / 2 - 1) / 2)) + 1);
@@ -25,6 +26,11 @@ IndirectFilterSettings indirect_filter_for(int paths, double sigma_at_32_paths, 
   // takes those at most that far away.
   s.grid_px = std::max(s.stride, s.sigma_px >= 1.5 ? std::max(2, int(std::lround(s.sigma_px / 2))) : 1);
   return s;
+}
+
+IndirectFilterSettings indirect_filter_for(int paths, double sigma_at_32_paths, double max_sigma_px) {
+  const double sigma = sigma_at_32_paths * std::sqrt(32.0 / std::max(1, paths));
+  return with_window({}, std::min(sigma, max_sigma_px));  // (max_sigma_px is at least 0.35)
 }
 
 namespace {

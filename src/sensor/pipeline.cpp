@@ -296,7 +296,7 @@ Pipeline::Pipeline(const SceneDesc& scene, StageRegistry& registry) {
     else
       add_pixel_stage(info, params, desc, wiring, registry);
     names_.push_back(name);
-    if (!info.reads.empty() && info.kind == StageKind::pixel &&
+    if (info.kind == StageKind::pixel &&
         std::find(info.reads.begin(), info.reads.end(), channel::sampled_tap_a.pattern) != info.reads.end())
       keeps_sampled_light_apart_ = true;
   }

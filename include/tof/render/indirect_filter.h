@@ -36,6 +36,8 @@ struct IndirectFilterSettings {
 // the estimator tends to the plain path tracer's answer (none below 0.35 px: with the defaults
 // beyond about 29,000 paths).
 IndirectFilterSettings indirect_filter_for(int paths, double sigma_at_32_paths = 10.5, double max_sigma_px = 16.0);
+// `shape` with the window of a Gaussian of sigma_px (sigma, stride and grid; none below 0.35 px).
+IndirectFilterSettings with_window(IndirectFilterSettings shape, double sigma_px);
 
 // One channel of sampled light to filter and the channel it is added to, `components` floats
 // per pixel (pixel-major, as a frame's channels).

@@ -44,6 +44,11 @@ struct PathReturn {
   uint16_t light = 0;
   uint8_t smooth_share = 0;
   static constexpr float kSmoothShareUnit = 1.0f / 255.0f;
+  // The smooth share of `value` (this return's electrons): all of it at 255, none at 0.
+  template <class T>
+  T smooth_part(T value) const {
+    return smooth_share == 255 ? value : value * T(float(smooth_share) * kSmoothShareUnit);
+  }
 };
 
 class SampleFields {

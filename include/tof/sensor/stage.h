@@ -157,7 +157,7 @@ struct TapSums {
   // scene has [transient] (channel `transient`; else empty).
   std::span<float> transient;
   // Where a pixel stage reads the sampled light apart (the indirect filter): the part of the
-  // taps and of the transient that Monte Carlo paths carry (PathReturn::sampled) goes here
+  // taps and of the transient that Monte Carlo paths carry (PathReturn::smooth_part) goes here
   // instead (sampled_tap_a_<i>, sampled_tap_b_<i>, sampled_transient); empty otherwise, and
   // then every return goes into the taps.
   std::vector<std::span<float>> sampled_a, sampled_b;

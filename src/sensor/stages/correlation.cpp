@@ -403,17 +403,11 @@ class Correlation final : public SampleStage {
         const double path_m = double(b.returns[r].path_m) + (delayed ? double(values.path_delay_m[size_t(i)]) : 0.0);
         const double c =
             sinusoidal && !delayed ? double(cosine[r]) : correlation_of(model, k * path_m + e.phase_offset_rad, table);
-        if (sampled.a && b.returns[r].smooth_share) {
-          const uint8_t share = b.returns[r].smooth_share;
-          const double apart = share == 255 ? signal : signal * double(float(share) * PathReturn::kSmoothShareUnit);
-          sum[1] += apart;
-          difference[1] += contrast * apart * c;
-          sum[0] += signal - apart;
-          difference[0] += contrast * (signal - apart) * c;
-          continue;
-        }
-        sum[0] += signal;
-        difference[0] += contrast * signal * c;
+        const double apart = sampled.a ? b.returns[r].smooth_part(signal) : 0.0;
+        sum[0] += signal - apart;
+        difference[0] += contrast * (signal - apart) * c;
+        sum[1] += apart;
+        difference[1] += contrast * apart * c;
       }
       const double w = double(b.weight[i]) * time_weight;
       a[b.pixel[i]] += float(w * 0.5 * (sum[0] + difference[0]));

@@ -39,13 +39,8 @@ class IndirectFilter final : public PixelStage {
 
   // The window for the paths behind the frame's sampled light, or the one the table gives.
   IndirectFilterSettings settings(int paths) const {
-    IndirectFilterSettings s = sigma_px_ > 0 ? indirect_filter_for(32, sigma_px_, sigma_px_)
-                                             : indirect_filter_for(paths, sigma_at_32_paths_, max_sigma_px_);
-    const int stride = s.stride, grid_px = s.grid_px;
-    const double sigma = s.sigma_px;
-    s = shape_;
-    s.sigma_px = sigma, s.stride = stride, s.grid_px = grid_px;
-    return s;
+    if (sigma_px_ > 0) return with_window(shape_, sigma_px_);
+    return with_window(shape_, indirect_filter_for(paths, sigma_at_32_paths_, max_sigma_px_).sigma_px);
   }
 
  private:

@@ -37,16 +37,11 @@ class Transient final : public SampleStage {
       }
       if (returns)
         for (uint32_t r = b.return_begin[size_t(i)]; r < b.return_begin[size_t(i) + 1]; ++r) {
+          // The smooth share apart, as the correlation keeps it apart from the taps (add skips zeros).
           const float electrons = w * values.return_signal_e[r];
-          if (!sampled_histogram || !b.returns[r].smooth_share) {
-            add(histogram, b.pixel[i], b.returns[r].path_m, electrons);
-            continue;
-          }
-          // The smooth share apart, as the correlation keeps it apart from the taps.
-          const uint8_t share = b.returns[r].smooth_share;
-          const float apart = share == 255 ? electrons : electrons * (float(share) * PathReturn::kSmoothShareUnit);
-          add(sampled_histogram, b.pixel[i], b.returns[r].path_m, apart);
+          const float apart = sampled_histogram ? b.returns[r].smooth_part(electrons) : 0.0f;
           add(histogram, b.pixel[i], b.returns[r].path_m, electrons - apart);
+          if (sampled_histogram) add(sampled_histogram, b.pixel[i], b.returns[r].path_m, apart);
         }
     }
   }
